@@ -2,6 +2,6 @@
 
 from coopnav_mav.grid.cells import Cell, Coord
 from coopnav_mav.grid.known import KnownMap
-from coopnav_mav.grid.maps import GridMap, MapError, Obstacle
+from coopnav_mav.grid.maps import GridMap, MapError, Obstacle, dilate
 
-__all__ = ["Cell", "Coord", "GridMap", "KnownMap", "MapError", "Obstacle"]
+__all__ = ["Cell", "Coord", "GridMap", "KnownMap", "MapError", "Obstacle", "dilate"]

@@ -126,15 +126,21 @@ class GridMap:
         return f"GridMap({self.width} x {self.height})"
 
 
+def dilate(mask: np.ndarray, outside: bool = False) -> np.ndarray:
+    """Cells whose 3 x 3 neighbourhood holds a True cell; off-map cells count as
+    ``outside``."""
+    padded = np.pad(mask, 1, constant_values=outside)
+    h, w = mask.shape
+    out = np.zeros_like(mask)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            out |= padded[dy : dy + h, dx : dx + w]
+    return out
+
+
 def _with_boundary_ring(types: np.ndarray) -> np.ndarray:
     """Mark every non-obstacle cell 8-adjacent to an obstacle as boundary."""
     obstacle = types == Cell.OBSTACLE
-    padded = np.pad(obstacle, 1)
-    near = np.zeros_like(obstacle)
-    h, w = obstacle.shape
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            near |= padded[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
     out = types.copy()
-    out[near & ~obstacle] = Cell.BOUNDARY
+    out[dilate(obstacle) & ~obstacle] = Cell.BOUNDARY
     return out

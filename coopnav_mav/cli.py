@@ -1,0 +1,154 @@
+"""`coopnav ...`: the command-line interface.
+
+Each command is a function over parsed arguments returning an exit status; errors a user
+can cause (``UserError``) print one sentence and exit 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from coopnav_mav.config import MissionConfig, load_config
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Coord, GridMap, KnownMap
+from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Problem, make_planner
+from coopnav_mav.sim import simulate
+
+
+def add_mission_options(p: argparse.ArgumentParser) -> None:
+    """The flags that override a config's ``[mission]`` table."""
+    p.add_argument("config", help="mission config (TOML)")
+    p.add_argument("--radius", type=int, help="radius of view r (cells)")
+    p.add_argument("--free-space-threshold", type=int, help="Algorithm 2's threshold")
+    p.add_argument("--graph", choices=GRAPH_MODES, help="plan on the known map or the true map")
+    p.add_argument("--planner", choices=sorted(PLANNERS), help="planner (default: thesis)")
+
+
+def mission_config(args: argparse.Namespace) -> MissionConfig:
+    """The config named on the command line with its flags applied."""
+    config = load_config(args.config)
+    try:
+        return config.replace(radius=args.radius, free_space_threshold=args.free_space_threshold,
+                              graph=args.graph, planner=args.planner)
+    except UserError as exc:
+        raise UserError(f"{args.config}: {exc}") from None
+
+
+def print_json(data: object) -> None:
+    """One JSON document on stdout, byte-identical for equal data."""
+    sys.stdout.write(json.dumps(data, separators=(", ", ": ")) + "\n")
+
+
+def render(grid: GridMap, known: KnownMap | None, marks: dict[Coord, str]) -> str:
+    """ASCII picture, top row first: ``#`` obstacle, ``+`` boundary, ``.`` free, ``:``
+    unknown, then the given marks on top."""
+    lines = []
+    for y in range(grid.height, 0, -1):
+        row = []
+        for x in range(1, grid.width + 1):
+            c = (x, y)
+            if c in marks:
+                row.append(marks[c])
+            elif known is not None and c not in known:
+                row.append(":")
+            else:
+                row.append(".+#"[grid[c]])
+        lines.append("".join(row))
+    return "\n".join(lines)
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """Run a mission on the grid and print its result."""
+    config = mission_config(args)
+    result = simulate(config)
+    if args.json:
+        print_json(result.to_json())
+        return 0
+    ref = result.reference
+    print(f"{config.name}: {result.status} in {result.steps} steps, time {result.time:.2f} "
+          f"(minimum {ref.optimal_time:.2f}, ratio {result.time / ref.optimal_time:.3f}), "
+          f"cost {result.cost:.2f}")
+    print(f"radius {config.radius}, threshold {config.free_space_threshold}, graph "
+          f"{config.graph}, planner {config.planner}")
+    known = KnownMap(config.grid.width, config.grid.height)
+    for cell in result.path:
+        known.reveal(cell, config.radius)
+    marks = dict.fromkeys(result.path, "*")
+    marks[config.start], marks[config.target] = "S", "T"
+    print(render(config.grid, known, marks))
+    return 0
+
+
+def parse_cell(text: str) -> Coord:
+    """``X,Y`` -> (x, y)."""
+    try:
+        x, y = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y with integers, not {text!r}") from None
+    return (x, y)
+
+
+def cmd_pois(args: argparse.Namespace) -> int:
+    """Print the points of interest of a first planning step at ``--at``."""
+    config = mission_config(args)
+    at = args.at
+    if not config.grid.in_bounds(at):
+        raise UserError(f"--at {at[0]},{at[1]} is outside the "
+                        f"{config.grid.width} x {config.grid.height} map")
+    known = KnownMap(config.grid.width, config.grid.height)
+    known.reveal(at, config.radius)
+    problem = Problem(config.grid, at, config.target, config.free_space_threshold,
+                      config.graph, config.weights)
+    decision = make_planner(config.planner, problem).plan(known, at)
+    if args.json:
+        print_json({"pois": [list(p) for p in decision.pois]})
+        return 0
+    print(f"{len(decision.pois)} points of interest at {at} (r = {config.radius}, "
+          f"threshold {config.free_space_threshold}): "
+          + " ".join(f"({x},{y})" for x, y in decision.pois))
+    if decision.chosen:
+        print(f"chosen {decision.chosen} (J = {decision.chosen_cost:.2f}), next cell "
+              f"{decision.next_cell}")
+    marks = dict.fromkeys(decision.pois, "P")
+    marks[at] = "@"
+    print(render(config.grid, known, marks))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``coopnav`` argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(prog="coopnav", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("sim", help="run a mission on the grid (no vehicles)")
+    add_mission_options(p)
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=cmd_sim)
+
+    p = sub.add_parser("pois", help="points of interest of one planning step")
+    add_mission_options(p)
+    p.add_argument("--at", type=parse_cell, required=True, metavar="X,Y",
+                   help="the vehicles' cell")
+    p.add_argument("--json", action="store_true", help="print the POIs as JSON")
+    p.set_defaults(func=cmd_pois)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``coopnav`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except UserError as exc:
+        print(f"coopnav: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("coopnav: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,343 @@
+"""Mission configs: the TOML schema, its validation, and the resolved ``MissionConfig``.
+
+Every error a user can cause is a ``ConfigError`` whose message is one sentence naming
+the file and the field. Unknown keys are errors, so a typo never silently falls back to
+a default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Cell, Coord, GridMap, MapError, Obstacle
+from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Weights
+
+AUTOPILOTS = ("px4", "ardupilot")
+BACKENDS = ("pymavlink", "mavsdk")
+ABORT_ACTIONS = ("land", "rtl")
+DEFAULT_HOME = (36.9990, -122.0600, 0.0)
+
+
+class ConfigError(UserError):
+    """A mission config that cannot be used; the message is one sentence for the user."""
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """One vehicle's connection and flight settings (``[vehicles.low]``/``[vehicles.high]``).
+
+    ``url`` None means the bundled mock vehicle; ``altitude_m`` None means the default
+    (low: 2 m; high: the altitude whose camera sees the window of half-width r).
+    """
+
+    url: str | None = None
+    backend: str = "pymavlink"
+    altitude_m: float | None = None
+    fov_deg: float = 90.0
+
+
+@dataclass(frozen=True)
+class VehiclesConfig:
+    """Both vehicles and the autopilot the bundled mocks imitate."""
+
+    autopilot: str = "px4"
+    low: VehicleConfig = field(default_factory=VehicleConfig)
+    high: VehicleConfig = field(default_factory=VehicleConfig)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """How the grid lies in the world: cell size, cruise speed, home (lat, lon, alt)."""
+
+    cell_size_m: float = 2.0
+    speed_m_s: float = 2.0
+    home: tuple[float, float, float] = DEFAULT_HOME
+
+
+@dataclass(frozen=True)
+class GroundStationConfig:
+    """Timeouts and policies of the flying ground station (``[ground_station]``)."""
+
+    heartbeat_timeout_s: float = 10.0
+    link_loss_timeout_s: float = 2.0
+    link_grace_s: float = 5.0
+    abort_action: str = "land"
+    acceptance_radius_m: float = 0.3
+    step_timeout_s: float = 30.0
+    preflight_timeout_s: float = 60.0
+    separation_m: float = 3.0
+    speedup: float = 50.0
+    log_dir: str = "runs"
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """A resolved, validated mission: map, start, target, planner settings, vehicles."""
+
+    name: str
+    grid: GridMap
+    start: Coord
+    target: Coord
+    radius: int = 3
+    free_space_threshold: int = 4
+    graph: str = "known"
+    planner: str = "thesis"
+    weights: Weights = field(default_factory=Weights)
+    max_steps: int | None = None
+    source: Path | None = None
+    vehicles: VehiclesConfig = field(default_factory=VehiclesConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
+    ground_station: GroundStationConfig = field(default_factory=GroundStationConfig)
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def step_cap(self) -> int:
+        """Most moves a run may take before it ends as not reached (default 20 x w x h)."""
+        if self.max_steps is not None:
+            return self.max_steps
+        return 20 * self.grid.width * self.grid.height
+
+    def replace(self, **changes: Any) -> MissionConfig:
+        """A copy with some fields changed (``None`` values are ignored), re-validated."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved config as a JSON-able dict (for logs)."""
+        return {
+            "name": self.name,
+            "source": str(self.source) if self.source else None,
+            "map": {"width": self.grid.width, "height": self.grid.height,
+                    "rows": self.grid.to_rows()},
+            "mission": {"start": list(self.start), "target": list(self.target),
+                        "radius": self.radius, "free_space_threshold": self.free_space_threshold,
+                        "graph": self.graph, "planner": self.planner,
+                        "max_steps": self.step_cap},
+            "weights": dataclasses.asdict(self.weights),
+            "vehicles": dataclasses.asdict(self.vehicles),
+            "world": dataclasses.asdict(self.world),
+            "ground_station": dataclasses.asdict(self.ground_station),
+        }
+
+
+def load_config(path: str | Path) -> MissionConfig:
+    """Read and validate a mission TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be read ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return parse_config(data, name=path.stem, source=path)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def parse_config(data: dict[str, Any], name: str = "mission", source: Path | None = None
+                 ) -> MissionConfig:
+    """Build a ``MissionConfig`` from already-parsed TOML data."""
+    _keys(data, "", {"map", "mission", "weights", "vehicles", "world", "ground_station",
+                     "description"})
+    m = _table(data, "map")
+    _keys(m, "[map]", {"width", "height", "obstacles", "rows"})
+    mission = _table(data, "mission")
+    _keys(mission, "[mission]", {"start", "target", "radius", "free_space_threshold", "graph",
+                                 "planner", "max_steps"})
+    grid = _grid(m)
+    w = _table(data, "weights", required=False)
+    _keys(w, "[weights]", {"free", "boundary", "obstacle"})
+    weights = Weights(**{k: _number(w, k, "[weights]") for k in w})
+    vehicles = _table(data, "vehicles", required=False)
+    _keys(vehicles, "[vehicles]", {"autopilot", "low", "high"})
+    return MissionConfig(
+        name=name,
+        grid=grid,
+        start=_coord(mission, "start"),
+        target=_coord(mission, "target"),
+        radius=_int(mission, "radius", "[mission]", 3),
+        free_space_threshold=_int(mission, "free_space_threshold", "[mission]", 4),
+        graph=_str(mission, "graph", "[mission]", "known"),
+        planner=_str(mission, "planner", "[mission]", "thesis"),
+        weights=weights,
+        max_steps=_int(mission, "max_steps", "[mission]") if "max_steps" in mission else None,
+        source=source,
+        vehicles=VehiclesConfig(
+            autopilot=_str(vehicles, "autopilot", "[vehicles]", "px4"),
+            low=_section(VehicleConfig, _table(vehicles, "low", False), "[vehicles.low]"),
+            high=_section(VehicleConfig, _table(vehicles, "high", False), "[vehicles.high]"),
+        ),
+        world=_section(WorldConfig, _table(data, "world", False), "[world]"),
+        ground_station=_section(GroundStationConfig, _table(data, "ground_station", False),
+                                "[ground_station]"),
+    )
+
+
+def _validate(c: MissionConfig) -> None:
+    """Check every field of a resolved config; raise ConfigError naming the first bad one."""
+    g = c.grid
+    for label, cell in (("start", c.start), ("target", c.target)):
+        if not g.in_bounds(cell):
+            raise ConfigError(f"[mission] {label} {list(cell)} is outside the "
+                              f"{g.width} x {g.height} map")
+        if g[cell] == Cell.OBSTACLE:
+            raise ConfigError(f"[mission] {label} {list(cell)} is inside an obstacle")
+    if not isinstance(c.radius, int) or c.radius < 1:
+        raise ConfigError(f"[mission] radius must be an integer >= 1, not {c.radius!r}")
+    if not isinstance(c.free_space_threshold, int) or c.free_space_threshold < 1:
+        raise ConfigError("[mission] free_space_threshold must be an integer >= 1, not "
+                          f"{c.free_space_threshold!r}")
+    _choice(c.graph, GRAPH_MODES, "[mission] graph")
+    _choice(c.planner, tuple(PLANNERS), "[mission] planner")
+    if c.max_steps is not None and (not isinstance(c.max_steps, int) or c.max_steps < 1):
+        raise ConfigError(f"[mission] max_steps must be an integer >= 1, not {c.max_steps!r}")
+    for k, v in dataclasses.asdict(c.weights).items():
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ConfigError(f"[weights] {k} must be a positive number, not {v!r}")
+    _choice(c.vehicles.autopilot, AUTOPILOTS, "[vehicles] autopilot")
+    for which, v in (("low", c.vehicles.low), ("high", c.vehicles.high)):
+        _choice(v.backend, BACKENDS, f"[vehicles.{which}] backend")
+        if v.altitude_m is not None and v.altitude_m <= 0:
+            raise ConfigError(f"[vehicles.{which}] altitude_m must be > 0, not {v.altitude_m}")
+        if not 0 < v.fov_deg < 180:
+            raise ConfigError(f"[vehicles.{which}] fov_deg must lie between 0 and 180, "
+                              f"not {v.fov_deg}")
+    for k in ("cell_size_m", "speed_m_s"):
+        if getattr(c.world, k) <= 0:
+            raise ConfigError(f"[world] {k} must be > 0, not {getattr(c.world, k)}")
+    if len(c.world.home) != 3:
+        raise ConfigError("[world] home must be [lat, lon, alt]")
+    gs = c.ground_station
+    _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
+    for k, v in dataclasses.asdict(gs).items():
+        if isinstance(v, float) and v <= 0:
+            raise ConfigError(f"[ground_station] {k} must be > 0, not {v}")
+    if not _connected(g, c.start, c.target):
+        raise ConfigError(f"no feasible path from start {list(c.start)} to target "
+                          f"{list(c.target)} through free or boundary cells of the map")
+
+
+def _connected(g: GridMap, a: Coord, b: Coord) -> bool:
+    """Whether a and b share an 8-connected component of non-obstacle cells."""
+    labels, _ = ndimage.label(g.types != Cell.OBSTACLE, structure=np.ones((3, 3)))
+    return labels[a[1] - 1, a[0] - 1] == labels[b[1] - 1, b[0] - 1]
+
+
+def _grid(m: dict[str, Any]) -> GridMap:
+    try:
+        if "rows" in m:
+            if "obstacles" in m:
+                raise ConfigError("[map] takes either obstacles or rows, not both")
+            rows = m["rows"]
+            if not isinstance(rows, list) or not all(isinstance(r, str) for r in rows):
+                raise ConfigError("[map] rows must be a list of strings")
+            grid = GridMap.from_rows(rows)
+            for k, actual in (("width", grid.width), ("height", grid.height)):
+                if k in m and m[k] != actual:
+                    raise ConfigError(f"[map] {k} is {m[k]} but rows give {actual}")
+            return grid
+        width, height = _int(m, "width", "[map]"), _int(m, "height", "[map]")
+        obstacles = m.get("obstacles", [])
+        if not isinstance(obstacles, list):
+            raise ConfigError("[map] obstacles must be a list of tables")
+        return GridMap.from_obstacles(width, height, [_obstacle(o, i)
+                                                      for i, o in enumerate(obstacles)])
+    except MapError as exc:
+        raise ConfigError(f"[map] {exc}") from None
+
+
+def _obstacle(o: Any, i: int) -> Obstacle:
+    where = f"[map] obstacles[{i + 1}]"
+    if not isinstance(o, dict):
+        raise ConfigError(f"{where} must be a table {{ corner = [x, y], length, height }}")
+    _keys(o, where, {"corner", "length", "height"})
+    return Obstacle(_coord(o, "corner", where), _int(o, "length", where), _int(o, "height", where))
+
+
+def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]:
+    if key not in d:
+        if required:
+            raise ConfigError(f"missing table [{key}]")
+        return {}
+    if not isinstance(d[key], dict):
+        raise ConfigError(f"{key} must be a table")
+    return d[key]
+
+
+def _keys(d: dict[str, Any], where: str, allowed: set[str]) -> None:
+    for k in d:
+        if k not in allowed:
+            raise ConfigError(f"unknown key {k!r} in {where or 'the top level'}; expected one "
+                              f"of {', '.join(sorted(allowed))}")
+
+
+def _section(cls: type, d: dict[str, Any], where: str) -> Any:
+    """A dataclass from a TOML table, each value checked against the field's default."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    _keys(d, where, set(fields))
+    values: dict[str, Any] = {}
+    for k, v in d.items():
+        default = fields[k].default
+        if isinstance(default, tuple):
+            if not (isinstance(v, list) and len(v) == len(default)
+                    and all(isinstance(x, int | float) for x in v)):
+                raise ConfigError(f"{where} {k} must be a list of {len(default)} numbers")
+            v = tuple(float(x) for x in v)
+        elif isinstance(default, float) or k == "altitude_m":
+            v = _number(d, k, where)
+        elif not isinstance(v, str):
+            raise ConfigError(f"{where} {k} must be a string, not {v!r}")
+        values[k] = v
+    return cls(**values)
+
+
+def _coord(d: dict[str, Any], key: str, where: str = "[mission]") -> Coord:
+    v = d.get(key)
+    if not (isinstance(v, list) and len(v) == 2 and all(type(x) is int for x in v)):
+        raise ConfigError(f"{where} {key} must be [x, y] with integer x and y, not {v!r}")
+    return (v[0], v[1])
+
+
+def _int(d: dict[str, Any], key: str, where: str, default: int | None = None) -> int:
+    if key not in d:
+        if default is None:
+            raise ConfigError(f"{where} {key} is missing")
+        return default
+    v = d[key]
+    if type(v) is not int:
+        raise ConfigError(f"{where} {key} must be an integer, not {v!r}")
+    return v
+
+
+def _number(d: dict[str, Any], key: str, where: str) -> float:
+    v = d[key]
+    if type(v) not in (int, float):
+        raise ConfigError(f"{where} {key} must be a number, not {v!r}")
+    return float(v)
+
+
+def _str(d: dict[str, Any], key: str, where: str, default: str) -> str:
+    v = d.get(key, default)
+    if not isinstance(v, str):
+        raise ConfigError(f"{where} {key} must be a string, not {v!r}")
+    return v
+
+
+def _choice(value: str, choices: tuple[str, ...], where: str) -> None:
+    if value not in choices:
+        raise ConfigError(f"{where} must be one of {', '.join(choices)}, not {value!r}")

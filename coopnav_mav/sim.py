@@ -1,0 +1,167 @@
+"""The grid-only mission loop: config -> result, no network, no clock.
+
+``GridMission`` is the step logic the simulator and the flying ground station share:
+observe (reveal the window the high vehicle sees), plan from the low vehicle's cell,
+advance to the cell the low vehicle reached. Fed the same cells it makes the same
+decisions, so a flown mission and a simulated one visit the same cells.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from coopnav_mav.config import MissionConfig
+from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.planning import Problem, make_planner, path_cost, path_time
+from coopnav_mav.planning.graph import GridGraph, cell_weights
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One planning step: where the low vehicle was, what it saw and where it goes."""
+
+    step: int
+    cell: Coord
+    next_cell: Coord | None
+    pois: tuple[Coord, ...]
+    chosen: Coord | None
+    chosen_cost: float | None
+    known_cells: int
+    reason: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        """The record with lists for coordinates."""
+        return {"step": self.step, "cell": list(self.cell),
+                "next_cell": list(self.next_cell) if self.next_cell else None,
+                "pois": [list(p) for p in self.pois],
+                "chosen": list(self.chosen) if self.chosen else None,
+                "chosen_cost": self.chosen_cost, "known_cells": self.known_cells}
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Full-knowledge figures of a mission: the thesis's minimum time and lower bounds."""
+
+    optimal_time: float
+    optimal_cost: float
+    optimal_path: tuple[Coord, ...]
+    shortest_time: float
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """The outcome of a mission on the grid."""
+
+    reached: bool
+    status: str
+    steps: int
+    time: float
+    cost: float
+    path: tuple[Coord, ...]
+    first_pois: tuple[Coord, ...]
+    reference: Reference
+    records: tuple[StepRecord, ...]
+
+    @property
+    def optimal_time(self) -> float:
+        """Geometric length of the full-knowledge minimum-weight path."""
+        return self.reference.optimal_time
+
+    def to_json(self) -> dict[str, Any]:
+        """The stable keys of ``coopnav sim --json``."""
+        return {
+            "reached": self.reached, "steps": self.steps, "time": self.time, "cost": self.cost,
+            "path": [list(c) for c in self.path],
+            "first_pois": [list(c) for c in self.first_pois],
+            "optimal_time": self.reference.optimal_time,
+            "optimal_cost": self.reference.optimal_cost,
+            "shortest_time": self.reference.shortest_time,
+            "status": self.status,
+        }
+
+
+def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> Reference:
+    """Minimum-weight path on the full true map (the r = max(m, n) run) and the geometric
+    shortest path over non-obstacle cells."""
+    n = grid.width * grid.height
+    full = GridGraph(grid.width, grid.height, np.ones(n, dtype=bool),
+                     cell_weights(grid, problem.weights))
+    s, t = grid.index(start), grid.index(target)
+    dist = full.distances(s)
+    path = tuple(grid.coord(c) for c in full.trace(dist, s, t) or [s])
+    free = grid.flat != Cell.OBSTACLE
+    geometric = GridGraph(grid.width, grid.height, free, np.ones(n))
+    return Reference(path_time(list(path)), float(dist[t]), path,
+                     float(geometric.distances(s)[t]))
+
+
+class GridMission:
+    """One mission's state on the grid: the known map, the low vehicle's cell, the path."""
+
+    def __init__(self, config: MissionConfig) -> None:
+        self.config = config
+        self.problem = Problem(config.grid, config.start, config.target,
+                               config.free_space_threshold, config.graph, config.weights)
+        self.planner = make_planner(config.planner, self.problem)
+        self.known = KnownMap(config.grid.width, config.grid.height)
+        self.position: Coord = config.start
+        self.path: list[Coord] = [config.start]
+        self.records: list[StepRecord] = []
+        self.status = "running"
+
+    @property
+    def done(self) -> bool:
+        """Whether the mission has ended (reached, unreachable or step cap)."""
+        return self.status != "running"
+
+    def observe(self, cell: Coord) -> int:
+        """Reveal the window of half-width r around ``cell``; return the new-cell count."""
+        return self.known.reveal(cell, self.config.radius)
+
+    def plan(self) -> StepRecord | None:
+        """Plan one step from the current cell; None once the mission is over."""
+        if self.done:
+            return None
+        if self.position == self.config.target:
+            self.status = "reached"
+            return None
+        if len(self.path) - 1 >= self.config.step_cap:
+            self.status = "step-cap"
+            return None
+        d = self.planner.plan(self.known, self.position)
+        rec = StepRecord(len(self.records), self.position, d.next_cell, d.pois, d.chosen,
+                         d.chosen_cost, self.known.count, d.reason)
+        self.records.append(rec)
+        if d.next_cell is None:
+            self.status = "unreachable"
+        return rec
+
+    def advance(self, cell: Coord) -> None:
+        """Record that the low vehicle is now at ``cell``."""
+        self.position = cell
+        self.path.append(cell)
+
+    def result(self) -> SimResult:
+        """The outcome so far (final once ``done``)."""
+        c = self.config
+        return SimResult(
+            reached=self.status == "reached", status=self.status, steps=len(self.path) - 1,
+            time=path_time(self.path), cost=path_cost(c.grid, self.path, c.weights),
+            path=tuple(self.path),
+            first_pois=self.records[0].pois if self.records else (),
+            reference=reference(c.grid, c.start, c.target, self.problem),
+            records=tuple(self.records),
+        )
+
+
+def simulate(config: MissionConfig) -> SimResult:
+    """Run a whole mission on the grid, the high vehicle always over the low one."""
+    mission = GridMission(config)
+    mission.observe(config.start)
+    while (rec := mission.plan()) is not None and rec.next_cell is not None:
+        mission.advance(rec.next_cell)
+        mission.observe(rec.next_cell)
+    return mission.result()
