@@ -30,6 +30,8 @@ class StepRecord:
     chosen: Coord | None
     chosen_cost: float | None
     known_cells: int
+    revisits: int = 0
+    back_and_forth: int = 0
     reason: str = ""
 
     def to_json(self) -> dict[str, Any]:
@@ -38,7 +40,8 @@ class StepRecord:
                 "next_cell": list(self.next_cell) if self.next_cell else None,
                 "pois": [list(p) for p in self.pois],
                 "chosen": list(self.chosen) if self.chosen else None,
-                "chosen_cost": self.chosen_cost, "known_cells": self.known_cells}
+                "chosen_cost": self.chosen_cost, "known_cells": self.known_cells,
+                "revisits": self.revisits, "back_and_forth": self.back_and_forth}
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,8 @@ class SimResult:
     first_pois: tuple[Coord, ...]
     reference: Reference
     records: tuple[StepRecord, ...]
+    revisits: int = 0
+    back_and_forth: int = 0
 
     @property
     def optimal_time(self) -> float:
@@ -80,6 +85,8 @@ class SimResult:
             "optimal_cost": self.reference.optimal_cost,
             "shortest_time": self.reference.shortest_time,
             "status": self.status,
+            "revisits": self.revisits,
+            "back_and_forth": self.back_and_forth,
         }
 
 
@@ -111,6 +118,9 @@ class GridMission:
         self.path: list[Coord] = [config.start]
         self.records: list[StepRecord] = []
         self.status = "running"
+        self._visited = {config.start}
+        self.revisits = 0
+        self.back_and_forth = 0
 
     @property
     def done(self) -> bool:
@@ -133,14 +143,20 @@ class GridMission:
             return None
         d = self.planner.plan(self.known, self.position)
         rec = StepRecord(len(self.records), self.position, d.next_cell, d.pois, d.chosen,
-                         d.chosen_cost, self.known.count, d.reason)
+                         d.chosen_cost, self.known.count, self.revisits, self.back_and_forth,
+                         d.reason)
         self.records.append(rec)
         if d.next_cell is None:
             self.status = "unreachable"
         return rec
 
     def advance(self, cell: Coord) -> None:
-        """Record that the low vehicle is now at ``cell``."""
+        """Record that the low vehicle is now at ``cell``, counting oscillation: a revisit
+        enters a cell already visited, a back-and-forth returns to the cell of two moves
+        ago (A-B-A)."""
+        self.revisits += cell in self._visited
+        self.back_and_forth += len(self.path) >= 2 and self.path[-2] == cell
+        self._visited.add(cell)
         self.position = cell
         self.path.append(cell)
 
@@ -154,6 +170,8 @@ class GridMission:
             first_pois=self.records[0].pois if self.records else (),
             reference=reference(c.grid, c.start, c.target, self.problem),
             records=tuple(self.records),
+            revisits=self.revisits,
+            back_and_forth=self.back_and_forth,
         )
 
 
