@@ -1,0 +1,84 @@
+"""Mission configs: every user error is one sentence naming file and field, exit 2."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from coopnav_mav.config import ConfigError, load_config
+
+GOOD = """
+[map]
+width = 8
+height = 6
+obstacles = [ { corner = [3, 2], length = 2, height = 2 } ]
+
+[mission]
+start = [1, 1]
+target = [8, 6]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "m.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_defaults_and_resolved_dict(tmp_path):
+    c = load_config(write(tmp_path, GOOD))
+    assert (c.radius, c.free_space_threshold, c.graph, c.planner) == (3, 4, "known", "thesis")
+    assert c.step_cap == 20 * 8 * 6
+    d = c.to_dict()
+    assert d["map"]["rows"] == ["........", "........", ".++++...", ".+##+...", ".+##+...",
+                                ".++++..."]
+    assert d["mission"]["target"] == [8, 6]
+
+
+BAD = [
+    ("", "missing table [map]"),
+    (GOOD + "\n[mission2]\n", "unknown key 'mission2'"),
+    (GOOD.replace("length = 2", "length = 2, colour = 1"), "unknown key 'colour' in [map] obstacles[1]"),
+    (GOOD.replace("corner = [3, 2]", "corner = [8, 2]"), "[map] obstacle 1 at [8, 2] reaches cell (9, 2), outside"),
+    (GOOD.replace("[ { corner = [3, 2], length = 2, height = 2 } ]",
+                  "[ { corner = [3, 2], length = 2, height = 2 }, { corner = [4, 3], length = 1, height = 1 } ]"),
+     "overlaps obstacle 1"),
+    (GOOD.replace("target = [8, 6]", "target = [9, 6]"), "[mission] target [9, 6] is outside"),
+    (GOOD.replace("start = [1, 1]", "start = [3, 2]"), "[mission] start [3, 2] is inside an obstacle"),
+    (GOOD + "radius = 0\n", "[mission] radius must be an integer >= 1"),
+    (GOOD + "free_space_threshold = 0\n", "[mission] free_space_threshold must be an integer >= 1"),
+    (GOOD + "graph = 'both'\n", "[mission] graph must be one of known, true-map"),
+    (GOOD + "[weights]\nboundary = -1\n", "[weights] boundary must be a positive number"),
+    (GOOD.replace("[ { corner = [3, 2], length = 2, height = 2 } ]",
+                  "[ { corner = [1, 3], length = 8, height = 1 } ]"),
+     "no feasible path from start [1, 1] to target [8, 6]"),
+    ("[map\nwidth = 3", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("text", "message"), BAD)
+def test_bad_configs_name_file_and_field(tmp_path, text, message):
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert str(info.value).startswith(f"{path}: ")
+    assert message in str(info.value)
+
+
+def test_toml_error_carries_the_line(tmp_path):
+    with pytest.raises(ConfigError, match="line 2"):
+        load_config(write(tmp_path, "[map]\nwidth = = 3\n"))
+
+
+def test_cli_prints_one_sentence_and_exits_2_without_traceback(tmp_path):
+    path = write(tmp_path, GOOD.replace("target = [8, 6]", "target = [9, 6]"))
+    for argv in (["sim", str(path)], ["sim", str(tmp_path / "missing.toml")],
+                 ["sim", str(write(tmp_path, GOOD, "good.toml")), "--radius", "0"]):
+        proc = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", *argv],
+                              capture_output=True, text=True)
+        assert proc.returncode == 2
+        assert proc.stdout == ""
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("coopnav: error: ")
+        assert "Traceback" not in proc.stderr
