@@ -1,5 +1,6 @@
 """Algorithm 1's digraph: eq. 2.5 weights, the CSR form, and the path tie rule."""
 
+import itertools
 import math
 
 import networkx as nx
@@ -53,7 +54,7 @@ def test_csr_dijkstra_equals_networkx(grid, data):
             path = gg.trace(dist, src, i)
             assert path[0] == src and path[-1] == i
             total = sum(math.dist(grid.coord(a), grid.coord(b)) * weights.by_type()[grid[grid.coord(b)]]
-                        for a, b in zip(path, path[1:], strict=False))
+                        for a, b in itertools.pairwise(path))
             assert math.isclose(total, ref[c], rel_tol=1e-9)
         else:
             assert math.isinf(dist[i])

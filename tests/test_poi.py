@@ -7,7 +7,7 @@ import sys
 from coopnav_mav.grid import Cell, GridMap, KnownMap, Obstacle
 from coopnav_mav.planning import EdgeLoop, Problem, ThesisPlanner, loop_points_of_interest
 
-F, B, O = Cell.FREE, Cell.BOUNDARY, Cell.OBSTACLE
+F, B, OB = Cell.FREE, Cell.BOUNDARY, Cell.OBSTACLE
 THESIS_POIS = [(3, 6), (4, 11), (7, 11), (9, 11), (9, 9), (9, 5), (5, 5)]
 
 
@@ -36,18 +36,18 @@ def run(types, threshold):
 
 
 def test_transitions_mark_the_boundary_side():
-    assert run([F, B, O, O, B, F], 99) == [1, 4]
+    assert run([F, B, OB, OB, B, F], 99) == [1, 4]
 
 
 def test_free_run_marks_every_threshold_th_cell_and_resets_on_non_free():
     # B -> F marks the B; the closing F -> B marks it again (deduplicated later)
     assert run([B, F, F, F, F, F, F, F], 3) == [0, 3, 6, 0]
-    assert run([O, F, F, O, F, F, O, O], 3) == []
+    assert run([OB, F, F, OB, F, F, OB, OB], 3) == []
 
 
 def test_closing_transition_counts():
     # only the closing step, last cell (F) -> first cell (B), is an F -> B transition
-    assert run([B, O, O, F], 99) == [0]
+    assert run([B, OB, OB, F], 99) == [0]
 
 
 def test_border_cells_are_never_pois_and_the_discovered_target_comes_last():
