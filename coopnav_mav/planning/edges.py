@@ -48,12 +48,6 @@ class EdgeLoop:
         n = len(self.cells)
         return EdgeNode(self.cells[i % n], self.cells[(i + 1) % n], self.cells[(i - 1) % n])
 
-    def transitions(self) -> Iterator[tuple[int, int]]:
-        """Every (N1, N2) step of the walk, the closing step from the last back to the
-        first included."""
-        cells = self.cells
-        yield from zip(cells, cells[1:] + cells[:1], strict=True)
-
 
 # Walking directions N, E, S, W; the unknown side of a crack is on the walker's left.
 _LEFT = (3, 0, 1, 2)

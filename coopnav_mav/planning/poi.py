@@ -9,20 +9,25 @@ import numpy as np
 from coopnav_mav.grid import Cell, GridMap
 from coopnav_mav.planning.edges import EdgeLoop
 
-F, B = Cell.FREE, Cell.BOUNDARY
+F, B = int(Cell.FREE), int(Cell.BOUNDARY)
 
 
 def loop_points_of_interest(types: np.ndarray, loop: EdgeLoop, threshold: int) -> list[int]:
     """Algorithm 2 on one ring (as restated in thesis-facts.md), in walk order.
 
-    For every transition N1 -> N2, with a free-space counter starting at 0: F -> B adds N2,
+    For every transition N1 -> N2 (from the first cell on, the closing one last), with a
+    free-space counter starting at 0: F -> B adds N2,
     B -> F adds N1; N2 free counts up and adds N2 once the count reaches ``threshold``
     (then resets); any other N2 resets the count. ``types`` holds cell types by flat index.
     """
+    cells = loop.cells
+    kinds = np.asarray(types)[list(cells)].tolist()
     out: list[int] = []
     count = 0
-    for n1, n2 in loop.transitions():
-        t1, t2 = types[n1], types[n2]
+    n = len(cells)
+    for i in range(1, n + 1):
+        n1, n2 = cells[i - 1], cells[i % n]
+        t1, t2 = kinds[i - 1], kinds[i % n]
         if t1 == F and t2 == B:
             out.append(n2)
         if t1 == B and t2 == F:
