@@ -1,0 +1,208 @@
+"""PX4 and ArduPilot personalities: mode numbers, rules and parameter tables as data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles.dynamics import Home
+
+
+class Behaviour(Enum):
+    """What the vehicle does in a mode, independent of the autopilot's name for it."""
+
+    HOLD = "hold"
+    TAKEOFF = "takeoff"
+    LAND = "land"
+    RTL = "rtl"
+    SETPOINT = "setpoint"
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One flight mode: its name, its heartbeat custom_mode, what it does and whether it arms."""
+
+    name: str
+    custom_mode: int
+    behaviour: Behaviour
+    arming: bool
+    needs_setpoints: bool = False
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: native name, default in native units, the SI role it feeds, unit scale."""
+
+    name: str
+    default: float
+    role: str | None = None
+    scale: float = 1.0
+    is_int: bool = False
+
+
+@dataclass(frozen=True)
+class Personality:
+    """Everything that differs between the PX4 and ArduPilot stand-ins."""
+
+    name: str
+    autopilot: int
+    modes: tuple[Mode, ...]
+    boot_mode: str
+    setpoint_mode: str
+    takeoff_mode: str | None
+    after_takeoff_mode: str | None
+    takeoff_requires_mode: str | None
+    takeoff_alt_amsl: bool
+    takeoff_in_air: bool
+    setpoints_lift_off: bool
+    velocity_timeout_s: float | None
+    param_bytewise: bool
+    acks_set_mode: bool
+    mode_refused: int
+    default_home: Home
+    params: tuple[ParamSpec, ...]
+    offboard_loss_actions: dict[int, str]
+    gcs_failsafe_actions: dict[int, str]
+    capabilities: int
+
+    def mode(self, name: str) -> Mode:
+        """The mode called `name` (KeyError if this autopilot has none)."""
+        for mode in self.modes:
+            if mode.name == name:
+                return mode
+        raise KeyError(f"{self.name} has no mode {name}")
+
+    def has_mode(self, name: str) -> bool:
+        """Whether this autopilot has a mode called `name`."""
+        return any(m.name == name for m in self.modes)
+
+    def mode_for_custom(self, custom_mode: int) -> Mode | None:
+        """The mode a heartbeat/SET_MODE custom_mode denotes, or None if unknown."""
+        return next((m for m in self.modes if m.custom_mode == custom_mode), None)
+
+    def custom_from_command(self, main: float, sub: float) -> int:
+        """custom_mode from DO_SET_MODE param2 (and param3 on PX4)."""
+        if self.autopilot == mavlink.MAV_AUTOPILOT_PX4:
+            return (int(main) << 16) | (int(sub) << 24)
+        return int(main)
+
+
+def _px4_mode(main: int, sub: int = 0) -> int:
+    return (main << 16) | (sub << 24)
+
+
+_CAPS_COMMON = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+)
+
+B = Behaviour
+
+PX4 = Personality(
+    name="px4",
+    autopilot=mavlink.MAV_AUTOPILOT_PX4,
+    modes=(
+        Mode("MANUAL", _px4_mode(1), B.HOLD, True),
+        Mode("ALTCTL", _px4_mode(2), B.HOLD, True),
+        Mode("POSCTL", _px4_mode(3), B.HOLD, True),
+        Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True),
+        Mode("LOITER", _px4_mode(4, 3), B.HOLD, True),
+        Mode("RTL", _px4_mode(4, 5), B.RTL, False),
+        Mode("LAND", _px4_mode(4, 6), B.LAND, False),
+        Mode("ACRO", _px4_mode(5), B.HOLD, True),
+        Mode("OFFBOARD", _px4_mode(6), B.SETPOINT, True, needs_setpoints=True),
+        Mode("STABILIZED", _px4_mode(7), B.HOLD, True),
+    ),
+    boot_mode="LOITER",
+    setpoint_mode="OFFBOARD",
+    takeoff_mode="TAKEOFF",
+    after_takeoff_mode="LOITER",
+    takeoff_requires_mode=None,
+    takeoff_alt_amsl=True,
+    takeoff_in_air=True,
+    setpoints_lift_off=True,
+    velocity_timeout_s=None,
+    param_bytewise=True,
+    acks_set_mode=False,
+    mode_refused=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+    default_home=Home(47.397742, 8.545594, 488.0),
+    params=(
+        ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
+        ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h"),
+        ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up"),
+        ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down"),
+        ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed"),
+        ParamSpec("RTL_RETURN_ALT", 60.0, "rtl_alt"),
+        ParamSpec("COM_OF_LOSS_T", 1.0, "offboard_loss_timeout"),
+        ParamSpec("COM_OBL_RC_ACT", 0, "offboard_loss_action", is_int=True),
+        ParamSpec("COM_FAIL_ACT_T", 5.0, "failsafe_delay"),
+        ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True),
+    ),
+    offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
+    gcs_failsafe_actions={},
+    capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+)
+
+ARDUPILOT = Personality(
+    name="ardupilot",
+    autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+    modes=(
+        Mode("STABILIZE", 0, B.HOLD, True),
+        Mode("ACRO", 1, B.HOLD, True),
+        Mode("ALT_HOLD", 2, B.HOLD, True),
+        Mode("AUTO", 3, B.HOLD, False),
+        Mode("GUIDED", 4, B.SETPOINT, True),
+        Mode("LOITER", 5, B.HOLD, True),
+        Mode("RTL", 6, B.RTL, False),
+        Mode("CIRCLE", 7, B.HOLD, False),
+        Mode("LAND", 9, B.LAND, False),
+        Mode("DRIFT", 11, B.HOLD, True),
+        Mode("SPORT", 13, B.HOLD, True),
+        Mode("POSHOLD", 16, B.HOLD, True),
+        Mode("BRAKE", 17, B.HOLD, False),
+        Mode("SMART_RTL", 21, B.RTL, False),
+    ),
+    boot_mode="STABILIZE",
+    setpoint_mode="GUIDED",
+    takeoff_mode=None,
+    after_takeoff_mode=None,
+    takeoff_requires_mode="GUIDED",
+    takeoff_alt_amsl=False,
+    takeoff_in_air=False,
+    setpoints_lift_off=False,
+    velocity_timeout_s=3.0,
+    param_bytewise=False,
+    acks_set_mode=True,
+    mode_refused=mavlink.MAV_RESULT_FAILED,
+    default_home=Home(-35.363261, 149.165230, 584.0),
+    params=(
+        ParamSpec("PILOT_TKOFF_ALT", 250.0, "takeoff_alt", 0.01),
+        ParamSpec("WPNAV_SPEED", 1000.0, "speed_h", 0.01),
+        ParamSpec("WPNAV_SPEED_UP", 250.0, "speed_up", 0.01),
+        ParamSpec("WPNAV_SPEED_DN", 150.0, "speed_down", 0.01),
+        ParamSpec("LAND_SPEED", 50.0, "land_speed", 0.01),
+        ParamSpec("RTL_ALT", 1500.0, "rtl_alt", 0.01),
+        ParamSpec("FS_GCS_ENABLE", 1, "gcs_action", is_int=True),
+        ParamSpec("FS_GCS_TIMEOUT", 5.0, "gcs_timeout"),
+        ParamSpec("SYSID_THISMAV", 1, "sysid", is_int=True),
+        ParamSpec("SYSID_MYGCS", 255, "gcs_sysid", is_int=True),
+    ),
+    offboard_loss_actions={},
+    gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
+    capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+)
+
+PERSONALITIES: dict[str, Personality] = {p.name: p for p in (PX4, ARDUPILOT)}
+
+
+def personality(name: str) -> Personality:
+    """The personality called `name` ("px4" or "ardupilot"), as a one-sentence error otherwise."""
+    try:
+        return PERSONALITIES[name]
+    except KeyError:
+        raise ValueError(f"Unknown autopilot {name!r}: choose px4 or ardupilot.") from None

@@ -1,0 +1,201 @@
+"""Outgoing telemetry: one builder per message id and one scheduler of per-message intervals."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+if TYPE_CHECKING:
+    from mock_vehicles.vehicle import MockVehicle
+
+Builder = Callable[["MockVehicle"], mavlink.MAVLink_message]
+
+# What a healthy multirotor reports present, enabled and healthy in SYS_STATUS.
+HEALTHY_SENSORS = (
+    mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+    | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | mavlink.MAV_SYS_STATUS_AHRS
+    | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+    | mavlink.MAV_SYS_STATUS_PREARM_CHECK
+)
+
+
+def _ms(v: MockVehicle) -> int:
+    return int(v.sim_time * 1000) & 0xFFFFFFFF
+
+
+def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if v.armed:
+        base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    status = mavlink.MAV_STATE_ACTIVE if v.armed else mavlink.MAV_STATE_STANDBY
+    return v.mav.heartbeat_encode(
+        mavlink.MAV_TYPE_QUADROTOR, v.personality.autopilot, base, v.mode.custom_mode, status
+    )
+
+
+def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
+    s = HEALTHY_SENSORS
+    return v.mav.sys_status_encode(s, s, s, 200, 16200, 500, 90, 0, 0, 0, 0, 0, 0)
+
+
+def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
+    lat, lon, alt = v.global_position
+    vn, ve, _ = v.velocity_ned
+    cog = int(math.degrees(math.atan2(ve, vn)) * 100) % 36000
+    return v.mav.gps_raw_int_encode(
+        int(v.sim_time * 1e6),
+        mavlink.GPS_FIX_TYPE_3D_FIX,
+        int(lat * 1e7),
+        int(lon * 1e7),
+        int(alt * 1000),
+        70,
+        100,
+        int(math.hypot(vn, ve) * 100),
+        cog,
+        14,
+    )
+
+
+def _attitude(v: MockVehicle) -> mavlink.MAVLink_message:
+    return v.mav.attitude_encode(_ms(v), 0.0, 0.0, _wrap_pi(v.yaw), 0.0, 0.0, 0.0)
+
+
+def _local_position_ned(v: MockVehicle) -> mavlink.MAVLink_message:
+    return v.mav.local_position_ned_encode(_ms(v), *v.position_ned, *v.velocity_ned)
+
+
+def _global_position_int(v: MockVehicle) -> mavlink.MAVLink_message:
+    lat, lon, alt = v.global_position
+    vn, ve, vd = v.velocity_ned
+    hdg = int(math.degrees(v.yaw) * 100) % 36000
+    return v.mav.global_position_int_encode(
+        _ms(v),
+        int(lat * 1e7),
+        int(lon * 1e7),
+        int(alt * 1000),
+        int(-v.position_ned[2] * 1000),
+        int(vn * 100),
+        int(ve * 100),
+        int(vd * 100),
+        hdg,
+    )
+
+
+def _home_position(v: MockVehicle) -> mavlink.MAVLink_message:
+    h = v.home
+    return v.mav.home_position_encode(
+        int(h.lat * 1e7),
+        int(h.lon * 1e7),
+        int(h.alt * 1000),
+        0.0,
+        0.0,
+        0.0,
+        (1.0, 0.0, 0.0, 0.0),
+        0.0,
+        0.0,
+        0.0,
+        int(v.sim_time * 1e6),
+    )
+
+
+def _extended_sys_state(v: MockVehicle) -> mavlink.MAVLink_message:
+    return v.mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, v.landed_state)
+
+
+def _autopilot_version(v: MockVehicle) -> mavlink.MAVLink_message:
+    zeros = (0,) * 8
+    return v.mav.autopilot_version_encode(
+        v.personality.capabilities, 0x010E00FF, 0, 0, 0, zeros, zeros, zeros, 0, 0, v.sysid
+    )
+
+
+def _wrap_pi(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+BUILDERS: dict[int, Builder] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: _sys_status,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: _gps_raw_int,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: _attitude,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: _local_position_ned,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: _global_position_int,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
+    mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
+}
+
+# Rates in Hz of simulated time; messages absent here are sent only on request.
+DEFAULT_RATES: dict[int, float] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 5.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 5.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 10.0,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 10.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+}
+
+# REQUEST_DATA_STREAM groups, as ArduPilot files these messages.
+DATA_STREAMS: dict[int, tuple[int, ...]] = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: (
+        mavlink.MAVLINK_MSG_ID_SYS_STATUS,
+        mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
+        mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+    ),
+    mavlink.MAV_DATA_STREAM_POSITION: (
+        mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+        mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    ),
+    mavlink.MAV_DATA_STREAM_EXTRA1: (mavlink.MAVLINK_MSG_ID_ATTITUDE,),
+}
+DATA_STREAMS[mavlink.MAV_DATA_STREAM_ALL] = tuple(m for ms in DATA_STREAMS.values() for m in ms)
+
+
+class StreamSchedule:
+    """Per-message send intervals in simulated seconds, and which messages are due now."""
+
+    def __init__(self) -> None:
+        """Start at the default rates."""
+        self._interval: dict[int, float] = {}
+        self._due: dict[int, float] = {}
+        for msg_id, hz in DEFAULT_RATES.items():
+            self.set_rate(msg_id, hz, 0.0)
+
+    def set_rate(self, msg_id: int, hz: float, now: float) -> None:
+        """Send `msg_id` at `hz` from now on (0 or less stops it)."""
+        if hz > 0:
+            self._interval[msg_id] = 1.0 / hz
+            self._due[msg_id] = now
+        else:
+            self._interval.pop(msg_id, None)
+            self._due.pop(msg_id, None)
+
+    def set_interval_us(self, msg_id: int, interval_us: float, now: float) -> None:
+        """Apply a SET_MESSAGE_INTERVAL: -1 stops, 0 restores the default, else microseconds."""
+        if interval_us == 0:
+            self.set_rate(msg_id, DEFAULT_RATES.get(msg_id, 0.0), now)
+        else:
+            self.set_rate(msg_id, 1e6 / interval_us if interval_us > 0 else 0.0, now)
+
+    def due(self, now: float) -> Iterator[int]:
+        """Message ids to send at `now`; each is rescheduled one interval on, without bursts."""
+        for msg_id, when in self._due.items():
+            if when <= now:
+                interval = self._interval[msg_id]
+                nxt = when + interval
+                self._due[msg_id] = nxt if nxt > now else now + interval
+                yield msg_id

@@ -1,0 +1,674 @@
+"""One mock multirotor: MAVLink in, first-order dynamics, MAVLink out, in simulated time."""
+
+from __future__ import annotations
+
+import math
+import random
+import struct
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, integrate, rotate_by_yaw
+from mock_vehicles.faults import DelayLine, Faults, dropped
+from mock_vehicles.params import ParamTable
+from mock_vehicles.personality import Behaviour, Mode, Personality
+from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, StreamSchedule
+
+COMPONENT_ID = 1
+ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
+RETRY_WINDOW_S = 1.5  # wall seconds in which an identical command is a retry, not a new order
+ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
+ABSURD_M_S = 1.0e3
+LANDED_EPS_M = 1e-6
+REACHED_M = 1e-3
+SETPOINT_STREAM_GAP_S = 0.5  # PX4 enters OFFBOARD only while setpoints arrive at > 2 Hz
+
+MAV_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
+MAV_FRAME_LOCAL_OFFSET_NED = mavlink.MAV_FRAME_LOCAL_OFFSET_NED
+MAV_FRAME_BODY_NED = mavlink.MAV_FRAME_BODY_NED
+MAV_FRAME_BODY_OFFSET_NED = mavlink.MAV_FRAME_BODY_OFFSET_NED
+POS_IGNORE = 0x7
+VEL_IGNORE = 0x38
+YAW_IGNORE = 0x400
+RELATIVE_ALT_FRAMES = {
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+AMSL_FRAMES = {mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT}
+
+COUNTER_NAMES = (
+    "received",
+    "bad_data",
+    "unknown_message",
+    "ignored_target",
+    "denied",
+    "unsupported",
+    "retries",
+    "rejected_setpoints",
+    "ignored_setpoints",
+    "dropped_in",
+    "dropped_out",
+    "unknown_params",
+)
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Construction-time settings of one vehicle; speeds and altitude override parameters."""
+
+    sysid: int
+    personality: Personality
+    home: Home
+    max_speed_h: float | None = None
+    max_speed_v: float | None = None
+    takeoff_alt: float | None = None
+    params: dict[str, float] = field(default_factory=dict)
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A target held by OFFBOARD/GUIDED: a local NED position or a NED velocity, and a yaw."""
+
+    kind: str  # "position" or "velocity"
+    vector: Vec3
+    yaw: float | None
+    time: float
+
+
+@dataclass(frozen=True)
+class Command:
+    """A COMMAND_LONG or COMMAND_INT reduced to what the handlers need."""
+
+    command: int
+    params: tuple[float, ...]
+    frame: int | None
+    source: tuple[int, int]
+    key: bytes
+
+
+Sender = Callable[[bytes], None]
+
+
+class MockVehicle:
+    """A PX4- or ArduPilot-like multirotor driven by a Fleet; public properties are snapshots."""
+
+    def __init__(self, config: VehicleConfig, faults: Faults | None = None) -> None:
+        """Vehicle on the ground, disarmed, in its autopilot's boot mode, at its home."""
+        self.config = config
+        self.personality = config.personality
+        self.home = config.home
+        self.mav = mavlink.MAVLink(None, config.sysid, COMPONENT_ID)
+        self.params = ParamTable(self.personality.params, self.personality.param_bytewise)
+        self.params.set_role("sysid", config.sysid)
+        for role, value in (
+            ("speed_h", config.max_speed_h),
+            ("speed_up", config.max_speed_v),
+            ("speed_down", config.max_speed_v),
+            ("takeoff_alt", config.takeoff_alt),
+        ):
+            if value is not None:
+                self.params.set_role(role, value)
+        for name, value in config.params.items():
+            if not self.params.set_native(name, value):
+                raise ValueError(f"{self.personality.name} has no parameter {name}.")
+        self.faults = replace(faults) if faults is not None else Faults()
+        self.faults.deny_commands = set(self.faults.deny_commands)
+        self.faults._clock = lambda: self._now
+        self._rng = random.Random(config.seed)
+        self._send: Sender = lambda _buf: None
+        self._inbox: DelayLine[mavlink.MAVLink_message] = DelayLine()
+        self._outbox: DelayLine[bytes] = DelayLine()
+        self._streams = StreamSchedule()
+        self._counters = dict.fromkeys(COUNTER_NAMES, 0)
+        self._now = 0.0
+        self._wall = 0.0
+        self._pos: Vec3 = (0.0, 0.0, 0.0)
+        self._vel: Vec3 = (0.0, 0.0, 0.0)
+        self._yaw = 0.0
+        self._armed = False
+        self._mode = self.personality.mode(self.personality.boot_mode)
+        self._mode_history: list[tuple[float, str]] = [(0.0, self._mode.name)]
+        self._hold: Vec3 = self._pos
+        self._takeoff_alt = 0.0
+        self._taking_off = False
+        self._rtl_alt = 0.0
+        self._setpoint: Setpoint | None = None
+        self._setpoint_times: deque[float] = deque(maxlen=2)
+        self._failsafe_action: tuple[float, str] | None = None
+        self._gcs_last: float | None = None
+        self._gcs_failsafe = False
+        self._last_commands: dict[tuple[int, int], tuple[bytes, float, int]] = {}
+
+    # ---- snapshots for tests and callers (safe from any thread) ----
+
+    @property
+    def sysid(self) -> int:
+        """MAVLink system id."""
+        return self.config.sysid
+
+    @property
+    def position_ned(self) -> Vec3:
+        """Local NED position (m) relative to this vehicle's home."""
+        return self._pos
+
+    @property
+    def velocity_ned(self) -> Vec3:
+        """Local NED velocity (m/s)."""
+        return self._vel
+
+    @property
+    def global_position(self) -> Vec3:
+        """Latitude, longitude (deg) and AMSL altitude (m)."""
+        return self.home.to_global(self._pos)
+
+    @property
+    def yaw(self) -> float:
+        """Heading in radians from north."""
+        return self._yaw
+
+    @property
+    def armed(self) -> bool:
+        """Whether the motors are armed."""
+        return self._armed
+
+    @property
+    def mode(self) -> Mode:
+        """Current flight mode."""
+        return self._mode
+
+    @property
+    def mode_name(self) -> str:
+        """Current flight mode's name, e.g. OFFBOARD, LOITER, GUIDED, LAND."""
+        return self._mode.name
+
+    @property
+    def mode_history(self) -> tuple[tuple[float, str], ...]:
+        """Every mode entered, with the simulated time it was entered."""
+        return tuple(self._mode_history)
+
+    @property
+    def landed(self) -> bool:
+        """Whether the vehicle is on the ground."""
+        return self._pos[2] >= -LANDED_EPS_M
+
+    @property
+    def landed_state(self) -> int:
+        """MAV_LANDED_STATE as EXTENDED_SYS_STATE reports it."""
+        taking_off = self._taking_off or self._mode.behaviour is Behaviour.TAKEOFF
+        if self.landed and not (self._armed and taking_off):
+            return mavlink.MAV_LANDED_STATE_ON_GROUND
+        if taking_off:
+            return mavlink.MAV_LANDED_STATE_TAKEOFF
+        if self._mode.behaviour is Behaviour.LAND:
+            return mavlink.MAV_LANDED_STATE_LANDING
+        return mavlink.MAV_LANDED_STATE_IN_AIR
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds since the fleet started."""
+        return self._now
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """Counts of received, malformed, ignored, denied ... messages."""
+        return dict(self._counters)
+
+    # ---- driven by the fleet loop ----
+
+    def attach(self, send: Sender) -> None:
+        """Route this vehicle's outgoing frames to `send`."""
+        self._send = send
+
+    def receive(self, messages: list[mavlink.MAVLink_message]) -> None:
+        """Take decoded frames from the link, applying inbound loss, blackout and latency."""
+        faults = self.faults
+        for msg in messages:
+            if faults.in_blackout(self._now) or dropped(faults.loss_in, self._rng):
+                self._counters["dropped_in"] += 1
+            elif faults.latency_s > 0:
+                self._inbox.push(self._now + faults.latency_s, msg)
+            else:
+                self._handle(msg)
+
+    def step(self, now: float, dt: float, wall: float) -> None:
+        """Advance to simulated time `now`: delayed input, failsafes, motion, telemetry, output."""
+        self._now, self._wall = now, wall
+        for msg in self._inbox.pop_due(now):
+            self._handle(msg)
+        self._check_failsafes()
+        self._fly(dt)
+        for msg_id in self._streams.due(now):
+            if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT and self.faults.no_heartbeat:
+                continue
+            self._emit(BUILDERS[msg_id](self))
+        for buf in self._outbox.pop_due(now):
+            self._send(buf)
+
+    def _emit(self, msg: mavlink.MAVLink_message) -> None:
+        faults = self.faults
+        if faults.in_blackout(self._now) or dropped(faults.loss_out, self._rng):
+            self._counters["dropped_out"] += 1
+            return
+        buf = msg.pack(self.mav)
+        if faults.latency_s > 0:
+            self._outbox.push(self._now + faults.latency_s, buf)
+        else:
+            self._send(buf)
+
+    # ---- inbound dispatch ----
+
+    def _handle(self, msg: mavlink.MAVLink_message) -> None:
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            unknown = "unknown MAVLink message ID" in str(getattr(msg, "reason", ""))
+            self._counters["unknown_message" if unknown else "bad_data"] += 1
+            return
+        self._counters["received"] += 1
+        target = getattr(msg, "target_system", 0)
+        component = getattr(msg, "target_component", 0)
+        if target not in (0, self.sysid) or component not in (0, COMPONENT_ID):
+            self._counters["ignored_target"] += 1
+            return
+        handler = _MESSAGE_HANDLERS.get(kind)
+        if handler is not None:
+            handler(self, msg)
+
+    def _on_heartbeat(self, msg: Any) -> None:
+        if msg.get_srcSystem() == int(self._param_or("gcs_sysid", -1)):
+            self._gcs_last = self._now
+            self._gcs_failsafe = False
+
+    def _on_command_long(self, msg: Any) -> None:
+        params = (
+            msg.param1,
+            msg.param2,
+            msg.param3,
+            msg.param4,
+            msg.param5,
+            msg.param6,
+            msg.param7,
+        )
+        self._on_command(msg, params, None)
+
+    def _on_command_int(self, msg: Any) -> None:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+        self._on_command(msg, params, msg.frame)
+
+    def _on_command(self, msg: Any, params: tuple[float, ...], frame: int | None) -> None:
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
+        key = struct.pack("<H7d", msg.command, *params) + bytes([frame or 0])
+        cmd = Command(msg.command, params, frame, source, key)
+        previous = self._last_commands.get(source)
+        if previous and previous[0] == key and self._wall - previous[1] < RETRY_WINDOW_S:
+            self._counters["retries"] += 1
+            self._ack(cmd, previous[2])
+            return
+        if cmd.command in self.faults.deny_commands:
+            result = mavlink.MAV_RESULT_DENIED
+        else:
+            handler = _COMMAND_HANDLERS.get(cmd.command)
+            result = handler(self, cmd) if handler else mavlink.MAV_RESULT_UNSUPPORTED
+        if result == mavlink.MAV_RESULT_UNSUPPORTED:
+            self._counters["unsupported"] += 1
+        elif result != mavlink.MAV_RESULT_ACCEPTED:
+            self._counters["denied"] += 1
+        self._last_commands[source] = (key, self._wall, result)
+        self._ack(cmd, result)
+        if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
+            self._emit(BUILDERS[_REPLY_AFTER_ACK[cmd.command](cmd)](self))
+
+    def _ack(self, cmd: Command, result: int) -> None:
+        self._emit(self.mav.command_ack_encode(cmd.command, result, 0, 0, *cmd.source))
+
+    def _on_set_mode(self, msg: Any) -> None:
+        ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
+            self.personality.mode_for_custom(msg.custom_mode)
+        )
+        if self.personality.acks_set_mode:
+            result = mavlink.MAV_RESULT_ACCEPTED if ok else self.personality.mode_refused
+            source = (msg.get_srcSystem(), msg.get_srcComponent())
+            self._emit(
+                self.mav.command_ack_encode(mavlink.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, *source)
+            )
+
+    def _on_set_position_target_local_ned(self, msg: Any) -> None:
+        mask, frame = msg.type_mask, msg.coordinate_frame
+        if frame not in (
+            MAV_FRAME_LOCAL_NED,
+            MAV_FRAME_LOCAL_OFFSET_NED,
+            MAV_FRAME_BODY_NED,
+            MAV_FRAME_BODY_OFFSET_NED,
+        ):
+            self._counters["rejected_setpoints"] += 1
+            return
+        body = frame in (MAV_FRAME_BODY_NED, MAV_FRAME_BODY_OFFSET_NED)
+        offset = frame in (MAV_FRAME_LOCAL_OFFSET_NED, MAV_FRAME_BODY_OFFSET_NED)
+        if mask & POS_IGNORE == 0:
+            x, y = (msg.x, msg.y)
+            if frame == MAV_FRAME_BODY_OFFSET_NED:
+                x, y = rotate_by_yaw(x, y, self._yaw)
+            base = self._pos if offset else (0.0, 0.0, 0.0)
+            self._accept_setpoint(
+                "position", (base[0] + x, base[1] + y, base[2] + msg.z), mask, msg.yaw
+            )
+        elif mask & VEL_IGNORE == 0:
+            vn, ve = rotate_by_yaw(msg.vx, msg.vy, self._yaw) if body else (msg.vx, msg.vy)
+            self._accept_setpoint("velocity", (vn, ve, msg.vz), mask, msg.yaw)
+        else:
+            self._counters["rejected_setpoints"] += 1
+
+    def _on_set_position_target_global_int(self, msg: Any) -> None:
+        if msg.type_mask & POS_IGNORE:
+            self._counters["rejected_setpoints"] += 1
+            return
+        if msg.coordinate_frame in RELATIVE_ALT_FRAMES:
+            alt = self.home.alt + msg.alt
+        elif msg.coordinate_frame in AMSL_FRAMES:
+            alt = msg.alt
+        else:
+            self._counters["rejected_setpoints"] += 1
+            return
+        target = self.home.to_local(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
+        self._accept_setpoint("position", target, msg.type_mask, msg.yaw)
+
+    def _accept_setpoint(self, kind: str, vector: Vec3, mask: int, yaw: float) -> None:
+        limit = ABSURD_M if kind == "position" else ABSURD_M_S
+        use_yaw = not mask & YAW_IGNORE
+        if not all(math.isfinite(c) and abs(c) < limit for c in vector) or (
+            use_yaw and not math.isfinite(yaw)
+        ):
+            self._counters["rejected_setpoints"] += 1
+            return
+        if kind == "position" and vector[2] > 0:
+            vector = (vector[0], vector[1], 0.0)
+        p = self.personality
+        tracked_anywhere = p.mode(p.setpoint_mode).needs_setpoints
+        if self._mode.behaviour is not Behaviour.SETPOINT and not tracked_anywhere:
+            self._counters["ignored_setpoints"] += 1
+            return
+        self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
+        self._setpoint_times.append(self._now)
+        self._taking_off = False
+
+    def _on_param_request_list(self, _msg: Any) -> None:
+        for index in range(len(self.params)):
+            self._emit(self.params.value_message(self.mav, index))
+
+    def _on_param_request_read(self, msg: Any) -> None:
+        index = self.params.lookup(_param_name(msg.param_id), msg.param_index)
+        if index is None:
+            self._counters["unknown_params"] += 1
+        else:
+            self._emit(self.params.value_message(self.mav, index))
+
+    def _on_param_set(self, msg: Any) -> None:
+        name = _param_name(msg.param_id)
+        index = self.params.index_of(name)
+        if index is None:
+            self._counters["unknown_params"] += 1
+            return
+        self.params.set_native(name, self.params.decode_set(name, msg.param_value, msg.param_type))
+        self._emit(self.params.value_message(self.mav, index))
+
+    def _on_request_data_stream(self, msg: Any) -> None:
+        hz = msg.req_message_rate if msg.start_stop else 0
+        for msg_id in DATA_STREAMS.get(msg.req_stream_id, ()):
+            self._streams.set_rate(msg_id, hz, self._now)
+
+    def _on_mission_request_list(self, msg: Any) -> None:
+        self._emit(
+            self.mav.mission_count_encode(
+                msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type
+            )
+        )
+
+    def _on_mission_clear_all(self, msg: Any) -> None:
+        self._emit(
+            self.mav.mission_ack_encode(
+                msg.get_srcSystem(),
+                msg.get_srcComponent(),
+                mavlink.MAV_MISSION_ACCEPTED,
+                msg.mission_type,
+            )
+        )
+
+    def _on_mission_count(self, msg: Any) -> None:
+        self._emit(
+            self.mav.mission_ack_encode(
+                msg.get_srcSystem(),
+                msg.get_srcComponent(),
+                mavlink.MAV_MISSION_UNSUPPORTED,
+                msg.mission_type,
+            )
+        )
+
+    # ---- commands: each returns a MAV_RESULT ----
+
+    def _cmd_arm_disarm(self, cmd: Command) -> int:
+        arm, force = cmd.params[0] >= 0.5, cmd.params[1] in ARM_FORCE_MAGIC
+        if arm == self._armed:
+            return mavlink.MAV_RESULT_ACCEPTED
+        if arm:
+            mode = self._mode
+            if not force and (
+                not mode.arming or (mode.needs_setpoints and not self._stream_alive())
+            ):
+                return mavlink.MAV_RESULT_DENIED
+            self._armed = True
+            self._hold = self._pos
+        else:
+            if not self.landed and not force:
+                return mavlink.MAV_RESULT_DENIED
+            self._armed = False
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_takeoff(self, cmd: Command) -> int:
+        p = self.personality
+        required = p.takeoff_requires_mode
+        if not self._armed or (required and self._mode.name != required):
+            return mavlink.MAV_RESULT_DENIED
+        if not self.landed and not p.takeoff_in_air:
+            return mavlink.MAV_RESULT_FAILED
+        altitude = cmd.params[6]
+        amsl = cmd.frame in AMSL_FRAMES if cmd.frame is not None else p.takeoff_alt_amsl
+        if math.isfinite(altitude) and amsl:
+            altitude -= self.home.alt
+        if not math.isfinite(altitude) or altitude <= 0:
+            altitude = self.params.get("takeoff_alt")
+        if p.takeoff_mode is not None:
+            self._takeoff_alt = altitude
+            self._set_mode(p.mode(p.takeoff_mode))
+        else:
+            self._setpoint = Setpoint(
+                "position", (self._pos[0], self._pos[1], -altitude), None, self._now
+            )
+            self._taking_off = True
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_land(self, _cmd: Command) -> int:
+        self._set_mode(self.personality.mode("LAND"))
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_rtl(self, _cmd: Command) -> int:
+        self._set_mode(self.personality.mode("RTL"))
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_do_set_mode(self, cmd: Command) -> int:
+        if not int(cmd.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return mavlink.MAV_RESULT_DENIED
+        custom = self.personality.custom_from_command(cmd.params[1], cmd.params[2])
+        if self._request_mode(self.personality.mode_for_custom(custom)):
+            return mavlink.MAV_RESULT_ACCEPTED
+        return self.personality.mode_refused
+
+    def _cmd_set_message_interval(self, cmd: Command) -> int:
+        msg_id = int(cmd.params[0])
+        if msg_id not in BUILDERS or not math.isfinite(cmd.params[1]):
+            return mavlink.MAV_RESULT_DENIED
+        self._streams.set_interval_us(msg_id, cmd.params[1], self._now)
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_request_message(self, cmd: Command) -> int:
+        ok = math.isfinite(cmd.params[0]) and int(cmd.params[0]) in BUILDERS
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    def _cmd_request_autopilot_capabilities(self, _cmd: Command) -> int:
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    # ---- modes, failsafes, motion ----
+
+    def _request_mode(self, mode: Mode | None) -> bool:
+        """Switch to `mode` if the autopilot would allow it now."""
+        if mode is None or (mode.needs_setpoints and not self._stream_alive()):
+            return False
+        self._set_mode(mode)
+        return True
+
+    def _set_mode(self, mode: Mode) -> None:
+        if mode != self._mode:
+            self._mode_history.append((self._now, mode.name))
+        self._mode = mode
+        self._hold = self._pos
+        self._failsafe_action = None
+        self._taking_off = False
+        if mode.behaviour is Behaviour.RTL:
+            self._rtl_alt = max(-self._pos[2], self.params.get("rtl_alt"))
+        if mode.behaviour is Behaviour.SETPOINT and not mode.needs_setpoints:
+            self._setpoint = None
+
+    def _stream_alive(self) -> bool:
+        times = self._setpoint_times
+        return (
+            len(times) == 2
+            and self._now - times[1] <= SETPOINT_STREAM_GAP_S
+            and times[1] - times[0] <= SETPOINT_STREAM_GAP_S
+        )
+
+    def _param_or(self, role: str, default: float) -> float:
+        return self.params.get(role) if self.params.has_role(role) else default
+
+    def _check_failsafes(self) -> None:
+        p = self.personality
+        if self._mode.needs_setpoints:
+            last = self._setpoint_times[-1] if self._setpoint_times else -math.inf
+            if self._now - last > self.params.get("offboard_loss_timeout"):
+                action = p.offboard_loss_actions.get(int(self.params.get("offboard_loss_action")))
+                self._set_mode(p.mode("LOITER"))
+                if action and action != "LOITER":
+                    self._failsafe_action = (self._now + self.params.get("failsafe_delay"), action)
+        if self._failsafe_action and self._now >= self._failsafe_action[0]:
+            self._set_mode(p.mode(self._failsafe_action[1]))
+        if (
+            p.gcs_failsafe_actions
+            and self._armed
+            and self._gcs_last is not None
+            and not self._gcs_failsafe
+            and self._now - self._gcs_last > self.params.get("gcs_timeout")
+        ):
+            action = p.gcs_failsafe_actions.get(int(self.params.get("gcs_action")))
+            if action:
+                self._gcs_failsafe = True
+                if self.landed:
+                    self._armed = False
+                else:
+                    self._set_mode(p.mode(action))
+
+    def _limits(self) -> SpeedLimits:
+        get = self.params.get
+        return SpeedLimits(get("speed_h"), get("speed_up"), get("speed_down"))
+
+    def _fly(self, dt: float) -> None:
+        limits = self._limits()
+        vel, lift = self._command_velocity(limits, dt)
+        if not self._armed:
+            vel = (0.0, 0.0, limits.down if not self.landed else 0.0)
+        elif self.landed and not (lift and vel[2] < 0):
+            vel = (0.0, 0.0, 0.0)
+        was_airborne = not self.landed
+        self._pos = integrate(self._pos, vel, dt)
+        self._vel = vel
+        if self._setpoint and self._setpoint.yaw is not None:
+            self._yaw = self._setpoint.yaw
+        if was_airborne and self.landed and self._mode.behaviour in (Behaviour.LAND, Behaviour.RTL):
+            self._armed = False
+
+    def _command_velocity(self, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
+        """Velocity the current mode asks for, and whether it may lift the vehicle off."""
+        behaviour, pos = self._mode.behaviour, self._pos
+        if behaviour is Behaviour.TAKEOFF:
+            target = (self._hold[0], self._hold[1], -self._takeoff_alt)
+            if abs(pos[2] - target[2]) < REACHED_M and self.personality.after_takeoff_mode:
+                self._set_mode(self.personality.mode(self.personality.after_takeoff_mode))
+            return limits.toward(pos, target, dt), True
+        if behaviour is Behaviour.LAND:
+            return self._descend(limits, dt), False
+        if behaviour is Behaviour.RTL:
+            if math.hypot(pos[0], pos[1]) < REACHED_M:
+                return self._descend(limits, dt), False
+            if -pos[2] < self._rtl_alt - REACHED_M:
+                return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
+            return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
+        sp = self._setpoint if behaviour is Behaviour.SETPOINT else None
+        if sp is None:
+            return limits.toward(pos, self._hold, dt), False
+        lift = self.personality.setpoints_lift_off or self._taking_off or not self.landed
+        if self._taking_off and abs(pos[2] - sp.vector[2]) < REACHED_M:
+            self._taking_off = False
+        if sp.kind == "position":
+            return limits.toward(pos, sp.vector, dt), lift
+        timeout = self.personality.velocity_timeout_s
+        if timeout is not None and self._now - sp.time > timeout:
+            return (0.0, 0.0, 0.0), lift
+        return limits.saturate(sp.vector), lift
+
+    def _descend(self, limits: SpeedLimits, dt: float) -> Vec3:
+        vn, ve, _ = limits.toward(self._pos, (self._hold[0], self._hold[1], self._pos[2]), dt)
+        return vn, ve, self.params.get("land_speed")
+
+
+def _param_name(raw: bytes | str) -> str:
+    text = raw.decode("ascii", "replace") if isinstance(raw, bytes) else raw
+    return text.split("\x00", 1)[0]
+
+
+_MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
+    "HEARTBEAT": MockVehicle._on_heartbeat,
+    "COMMAND_LONG": MockVehicle._on_command_long,
+    "COMMAND_INT": MockVehicle._on_command_int,
+    "SET_MODE": MockVehicle._on_set_mode,
+    "SET_POSITION_TARGET_LOCAL_NED": MockVehicle._on_set_position_target_local_ned,
+    "SET_POSITION_TARGET_GLOBAL_INT": MockVehicle._on_set_position_target_global_int,
+    "PARAM_REQUEST_LIST": MockVehicle._on_param_request_list,
+    "PARAM_REQUEST_READ": MockVehicle._on_param_request_read,
+    "PARAM_SET": MockVehicle._on_param_set,
+    "REQUEST_DATA_STREAM": MockVehicle._on_request_data_stream,
+    "MISSION_REQUEST_LIST": MockVehicle._on_mission_request_list,
+    "MISSION_CLEAR_ALL": MockVehicle._on_mission_clear_all,
+    "MISSION_COUNT": MockVehicle._on_mission_count,
+}
+
+_COMMAND_HANDLERS: dict[int, Callable[[MockVehicle, Command], int]] = {
+    mavlink.MAV_CMD_COMPONENT_ARM_DISARM: MockVehicle._cmd_arm_disarm,
+    mavlink.MAV_CMD_NAV_TAKEOFF: MockVehicle._cmd_takeoff,
+    mavlink.MAV_CMD_NAV_LAND: MockVehicle._cmd_land,
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: MockVehicle._cmd_rtl,
+    mavlink.MAV_CMD_DO_SET_MODE: MockVehicle._cmd_do_set_mode,
+    mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: MockVehicle._cmd_set_message_interval,
+    mavlink.MAV_CMD_REQUEST_MESSAGE: MockVehicle._cmd_request_message,
+    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: MockVehicle._cmd_request_autopilot_capabilities,
+}
+
+# Commands that are answered by a message after their ACK: which message, given the command.
+_REPLY_AFTER_ACK: dict[int, Callable[[Command], int]] = {
+    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda cmd: int(cmd.params[0]),
+    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda _cmd: (
+        mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+    ),
+}
