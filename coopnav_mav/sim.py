@@ -100,7 +100,7 @@ def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> R
     dist = full.distances(s)
     path = tuple(grid.coord(c) for c in full.trace(dist, s, t) or [s])
     free = grid.flat != Cell.OBSTACLE
-    geometric = GridGraph(grid.width, grid.height, free, np.ones(n))
+    geometric = GridGraph(grid.width, grid.height, free, np.append(np.ones(n), np.inf))
     return Reference(path_time(list(path)), float(dist[t]), path,
                      float(geometric.distances(s)[t]))
 

@@ -62,10 +62,15 @@ def edge_loops(known: np.ndarray) -> list[EdgeLoop]:
     unknown only diagonally, so every edge cell is visited and steps stay 4-adjacent.
     Known cells that meet only at a corner are not joined through it.
     """
-    height, width = known.shape
-    p = width + 2
-    padded = np.zeros((height + 2, p), dtype=np.uint8)
-    padded[1:-1, 1:-1] = known
+    width = known.shape[1]
+    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+    if rows.size == 0:
+        return []
+    y0, x0 = int(rows[0]), int(cols[0])
+    crop = known[y0 : rows[-1] + 1, x0 : cols[-1] + 1]
+    p = crop.shape[1] + 2
+    padded = np.zeros((crop.shape[0] + 2, p), dtype=np.uint8)
+    padded[1:-1, 1:-1] = crop
     flat = padded.tobytes()
     step = (p, 1, -p, -1)
 
@@ -105,7 +110,7 @@ def edge_loops(known: np.ndarray) -> list[EdgeLoop]:
 
     out = []
     for cells in loops:
-        unpadded = [(c // p - 1) * width + (c % p - 1) for c in cells]
+        unpadded = [(c // p - 1 + y0) * width + (c % p - 1 + x0) for c in cells]
         first = unpadded.index(min(unpadded))
         out.append(EdgeLoop(tuple(unpadded[first:] + unpadded[:first])))
     out.sort(key=lambda loop: loop.cells[0])

@@ -96,7 +96,8 @@ class GridGraph:
     """Algorithm 1's digraph restricted to the cells where ``nodes`` is True, in CSR form.
 
     ``cell_weight[i]`` is the multiplier of entering cell i (flat index), so an edge u -> v
-    weighs ``d(u, v) * cell_weight[v]``.
+    weighs ``d(u, v) * cell_weight[v]``; it holds one more entry, inf, for the off-map
+    sentinel (``cell_weights`` builds it so).
     """
 
     def __init__(self, width: int, height: int, nodes: np.ndarray, cell_weight: np.ndarray
@@ -106,7 +107,7 @@ class GridGraph:
         self.ids = np.flatnonzero(nodes.ravel())
         self.local = np.full(n + 1, -1, dtype=np.int64)
         self.local[self.ids] = np.arange(self.ids.size)
-        self.cell_weight = np.append(np.asarray(cell_weight, dtype=float), np.inf)
+        self.cell_weight = cell_weight
         nbr = _neighbours(width, height)[self.ids]
         nbr_local = self.local[nbr]
         ok = nbr_local >= 0
@@ -152,8 +153,9 @@ class GridGraph:
 
 
 def cell_weights(grid: GridMap, weights: Weights) -> np.ndarray:
-    """Multiplier of entering each cell of ``grid``, in flat-index order."""
-    return weights.by_type()[grid.flat]
+    """Multiplier of entering each cell of ``grid`` in flat-index order, then inf for the
+    off-map sentinel."""
+    return np.append(weights.by_type()[grid.flat], np.inf)
 
 
 def obstacle_free(grid: GridMap, path: list[int]) -> bool:
