@@ -134,6 +134,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the vehicles' cell")
     p.add_argument("--json", action="store_true", help="print the POIs as JSON")
     p.set_defaults(func=cmd_pois)
+
+    from coopnav_mav import generate, plotting, sweep
+    for module in (generate, sweep, plotting):
+        module.register(sub)
     return parser
 
 

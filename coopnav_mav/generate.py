@@ -1,0 +1,285 @@
+"""Seeded map generators: the thesis's random simple maps, and larger worlds.
+
+Every generator takes a ``random.Random`` seeded by the caller (Python's Mersenne Twister
+gives the same stream on every platform and version) and returns a mission TOML text
+that ``load_config`` reads. A map is redrawn until a feasible path joins start and
+target, so every generated map is solvable; the draws depend only on the seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import random
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+
+from coopnav_mav.config import ConfigError, MissionConfig, parse_config
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Coord
+
+MAX_DRAWS = 200
+Rect = tuple[int, int, int, int]  # corner x, corner y, length, height
+
+
+def simple(rng: random.Random, size: int = 10, obstacles: int = 5) -> str:
+    """The thesis's simple environment: size x size, ``obstacles`` distinct 1 x 1
+    obstacles with x and y drawn uniformly from 3 .. size - 2, start (1, 1), target
+    (size, size)."""
+    if size < 5 or obstacles > (size - 4) ** 2:
+        raise UserError(f"a simple map of size {size} cannot hold {obstacles} distinct "
+                        f"obstacles in 3 .. {size - 2}")
+
+    def draw() -> list[Rect]:
+        cells: list[Coord] = []
+        while len(cells) < obstacles:
+            c = (rng.randint(3, size - 2), rng.randint(3, size - 2))
+            if c not in cells:
+                cells.append(c)
+        return [(x, y, 1, 1) for x, y in cells]
+
+    return _feasible(lambda: _rects_toml(size, size, draw()),
+                     f"simple environment {size} x {size}: five random 1 x 1 obstacles")
+
+
+def rectangles(rng: random.Random, width: int, height: int, density: float,
+               max_side: int | None = None) -> str:
+    """Random non-overlapping rectangles (sides 1 .. ``max_side``) until obstacles cover
+    ``density`` of the map; start (1, 1), target (width, height) stay clear."""
+    if not 0 <= density <= 0.6:
+        raise UserError(f"--density must lie between 0 and 0.6, not {density}")
+    side = max_side or max(2, min(width, height) // 8)
+    goal = density * width * height
+
+    def draw() -> list[Rect]:
+        taken: set[Coord] = set()
+        rects: list[Rect] = []
+        for _ in range(50 * width * height):
+            if len(taken) >= goal:
+                break
+            lx, ly = rng.randint(1, side), rng.randint(1, side)
+            x, y = rng.randint(1, width - lx + 1), rng.randint(1, height - ly + 1)
+            cells = {(i, j) for i in range(x, x + lx) for j in range(y, y + ly)}
+            if cells & taken or (1, 1) in cells or (width, height) in cells:
+                continue
+            taken |= cells
+            rects.append((x, y, lx, ly))
+        return rects
+
+    return _feasible(lambda: _rects_toml(width, height, draw()),
+                     f"random rectangles, {width} x {height}, density {density}")
+
+
+def maze(rng: random.Random, width: int, height: int, depth: int, corridor: int = 3) -> str:
+    """A maze of corridors ``corridor`` cells wide: one winding route from start (1, 1)
+    to target (width, height) with dead-end branches of up to ``depth`` maze cells off
+    it (a maze cell spans corridor + 1 grid cells); unused maze cells are solid."""
+    pitch = corridor + 1
+    nx, ny = (width + 1) // pitch, (height + 1) // pitch
+    if nx < 2 or ny < 2 or depth < 1:
+        raise UserError(f"a {width} x {height} maze with corridor {corridor} needs width and "
+                        f"height >= {2 * pitch - 1} and --depth >= 1")
+
+    def draw() -> list[str]:
+        links = _maze_links(rng, nx, ny, depth)
+        open_ = [[False] * width for _ in range(height)]
+
+        def span(i: int, n: int, size: int) -> range:
+            return range(i * pitch, size if i == n - 1 else i * pitch + corridor)
+
+        for (i, j), (k, m) in links:
+            xs = range(min(span(i, nx, width).start, span(k, nx, width).start),
+                       max(span(i, nx, width).stop, span(k, nx, width).stop))
+            ys = range(min(span(j, ny, height).start, span(m, ny, height).start),
+                       max(span(j, ny, height).stop, span(m, ny, height).stop))
+            for y in ys:
+                for x in xs:
+                    open_[y][x] = True
+        return ["".join("." if c else "#" for c in row) for row in reversed(open_)]
+
+    return _feasible(lambda: _rows_toml(draw()),
+                     f"maze {width} x {height}, corridors {corridor} wide, dead ends up to "
+                     f"{depth} maze cells deep")
+
+
+def city(rng: random.Random, width: int, height: int, block: int = 6, street: int = 2,
+         closed: float = 0.25) -> str:
+    """A city-block street grid: blocks of about ``block`` cells (sizes jittered) between
+    streets ``street`` cells wide, a fraction ``closed`` of street segments built over
+    (closed streets make detours and dead ends); the outer ring of streets stays open."""
+    pitch = block + street
+    nx, ny = (width - street) // pitch, (height - street) // pitch
+    if nx < 1 or ny < 1 or not 0 <= closed < 1:
+        raise UserError(f"a {width} x {height} city needs room for one {block}-cell block "
+                        f"between {street}-cell streets, and 0 <= --closed < 1")
+
+    def draw() -> list[str]:
+        solid = [[False] * width for _ in range(height)]
+
+        def fill(x0: int, y0: int, x1: int, y1: int) -> None:
+            for y in range(y0, y1):
+                for x in range(x0, x1):
+                    solid[y][x] = True
+
+        for i in range(nx):
+            for j in range(ny):
+                x0, y0 = street + i * pitch, street + j * pitch
+                shrink = [rng.randint(0, block // 4) for _ in range(4)]
+                fill(x0 + shrink[0], y0 + shrink[1], x0 + block - shrink[2],
+                     y0 + block - shrink[3])
+                if i + 1 < nx and rng.random() < closed:
+                    fill(x0 + block, y0 + shrink[1], x0 + pitch, y0 + block - shrink[3])
+                if j + 1 < ny and rng.random() < closed:
+                    fill(x0 + shrink[0], y0 + block, x0 + block - shrink[2], y0 + pitch)
+        return ["".join("#" if c else "." for c in row) for row in reversed(solid)]
+
+    return _feasible(lambda: _rows_toml(draw()),
+                     f"city {width} x {height}: {block}-cell blocks, {street}-cell streets, "
+                     f"{closed:.0%} of street segments closed")
+
+
+def _maze_links(rng: random.Random, nx: int, ny: int, depth: int
+                ) -> list[tuple[Coord, Coord]]:
+    """Links between maze cells: a random self-avoiding route from (0, 0) to the far
+    corner (depth-first search), then branches of up to ``depth`` cells grown off it
+    into unused cells; branches never meet, so each ends in a dead end."""
+    goal = (nx - 1, ny - 1)
+
+    def free_nbrs(c: Coord, used: set[Coord]) -> list[Coord]:
+        x, y = c
+        out = [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+        return [n for n in out if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in used]
+
+    stack, used = [(0, 0)], {(0, 0)}
+    while stack[-1] != goal:
+        options = free_nbrs(stack[-1], used)
+        if options:
+            nxt = rng.choice(options)
+            used.add(nxt)
+            stack.append(nxt)
+        else:
+            stack.pop()
+    route = stack
+    used = set(route)
+    links = list(itertools.pairwise(route))
+    for start in rng.sample(route, len(route)):
+        at = start
+        for _ in range(depth):
+            options = free_nbrs(at, used)
+            if not options:
+                break
+            nxt = rng.choice(options)
+            used.add(nxt)
+            links.append((at, nxt))
+            at = nxt
+    return links
+
+
+def _feasible(draw: Callable[[], str], description: str) -> str:
+    """The first drawn map whose start and target are joined by a feasible path."""
+    for _ in range(MAX_DRAWS):
+        text = draw()
+        if _parse(text) is not None:
+            return f'description = "{description}."\n\n{text}'
+    raise UserError(f"no feasible {description} in {MAX_DRAWS} draws; lower the density")
+
+
+def _parse(text: str) -> MissionConfig | None:
+    """The config of a generated TOML text, or None when the core rejects it (start or
+    target in an obstacle, or no feasible path between them)."""
+    try:
+        return parse_config(tomllib.loads(text))
+    except ConfigError:
+        return None
+
+
+def _rects_toml(width: int, height: int, rects: list[Rect]) -> str:
+    lines = [f"[map]\nwidth = {width}\nheight = {height}\nobstacles = ["]
+    lines += [f"  {{ corner = [{x}, {y}], length = {lx}, height = {ly} }}," for x, y, lx, ly
+              in rects]
+    lines.append("]")
+    return "\n".join(lines) + "\n" + _mission_toml(width, height)
+
+
+def _rows_toml(rows: list[str]) -> str:
+    body = "\n".join(f'  "{r}",' for r in rows)
+    return f"[map]\nrows = [\n{body}\n]\n" + _mission_toml(len(rows[0]), len(rows))
+
+
+def _mission_toml(width: int, height: int) -> str:
+    return (f"\n[mission]\nstart = [1, 1]\ntarget = [{width}, {height}]\nradius = 3\n"
+            "free_space_threshold = 1\ngraph = \"known\"\n")
+
+
+KINDS = ("simple", "rects", "maze", "city")
+
+
+def generate(kind: str, seed: int, size: int, **options: float) -> str:
+    """One map of ``kind`` (see ``KINDS``) from ``seed``, as mission TOML text."""
+    rng = random.Random(f"{kind}:{size}:{seed}")
+    if kind == "simple":
+        return simple(rng, size)
+    if kind == "rects":
+        return rectangles(rng, size, size, options.get("density", 0.2))
+    if kind == "maze":
+        return maze(rng, size, size, int(options.get("depth", 3)),
+                    int(options.get("corridor", 3)))
+    if kind == "city":
+        return city(rng, size, size, int(options.get("block", 6)),
+                    int(options.get("street", 2)), options.get("closed", 0.25))
+    raise UserError(f"unknown map kind {kind!r}; choose one of {', '.join(KINDS)}")
+
+
+def write_maps(kind: str, seed: int, count: int, size: int, out: Path,
+               **options: float) -> list[Path]:
+    """Generate maps for seeds seed .. seed + count - 1 into ``out``; return their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for s in range(seed, seed + count):
+        path = out / f"{kind}_{size}_s{s}.toml"
+        path.write_text(generate(kind, s, size, **options), encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``coopnav generate KIND`` to the CLI."""
+    p = sub.add_parser("generate", help="write seeded random maps as mission configs")
+    kinds = p.add_subparsers(dest="kind", required=True)
+    defaults = {"simple": 10, "rects": 32, "maze": 33, "city": 34}
+    for kind, helptext in (("simple", "the thesis's rule: 10 x 10, five 1 x 1 obstacles"),
+                           ("rects", "random rectangles at a chosen density"),
+                           ("maze", "a maze with dead ends of chosen depth"),
+                           ("city", "a city-block street grid")):
+        k = kinds.add_parser(kind, help=helptext)
+        k.add_argument("--seed", type=int, required=True, help="first seed")
+        k.add_argument("--count", type=int, default=1, help="maps (seeds seed .. seed+N-1)")
+        k.add_argument("--size", type=int, default=defaults[kind],
+                       help=f"map width = height (default {defaults[kind]})")
+        k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
+        if kind == "rects":
+            k.add_argument("--density", type=float, default=0.2,
+                           help="obstacle cover fraction (default 0.2)")
+        if kind == "maze":
+            k.add_argument("--depth", type=int, default=3,
+                           help="dead-end branch length in maze cells (default 3)")
+            k.add_argument("--corridor", type=int, default=3,
+                           help="corridor width in cells (default 3)")
+        if kind == "city":
+            k.add_argument("--block", type=int, default=6, help="block side (default 6)")
+            k.add_argument("--street", type=int, default=2, help="street width (default 2)")
+            k.add_argument("--closed", type=float, default=0.25,
+                           help="fraction of street segments built over (default 0.25)")
+        k.set_defaults(func=cmd_generate)
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    """Write the requested maps and print where they went."""
+    if args.count < 1:
+        raise UserError(f"--count must be >= 1, not {args.count}")
+    options = {k: getattr(args, k) for k in ("density", "depth", "corridor", "block",
+                                             "street", "closed") if hasattr(args, k)}
+    paths = write_maps(args.kind, args.seed, args.count, args.size, args.out, **options)
+    print(f"wrote {len(paths)} {args.kind} map(s) to {args.out}")
+    return 0

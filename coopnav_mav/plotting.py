@@ -1,0 +1,377 @@
+"""Pictures in the thesis's style: maps, POIs, trajectories, flown paths, time-vs-radius curves.
+
+Cell colours follow the thesis: free space green, obstacle boundary blue, obstacle red,
+undiscovered cells darkened; the discovered edge is a closed black line. Everything is
+drawn on ``matplotlib.figure.Figure`` objects rendered by Agg, so no screen is needed and
+pyplot's global state is never touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib import patheffects
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from PIL import Image
+
+from coopnav_mav.config import MissionConfig
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.planning import Problem, ThesisPlanner, edge_loops, path_time
+from coopnav_mav.planning.graph import obstacle_free
+from coopnav_mav.sim import SimResult, simulate
+
+CELL_COLOURS = {Cell.FREE: "#4caf50", Cell.BOUNDARY: "#2f6fd6", Cell.OBSTACLE: "#d83a34"}
+UNKNOWN_SHADE = 0.35
+PATH_COLOUR = "black"
+TRAJECTORY_COLOUR = "#ffb300"
+CHOSEN_COLOUR = "#ff00d4"
+POI_STYLE = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
+             "markeredgecolor": "black", "linestyle": "none"}
+
+
+def cell_image(grid: GridMap, known_mask: np.ndarray | None = None) -> np.ndarray:
+    """RGB image (height x width x 3, row 0 = y 1) of the map, unknown cells darkened."""
+    palette = np.array([_rgb(CELL_COLOURS[c]) for c in Cell])
+    img = palette[grid.types]
+    if known_mask is not None:
+        img[~known_mask] *= UNKNOWN_SHADE
+    return img
+
+
+def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
+                 pois: Iterable[Coord] = (), path: Sequence[Coord] = (),
+                 target: Coord | None = None, *, start: Coord | None = None,
+                 trajectories: Iterable[Sequence[Coord]] = (),
+                 chosen: Sequence[Coord] = (), edge: bool = True,
+                 title: str | None = None, legend: bool = False) -> list[Line2D | Patch]:
+    """Draw the true map (known part bright, unknown darkened), the discovered edge, the
+    POIs, trajectories to them, the chosen one and the flown path, like thesis Fig. 6.2.
+
+    ``known_mask`` is indexed [y - 1, x - 1] (None: everything known). Returns the legend
+    handles of what was drawn, so a multi-panel figure can show one shared legend.
+    """
+    w, h = grid.width, grid.height
+    ax.imshow(cell_image(grid, known_mask), origin="lower", interpolation="nearest",
+              extent=(0.5, w + 0.5, 0.5, h + 0.5))
+    handles: list[Line2D | Patch] = [Patch(color=CELL_COLOURS[c], label=n) for c, n in
+                                     ((Cell.FREE, "free"), (Cell.BOUNDARY, "boundary"),
+                                      (Cell.OBSTACLE, "obstacle"))]
+    if known_mask is not None and not known_mask.all():
+        handles.append(Patch(color=_rgb(CELL_COLOURS[Cell.FREE]) * UNKNOWN_SHADE,
+                             label="undiscovered"))
+    if edge and known_mask is not None:
+        for loop in edge_loops(known_mask):
+            xs, ys = _xy([grid.coord(c) for c in (*loop.cells, loop.cells[0])])
+            ax.plot(xs, ys, color="black", linewidth=2.2, solid_joinstyle="miter")
+        handles.append(Line2D([], [], color="black", linewidth=2.2, label="discovered edge"))
+    drawn = False
+    for t in trajectories:
+        ax.plot(*_xy(t), color=TRAJECTORY_COLOUR, linewidth=1.6, alpha=0.9)
+        drawn = True
+    if drawn:
+        handles.append(Line2D([], [], color=TRAJECTORY_COLOUR, linewidth=1.6,
+                              label="trajectories to POIs"))
+    if chosen:
+        ax.plot(*_xy(chosen), color=CHOSEN_COLOUR, linewidth=2.6)
+        handles.append(Line2D([], [], color=CHOSEN_COLOUR, linewidth=2.6,
+                              label="chosen trajectory"))
+    if len(path) > 1:
+        halo = [patheffects.withStroke(linewidth=5, foreground="white")]
+        ax.plot(*_xy(path), color=PATH_COLOUR, linewidth=2.4, path_effects=halo)
+        handles.append(Line2D([], [], color=PATH_COLOUR, linewidth=2.4, path_effects=halo,
+                              label="flown path"))
+    pois = list(pois)
+    if pois:
+        ax.plot(*_xy(pois), **POI_STYLE)
+        handles.append(Line2D([], [], label="point of interest", **POI_STYLE))
+    here = path[-1] if path else start
+    if start is not None:
+        ax.plot(*start, marker="s", markersize=9, color="white", markeredgecolor="black",
+                linestyle="none")
+        handles.append(Line2D([], [], marker="s", markersize=9, color="white",
+                              markeredgecolor="black", linestyle="none", label="start"))
+    if here is not None and here not in (start, target):
+        ax.plot(*here, marker="o", markersize=10, color="black", linestyle="none")
+        handles.append(Line2D([], [], marker="o", markersize=10, color="black",
+                              linestyle="none", label="vehicles"))
+    if target is not None:
+        ax.plot(*target, marker="*", markersize=16, color="gold", markeredgecolor="black",
+                linestyle="none")
+        handles.append(Line2D([], [], marker="*", markersize=16, color="gold",
+                              markeredgecolor="black", linestyle="none", label="target"))
+    ax.set_xlim(0.5, w + 0.5)
+    ax.set_ylim(0.5, h + 0.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (cell)")
+    ax.set_ylabel("y (cell)")
+    step = max(1, round(max(w, h) / 8))
+    ax.set_xticks(range(1, w + 1, step))
+    ax.set_yticks(range(1, h + 1, step))
+    if title:
+        ax.set_title(title)
+    if legend:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return handles
+
+
+@dataclass(frozen=True)
+class StepView:
+    """What one planning step of a mission looked like: the basis of Figs. 3.1-4.2."""
+
+    step: int
+    known: np.ndarray
+    pois: tuple[Coord, ...]
+    trajectories: tuple[tuple[Coord, ...], ...]
+    chosen: tuple[Coord, ...]
+    path: tuple[Coord, ...]
+
+
+def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
+    """Rebuild step ``step`` of a simulated mission: the known map the planner saw, its
+    POIs, the shortest trajectories to them (Dijkstra on the config's graph, the thesis's
+    tie rule) and the chosen one."""
+    if not 0 <= step < len(result.records):
+        raise UserError(f"--step {step} is out of range: the mission at r = {config.radius} "
+                        f"has planning steps 0 .. {len(result.records) - 1}")
+    rec = result.records[step]
+    known = KnownMap(config.grid.width, config.grid.height)
+    known.mask[...] = _seen(config, result.path[: step + 1])
+    planner = ThesisPlanner(Problem(config.grid, config.start, config.target,
+                                    config.free_space_threshold, config.graph, config.weights))
+    graph = planner.graph(known)
+    src = config.grid.index(rec.cell)
+    dist = graph.distances(src)
+    trajectories = {}
+    for p in rec.pois:
+        cells = graph.trace(dist, src, config.grid.index(p))
+        if cells is not None and len(cells) > 1 and obstacle_free(config.grid, cells):
+            trajectories[p] = tuple(config.grid.coord(c) for c in cells)
+    chosen: tuple[Coord, ...] = ()
+    if rec.chosen is not None:
+        cells = graph.trace(dist, src, config.grid.index(rec.chosen))
+        chosen = tuple(config.grid.coord(c) for c in cells or ())
+    return StepView(step, known.mask, rec.pois, tuple(trajectories.values()), chosen,
+                    result.path[: step + 1])
+
+
+def step_figure(config: MissionConfig, step: int = 0) -> Figure:
+    """Four panels for one radius: the known map with its discovered edge (Fig. 3.1), the
+    POIs (Fig. 3.2), the trajectories to them (Fig. 4.1) at planning step ``step``, and
+    the whole flown path (Fig. 6.2)."""
+    result = simulate(config)
+    view = step_view(config, result, step)
+    g = config.grid
+    fig = Figure(figsize=(13, 12), layout="constrained")
+    axes = fig.subplots(2, 2).ravel()
+    at = view.path[-1]
+    draw_mission(axes[0], g, view.known, path=view.path, start=config.start,
+                 target=config.target, title=f"Known map and discovered edge, step {step}")
+    draw_mission(axes[1], g, view.known, view.pois, view.path, config.target,
+                 start=config.start, title=f"Points of interest at {at}: {len(view.pois)}")
+    handles = draw_mission(axes[2], g, view.known, view.pois, view.path, config.target,
+                           start=config.start, trajectories=view.trajectories,
+                           chosen=view.chosen, title="Trajectories to the POIs")
+    handles += draw_mission(axes[3], g, _seen(config, result.path), (), result.path,
+                            config.target, start=config.start, edge=False,
+                            title=f"Flown path: {_outcome(result)}")
+    fig.suptitle(f"{config.name}: r = {config.radius}, threshold "
+                 f"{config.free_space_threshold}, graph {config.graph}, "
+                 f"planner {config.planner}", fontsize=14)
+    _figure_legend(fig, handles)
+    return fig
+
+
+def paths_figure(configs: Sequence[MissionConfig]) -> Figure:
+    """One flown-path panel per config side by side (thesis Figs. 6.2 and 6.3)."""
+    n = len(configs)
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig = Figure(figsize=(4.6 * cols, 4.6 * rows + 1.2), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    handles: list[Line2D | Patch] = []
+    for ax, c in zip(axes, configs, strict=False):
+        result = simulate(c)
+        handles += draw_mission(ax, c.grid, _seen(c, result.path), (), result.path, c.target,
+                                start=c.start, edge=False,
+                                title=f"r = {c.radius}: {_outcome(result)}")
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    c = configs[0]
+    fig.suptitle(f"{c.name}: threshold {c.free_space_threshold}, graph {c.graph}, "
+                 f"planner {c.planner}", fontsize=13)
+    _figure_legend(fig, handles)
+    return fig
+
+
+def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
+    """Write a GIF of the whole mission, one frame per planning step plus the arrival;
+    return the number of frames."""
+    result = simulate(config)
+    frames = []
+    for k in range(len(result.records)):
+        view = step_view(config, result, k)
+        frames.append(_frame(config, view.known, view.pois, view.path, view.chosen,
+                             f"step {k}: {len(view.pois)} POIs, time "
+                             f"{path_time(list(view.path)):.2f}"))
+    frames.append(_frame(config, _seen(config, result.path), (), result.path, (),
+                         _outcome(result), edge=False))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    frames[0].save(out, save_all=True, append_images=frames[1:], duration=frame_ms, loop=0,
+                   optimize=False)
+    return len(frames)
+
+
+def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
+    """Time to reach the target vs radius of view, one line per environment and each
+    environment's minimum time dashed in its colour (thesis Figs. 5.2, 6.4, 6.5); one
+    panel per (planner, graph, threshold) combination."""
+    groups: dict[tuple[str, str, str], dict[str, list[dict[str, str]]]] = {}
+    for row in rows:
+        key = (row["planner"], row["graph"], row["free_space_threshold"])
+        groups.setdefault(key, {}).setdefault(row["config"], []).append(row)
+    if not groups:
+        raise UserError("nothing to plot: the sweep has no rows")
+    n = len(groups)
+    cols = min(n, 2)
+    fig = Figure(figsize=(7.5 * cols, 5.2 * -(-n // cols) + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(-(-n // cols), cols)).ravel()
+    colours = _colours(len({r["config"] for r in rows}))
+    names = sorted({r["config"] for r in rows})
+    for ax, ((planner, graph, threshold), by_config) in zip(axes, sorted(groups.items()),
+                                                           strict=False):
+        for name, runs in sorted(by_config.items()):
+            colour = colours[names.index(name)]
+            runs = sorted(runs, key=lambda r: int(r["radius"]))
+            ok = [r for r in runs if r["reached"] == "True"]
+            ax.plot([int(r["radius"]) for r in ok], [float(r["time"]) for r in ok],
+                    marker="o", markersize=4, color=colour, label=Path(name).stem)
+            failed = [r for r in runs if r["reached"] != "True"]
+            if failed:
+                ax.plot([int(r["radius"]) for r in failed],
+                        [float(r["time"]) for r in failed], marker="x", markersize=8,
+                        color=colour, linestyle="none")
+            ax.axhline(float(runs[0]["optimal_time"]), color=colour, linestyle="--",
+                       linewidth=1.1, alpha=0.9)
+        ax.set_xlabel("radius of view r (cells)")
+        ax.set_ylabel("time to reach the target (cells travelled)")
+        ax.set_title(f"planner {planner}, graph {graph}, threshold {threshold}")
+        ax.grid(alpha=0.3)
+        radii = sorted({int(r["radius"]) for runs in by_config.values() for r in runs})
+        ax.set_xticks(radii)
+        handles, _ = ax.get_legend_handles_labels()
+        handles.append(Line2D([], [], color="grey", linestyle="--", label="minimum time"))
+        if any(r["reached"] != "True" for runs in by_config.values() for r in runs):
+            handles.append(Line2D([], [], color="grey", marker="x", linestyle="none",
+                                  label="not reached (time when stopped)"))
+        ax.legend(handles=handles, fontsize=8, ncol=2 if len(by_config) > 6 else 1,
+                  loc="upper right")
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig
+
+
+def save(fig: Figure, out: Path) -> None:
+    """Write a figure as PNG (or the format the suffix names), creating the folder."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110, metadata={"Software": None})
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``coopnav plot`` to the CLI."""
+    from coopnav_mav.cli import add_mission_options
+
+    p = sub.add_parser("plot", help="draw the thesis's step pictures of a mission")
+    add_mission_options(p)
+    p.add_argument("--compare", metavar="R,R,...",
+                   help="instead of step panels, one flown-path panel per radius "
+                        "(Figs. 6.2, 6.3); same syntax as sweep --radius")
+    p.add_argument("--step", type=int, default=0,
+                   help="planning step drawn in the step panels (default 0)")
+    p.add_argument("--out", type=Path, help="write the picture here (PNG)")
+    p.add_argument("--animate", type=Path, metavar="OUT.gif",
+                   help="also write a GIF of the whole mission")
+    p.set_defaults(func=cmd_plot)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Draw step pictures (one radius) or flown paths (several radii) of a config."""
+    from coopnav_mav.cli import mission_config
+    from coopnav_mav.sweep import parse_radii
+
+    if args.out is None and args.animate is None:
+        raise UserError("nothing to do: give --out FIG.png and/or --animate OUT.gif")
+    config = mission_config(args)
+    if args.animate is not None:
+        n = animate(config, args.animate)
+        print(f"wrote {args.animate} ({n} frames)")
+    if args.out is not None:
+        if args.compare:
+            fig = paths_figure([config.replace(radius=r) for r in parse_radii(args.compare)])
+        else:
+            fig = step_figure(config, args.step)
+        save(fig, args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _frame(config: MissionConfig, known: np.ndarray, pois: Sequence[Coord],
+           path: Sequence[Coord], chosen: Sequence[Coord], title: str, edge: bool = True
+           ) -> Image.Image:
+    """One animation frame as a palette image."""
+    fig = Figure(figsize=(7.8, 5.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    draw_mission(ax, config.grid, known, pois, path, config.target, start=config.start,
+                 chosen=chosen, edge=edge, title=f"{config.name}, r = {config.radius}: {title}",
+                 legend=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    buf.seek(0)
+    return Image.open(buf).convert("RGB").convert("P", palette=Image.Palette.ADAPTIVE)
+
+
+def _figure_legend(fig: Figure, handles: Sequence[Line2D | Patch]) -> None:
+    """One legend below the panels, each label once."""
+    unique = {h.get_label(): h for h in handles}
+    fig.legend(handles=list(unique.values()), loc="outside lower center",
+               ncol=min(len(unique), 6), fontsize=10)
+
+
+def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
+    """The known mask after flying ``path``."""
+    known = KnownMap(config.grid.width, config.grid.height)
+    for cell in path:
+        known.reveal(cell, config.radius)
+    return known.mask
+
+
+def _outcome(result: SimResult) -> str:
+    ratio = result.time / result.reference.optimal_time
+    return (f"{result.status}, time {result.time:.2f} "
+            f"(min {result.reference.optimal_time:.2f}, x{ratio:.2f})")
+
+
+def _xy(cells: Iterable[Coord]) -> tuple[list[int], list[int]]:
+    cells = list(cells)
+    return [c[0] for c in cells], [c[1] for c in cells]
+
+
+def _rgb(hex_colour: str) -> np.ndarray:
+    return np.array([int(hex_colour[i : i + 2], 16) / 255 for i in (1, 3, 5)])
+
+
+def _colours(n: int) -> list[tuple[float, float, float, float]]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(i % cmap.N) for i in range(n)]
