@@ -5,10 +5,18 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from coopnav_mav.planning.base import Planner, Problem
+from coopnav_mav.planning.dstar_lite import DStarLitePlanner
+from coopnav_mav.planning.frontier import FrontierPlanner
+from coopnav_mav.planning.lookahead import LookaheadPlanner
+from coopnav_mav.planning.oracle import OraclePlanner
 from coopnav_mav.planning.thesis import ThesisPlanner
 
 PLANNERS: dict[str, Callable[[Problem], Planner]] = {
     "thesis": ThesisPlanner,
+    "poi-lookahead": LookaheadPlanner,
+    "dstar-lite": DStarLitePlanner,
+    "frontier": FrontierPlanner,
+    "oracle": OraclePlanner,
 }
 
 
