@@ -136,7 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_pois)
 
     from coopnav_mav import generate, plotting, sweep
-    for module in (generate, sweep, plotting):
+    from coopnav_mav.mission import cli as mission_cli  # run, report
+    for module in (generate, sweep, plotting, mission_cli):
         module.register(sub)
     return parser
 

@@ -1,0 +1,50 @@
+"""MAVLink telemetry logs: each record an 8-byte big-endian microsecond timestamp, then the
+raw frame; what MAVProxy writes and pymavlink's ``mavlogdump.py`` reads."""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from pymavlink import mavutil
+
+
+class TlogWriter:
+    """Append-only .tlog file, flushed per frame, safe to share between threads."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._file = open(self.path, "ab")  # noqa: SIM115 - closed by close()
+        self._lock = threading.Lock()
+        self.frames = 0
+
+    def write_frame(self, frame: bytes) -> None:
+        """Append one frame stamped with the current time."""
+        usec = int(time.time() * 1e6)
+        with self._lock:
+            if self._file.closed:
+                return
+            self._file.write(struct.pack(">Q", usec) + frame)
+            self._file.flush()
+            self.frames += 1
+
+    def close(self) -> None:
+        """Close the file (idempotent)."""
+        with self._lock:
+            self._file.close()
+
+
+def read_tlog(path: str | Path) -> list[Any]:
+    """Every message of a .tlog, read back through pymavlink."""
+    log = mavutil.mavlink_connection(str(path))
+    try:
+        messages = []
+        while (msg := log.recv_msg()) is not None:
+            if msg.get_type() != "BAD_DATA":
+                messages.append(msg)
+        return messages
+    finally:
+        log.close()

@@ -1,0 +1,229 @@
+"""The MAVSDK backend: a ``Vehicle`` driven by MAVSDK-Python's Action, Offboard and Telemetry.
+
+MAVSDK runs over a ``raw://`` connection fed by the vehicle's :class:`MavlinkLink`, so both
+backends share one socket per URL, per-vehicle routing by system id, and the .tlog taps.
+One Mavsdk instance (one System) per vehicle.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from typing import Any
+
+from mavsdk import ComponentType, Configuration, ConnectionResult, LogLevel, Mavsdk
+from mavsdk import log_subscribe as mavsdk_log_subscribe
+from mavsdk.plugins.action import Action, ActionError, ActionResult
+from mavsdk.plugins.offboard import Offboard, OffboardError, OffboardResult, PositionNedYaw
+from mavsdk.plugins.telemetry import LandedState as MavsdkLanded
+from mavsdk.plugins.telemetry import Telemetry as MavsdkTelemetry
+from mavsdk.plugins.telemetry import TelemetryError
+
+from coopnav_mav.mavlink.flavour import Flavour
+from coopnav_mav.mavlink.link import MavlinkLink
+from coopnav_mav.mavlink.types import (
+    CommandError,
+    CommandResult,
+    Geodetic,
+    LandedState,
+    Ned,
+    Telemetry,
+    VehicleError,
+    origin_from,
+)
+from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check, describe
+
+_RESULTS = {
+    ActionResult.SUCCESS: CommandResult.ACCEPTED,
+    ActionResult.COMMAND_DENIED: CommandResult.DENIED,
+    ActionResult.COMMAND_DENIED_NOT_LANDED: CommandResult.DENIED,
+    ActionResult.COMMAND_DENIED_LANDED_STATE_UNKNOWN: CommandResult.DENIED,
+    ActionResult.UNSUPPORTED: CommandResult.UNSUPPORTED,
+    ActionResult.TIMEOUT: CommandResult.TIMEOUT,
+    ActionResult.BUSY: CommandResult.TEMPORARILY_REJECTED,
+    ActionResult.NO_SYSTEM: CommandResult.NO_LINK,
+    ActionResult.CONNECTION_ERROR: CommandResult.NO_LINK,
+    OffboardResult.SUCCESS: CommandResult.ACCEPTED,
+    OffboardResult.COMMAND_DENIED: CommandResult.DENIED,
+    OffboardResult.TIMEOUT: CommandResult.TIMEOUT,
+    OffboardResult.BUSY: CommandResult.TEMPORARILY_REJECTED,
+    OffboardResult.NO_SYSTEM: CommandResult.NO_LINK,
+    OffboardResult.CONNECTION_ERROR: CommandResult.NO_LINK,
+}
+
+_LANDED = {MavsdkLanded.ON_GROUND: LandedState.ON_GROUND, MavsdkLanded.IN_AIR: LandedState.IN_AIR,
+           MavsdkLanded.TAKING_OFF: LandedState.TAKEOFF, MavsdkLanded.LANDING: LandedState.LANDING}
+
+_quiet = False
+
+
+def _quiet_mavsdk_log() -> None:
+    """Keep MAVSDK's own log lines off the terminal, except errors about the system."""
+    global _quiet
+    if not _quiet:
+        mavsdk_log_subscribe(lambda level, message, file, line: level < LogLevel.ERROR
+                             or "Sending message failed" in message)
+        _quiet = True
+
+
+def _call(fn: Any, *args: Any) -> CommandResult:
+    """Run a blocking MAVSDK request; its result as a :class:`CommandResult`."""
+    try:
+        fn(*args)
+    except (ActionError, OffboardError) as exc:
+        return _RESULTS.get(exc.result, CommandResult.FAILED)
+    return CommandResult.ACCEPTED
+
+
+class MavsdkVehicle:
+    """A vehicle over MAVSDK: actions block until acknowledged, offboard streams setpoints."""
+
+    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
+                 link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
+                 discovery_timeout_s: float = 10.0) -> None:
+        self.name = name
+        self.url = link.url
+        self.sysid = sysid
+        self.flavour = flavour
+        self._link = link
+        self._loss = link_loss_timeout_s
+        self._lead_in = flavour.setpoint_lead_in_s / time_scale
+        self._period = link.stream_period
+        _quiet_mavsdk_log()
+        self._mavsdk = Mavsdk(Configuration.create_with_component_type(
+            ComponentType.GROUND_STATION))
+        if self._mavsdk.add_any_connection("raw://") != ConnectionResult.SUCCESS:
+            raise VehicleError(f"MAVSDK could not open a raw connection for {describe(self)}")
+        self._mavsdk.subscribe_raw_bytes_to_be_sent(link.send_raw)
+        link.add_listener(sysid, self._mavsdk.pass_received_raw_bytes)
+        system = self._mavsdk.first_autopilot(discovery_timeout_s)
+        if system is None:
+            raise VehicleError(f"MAVSDK found no autopilot behind {describe(self)}")
+        self._action = Action(system)
+        self._offboard = Offboard(system)
+        self._telemetry = MavsdkTelemetry(system)
+        self._lock = threading.Lock()
+        self._state: dict[str, Any] = {}
+        self._target: Ned | None = None
+        self._stop = threading.Event()
+        self._streamer: threading.Thread | None = None
+        for topic in ("position_velocity_ned", "position", "armed", "flight_mode",
+                      "landed_state", "health"):
+            getattr(self._telemetry, f"subscribe_{topic}")(self._store, topic)
+        self._set_rates(time_scale)
+
+    def _set_rates(self, time_scale: float) -> None:
+        rate = min(max(TELEMETRY_HZ.values()), MAX_WALL_HZ / time_scale)
+        for topic in ("position_velocity_ned", "position", "landed_state"):
+            with contextlib.suppress(TelemetryError):  # else the vehicle's default rate
+                getattr(self._telemetry, f"set_rate_{topic}")(rate)
+
+    def _store(self, value: Any, topic: str) -> None:
+        with self._lock:
+            self._state[topic] = value
+
+    # -- telemetry --------------------------------------------------------------------
+    def telemetry(self) -> Telemetry:
+        """What MAVSDK's Telemetry plugin reported last (link liveness from the link)."""
+        with self._lock:
+            s = dict(self._state)
+        pv, pos, health = s.get("position_velocity_ned"), s.get("position"), s.get("health")
+        local = (Ned(pv.position.north_m, pv.position.east_m, pv.position.down_m)
+                 if pv is not None else None)
+        origin = (origin_from(Geodetic(pos.latitude_deg, pos.longitude_deg,
+                                       pos.absolute_altitude_m), local)
+                  if pos is not None and local is not None else None)
+        mode = s.get("flight_mode")
+        landed = s.get("landed_state")
+        return Telemetry(
+            position=local, origin=origin, armed=bool(s.get("armed", False)),
+            mode=self._mode_name(mode), landed=_LANDED.get(landed, LandedState.UNKNOWN),
+            alive=self._link.state(self.sysid).heartbeat_age() < self._loss,
+            position_ok=bool(health and health.is_local_position_ok),
+        )
+
+    def _mode_name(self, mode: Any) -> str:
+        """MAVSDK's FlightMode as this flavour's mode name (the setpoint mode for OFFBOARD)."""
+        if mode is None:
+            return "UNKNOWN"
+        hb = self._link.state(self.sysid).heartbeat
+        return self.flavour.mode_name(hb.custom_mode) if hb is not None else mode.name
+
+    # -- commands ---------------------------------------------------------------------
+    def arm(self) -> CommandResult:
+        """Action.arm()."""
+        return _call(self._action.arm)
+
+    def takeoff(self, altitude_m: float) -> None:
+        """PX4: Offboard.start() on a hover setpoint; ArduPilot: Action.takeoff()."""
+        here = self.telemetry().position or Ned(0.0, 0.0, 0.0)
+        above = Ned(here.north, here.east, here.down - altitude_m)
+        if self.flavour.offboard_takeoff:
+            self.set_target(above)
+            self.resume()
+            return
+        check(self, "set the take-off altitude",
+              _call(self._action.set_takeoff_altitude, altitude_m))
+        check(self, "take off", _call(self._action.takeoff))
+
+    def resume(self) -> None:
+        """Offboard.start() once setpoints have streamed for the lead-in time."""
+        if self._target is None:
+            raise CommandError(f"{describe(self)}: no setpoint to resume on",
+                               CommandResult.FAILED)
+        self._stop.wait(self._lead_in)
+        check(self, f"switch to {self.flavour.setpoint_mode}", _call(self._offboard.start))
+
+    def set_target(self, target: Ned) -> None:
+        """Offboard.set_position_ned(target), repeated at the link's stream rate."""
+        with self._lock:
+            self._target = target
+        self._send_setpoint()
+        if self._streamer is None:
+            self._streamer = threading.Thread(target=self._stream, daemon=True,
+                                              name=f"mavsdk-setpoints-{self.name}")
+            self._streamer.start()
+        if not self.flavour.offboard_takeoff and not self._offboard.is_active():
+            self.resume()
+
+    def _send_setpoint(self) -> None:
+        with self._lock:
+            t = self._target
+        if t is not None:
+            self._offboard.set_position_ned(PositionNedYaw(t.north, t.east, t.down, 0.0))
+
+    def _stream(self) -> None:
+        while not self._stop.wait(self._period):
+            self._send_setpoint()
+
+    def _stop_stream(self) -> None:
+        with self._lock:
+            self._target = None
+
+    def hold(self) -> None:
+        """Hover in place: the setpoint becomes the current position."""
+        here = self.telemetry().position
+        if here is not None:
+            self.set_target(here)
+
+    def land(self) -> None:
+        """Action.land()."""
+        self._stop_stream()
+        check(self, "land", _call(self._action.land))
+
+    def return_to_launch(self) -> None:
+        """Action.return_to_launch()."""
+        self._stop_stream()
+        check(self, "return to launch", _call(self._action.return_to_launch))
+
+    def disarm(self) -> None:
+        """Action.disarm()."""
+        self._stop_stream()
+        check(self, "disarm", _call(self._action.disarm))
+
+    def close(self) -> None:
+        """Stop streaming and destroy the Mavsdk instance."""
+        self._stop.set()
+        if self._streamer is not None:
+            self._streamer.join(timeout=2.0)
+        self._mavsdk.destroy()

@@ -1,0 +1,185 @@
+"""The pymavlink backend: a ``Vehicle`` driven through a :class:`MavlinkLink`."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from coopnav_mav.mavlink.flavour import Autopilot, Flavour
+from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
+from coopnav_mav.mavlink.types import (
+    CommandResult,
+    Geodetic,
+    LandedState,
+    Ned,
+    Telemetry,
+    origin_from,
+)
+from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check
+
+EKF_STATUS_REPORT_ID = 193
+EKF_POS_HORIZ_ABS = 0x10
+EKF_UNINITIALIZED = 0x80
+SENSOR_GPS = 0x20
+
+
+def request_telemetry(link: MavlinkLink, sysid: int, flavour: Flavour,
+                      time_scale: float = 1.0) -> None:
+    """Ask ``sysid`` for the telemetry the ground station uses (refusals are harmless)."""
+    rates = dict(TELEMETRY_HZ)
+    if flavour.autopilot is Autopilot.ARDUPILOT:
+        rates[EKF_STATUS_REPORT_ID] = 2.0
+    for msg_id, hz in rates.items():
+        link.set_message_interval(sysid, msg_id, min(hz, MAX_WALL_HZ / time_scale))
+
+
+def origin_of(link: MavlinkLink, sysid: int) -> Geodetic | None:
+    """Geodetic position of the vehicle's local-frame origin, from GLOBAL_POSITION_INT and
+    LOCAL_POSITION_NED."""
+    glob = link.last(sysid, "GLOBAL_POSITION_INT")
+    local = link.last(sysid, "LOCAL_POSITION_NED")
+    if glob is None or local is None:
+        return None
+    return origin_from(Geodetic(glob.lat / 1e7, glob.lon / 1e7, glob.alt / 1000.0),
+                       Ned(local.x, local.y, local.z))
+
+
+def position_ok(link: MavlinkLink, sysid: int) -> bool:
+    """Whether the autopilot reports a usable position: EKF_STATUS_REPORT if it sends one,
+    else the SYS_STATUS GPS health bit if present, else any local position at all."""
+    ekf = link.last(sysid, "EKF_STATUS_REPORT")
+    if ekf is not None:
+        return bool(ekf.flags & EKF_POS_HORIZ_ABS) and not ekf.flags & EKF_UNINITIALIZED
+    status = link.last(sysid, "SYS_STATUS")
+    if status is not None and status.onboard_control_sensors_present & SENSOR_GPS:
+        return bool(status.onboard_control_sensors_health & SENSOR_GPS)
+    return link.last(sysid, "LOCAL_POSITION_NED") is not None
+
+
+def telemetry_of(link: MavlinkLink, sysid: int, flavour: Flavour,
+                 link_loss_timeout_s: float) -> Telemetry:
+    """A telemetry snapshot of ``sysid`` from the link's last messages."""
+    state = link.state(sysid)
+    hb = state.heartbeat
+    local = state.messages.get("LOCAL_POSITION_NED")
+    ext = state.messages.get("EXTENDED_SYS_STATE")
+    return Telemetry(
+        position=Ned(local.x, local.y, local.z) if local is not None else None,
+        origin=origin_of(link, sysid),
+        armed=bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+        mode=flavour.mode_name(hb.custom_mode) if hb else "UNKNOWN",
+        landed=LandedState(ext.landed_state) if ext is not None else LandedState.UNKNOWN,
+        alive=state.heartbeat_age() < link_loss_timeout_s,
+        position_ok=position_ok(link, sysid),
+    )
+
+
+class PymavlinkVehicle:
+    """A vehicle over pymavlink: COMMAND_LONG with retries, setpoints streamed by the link."""
+
+    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
+                 link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
+                 command_timeout_s: float = 0.5, command_retries: int = 5) -> None:
+        self.name = name
+        self.url = link.url
+        self.sysid = sysid
+        self.flavour = flavour
+        self._link = link
+        self._loss = link_loss_timeout_s
+        self._lead_in = flavour.setpoint_lead_in_s / time_scale
+        self._cmd = {"timeout_s": command_timeout_s, "retries": command_retries}
+        self._lock = threading.Lock()
+        self._target: Ned | None = None
+        self._streaming_since = 0.0
+        self._boot = time.monotonic()
+        request_telemetry(link, sysid, flavour, time_scale)
+
+    # -- telemetry --------------------------------------------------------------------
+    def telemetry(self) -> Telemetry:
+        """What the vehicle reported last."""
+        return telemetry_of(self._link, self.sysid, self.flavour, self._loss)
+
+    # -- commands ---------------------------------------------------------------------
+    def _command(self, command: int, params: list[float]) -> CommandResult:
+        return self._link.command_long(self.sysid, command, params, **self._cmd)
+
+    def _set_mode(self, mode: str) -> None:
+        result = self._command(mavlink.MAV_CMD_DO_SET_MODE, self.flavour.set_mode_params(mode))
+        check(self, f"switch to {mode}", result)
+
+    def arm(self) -> CommandResult:
+        """Send the arm command once (with the link's retries); the acknowledgement."""
+        if self.flavour.autopilot is Autopilot.ARDUPILOT:
+            self._set_mode("GUIDED")
+        return self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1])
+
+    def takeoff(self, altitude_m: float) -> None:
+        """PX4: switch to OFFBOARD on the streamed hover setpoint; ArduPilot: NAV_TAKEOFF."""
+        here = self.telemetry().position or Ned(0.0, 0.0, 0.0)
+        above = Ned(here.north, here.east, here.down - altitude_m)
+        if self.flavour.offboard_takeoff:
+            self.set_target(above)
+            self.resume()
+        else:
+            result = self._command(mavlink.MAV_CMD_NAV_TAKEOFF,
+                                   self.flavour.takeoff_params(altitude_m))
+            check(self, "take off", result)
+            with self._lock:
+                self._target = above
+
+    def resume(self) -> None:
+        """Enter the setpoint mode, after streaming setpoints for the lead-in time."""
+        with self._lock:
+            streaming_since = self._streaming_since
+        time.sleep(max(0.0, streaming_since + self._lead_in - time.monotonic()))
+        self._set_mode(self.flavour.setpoint_mode)
+
+    def set_target(self, target: Ned) -> None:
+        """Stream ``target`` as SET_POSITION_TARGET_LOCAL_NED from now on (sent at once)."""
+        with self._lock:
+            if self._target is None:
+                self._streaming_since = time.monotonic()
+            self._target = target
+        self._link.stream(self.sysid, self._setpoint)
+        self._link.send(self._setpoint())
+
+    def _setpoint(self) -> Message | None:
+        with self._lock:
+            t = self._target
+        if t is None:
+            return None
+        return self._link.encoder().set_position_target_local_ned_encode(
+            int((time.monotonic() - self._boot) * 1000) & 0xFFFFFFFF, self.sysid, 1,
+            mavlink.MAV_FRAME_LOCAL_NED, self.flavour.position_type_mask,
+            t.north, t.east, t.down, 0, 0, 0, 0, 0, 0, 0, 0)
+
+    def _stop_stream(self) -> None:
+        with self._lock:
+            self._target = None
+        self._link.stream(self.sysid, None)
+
+    def hold(self) -> None:
+        """Hover in place: the setpoint becomes the current position."""
+        here = self.telemetry().position
+        if here is not None:
+            self.set_target(here)
+
+    def land(self) -> None:
+        """MAV_CMD_NAV_LAND where the vehicle is."""
+        self._stop_stream()
+        check(self, "land", self._command(mavlink.MAV_CMD_NAV_LAND, self.flavour.land_params()))
+
+    def return_to_launch(self) -> None:
+        """MAV_CMD_NAV_RETURN_TO_LAUNCH."""
+        self._stop_stream()
+        check(self, "return to launch",
+              self._command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, []))
+
+    def disarm(self) -> None:
+        """MAV_CMD_COMPONENT_ARM_DISARM with param 1 = 0."""
+        self._stop_stream()
+        check(self, "disarm", self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [0]))
+
+    def close(self) -> None:
+        """Stop streaming setpoints (the link is closed by its owner)."""
+        self._stop_stream()

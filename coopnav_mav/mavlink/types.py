@@ -1,0 +1,107 @@
+"""Values the vehicle links hand out: command results, telemetry snapshots, errors."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+
+class CommandResult(Enum):
+    """Outcome of a MAVLink command: the COMMAND_ACK result, or why there was none."""
+
+    ACCEPTED = 0
+    TEMPORARILY_REJECTED = 1
+    DENIED = 2
+    UNSUPPORTED = 3
+    FAILED = 4
+    IN_PROGRESS = 5
+    CANCELLED = 6
+    TIMEOUT = 100
+    NO_LINK = 101
+
+    @classmethod
+    def from_ack(cls, result: int) -> CommandResult:
+        """The member for a MAV_RESULT value (unknown values count as FAILED)."""
+        try:
+            return cls(result)
+        except ValueError:
+            return cls.FAILED
+
+
+class LandedState(Enum):
+    """MAV_LANDED_STATE, as EXTENDED_SYS_STATE reports it."""
+
+    UNKNOWN = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4
+
+
+@dataclass(frozen=True)
+class Ned:
+    """A point in a local North-East-Down frame, metres."""
+
+    north: float
+    east: float
+    down: float
+
+    def distance(self, other: Ned) -> float:
+        """Euclidean distance in metres."""
+        return ((self.north - other.north) ** 2 + (self.east - other.east) ** 2
+                + (self.down - other.down) ** 2) ** 0.5
+
+    def to_list(self) -> list[float]:
+        """``[north, east, down]`` rounded to the millimetre, for logs."""
+        return [round(self.north, 3), round(self.east, 3), round(self.down, 3)]
+
+
+@dataclass(frozen=True)
+class Geodetic:
+    """Latitude and longitude in degrees, altitude AMSL in metres."""
+
+    lat: float
+    lon: float
+    alt: float
+
+
+EARTH_RADIUS_M = 6_378_137.0
+
+
+def origin_from(position: Geodetic, local: Ned) -> Geodetic:
+    """Geodetic point of a local NED frame's origin, given one point known in both
+    (flat-earth, fine over a few kilometres)."""
+    lat = position.lat - math.degrees(local.north / EARTH_RADIUS_M)
+    lon = position.lon - math.degrees(
+        local.east / (EARTH_RADIUS_M * math.cos(math.radians(position.lat))))
+    return Geodetic(lat, lon, position.alt + local.down)
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """One snapshot of what a vehicle reported last."""
+
+    position: Ned | None
+    """LOCAL_POSITION_NED in the vehicle's own local frame."""
+    origin: Geodetic | None
+    """Geodetic position of the vehicle's local-frame origin, once known."""
+    armed: bool
+    mode: str
+    landed: LandedState
+    alive: bool
+    """A heartbeat arrived within the link-loss timeout."""
+    position_ok: bool
+    """The autopilot reports a usable position estimate (EKF / SYS_STATUS)."""
+
+
+class VehicleError(RuntimeError):
+    """A vehicle failed in a way that ends the mission; the message is one sentence."""
+
+
+class CommandError(VehicleError):
+    """A command that was denied, unsupported, failed or never acknowledged."""
+
+    def __init__(self, message: str, result: CommandResult) -> None:
+        super().__init__(message)
+        self.result = result

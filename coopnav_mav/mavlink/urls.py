@@ -1,0 +1,45 @@
+"""Connection URLs: pymavlink forms, MAVSDK ``scheme://`` forms accepted and normalised."""
+
+from __future__ import annotations
+
+import re
+
+_PYMAVLINK = re.compile(r"^(udpin|udpout|udpbcast|tcp|tcpin):([^:/]+):(\d{1,5})$")
+_MAVSDK = re.compile(r"^(udpin|udpout|udp|tcpout|tcpin|tcp)://([^:/]*):(\d{1,5})$")
+_SERIAL = re.compile(r"^serial://(/[^:]+)(?::(\d+))?$")
+
+
+class UrlError(ValueError):
+    """A connection URL that is neither a pymavlink nor a MAVSDK form."""
+
+
+def normalize_url(url: str) -> str:
+    """The pymavlink device string for ``url``.
+
+    Accepted: ``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``tcp:HOST:PORT``, ``tcpin:HOST:PORT``,
+    serial devices ``/dev/ttyX[,BAUD]``, and MAVSDK's ``udpin://HOST:PORT``,
+    ``udpout://HOST:PORT``, ``udp://[HOST]:PORT`` (empty host or 0.0.0.0 listens),
+    ``tcpout://HOST:PORT``, ``tcpin://HOST:PORT``, ``serial:///dev/ttyX[:BAUD]``.
+    """
+    text = url.strip()
+    if m := _PYMAVLINK.match(text):
+        return text
+    if m := _MAVSDK.match(text):
+        scheme, host, port = m.groups()
+        if scheme == "udp":
+            scheme = "udpin" if host in ("", "0.0.0.0") else "udpout"
+        if scheme in ("udpin", "tcpin"):
+            host = host or "0.0.0.0"
+        if not host:
+            raise UrlError(f"connection URL {url!r} needs a host")
+        name = {"tcpout": "tcp", "tcp": "tcp"}.get(scheme, scheme)
+        return f"{name}:{host}:{port}"
+    if m := _SERIAL.match(text):
+        device, baud = m.groups()
+        return f"{device},{baud}" if baud else device
+    if text.startswith("/dev/") or re.match(r"^COM\d+(,\d+)?$", text):
+        return text
+    raise UrlError(
+        f"connection URL {url!r} is not understood; use udpin:HOST:PORT, udpout:HOST:PORT, "
+        "tcp:HOST:PORT, a serial device, or a MAVSDK URL such as udpin://0.0.0.0:14540"
+    )

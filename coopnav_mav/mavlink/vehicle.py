@@ -1,0 +1,158 @@
+"""The ``Vehicle`` interface both backends implement, and the operations built on it."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Protocol
+
+from coopnav_mav.mavlink.flavour import Flavour
+from coopnav_mav.mavlink.types import (
+    CommandError,
+    CommandResult,
+    LandedState,
+    Ned,
+    Telemetry,
+    VehicleError,
+)
+
+TELEMETRY_HZ = {  # LOCAL_POSITION_NED, GLOBAL_POSITION_INT, EXTENDED_SYS_STATE, SYS_STATUS, HOME
+    32: 50.0,
+    33: 10.0,
+    245: 5.0,
+    1: 2.0,
+    242: 1.0,
+}
+"""What the ground station asks each vehicle for (SET_MESSAGE_INTERVAL), Hz of vehicle time."""
+
+MAX_WALL_HZ = 200.0
+"""Cap on any one message's rate in wall-clock time, for vehicles running faster than real
+time: the ground station's CPU stays flat whatever the speedup."""
+
+
+class Vehicle(Protocol):
+    """One multirotor behind a MAVLink link; positions are in its own local NED frame."""
+
+    name: str
+    url: str
+    sysid: int
+    flavour: Flavour
+
+    def telemetry(self) -> Telemetry:
+        """What the vehicle reported last."""
+
+    def arm(self) -> CommandResult:
+        """Send the arm command once; the result of its acknowledgement."""
+
+    def takeoff(self, altitude_m: float) -> None:
+        """Climb straight up to ``altitude_m`` above the current position (returns once
+        commanded; wait for arrival with :func:`fly_to`)."""
+
+    def set_target(self, target: Ned) -> None:
+        """Fly to ``target``: stream it as the position setpoint from now on."""
+
+    def resume(self) -> None:
+        """Re-enter the setpoint mode (OFFBOARD / GUIDED) after a failsafe left it."""
+
+    def hold(self) -> None:
+        """Stop and hover where the vehicle is."""
+
+    def land(self) -> None:
+        """Land where the vehicle is."""
+
+    def return_to_launch(self) -> None:
+        """Fly home and land."""
+
+    def disarm(self) -> None:
+        """Stop the motors (refused by a vehicle in the air)."""
+
+    def close(self) -> None:
+        """Stop streaming and release the vehicle's resources."""
+
+
+def describe(vehicle: Vehicle) -> str:
+    """``low vehicle (sysid 1, udpin:127.0.0.1:14540)``, for messages."""
+    return f"{vehicle.name} vehicle (sysid {vehicle.sysid}, {vehicle.url})"
+
+
+def check(vehicle: Vehicle, what: str, result: CommandResult) -> None:
+    """Raise ``CommandError`` (one sentence) unless ``result`` is ACCEPTED."""
+    if result is not CommandResult.ACCEPTED:
+        reason = "no acknowledgement" if result is CommandResult.TIMEOUT else result.name
+        raise CommandError(f"{describe(vehicle)} refused to {what}: {reason}", result)
+
+
+def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float = 0.005) -> bool:
+    """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(period_s)
+    return True
+
+
+def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5) -> None:
+    """Wait for a position estimate, then arm, retrying TEMPORARILY_REJECTED / FAILED /
+    TIMEOUT with exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise."""
+    deadline = time.monotonic() + timeout_s
+    wait_until(lambda: vehicle.telemetry().position_ok, timeout_s)
+    while True:
+        result = vehicle.arm()
+        if result is CommandResult.ACCEPTED:
+            if wait_until(lambda: vehicle.telemetry().armed, max(deadline - time.monotonic(), 2)):
+                return
+            result = CommandResult.FAILED
+        if result in (CommandResult.DENIED, CommandResult.UNSUPPORTED):
+            check(vehicle, "arm", result)
+        if time.monotonic() + backoff_s > deadline:
+            check(vehicle, f"arm within the pre-flight timeout of {timeout_s:g} s", result)
+        time.sleep(backoff_s)
+        backoff_s = min(backoff_s * 2, 5.0)
+
+
+def arrived(vehicle: Vehicle, target: Ned, radius_m: float) -> bool:
+    """Whether the vehicle reports a position within ``radius_m`` of ``target``."""
+    position = vehicle.telemetry().position
+    return position is not None and position.distance(target) <= radius_m
+
+
+def send_targets(targets: Mapping[Vehicle, Ned]) -> None:
+    """Start streaming each vehicle's target setpoint (the first one goes out at once)."""
+    for vehicle, target in targets.items():
+        vehicle.set_target(target)
+
+
+def wait_arrival(targets: Mapping[Vehicle, Ned], radius_m: float, timeout_s: float,
+                 on_poll: Callable[[], None] | None = None) -> dict[str, float]:
+    """Wait until every vehicle reports its target within ``radius_m``; the arrival time of
+    each (seconds from the call, by vehicle name). ``on_poll`` runs on every poll and may
+    raise to interrupt; a timeout raises ``VehicleError``."""
+    start = time.monotonic()
+    times: dict[str, float] = {}
+    while len(times) < len(targets):
+        if on_poll is not None:
+            on_poll()
+        for vehicle, target in targets.items():
+            if vehicle.name not in times and arrived(vehicle, target, radius_m):
+                times[vehicle.name] = round(time.monotonic() - start, 4)
+        if len(times) < len(targets) and time.monotonic() - start > timeout_s:
+            late = [describe(v) for v in targets if v.name not in times]
+            raise VehicleError(f"{' and '.join(late)} did not reach its setpoint within "
+                               f"{timeout_s:g} s")
+        time.sleep(0.002)
+    return times
+
+
+def goto(vehicle: Vehicle, target: Ned, radius_m: float, timeout_s: float) -> float:
+    """Stream ``target`` until the vehicle is within ``radius_m``; seconds it took."""
+    send_targets({vehicle: target})
+    return wait_arrival({vehicle: target}, radius_m, timeout_s)[vehicle.name]
+
+
+def wait_landed(vehicle: Vehicle, timeout_s: float) -> bool:
+    """Wait until the vehicle reports being on the ground (or disarmed)."""
+    def down() -> bool:
+        t = vehicle.telemetry()
+        return not t.armed or t.landed is LandedState.ON_GROUND
+    return wait_until(down, timeout_s, 0.01)

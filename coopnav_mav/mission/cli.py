@@ -1,0 +1,88 @@
+"""``coopnav run`` and ``coopnav report``: registered on the ``coopnav`` parser by cli.py."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from typing import Any
+
+from coopnav_mav.cli import mission_config, print_json
+from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
+
+
+def register(sub: Any) -> None:
+    """Add the ``run`` and ``report`` subcommands to ``coopnav``'s subparsers."""
+    p = sub.add_parser("run", help="fly a mission with two vehicles (bundled mocks by default)")
+    p.add_argument("config", help="mission config (TOML)")
+    p.add_argument("--radius", type=int, help="radius of view r (cells)")
+    p.add_argument("--low", metavar="URL", help="low vehicle's connection URL")
+    p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
+    p.add_argument("--autopilot", choices=AUTOPILOTS, help="personality of the bundled mocks")
+    p.add_argument("--backend", choices=BACKENDS, help="vehicle backend for both vehicles")
+    p.add_argument("--speedup", type=float,
+                   help="simulation speedup (bundled mocks, or the SITL's own speedup)")
+    p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=cmd_run, free_space_threshold=None, graph=None, planner=None)
+
+    p = sub.add_parser("report", help="summarise a flown mission from its run directory")
+    p.add_argument("run_dir", help="a run directory written by coopnav run")
+    p.add_argument("--plot", metavar="PNG", help="draw the true map, known map, POIs and path")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_report)
+
+
+def run_config(args: argparse.Namespace) -> MissionConfig:
+    """The config with the ``coopnav run`` flags applied."""
+    config = mission_config(args)
+    v = config.vehicles
+    low = dataclasses.replace(v.low, url=args.low or v.low.url,
+                              backend=args.backend or v.low.backend)
+    high = dataclasses.replace(v.high, url=args.high or v.high.url,
+                               backend=args.backend or v.high.backend)
+    vehicles = dataclasses.replace(v, autopilot=args.autopilot or v.autopilot, low=low,
+                                   high=high)
+    gs = config.ground_station
+    if args.speedup is not None and low.url is None:
+        gs = dataclasses.replace(gs, speedup=args.speedup)
+    return config.replace(vehicles=vehicles, ground_station=gs)
+
+
+def _progress(record: dict[str, Any]) -> None:
+    """One line per flown step."""
+    arrival = max(record["arrival_s"].values())
+    print(f"step {record['step'] + 1:3d}  {tuple(record['cell'])} -> {tuple(record['reached'])}"
+          f"  known {record['known_cells']:4d}  POIs {len(record['pois']):2d}"
+          f"  chosen {tuple(record['chosen']) if record['chosen'] else '-'}"
+          f"  arrived in {arrival:.2f} s", flush=True)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Fly a mission and print its summary."""
+    from coopnav_mav.mission.run import run_mission
+
+    config = run_config(args)
+    speedup = args.speedup if config.vehicles.low.url is not None else None
+    summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
+                          progress=None if args.json else _progress)
+    if args.json:
+        print_json(summary)
+    else:
+        print(f"{config.name}: {summary['status']} in {summary['steps']} steps, grid time "
+              f"{summary['time']:.2f} (minimum {summary['optimal_time']:.2f}), flight "
+              f"{summary['flight_time_s']:.1f} s; logs in {summary['run_dir']}")
+    return 0 if summary["reached"] else 1
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Summarise a run directory (and draw it with ``--plot``)."""
+    from coopnav_mav.mission.report import build_report, format_report, plot_report
+
+    report = build_report(args.run_dir)
+    if args.plot:
+        plot_report(args.run_dir, args.plot)
+    if args.json:
+        print_json(report)
+    else:
+        print(format_report(report))
+    return 0

@@ -1,0 +1,167 @@
+"""``coopnav run``: connect (or start the bundled mocks), fly the mission, keep the logs."""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as dt
+import signal
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from coopnav_mav.config import MissionConfig
+from coopnav_mav.errors import UserError
+from coopnav_mav.logs import MissionLog, TlogWriter
+from coopnav_mav.mavlink import (
+    Autopilot,
+    MavlinkLink,
+    UrlError,
+    Vehicle,
+    VehicleError,
+    flavour_of,
+    make_vehicle,
+)
+from coopnav_mav.mission.manager import MissionManager
+
+ROLES = ("low", "high")
+
+
+class RunError(UserError):
+    """A mission that could not start or had to be aborted; one sentence for the user."""
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """Where one vehicle is reached: its URL, backend and how fast its clock runs."""
+
+    url: str
+    backend: str
+    time_scale: float
+
+
+def run_dir_for(config: MissionConfig, log_dir: str | Path | None = None) -> Path:
+    """A fresh ``<log_dir>/<UTC timestamp>-<config name>/`` directory."""
+    base = Path(log_dir or config.ground_station.log_dir)
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S.%fZ")
+    path = base / f"{stamp}-{config.name}"
+    path.mkdir(parents=True, exist_ok=False)
+    return path
+
+
+@contextlib.contextmanager
+def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
+    """Start two mock vehicles (low = sysid 1, high = sysid 2) cruising at ``[world]
+    speed_m_s``; their client URLs."""
+    from mock_vehicles import Fleet, free_udp_port_block
+
+    with Fleet(count=2, autopilot=config.vehicles.autopilot,
+               speedup=config.ground_station.speedup, home=config.world.home,
+               base_port=free_udp_port_block(2), max_speed_h=config.world.speed_m_s) as fleet:
+        yield list(fleet.client_urls)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Turn SIGTERM into KeyboardInterrupt, so a terminated run lands its vehicles."""
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
+            stack: contextlib.ExitStack) -> dict[str, Vehicle]:
+    """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
+    each vehicle with its backend. Vehicles sharing a URL take its system ids in order."""
+    gs = config.ground_station
+    links: dict[str, MavlinkLink] = {}
+    for role in ROLES:
+        e = endpoints[role]
+        if e.url not in links:
+            try:
+                link = MavlinkLink(e.url, heartbeat=e.backend == "pymavlink",
+                                   time_scale=e.time_scale)
+            except UrlError as exc:
+                raise RunError(f"[vehicles.{role}] url: {exc}") from None
+            try:
+                links[e.url] = stack.enter_context(link)
+            except OSError as exc:
+                raise RunError(f"cannot open {e.url} for the {role} vehicle: "
+                               f"{exc.strerror or exc}") from None
+    taken: dict[str, list[int]] = {}
+    for url, link in links.items():
+        roles = [r for r in ROLES if endpoints[r].url == url]
+        sysids = link.wait_vehicles(len(roles), gs.heartbeat_timeout_s)
+        for role, sysid in zip(roles, sysids, strict=False):
+            taken.setdefault(role, []).append(sysid)
+        if len(sysids) < len(roles):
+            missing = roles[len(sysids)]
+            raise RunError(f"no heartbeat from the {missing} vehicle at {url} within "
+                           f"{gs.heartbeat_timeout_s:g} s")
+    vehicles: dict[str, Vehicle] = {}
+    for role in ROLES:
+        e = endpoints[role]
+        link, sysid = links[e.url], taken[role][0]
+        autopilot = Autopilot.from_heartbeat(link.state(sysid).autopilot_id)
+        if autopilot is None:
+            raise RunError(f"the {role} vehicle at {e.url} (sysid {sysid}) is neither PX4 "
+                           "nor ArduPilot")
+        tlog = TlogWriter(run_dir / f"{role}.tlog")
+        stack.callback(tlog.close)
+        link.add_tap(sysid, tlog)
+        vehicle = make_vehicle(e.backend, role, link, sysid, flavour_of(autopilot),
+                               link_loss_timeout_s=gs.link_loss_timeout_s,
+                               time_scale=e.time_scale)
+        stack.callback(vehicle.close)
+        vehicles[role] = vehicle
+    return vehicles
+
+
+def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
+                speedup: float | None = None,
+                progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
+    ``[ground_station] speedup``; ``speedup`` tells how fast named vehicles run (a SITL's
+    speedup). Raises ``RunError`` (both vehicles down first) when the mission fails."""
+    low, high = config.vehicles.low, config.vehicles.high
+    if (low.url is None) != (high.url is None):
+        raise RunError("give a URL for both vehicles or for neither (neither starts the "
+                       "bundled mock vehicles)")
+    run_dir = run_dir_for(config, log_dir)
+    log = MissionLog(run_dir / "mission.jsonl")
+    try:
+        with contextlib.ExitStack() as stack, sigterm_as_interrupt():
+            if low.url is None:
+                urls = stack.enter_context(bundled_mocks(config))
+                scale = config.ground_station.speedup
+            else:
+                urls = [low.url, high.url]
+                scale = speedup or 1.0
+            endpoints = {role: Endpoint(url, v.backend, scale)
+                         for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
+            log.write("config", config=config.to_dict(),
+                      urls={r: e.url for r, e in endpoints.items()}, time_scale=scale)
+            try:
+                vehicles = connect(endpoints, config, run_dir, stack)
+            except RunError as exc:
+                log.write("summary", status="failed", reached=False, abort_reason=str(exc))
+                raise
+            manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
+                                     progress=progress)
+            try:
+                summary = manager.run()
+            except VehicleError as exc:
+                raise RunError(f"mission aborted, both vehicles brought down: {exc} "
+                               f"(logs in {run_dir})") from None
+    finally:
+        log.close()
+    return {**summary, "run_dir": str(run_dir)}
