@@ -20,7 +20,7 @@ from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, StreamSchedule
 
 COMPONENT_ID = 1
 ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
-RETRY_WINDOW_S = 1.5  # wall seconds in which an identical command is a retry, not a new order
+RETRY_WINDOW_S = 1.5  # wall seconds in which a repeated command can be a retry
 ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
 ABSURD_M_S = 1.0e3
 LANDED_EPS_M = 1e-6
@@ -306,7 +306,10 @@ class MockVehicle:
         key = struct.pack("<H7d", msg.command, *params) + bytes([frame or 0])
         cmd = Command(msg.command, params, frame, source, key)
         previous = self._last_commands.get(source)
-        if previous and previous[0] == key and self._wall - previous[1] < RETRY_WINDOW_S:
+        # A retry repeats the last command: COMMAND_LONG marks it with confirmation > 0,
+        # COMMAND_INT cannot, so there only the short window decides.
+        retry = frame is not None or msg.confirmation > 0
+        if retry and previous and previous[0] == key and self._wall - previous[1] < RETRY_WINDOW_S:
             self._counters["retries"] += 1
             self._ack(cmd, previous[2])
             return

@@ -1,0 +1,151 @@
+"""`coopnav-mock`: run mock vehicles until Ctrl-C and print where clients connect."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+from collections.abc import Sequence
+
+from mock_vehicles.faults import Faults
+from mock_vehicles.fleet import Fleet
+from mock_vehicles.links import EndpointSpec
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad argument as one sentence and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Print one clear sentence and exit 2."""
+        self.exit(2, f"coopnav-mock: {message[0].upper()}{message[1:].rstrip('.')}.\n")
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise argparse.ArgumentTypeError(
+            f"{what} must be {n} comma-separated numbers, got {text!r}"
+        )
+    return values
+
+
+def _home(text: str) -> tuple[float, ...]:
+    return _floats(text, 3, "--home")
+
+
+def _interval(text: str) -> tuple[float, ...]:
+    return _floats(text, 2, "--blackout")
+
+
+def _endpoint(text: str) -> EndpointSpec:
+    try:
+        return EndpointSpec.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).rstrip(".")) from None
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, _, value = text.partition("=")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--param must be NAME=NUMBER, got {text!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of `coopnav-mock`."""
+    p = _Parser(prog="coopnav-mock", description="Mock MAVLink multirotors for ground stations.")
+    p.add_argument("--count", type=int, default=2, help="number of vehicles (sysids 1..N)")
+    p.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second")
+    p.add_argument("--home", type=_home, help="LAT,LON,ALT of vehicle 1 (others spaced east)")
+    p.add_argument("--spacing", type=float, default=5.0, help="metres between vehicle homes")
+    p.add_argument(
+        "--out",
+        type=_endpoint,
+        action="append",
+        default=[],
+        help="udpout:HOST:PORT | udpin:HOST:PORT | tcp:HOST:PORT, once (vehicle i adds i, or "
+        "10 i for tcp) or once per vehicle; default udpout:127.0.0.1:14540",
+    )
+    p.add_argument("--param", type=_param, action="append", default=[], help="NAME=VALUE")
+    p.add_argument("--loss-in", type=float, default=0.0, help="inbound loss probability")
+    p.add_argument("--loss-out", type=float, default=0.0, help="outbound loss probability")
+    p.add_argument("--latency", type=float, default=0.0, help="added latency, simulated s")
+    p.add_argument("--blackout", type=_interval, help="START,END link blackout, simulated s")
+    p.add_argument("--deny", type=int, action="append", default=[], help="MAV_CMD id to deny")
+    p.add_argument(
+        "--no-heartbeat",
+        type=int,
+        action="append",
+        default=[],
+        metavar="SYSID",
+        help="this vehicle never sends HEARTBEAT",
+    )
+    return p
+
+
+def _fleet(args: argparse.Namespace) -> Fleet:
+    outs: list[EndpointSpec] = args.out or [EndpointSpec("udpout", "127.0.0.1", 14540)]
+    if len(outs) not in (1, args.count):
+        raise ValueError(f"Give --out once or {args.count} times, not {len(outs)} times.")
+    faults = [
+        Faults(
+            loss_in=args.loss_in,
+            loss_out=args.loss_out,
+            latency_s=args.latency,
+            blackout=args.blackout,
+            deny_commands=set(args.deny),
+            no_heartbeat=sysid in args.no_heartbeat,
+        )
+        for sysid in range(1, args.count + 1)
+    ]
+    common = dict(
+        count=args.count,
+        autopilot=args.autopilot,
+        speedup=args.speedup,
+        home=args.home,
+        spacing_m=args.spacing,
+        faults=faults,
+        params=dict(args.param),
+    )
+    if len(outs) == 1:
+        return Fleet(link=outs[0].kind, host=outs[0].host, base_port=outs[0].port, **common)
+    return Fleet(endpoints=[f"{o.kind}:{o.host}:{o.port}" for o in outs], **common)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the fleet until Ctrl-C; 0 on a clean stop, 2 on bad arguments, 1 if a port is taken."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        fleet = _fleet(args)
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        fleet.start()
+    except OSError as exc:
+        print(f"coopnav-mock: cannot open a vehicle link: {exc.strerror or exc}.", file=sys.stderr)
+        return 1
+    print(
+        f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g}; Ctrl-C stops."
+    )
+    for vehicle, url, mavsdk_url in zip(
+        fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
+    ):
+        print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
+    try:
+        threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        fleet.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,170 @@
+"""Shared helpers for mock-vehicle tests: a deadline wait, fleets that always stop, a GCS."""
+
+from __future__ import annotations
+
+import importlib
+import math
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+
+def _import_real_package() -> None:
+    """Import the installed `mock_vehicles`, not this folder.
+
+    tests/conftest.py puts tests/ on sys.path, where this folder (no __init__.py) would be
+    found first as a namespace package of the same name and hide the editable install.
+    """
+    tests_dir = Path(__file__).resolve().parent.parent
+    if getattr(sys.modules.get("mock_vehicles"), "__file__", None) is None:
+        sys.modules.pop("mock_vehicles", None)
+    saved = sys.path[:]
+    sys.path[:] = [p for p in saved if Path(p or ".").resolve() != tests_dir]
+    try:
+        importlib.import_module("mock_vehicles")
+    finally:
+        sys.path[:] = saved
+
+
+_import_real_package()
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles import Fleet, free_udp_port_block
+
+GCS_SYSID = 255
+
+
+def wait_until(predicate: Callable[[], Any], timeout: float, interval: float = 0.005) -> Any:
+    """Poll `predicate` until it is truthy and return its value; fail the test at the deadline."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            pytest.fail(f"condition not met within {timeout} s: {predicate}")
+        time.sleep(interval)
+
+
+@pytest.fixture
+def make_fleet() -> Iterator[Callable[..., Fleet]]:
+    """Factory for started fleets on free ports; every fleet is stopped at teardown."""
+    fleets: list[Fleet] = []
+
+    def make(count: int = 1, **kwargs: Any) -> Fleet:
+        if "base_port" not in kwargs and "endpoints" not in kwargs:
+            kwargs["base_port"] = free_udp_port_block(count)
+        fleet = Fleet(count=count, **kwargs)
+        fleets.append(fleet)
+        return fleet.start()
+
+    yield make
+    for fleet in fleets:
+        fleet.stop()
+
+
+@pytest.fixture(autouse=True)
+def no_leaked_fleet_threads() -> Iterator[None]:
+    """Fail a test that leaves a fleet thread running."""
+    yield
+    alive = [t for t in threading.enumerate() if t.name == "mock-fleet"]
+    assert not alive, f"leaked fleet threads: {alive}"
+
+
+class Gcs:
+    """A pymavlink ground station on one socket, addressing vehicles by explicit sysid."""
+
+    def __init__(self, url: str) -> None:
+        """Open `url` as GCS sysid 255."""
+        self.conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=190)
+        self.mav: mavlink.MAVLink = self.conn.mav
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.conn.close()
+
+    def recv(self, kind: str, sysid: int | None = None, timeout: float = 5.0,
+             where: Callable[[Any], bool] = lambda _m: True) -> Any:
+        """Next `kind` message from `sysid` (any if None) satisfying `where`; fail at deadline."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(type=kind, blocking=True, timeout=0.05)
+            if msg is None:
+                continue
+            if (sysid is None or msg.get_srcSystem() == sysid) and where(msg):
+                return msg
+        pytest.fail(f"no {kind} from sysid {sysid} within {timeout} s")
+
+    def heartbeat(self, sysid: int | None = None, timeout: float = 5.0) -> Any:
+        """Wait for a vehicle heartbeat (component 1); this also tells udpin vehicles where we are."""
+        self.send_heartbeat()
+        return self.recv("HEARTBEAT", sysid, timeout, lambda m: m.get_srcComponent() == 1)
+
+    def send_heartbeat(self) -> None:
+        """Send one GCS heartbeat."""
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+    def command(self, sysid: int, command: int, *params: float, timeout: float = 5.0) -> int:
+        """Send COMMAND_LONG to `sysid` and return the MAV_RESULT of its ACK."""
+        p = [*params, *([0.0] * (7 - len(params)))]
+        self.mav.command_long_send(sysid, 1, command, 0, *p)
+        ack = self.recv(
+            "COMMAND_ACK", sysid, timeout,
+            lambda m: m.command == command and m.target_system == GCS_SYSID,
+        )
+        return ack.result
+
+    def set_mode(self, sysid: int, autopilot: str, mode: str) -> int:
+        """DO_SET_MODE by name for either personality; returns the MAV_RESULT."""
+        flag = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if autopilot == "px4":
+            main, sub = PX4_MODES[mode]
+            return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
+        return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, ARDUPILOT_MODES[mode])
+
+    def setpoint(self, sysid: int, n: float, e: float, d: float,
+                 mask: int = 0x0DF8, frame: int = mavlink.MAV_FRAME_LOCAL_NED) -> None:
+        """SET_POSITION_TARGET_LOCAL_NED position setpoint."""
+        self.mav.set_position_target_local_ned_send(
+            0, sysid, 1, frame, mask, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)
+
+    def stream_setpoint(self, sysid: int, point: tuple[float, float, float], count: int = 5) -> None:
+        """Send `count` setpoints paced by the vehicle's 10 Hz ATTITUDE: a > 2 Hz stream in sim time."""
+        for _ in range(count):
+            self.setpoint(sysid, *point)
+            self.recv("ATTITUDE", sysid)
+
+    def local_position(self, sysid: int) -> tuple[float, float, float]:
+        """Next LOCAL_POSITION_NED of `sysid` as (n, e, d)."""
+        m = self.recv("LOCAL_POSITION_NED", sysid)
+        return m.x, m.y, m.z
+
+
+PX4_MODES = {"POSCTL": (3, 0), "LOITER": (4, 3), "OFFBOARD": (6, 0), "LAND": (4, 6), "RTL": (4, 5)}
+ARDUPILOT_MODES = {"STABILIZE": 0, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
+
+
+def near(a: tuple[float, ...], b: tuple[float, ...], tol: float = 0.05) -> bool:
+    """Whether two points are within `tol` metres."""
+    return math.dist(a, b) <= tol
+
+
+@pytest.fixture
+def gcs_factory() -> Iterator[Callable[[str], Gcs]]:
+    """Factory for pymavlink ground stations closed at teardown."""
+    opened: list[Gcs] = []
+
+    def make(url: str) -> Gcs:
+        gcs = Gcs(url)
+        opened.append(gcs)
+        return gcs
+
+    yield make
+    for gcs in opened:
+        gcs.close()

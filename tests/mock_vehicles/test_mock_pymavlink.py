@@ -1,0 +1,248 @@
+"""pymavlink flies both personalities through the full command, setpoint and parameter surface."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from conftest import GCS_SYSID, near, wait_until
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles import Faults
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+NAN = math.nan
+SPEEDUP = 25.0
+FLIGHT_MODE = {"px4": "OFFBOARD", "ardupilot": "GUIDED"}
+
+
+def _fly_mode(gcs, autopilot: str) -> None:
+    """Enter the setpoint mode; PX4 wants a setpoint stream first, as real PX4 does."""
+    gcs.stream_setpoint(1, (0, 0, -4))
+    assert gcs.set_mode(1, autopilot, FLIGHT_MODE[autopilot]) == ACCEPTED
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_full_flight(make_fleet, gcs_factory, autopilot):
+    fleet = make_fleet(1, autopilot=autopilot, speedup=SPEEDUP)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    hb = gcs.heartbeat(1)
+    assert hb.type == mavlink.MAV_TYPE_QUADROTOR
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.system_status == mavlink.MAV_STATE_STANDBY
+
+    if autopilot == "ardupilot":
+        assert gcs.set_mode(1, autopilot, "GUIDED") == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    gcs.recv("HEARTBEAT", 1, where=lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+             and m.system_status == mavlink.MAV_STATE_ACTIVE)
+    takeoff_alt = 4.0 + (vehicle.home.alt if autopilot == "px4" else 0.0)  # PX4 takes AMSL
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, takeoff_alt) == ACCEPTED
+    wait_until(lambda: near(vehicle.position_ned, (0, 0, -4)), 10)
+    if autopilot == "px4":
+        wait_until(lambda: vehicle.mode_name == "LOITER", 5)
+        assert [m for _, m in vehicle.mode_history][-2:] == ["TAKEOFF", "LOITER"]
+
+    _fly_mode(gcs, autopilot)
+    target = (12.0, -7.0, -6.0)
+    # Stream the setpoint at the telemetry rate, as PX4 offboard requires.
+    wait_until(lambda: gcs.setpoint(1, *target) or near(gcs.local_position(1), target), 10)
+    assert vehicle.mode_name == FLIGHT_MODE[autopilot]
+    ext = gcs.recv("EXTENDED_SYS_STATE", 1)
+    assert ext.landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
+    gpos = gcs.recv("GLOBAL_POSITION_INT", 1)
+    assert gpos.relative_alt == pytest.approx(6000, abs=60)
+    assert (gpos.lat, gpos.lon) == pytest.approx(
+        [round(v * 1e7) for v in vehicle.home.to_global(target)[:2]], abs=2)
+
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
+    gcs.recv("EXTENDED_SYS_STATE", 1,
+             where=lambda m: m.landed_state == mavlink.MAV_LANDED_STATE_LANDING)
+    wait_until(lambda: vehicle.landed and not vehicle.armed, 20)
+    assert near(vehicle.position_ned, (12, -7, 0))
+    assert vehicle.mode_name == "LAND"
+    gcs.recv("HEARTBEAT", 1, where=lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_refusals(make_fleet, gcs_factory, autopilot):
+    fleet = make_fleet(1, autopilot=autopilot, speedup=SPEEDUP)
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    arm = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == DENIED  # disarmed
+    assert gcs.set_mode(1, autopilot, "RTL") == ACCEPTED
+    assert gcs.command(1, arm, 1) == DENIED  # RTL forbids arming on both autopilots
+    assert not fleet.vehicles[0].armed
+    assert gcs.command(1, arm, 1, 21196) == ACCEPTED  # forced arming skips the mode check
+    assert gcs.command(1, arm, 0) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_DO_FENCE_ENABLE, 1) == mavlink.MAV_RESULT_UNSUPPORTED
+    if autopilot == "px4":
+        refused = gcs.set_mode(1, autopilot, "OFFBOARD")  # no setpoint stream
+        assert refused == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    else:
+        assert gcs.set_mode(1, autopilot, "LOITER") == ACCEPTED
+        assert gcs.command(1, arm, 1) == ACCEPTED
+        assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == DENIED  # not GUIDED
+    assert fleet.vehicles[0].counters["denied"] >= 2
+
+
+def test_disarm_in_air_needs_force(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    arm = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+    assert gcs.command(1, arm, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7) == ACCEPTED
+    wait_until(lambda: vehicle.position_ned[2] < -1.0, 5)
+    assert gcs.command(1, arm, 0) == DENIED
+    assert gcs.command(1, arm, 0, 21196) == ACCEPTED
+    wait_until(lambda: vehicle.landed, 10)  # motors off: it drops
+    assert not vehicle.armed
+
+
+def test_retries_are_acknowledged_idempotently(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="ardupilot", speedup=SPEEDUP)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    takeoff = (mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0)
+    assert gcs.command(1, *takeoff) == ACCEPTED
+    wait_until(lambda: vehicle.position_ned[2] < -1.0, 5)
+    # The same COMMAND_LONG again (a retry: confirmation 1) gets the same ACK; a second
+    # genuine take-off in the air would be refused.
+    gcs.mav.command_long_send(1, 1, takeoff[0], 1, *takeoff[1:])
+    ack = gcs.recv("COMMAND_ACK", 1, where=lambda m: m.command == takeoff[0])
+    assert ack.result == ACCEPTED
+    assert vehicle.counters["retries"] == 1
+
+
+def test_setpoint_frames_masks_and_global(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="ardupilot", speedup=SPEEDUP, max_speed_h=20.0)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
+    wait_until(lambda: near(vehicle.position_ned, (0, 0, -5)), 5)
+
+    gcs.setpoint(1, 10, 0, -5, mask=0x09F8)  # MAVSDK's position mask
+    wait_until(lambda: near(vehicle.position_ned, (10, 0, -5)), 5)
+    gcs.setpoint(1, 0, 5, 0, frame=mavlink.MAV_FRAME_LOCAL_OFFSET_NED)
+    wait_until(lambda: near(vehicle.position_ned, (10, 5, -5)), 5)
+    # Heading 90 deg (east): body forward 3 m is 3 m east.
+    gcs.mav.set_position_target_local_ned_send(
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_OFFSET_NED, 0x09F8, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+        math.pi / 2, 0)
+    wait_until(lambda: abs(vehicle.yaw - math.pi / 2) < 1e-6, 5)
+    gcs.setpoint(1, 3, 0, 0, mask=0x0DF8, frame=mavlink.MAV_FRAME_BODY_OFFSET_NED)
+    wait_until(lambda: near(vehicle.position_ned, (10, 8, -5)), 5)
+
+    gcs.mav.set_position_target_local_ned_send(  # velocity north 2 m/s
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0)
+    wait_until(lambda: vehicle.velocity_ned == pytest.approx((2, 0, 0)), 5)
+    wait_until(lambda: vehicle.velocity_ned == (0, 0, 0), 10)  # GUIDED velocity timeout (3 s)
+
+    lat, lon, _ = vehicle.home.to_global((-4, -6, 0))
+    gcs.mav.set_position_target_global_int_send(
+        0, 1, 1, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0x0DF8, round(lat * 1e7),
+        round(lon * 1e7), 7.0, 0, 0, 0, 0, 0, 0, 0, 0)
+    wait_until(lambda: near(vehicle.position_ned, (-4, -6, -7), tol=0.1), 5)
+
+    before = vehicle.counters["rejected_setpoints"]
+    for bad in [(NAN, 0, -5), (1e9, 0, -5), (0, math.inf, -5)]:
+        gcs.setpoint(1, *bad)
+    gcs.setpoint(1, 0, 0, -5, mask=0x0DFB)  # only part of the position: meaningless
+    wait_until(lambda: vehicle.counters["rejected_setpoints"] == before + 4, 5)
+    assert near(vehicle.position_ned, (-4, -6, -7), tol=0.1)
+
+
+def test_parameters(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP, max_speed_h=4.0)
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    gcs.mav.param_request_list_send(1, 1)
+    names = {}
+    while len(names) < 10:
+        m = gcs.recv("PARAM_VALUE", 1)
+        names[m.param_id] = m
+    assert names["MPC_XY_VEL_MAX"].param_value == pytest.approx(4.0)
+    assert names["MIS_TAKEOFF_ALT"].param_count == len(names)
+
+    gcs.mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", 7.5, mavlink.MAV_PARAM_TYPE_REAL32)
+    gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "MIS_TAKEOFF_ALT"
+             and m.param_value == pytest.approx(7.5))
+    gcs.mav.param_request_read_send(1, 1, b"COM_OF_LOSS_T", -1)
+    assert gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "COM_OF_LOSS_T").param_value == 1.0
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7) == ACCEPTED
+    wait_until(lambda: fleet.vehicles[0].mode_name == "LOITER", 10)
+    assert fleet.vehicles[0].position_ned[2] == pytest.approx(-7.5)
+
+
+def test_requested_messages_and_rates(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="ardupilot", speedup=5.0)
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE,
+                       mavlink.MAVLINK_MSG_ID_HOME_POSITION) == ACCEPTED
+    home = gcs.recv("HOME_POSITION", 1)
+    assert home.latitude == round(fleet.vehicles[0].home.lat * 1e7)
+    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE,
+                       mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == ACCEPTED
+    version = gcs.recv("AUTOPILOT_VERSION", 1)
+    assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, 9999) == DENIED
+
+    gps = mavlink.MAVLINK_MSG_ID_GPS_RAW_INT
+    assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gps, -1) == ACCEPTED
+    gcs.recv("ATTITUDE", 1)
+    gcs.conn.recv_match(type="GPS_RAW_INT", blocking=False)  # flush one in flight
+    ticks = [gcs.recv("ATTITUDE", 1).time_boot_ms for _ in range(20)]
+    assert gcs.conn.recv_match(type="GPS_RAW_INT", blocking=False) is None
+    assert 1000 * 19 / (ticks[-1] - ticks[0]) == pytest.approx(10.0, rel=0.1)  # default 10 Hz
+    assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, gps, 50_000) == ACCEPTED
+    stamps = [gcs.recv("GPS_RAW_INT", 1).time_usec for _ in range(11)]
+    assert 1e6 * 10 / (stamps[-1] - stamps[0]) == pytest.approx(20.0, rel=0.1)
+    gcs.mav.request_data_stream_send(1, 1, mavlink.MAV_DATA_STREAM_POSITION, 2, 1)
+    stamps = [gcs.recv("GLOBAL_POSITION_INT", 1).time_boot_ms for _ in range(6)]
+    assert 1000 * 4 / (stamps[-1] - stamps[1]) == pytest.approx(2.0, rel=0.1)
+
+    gcs.mav.mission_request_list_send(1, 1)
+    count = gcs.recv("MISSION_COUNT", 1)
+    assert (count.count, count.target_system) == (0, GCS_SYSID)
+    sys_status = gcs.recv("SYS_STATUS", 1)
+    for bit in (mavlink.MAV_SYS_STATUS_SENSOR_GPS, mavlink.MAV_SYS_STATUS_PREARM_CHECK):
+        assert sys_status.onboard_control_sensors_health & bit
+
+
+def test_denied_commands_fault(make_fleet, gcs_factory):
+    faults = Faults(deny_commands={mavlink.MAV_CMD_COMPONENT_ARM_DISARM})
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP, faults=faults)
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == DENIED
+    fleet.vehicles[0].faults.deny_commands.clear()
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+
+
+@pytest.mark.parametrize("link", ["udpin", "tcp"])
+def test_other_links(make_fleet, gcs_factory, link):
+    from mock_vehicles import free_port_block
+
+    base = free_port_block(2, tcp=link == "tcp", stride=10 if link == "tcp" else 1)
+    fleet = make_fleet(2, autopilot="ardupilot", speedup=SPEEDUP, link=link, base_port=base)
+    assert fleet.client_urls[1].endswith(str(base + (10 if link == "tcp" else 1)))
+    gcs = gcs_factory(fleet.client_urls[1])
+    assert gcs.heartbeat(2).autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    assert gcs.command(2, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    assert fleet.vehicles[1].armed and not fleet.vehicles[0].armed
