@@ -11,6 +11,10 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 
 def _import_real_package() -> None:
     """Import the installed `mock_vehicles`, not this folder.
@@ -31,11 +35,7 @@ def _import_real_package() -> None:
 
 _import_real_package()
 
-import pytest
-from pymavlink import mavutil
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
-from mock_vehicles import Fleet, free_udp_port_block
+from mock_vehicles import Fleet, free_udp_port_block  # noqa: E402 - must follow the fix above
 
 GCS_SYSID = 255
 
@@ -89,8 +89,13 @@ class Gcs:
         """Close the socket."""
         self.conn.close()
 
-    def recv(self, kind: str, sysid: int | None = None, timeout: float = 5.0,
-             where: Callable[[Any], bool] = lambda _m: True) -> Any:
+    def recv(
+        self,
+        kind: str,
+        sysid: int | None = None,
+        timeout: float = 5.0,
+        where: Callable[[Any], bool] = lambda _m: True,
+    ) -> Any:
         """Next `kind` message from `sysid` (any if None) satisfying `where`; fail at deadline."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -115,7 +120,9 @@ class Gcs:
         p = [*params, *([0.0] * (7 - len(params)))]
         self.mav.command_long_send(sysid, 1, command, 0, *p)
         ack = self.recv(
-            "COMMAND_ACK", sysid, timeout,
+            "COMMAND_ACK",
+            sysid,
+            timeout,
             lambda m: m.command == command and m.target_system == GCS_SYSID,
         )
         return ack.result
@@ -128,13 +135,23 @@ class Gcs:
             return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
         return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, ARDUPILOT_MODES[mode])
 
-    def setpoint(self, sysid: int, n: float, e: float, d: float,
-                 mask: int = 0x0DF8, frame: int = mavlink.MAV_FRAME_LOCAL_NED) -> None:
+    def setpoint(
+        self,
+        sysid: int,
+        n: float,
+        e: float,
+        d: float,
+        mask: int = 0x0DF8,
+        frame: int = mavlink.MAV_FRAME_LOCAL_NED,
+    ) -> None:
         """SET_POSITION_TARGET_LOCAL_NED position setpoint."""
         self.mav.set_position_target_local_ned_send(
-            0, sysid, 1, frame, mask, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)
+            0, sysid, 1, frame, mask, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0
+        )
 
-    def stream_setpoint(self, sysid: int, point: tuple[float, float, float], count: int = 5) -> None:
+    def stream_setpoint(
+        self, sysid: int, point: tuple[float, float, float], count: int = 5
+    ) -> None:
         """Send `count` setpoints paced by the vehicle's 10 Hz ATTITUDE: a > 2 Hz stream in sim time."""
         for _ in range(count):
             self.setpoint(sysid, *point)

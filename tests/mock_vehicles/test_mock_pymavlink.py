@@ -39,10 +39,18 @@ def test_full_flight(make_fleet, gcs_factory, autopilot):
     if autopilot == "ardupilot":
         assert gcs.set_mode(1, autopilot, "GUIDED") == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
-    gcs.recv("HEARTBEAT", 1, where=lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-             and m.system_status == mavlink.MAV_STATE_ACTIVE)
+    gcs.recv(
+        "HEARTBEAT",
+        1,
+        where=lambda m: (
+            m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+            and m.system_status == mavlink.MAV_STATE_ACTIVE
+        ),
+    )
     takeoff_alt = 4.0 + (vehicle.home.alt if autopilot == "px4" else 0.0)  # PX4 takes AMSL
-    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, takeoff_alt) == ACCEPTED
+    assert (
+        gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, takeoff_alt) == ACCEPTED
+    )
     wait_until(lambda: near(vehicle.position_ned, (0, 0, -4)), 10)
     if autopilot == "px4":
         wait_until(lambda: vehicle.mode_name == "LOITER", 5)
@@ -58,11 +66,13 @@ def test_full_flight(make_fleet, gcs_factory, autopilot):
     gpos = gcs.recv("GLOBAL_POSITION_INT", 1)
     assert gpos.relative_alt == pytest.approx(6000, abs=60)
     assert (gpos.lat, gpos.lon) == pytest.approx(
-        [round(v * 1e7) for v in vehicle.home.to_global(target)[:2]], abs=2)
+        [round(v * 1e7) for v in vehicle.home.to_global(target)[:2]], abs=2
+    )
 
     assert gcs.command(1, mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
-    gcs.recv("EXTENDED_SYS_STATE", 1,
-             where=lambda m: m.landed_state == mavlink.MAV_LANDED_STATE_LANDING)
+    gcs.recv(
+        "EXTENDED_SYS_STATE", 1, where=lambda m: m.landed_state == mavlink.MAV_LANDED_STATE_LANDING
+    )
     wait_until(lambda: vehicle.landed and not vehicle.armed, 20)
     assert near(vehicle.position_ned, (12, -7, 0))
     assert vehicle.mode_name == "LAND"
@@ -141,21 +151,52 @@ def test_setpoint_frames_masks_and_global(make_fleet, gcs_factory):
     wait_until(lambda: near(vehicle.position_ned, (10, 5, -5)), 5)
     # Heading 90 deg (east): body forward 3 m is 3 m east.
     gcs.mav.set_position_target_local_ned_send(
-        0, 1, 1, mavlink.MAV_FRAME_LOCAL_OFFSET_NED, 0x09F8, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-        math.pi / 2, 0)
+        0,
+        1,
+        1,
+        mavlink.MAV_FRAME_LOCAL_OFFSET_NED,
+        0x09F8,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        math.pi / 2,
+        0,
+    )
     wait_until(lambda: abs(vehicle.yaw - math.pi / 2) < 1e-6, 5)
     gcs.setpoint(1, 3, 0, 0, mask=0x0DF8, frame=mavlink.MAV_FRAME_BODY_OFFSET_NED)
     wait_until(lambda: near(vehicle.position_ned, (10, 8, -5)), 5)
 
     gcs.mav.set_position_target_local_ned_send(  # velocity north 2 m/s
-        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0)
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x0DC7, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0
+    )
     wait_until(lambda: vehicle.velocity_ned == pytest.approx((2, 0, 0)), 5)
     wait_until(lambda: vehicle.velocity_ned == (0, 0, 0), 10)  # GUIDED velocity timeout (3 s)
 
     lat, lon, _ = vehicle.home.to_global((-4, -6, 0))
     gcs.mav.set_position_target_global_int_send(
-        0, 1, 1, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0x0DF8, round(lat * 1e7),
-        round(lon * 1e7), 7.0, 0, 0, 0, 0, 0, 0, 0, 0)
+        0,
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        0x0DF8,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        7.0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+    )
     wait_until(lambda: near(vehicle.position_ned, (-4, -6, -7), tol=0.1), 5)
 
     before = vehicle.counters["rejected_setpoints"]
@@ -179,10 +220,15 @@ def test_parameters(make_fleet, gcs_factory):
     assert names["MIS_TAKEOFF_ALT"].param_count == len(names)
 
     gcs.mav.param_set_send(1, 1, b"MIS_TAKEOFF_ALT", 7.5, mavlink.MAV_PARAM_TYPE_REAL32)
-    gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "MIS_TAKEOFF_ALT"
-             and m.param_value == pytest.approx(7.5))
+    gcs.recv(
+        "PARAM_VALUE",
+        1,
+        where=lambda m: m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == pytest.approx(7.5),
+    )
     gcs.mav.param_request_read_send(1, 1, b"COM_OF_LOSS_T", -1)
-    assert gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "COM_OF_LOSS_T").param_value == 1.0
+    assert (
+        gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "COM_OF_LOSS_T").param_value == 1.0
+    )
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7) == ACCEPTED
     wait_until(lambda: fleet.vehicles[0].mode_name == "LOITER", 10)
@@ -193,12 +239,16 @@ def test_requested_messages_and_rates(make_fleet, gcs_factory):
     fleet = make_fleet(1, autopilot="ardupilot", speedup=5.0)
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
-    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE,
-                       mavlink.MAVLINK_MSG_ID_HOME_POSITION) == ACCEPTED
+    assert (
+        gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+        == ACCEPTED
+    )
     home = gcs.recv("HOME_POSITION", 1)
     assert home.latitude == round(fleet.vehicles[0].home.lat * 1e7)
-    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE,
-                       mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == ACCEPTED
+    assert (
+        gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        == ACCEPTED
+    )
     version = gcs.recv("AUTOPILOT_VERSION", 1)
     assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, 9999) == DENIED

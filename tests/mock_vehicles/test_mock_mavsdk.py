@@ -1,0 +1,175 @@
+"""MAVSDK-Python 4.x (mavsdk.asyncio) discovers, arms, takes off, flies offboard and lands mocks."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from collections.abc import AsyncIterator, Callable
+from typing import Any
+
+import pytest
+from conftest import near
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.offboard import OffboardAsync
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+from mavsdk.plugins.offboard import PositionNedYaw
+from mavsdk.plugins.telemetry import FlightMode, LandedState
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
+
+
+async def first(
+    stream: AsyncIterator[Any], predicate: Callable[[Any], bool], timeout: float
+) -> Any:
+    """First item of a MAVSDK subscription that satisfies `predicate`, within `timeout` s."""
+    async with asyncio.timeout(timeout):
+        async for item in stream:
+            if predicate(item):
+                return item
+    raise AssertionError("subscription ended")
+
+
+async def until(predicate: Callable[[], bool], timeout: float) -> None:
+    """Await a condition on mock state with a deadline."""
+    async with asyncio.timeout(timeout):
+        while not predicate():
+            await asyncio.sleep(0.01)
+
+
+def ground_station() -> Mavsdk:
+    """A MAVSDK instance acting as a ground station."""
+    return Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+
+
+async def long_offboard_leg(
+    system: Any, vehicle: Any, target: tuple[float, float, float], wall_s: float
+) -> None:
+    """Fly offboard to `target` over more than MAVSDK's ~3 s mode check; stay active throughout."""
+    offboard, telemetry = OffboardAsync(system), TelemetryAsync(system)
+    await offboard.set_position_ned(PositionNedYaw(*target, 0.0))
+    await offboard.start()
+    started = time.monotonic()
+    while not near(vehicle.position_ned, target):
+        assert await offboard.is_active(), "MAVSDK dropped offboard mid-flight"
+        await asyncio.sleep(0.2)
+    assert time.monotonic() - started > wall_s
+    assert await offboard.is_active()
+    assert await telemetry.flight_mode() == FlightMode.OFFBOARD
+
+
+def test_px4_mission_over_mavsdk(make_fleet):
+    # 2 m/s over 14 m: 7 s simulated, 3.5 s wall at speedup 2 (MAVSDK streams in wall time).
+    fleet = make_fleet(
+        1,
+        autopilot="px4",
+        speedup=2.0,
+        max_speed_h=2.0,
+        takeoff_alt=3.0,
+        params={"MPC_LAND_SPEED": 3.0},
+    )
+    vehicle = fleet.vehicles[0]
+
+    async def fly() -> None:
+        async with ground_station() as mavsdk:
+            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
+            system = await mavsdk.first_autopilot(timeout_s=10)
+            assert system is not None and await system.get_system_id() == 1
+            telemetry, action = TelemetryAsync(system), ActionAsync(system)
+            pos = await first(
+                telemetry.subscribe_position(), lambda p: not math.isnan(p.latitude_deg), 5
+            )
+            assert (pos.latitude_deg, pos.longitude_deg) == pytest.approx(
+                (vehicle.home.lat, vehicle.home.lon), abs=1e-6
+            )
+            assert await first(telemetry.subscribe_flight_mode(), bool, 5) == FlightMode.HOLD
+            assert await first(telemetry.subscribe_landed_state(), bool, 5) == LandedState.ON_GROUND
+            assert not await first(telemetry.subscribe_armed(), lambda _a: True, 5)
+
+            await action.arm()
+            await first(telemetry.subscribe_armed(), bool, 5)
+            await action.takeoff()
+            await first(telemetry.subscribe_in_air(), bool, 5)
+            await until(lambda: vehicle.mode_name == "LOITER", 10)
+            assert vehicle.position_ned == pytest.approx((0, 0, -3.0))  # MIS_TAKEOFF_ALT
+
+            await long_offboard_leg(system, vehicle, (14.0, 0.0, -3.0), wall_s=3.0)
+            await action.land()
+            await first(
+                telemetry.subscribe_landed_state(), lambda s: s == LandedState.ON_GROUND, 20
+            )
+            await first(telemetry.subscribe_armed(), lambda armed: not armed, 5)
+
+    asyncio.run(fly())
+    assert near(vehicle.position_ned, (14, 0, 0))
+    assert [m for _, m in vehicle.mode_history] == [
+        "LOITER",
+        "TAKEOFF",
+        "LOITER",
+        "OFFBOARD",
+        "LAND",
+    ]
+
+
+def test_ardupilot_over_mavsdk(make_fleet):
+    fleet = make_fleet(
+        1, autopilot="ardupilot", speedup=2.0, max_speed_h=2.0, params={"LAND_SPEED": 300.0}
+    )
+    vehicle = fleet.vehicles[0]
+
+    async def fly() -> None:
+        async with ground_station() as mavsdk:
+            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
+            system = await mavsdk.first_autopilot(timeout_s=10)
+            assert system is not None
+            telemetry, action = TelemetryAsync(system), ActionAsync(system)
+            # STABILIZE is reported as MAVSDK's STABILIZED; GUIDED as OFFBOARD.
+            assert await first(telemetry.subscribe_flight_mode(), bool, 5) == FlightMode.STABILIZED
+            await action.arm()
+            await action.takeoff()  # MAVSDK switches to GUIDED, then NAV_TAKEOFF p7 = 2 m
+            await until(lambda: vehicle.position_ned[2] == pytest.approx(-2.0), 10)
+            assert vehicle.mode_name == "GUIDED"
+            await long_offboard_leg(system, vehicle, (0.0, 14.0, -4.0), wall_s=3.0)
+            await OffboardAsync(system).stop()  # MAVSDK 4.1 sends BRAKE
+            await until(lambda: vehicle.mode_name == "BRAKE", 5)
+            await action.land()
+            await first(telemetry.subscribe_armed(), lambda armed: not armed, 20)
+
+    asyncio.run(fly())
+    assert near(vehicle.position_ned, (0, 14, 0))
+    assert vehicle.mode_name == "LAND"
+
+
+def test_two_vehicles_one_mavsdk(make_fleet):
+    fleet = make_fleet(2, autopilot="px4", speedup=3.0, params={"MPC_LAND_SPEED": 3.0})
+    targets = {1: (8.0, 3.0, -4.0), 2: (-5.0, -6.0, -7.0)}
+
+    async def fly() -> None:
+        async with ground_station() as mavsdk:
+            for url in fleet.mavsdk_urls:
+                await mavsdk.add_any_connection(url)
+            systems: dict[int, Any] = {}
+            async with asyncio.timeout(10):
+                while len(systems) < 2:
+                    for system in await mavsdk.get_systems():
+                        if await system.has_autopilot():
+                            systems[await system.get_system_id()] = system
+                    await asyncio.sleep(0.05)
+
+            async def mission(sysid: int) -> None:
+                system, vehicle = systems[sysid], fleet.vehicles[sysid - 1]
+                action, offboard = ActionAsync(system), OffboardAsync(system)
+                await action.arm()
+                await offboard.set_position_ned(PositionNedYaw(*targets[sysid], 0.0))
+                await offboard.start()
+                await until(lambda: near(vehicle.position_ned, targets[sysid]), 15)
+                await action.land()
+                await until(lambda: not vehicle.armed, 30)
+
+            await asyncio.gather(mission(1), mission(2))
+
+    asyncio.run(fly())
+    for v in fleet.vehicles:
+        assert near(v.position_ned, (*targets[v.sysid][:2], 0.0))
+        assert [m for _, m in v.mode_history] == ["LOITER", "OFFBOARD", "LAND"]
