@@ -84,6 +84,7 @@ class MavlinkLink:
         self._streams: dict[int, Callable[[], Message | None]] = {}
         self._cond = threading.Condition()
         self._send_lock = threading.Lock()
+        self._dispatch_lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._parser = mavlink.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=GCS_COMPID)
@@ -129,6 +130,13 @@ class MavlinkLink:
         """Call ``listener(frame)`` with every raw frame received from ``sysid``."""
         with self._cond:
             self._listeners.setdefault(sysid, []).append(listener)
+
+    def remove_listener(self, sysid: int, listener: Callable[[bytes], None]) -> None:
+        """Stop calling ``listener`` (returns once no call to it is running)."""
+        with self._cond:
+            self._listeners.get(sysid, []).remove(listener)
+        with self._dispatch_lock:
+            pass
 
     def stream(self, sysid: int, make: Callable[[], Message | None] | None) -> None:
         """Send ``make()`` to ``sysid`` at the stream rate (None stops the stream)."""
@@ -268,8 +276,9 @@ class MavlinkLink:
             self._cond.notify_all()
         for tap in taps:
             tap.write_frame(frame)
-        for listener in listeners:
-            listener(frame)
+        with self._dispatch_lock:
+            for listener in listeners:
+                listener(frame)
 
     def _tick_loop(self) -> None:
         next_heartbeat = 0.0

@@ -88,14 +88,14 @@ class MavsdkVehicle:
         self._link = link
         self._loss = link_loss_timeout_s
         self._lead_in = flavour.setpoint_lead_in_s / time_scale
-        self._period = link.stream_period
         _quiet_mavsdk_log()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(
             ComponentType.GROUND_STATION))
         if self._mavsdk.add_any_connection("raw://") != ConnectionResult.SUCCESS:
             raise VehicleError(f"MAVSDK could not open a raw connection for {describe(self)}")
         self._mavsdk.subscribe_raw_bytes_to_be_sent(link.send_raw)
-        link.add_listener(sysid, self._mavsdk.pass_received_raw_bytes)
+        self._feed = self._mavsdk.pass_received_raw_bytes
+        link.add_listener(sysid, self._feed)
         system = self._mavsdk.first_autopilot(discovery_timeout_s)
         if system is None:
             raise VehicleError(f"MAVSDK found no autopilot behind {describe(self)}")
@@ -106,17 +106,17 @@ class MavsdkVehicle:
         self._state: dict[str, Any] = {}
         self._target: Ned | None = None
         self._stop = threading.Event()
-        self._streamer: threading.Thread | None = None
         for topic in ("position_velocity_ned", "position", "armed", "flight_mode",
                       "landed_state", "health"):
             getattr(self._telemetry, f"subscribe_{topic}")(self._store, topic)
         self._set_rates(time_scale)
 
     def _set_rates(self, time_scale: float) -> None:
-        rate = min(max(TELEMETRY_HZ.values()), MAX_WALL_HZ / time_scale)
-        for topic in ("position_velocity_ned", "position", "landed_state"):
+        for topic, msg_id in (("position_velocity_ned", 32), ("position", 33),
+                              ("landed_state", 245)):
             with contextlib.suppress(TelemetryError):  # else the vehicle's default rate
-                getattr(self._telemetry, f"set_rate_{topic}")(rate)
+                getattr(self._telemetry, f"set_rate_{topic}")(
+                    min(TELEMETRY_HZ[msg_id], MAX_WALL_HZ / time_scale))
 
     def _store(self, value: Any, topic: str) -> None:
         with self._lock:
@@ -175,26 +175,13 @@ class MavsdkVehicle:
         check(self, f"switch to {self.flavour.setpoint_mode}", _call(self._offboard.start))
 
     def set_target(self, target: Ned) -> None:
-        """Offboard.set_position_ned(target), repeated at the link's stream rate."""
+        """Offboard.set_position_ned(target): MAVSDK streams it at 20 Hz (wall clock)."""
         with self._lock:
             self._target = target
-        self._send_setpoint()
-        if self._streamer is None:
-            self._streamer = threading.Thread(target=self._stream, daemon=True,
-                                              name=f"mavsdk-setpoints-{self.name}")
-            self._streamer.start()
+        self._offboard.set_position_ned(PositionNedYaw(target.north, target.east,
+                                                       target.down, 0.0))
         if not self.flavour.offboard_takeoff and not self._offboard.is_active():
             self.resume()
-
-    def _send_setpoint(self) -> None:
-        with self._lock:
-            t = self._target
-        if t is not None:
-            self._offboard.set_position_ned(PositionNedYaw(t.north, t.east, t.down, 0.0))
-
-    def _stream(self) -> None:
-        while not self._stop.wait(self._period):
-            self._send_setpoint()
 
     def _stop_stream(self) -> None:
         with self._lock:
@@ -222,8 +209,7 @@ class MavsdkVehicle:
         check(self, "disarm", _call(self._action.disarm))
 
     def close(self) -> None:
-        """Stop streaming and destroy the Mavsdk instance."""
+        """Stop feeding MAVSDK and destroy its instance."""
         self._stop.set()
-        if self._streamer is not None:
-            self._streamer.join(timeout=2.0)
+        self._link.remove_listener(self.sysid, self._feed)
         self._mavsdk.destroy()

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +32,20 @@ from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission
 
 LANDING_TIMEOUT_S = 120.0
+
+
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Ignore Ctrl-C while the vehicles are being brought down (main thread only)."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals cannot arrive here anyway
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class MissionAborted(VehicleError):
@@ -217,18 +232,21 @@ class MissionManager:
         return True
 
     def _land(self, action: str = "land") -> None:
-        """Bring both vehicles down (``land`` or ``rtl``), then disarm those still armed;
-        refusals are logged, never raised."""
+        """Bring both vehicles down (``land`` or ``rtl``) and disarm those still armed.
+        Refusals are logged, never raised; a vehicle that did not take the command (its link
+        is gone) is left to its own failsafe rather than waited for."""
+        commanded = []
         for v in self.vehicles:
-            t = v.telemetry()
-            if not t.armed:
+            if not v.telemetry().armed:
                 continue
             try:
                 v.land() if action == "land" else v.return_to_launch()
-                self.event(action, v)
             except VehicleError as exc:
                 self.event("refused", v, action=action, reason=str(exc))
-        for v in self.vehicles:
+                continue
+            self.event(action, v)
+            commanded.append(v)
+        for v in commanded:
             if wait_landed(v, LANDING_TIMEOUT_S):
                 self.event("landed", v)
             if v.telemetry().armed:
@@ -251,7 +269,8 @@ class MissionManager:
         except (VehicleError, KeyboardInterrupt) as exc:
             reason = str(exc) if isinstance(exc, VehicleError) else "interrupted (Ctrl-C)"
             self.event("abort", reason=reason, action=self.gs.abort_action)
-            self._land(self.gs.abort_action)
+            with interrupts_deferred():
+                self._land(self.gs.abort_action)
         summary = self.summary(reason)
         self.log.write("summary", **summary)
         if reason is not None:

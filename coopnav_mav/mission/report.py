@@ -1,0 +1,120 @@
+"""``coopnav report``: a flown mission rebuilt from its ``mission.jsonl``, and its picture."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Coord, GridMap, KnownMap
+from coopnav_mav.logs import read_records
+from coopnav_mav.planning import path_time
+
+COMPARED = ("reached", "steps", "time", "path")
+"""Summary keys the report recomputes from the step records and checks."""
+
+
+class ReportError(UserError):
+    """A run directory that holds no readable mission log."""
+
+
+def load_run(run_dir: str | Path) -> tuple[list[dict[str, Any]], str | None]:
+    """The records of ``RUN_DIR/mission.jsonl`` and a warning about a truncated last line."""
+    path = Path(run_dir) / "mission.jsonl"
+    if not path.is_file():
+        raise ReportError(f"{run_dir}: no mission.jsonl (not a coopnav run directory)")
+    try:
+        records, warning = read_records(path)
+    except ValueError as exc:
+        raise ReportError(str(exc)) from None
+    if not records or records[0].get("type") != "config":
+        raise ReportError(f"{path}: does not start with the config record")
+    return records, warning
+
+
+def _grid(config: dict[str, Any]) -> GridMap:
+    """The true map from the logged rows (boundary rings are rebuilt from the obstacles)."""
+    return GridMap.from_rows([row.replace("+", ".") for row in config["map"]["rows"]])
+
+
+def build_report(run_dir: str | Path) -> dict[str, Any]:
+    """Reached, steps, grid time, flight time, optimal time and ratio, events, path, and
+    whether the figures rebuilt from the step records match the run's own summary."""
+    records, warning = load_run(run_dir)
+    config = records[0]["config"]
+    mission = config["mission"]
+    steps = [r for r in records if r["type"] == "step"]
+    events = [r for r in records if r["type"] == "event"]
+    summary = next((r for r in records if r["type"] == "summary"), None)
+    path: list[Coord] = [tuple(mission["start"])] + [tuple(s["reached"]) for s in steps]
+    report: dict[str, Any] = {
+        "run_dir": str(run_dir), "name": config["name"], "radius": mission["radius"],
+        "reached": path[-1] == tuple(mission["target"]) and (
+            summary is None or summary.get("status") != "aborted"),
+        "steps": len(steps), "time": path_time(path), "path": [list(c) for c in path],
+        "status": summary["status"] if summary else "incomplete",
+        "flight_time_s": summary.get("flight_time_s") if summary else None,
+        "optimal_time": summary.get("optimal_time") if summary else None,
+        "events": [{k: v for k, v in e.items() if k != "type"} for e in events],
+        "warnings": [warning] if warning else [],
+    }
+    if summary is not None and "abort_reason" in summary:
+        report["abort_reason"] = summary["abort_reason"]
+    opt = report["optimal_time"]
+    report["ratio"] = report["time"] / opt if opt else None
+    if summary is None:
+        report["warnings"].append("no summary record: the run was cut short")
+        report["matches_summary"] = None
+    else:
+        report["matches_summary"] = all(
+            summary.get(k) == report[k] for k in COMPARED if k in summary)
+    return report
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The report as a few lines of text."""
+    opt, ratio = report["optimal_time"], report["ratio"]
+    lines = [
+        f"{report['name']} (r = {report['radius']}): {report['status']} after "
+        f"{report['steps']} steps, target {'reached' if report['reached'] else 'not reached'}",
+        f"grid time {report['time']:.2f}"
+        + (f", optimal {opt:.2f}, ratio {ratio:.3f}" if opt else "")
+        + (f"; flight time {report['flight_time_s']:.1f} s"
+           if report["flight_time_s"] is not None else ""),
+    ]
+    if "abort_reason" in report:
+        lines.append(f"aborted: {report['abort_reason']}")
+    notable = [e for e in report["events"] if e["event"] not in ("frames", "mode")]
+    lines.append("events: " + ", ".join(
+        f"{e['event']}" + (f" ({e['vehicle']})" if "vehicle" in e else "") for e in notable))
+    if report["matches_summary"] is False:
+        lines.append("warning: the step records do not match the run's summary")
+    lines += [f"warning: {w}" for w in report["warnings"]]
+    return "\n".join(lines)
+
+
+def plot_report(run_dir: str | Path, out: str | Path) -> None:
+    """Draw the true map, the known map, the last POIs and the flown path (thesis Fig. 6.2)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from coopnav_mav.plotting import draw_mission
+
+    records, _ = load_run(run_dir)
+    config = records[0]["config"]
+    mission = config["mission"]
+    grid = _grid(config)
+    steps = [r for r in records if r["type"] == "step"]
+    path = [tuple(mission["start"])] + [tuple(s["reached"]) for s in steps]
+    known = KnownMap(grid.width, grid.height)
+    for cell in [tuple(s["observed"]) for s in steps] + [path[-1]]:
+        known.reveal(cell, mission["radius"])
+    pois = [tuple(p) for p in steps[-1]["pois"]] if steps else []
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_mission(ax, grid, known.mask, pois, path, tuple(mission["target"]),
+                 start=tuple(mission["start"]), legend=True,
+                 title=f"{config['name']}, r = {mission['radius']} (flown)")
+    fig.savefig(out, dpi=120, bbox_inches="tight")
+    plt.close(fig)
