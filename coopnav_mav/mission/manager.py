@@ -32,6 +32,8 @@ from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission
 
 LANDING_TIMEOUT_S = 120.0
+MAX_REENGAGE = 3
+"""How often a vehicle may drop out of OFFBOARD / GUIDED by itself before the mission aborts."""
 
 
 @contextlib.contextmanager
@@ -95,6 +97,7 @@ class MissionManager:
         self._targets: dict[Vehicle, Ned] = {}
         self._seen: dict[str, Telemetry] = {}
         self._airborne = False
+        self._reengaged: dict[str, int] = {}
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
 
@@ -118,12 +121,25 @@ class MissionManager:
                 continue
             if t.mode != before.mode:
                 self.event("mode", v, mode=t.mode, previous=before.mode)
+                if self._airborne and t.alive and before.mode == v.flavour.setpoint_mode:
+                    self._reengage(v, t.mode)
             if t.armed != before.armed:
                 self.event("armed" if t.armed else "disarmed", v)
                 if not t.armed and self._airborne:
                     raise VehicleError(f"{describe(v)} disarmed in flight")
             if not t.alive:
                 self._pause_for(v)
+
+    def _reengage(self, v: Vehicle, mode: str) -> None:
+        """The autopilot left the setpoint mode on its own (a setpoint-loss failsafe): switch
+        back, at most ``MAX_REENGAGE`` times per vehicle, then give up."""
+        self._reengaged[v.name] = self._reengaged.get(v.name, 0) + 1
+        self.event("failsafe", v, mode=mode, reengage=self._reengaged[v.name])
+        if self._reengaged[v.name] > MAX_REENGAGE:
+            raise VehicleError(f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
+                               f"{self._reengaged[v.name]} times")
+        v.resume()
+        self._seen[v.name] = v.telemetry()
 
     def _pause_for(self, lost: Vehicle) -> None:
         self.event("heartbeat_lost", lost)
@@ -235,6 +251,7 @@ class MissionManager:
         """Bring both vehicles down (``land`` or ``rtl``) and disarm those still armed.
         Refusals are logged, never raised; a vehicle that did not take the command (its link
         is gone) is left to its own failsafe rather than waited for."""
+        self._airborne = False
         commanded = []
         for v in self.vehicles:
             if not v.telemetry().armed:
@@ -253,7 +270,6 @@ class MissionManager:
                 with contextlib.suppress(VehicleError):
                     v.disarm()
                     wait_until(lambda v=v: not v.telemetry().armed, 5.0)
-        self._airborne = False
         self._landed_time = time.monotonic()
 
     # -- the mission ------------------------------------------------------------------

@@ -1,0 +1,79 @@
+"""Flown equals simulated: the path of ``coopnav run`` is the path of ``coopnav sim``, for
+both personalities and both backends; the logs read back and rebuild the summary."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from flying import mission
+
+from coopnav_mav.cli import main
+from coopnav_mav.logs import read_records, read_tlog
+from coopnav_mav.mission.report import build_report
+from coopnav_mav.sim import simulate
+
+pytestmark = pytest.mark.integration
+
+# (config, radius, autopilot, backend, speedup): MAVSDK streams setpoints at 20 Hz of wall
+# time and so flies the mocks at a lower speedup (docs/ground_station.md).
+MATRIX = [
+    ("complex_01", 5, "px4", "pymavlink", 50.0),
+    ("simple_example", 3, "px4", "pymavlink", 50.0),
+    ("complex_01", 8, "ardupilot", "pymavlink", 50.0),
+    ("fig3_1", 3, "ardupilot", "pymavlink", 50.0),
+    ("simple_example", 3, "px4", "mavsdk", 5.0),
+    ("simple_ref_01", 4, "ardupilot", "mavsdk", 5.0),
+]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize(("name", "radius", "autopilot", "backend", "speedup"), MATRIX)
+def test_flown_path_equals_simulated_path(fly, name, radius, autopilot, backend, speedup):
+    config = mission(name, radius)
+    summary, fleet = fly(config, autopilot, backend, speedup)
+    expected = simulate(config).to_json()
+    assert summary["path"] == expected["path"]
+    assert summary["time"] == expected["time"]
+    assert summary["reached"] is expected["reached"] is True
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
+    report = build_report(summary["run_dir"])
+    assert report["matches_summary"] is True
+    assert report["path"] == summary["path"]
+
+
+@pytest.mark.timeout(120)
+def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
+    summary, _ = fly(mission("simple_example", 3))
+    run = Path(summary["run_dir"])
+    records, warning = read_records(run / "mission.jsonl")
+    assert warning is None
+    steps = [r for r in records if r["type"] == "step"]
+    for role, sysid in (("low", 1), ("high", 2)):
+        messages = read_tlog(run / f"{role}.tlog")
+        sent = {(round(m.x, 3), round(m.y, 3), round(m.z, 3)) for m in messages
+                if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.target_system == sysid}
+        for step in steps:
+            assert tuple(step["setpoints"][role]) in sent
+        positions = [m for m in messages if m.get_type() == "LOCAL_POSITION_NED"]
+        assert positions and all(m.get_srcSystem() == sysid for m in positions)
+        assert any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 255 for m in messages)
+    assert records[-1]["type"] == "summary"
+    assert records[-1]["path"] == summary["path"]
+
+
+@pytest.mark.timeout(120)
+def test_default_run_starts_the_bundled_mocks_and_prints_the_summary(tmp_path, capsys):
+    config = Path(__file__).resolve().parents[2] / "mission_configs/thesis/complex_01.toml"
+    status = main(["run", str(config), "--json", "--log-dir", str(tmp_path)])
+    out = json.loads(capsys.readouterr().out)
+    assert status == 0
+    assert {"reached", "steps", "time", "path", "flight_time_s", "run_dir", "events"} <= set(out)
+    assert out["path"] == simulate(mission("complex_01")).to_json()["path"]
+    done = {(e["event"], e.get("vehicle")) for e in out["events"]}
+    for role in ("low", "high"):
+        assert {("armed", role), ("takeoff", role), ("landed", role)} <= done
+    order = [e["vehicle"] for e in out["events"] if e["event"] == "takeoff"]
+    assert order == ["high", "low"]
+    assert out["flight_time_s"] > 0
