@@ -18,7 +18,6 @@ from mock_vehicles.vehicle import MockVehicle, VehicleConfig
 
 DEFAULT_BASE_PORTS = {"udpout": 14540, "udpin": 14550, "tcp": 5760}
 PORT_STRIDE = {"udpout": 1, "udpin": 1, "tcp": 10}
-MAX_CATCH_UP_STEPS = 64  # physics steps run between two socket polls when behind schedule
 MAX_SELECT_WAIT_S = 0.05  # keeps stop() prompt
 
 
@@ -211,13 +210,14 @@ class Fleet:
         start = time.monotonic()
         try:
             while not self._stop.is_set():
-                wait = start + (self._steps + 1) * period - time.monotonic()
+                due = start + (self._steps + 1) * period
+                wait = due - time.monotonic()
+                # Input is read before every step, so a late fleet never lets simulated time
+                # run ahead of datagrams that arrived on time.
                 for key, _ in selector.select(min(max(wait, 0.0), MAX_SELECT_WAIT_S)):
                     key.data(key.fileobj, selector)
                 now = time.monotonic()
-                for _ in range(MAX_CATCH_UP_STEPS):
-                    if now < start + (self._steps + 1) * period:
-                        break
+                if now >= due:
                     self._steps += 1
                     sim = self._steps * self.dt
                     for vehicle in self.vehicles:

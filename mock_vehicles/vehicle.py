@@ -137,7 +137,7 @@ class MockVehicle:
         self._mode_history: list[tuple[float, str]] = [(0.0, self._mode.name)]
         self._hold: Vec3 = self._pos
         self._takeoff_alt = 0.0
-        self._taking_off = False
+        self._guided_takeoff: Setpoint | None = None  # the GUIDED target NAV_TAKEOFF set
         self._rtl_alt = 0.0
         self._setpoint: Setpoint | None = None
         self._setpoint_times: deque[float] = deque(maxlen=2)
@@ -201,7 +201,7 @@ class MockVehicle:
     @property
     def landed_state(self) -> int:
         """MAV_LANDED_STATE as EXTENDED_SYS_STATE reports it."""
-        taking_off = self._taking_off or self._mode.behaviour is Behaviour.TAKEOFF
+        taking_off = self._guided_takeoff is not None or self._mode.behaviour is Behaviour.TAKEOFF
         if self.landed and not (self._armed and taking_off):
             return mavlink.MAV_LANDED_STATE_ON_GROUND
         if taking_off:
@@ -398,7 +398,6 @@ class MockVehicle:
             return
         self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
         self._setpoint_times.append(self._now)
-        self._taking_off = False
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):
@@ -492,7 +491,7 @@ class MockVehicle:
             self._setpoint = Setpoint(
                 "position", (self._pos[0], self._pos[1], -altitude), None, self._now
             )
-            self._taking_off = True
+            self._guided_takeoff = self._setpoint
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_land(self, _cmd: Command) -> int:
@@ -540,7 +539,7 @@ class MockVehicle:
         self._mode = mode
         self._hold = self._pos
         self._failsafe_action = None
-        self._taking_off = False
+        self._guided_takeoff = None
         if mode.behaviour is Behaviour.RTL:
             self._rtl_alt = max(-self._pos[2], self.params.get("rtl_alt"))
         if mode.behaviour is Behaviour.SETPOINT and not mode.needs_setpoints:
@@ -611,19 +610,21 @@ class MockVehicle:
                 self._set_mode(self.personality.mode(self.personality.after_takeoff_mode))
             return limits.toward(pos, target, dt), True
         if behaviour is Behaviour.LAND:
-            return self._descend(limits, dt), False
+            return self._descend(self._hold, limits, dt), False
         if behaviour is Behaviour.RTL:
             if math.hypot(pos[0], pos[1]) < REACHED_M:
-                return self._descend(limits, dt), False
+                return self._descend((0.0, 0.0, 0.0), limits, dt), False
             if -pos[2] < self._rtl_alt - REACHED_M:
                 return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
         sp = self._setpoint if behaviour is Behaviour.SETPOINT else None
         if sp is None:
             return limits.toward(pos, self._hold, dt), False
-        lift = self.personality.setpoints_lift_off or self._taking_off or not self.landed
-        if self._taking_off and abs(pos[2] - sp.vector[2]) < REACHED_M:
-            self._taking_off = False
+        takeoff = self._guided_takeoff
+        lift = self.personality.setpoints_lift_off or takeoff is not None or not self.landed
+        # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
+        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.vector[2]):
+            self._guided_takeoff = None
         if sp.kind == "position":
             return limits.toward(pos, sp.vector, dt), lift
         timeout = self.personality.velocity_timeout_s
@@ -631,8 +632,8 @@ class MockVehicle:
             return (0.0, 0.0, 0.0), lift
         return limits.saturate(sp.vector), lift
 
-    def _descend(self, limits: SpeedLimits, dt: float) -> Vec3:
-        vn, ve, _ = limits.toward(self._pos, (self._hold[0], self._hold[1], self._pos[2]), dt)
+    def _descend(self, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
+        vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)
         return vn, ve, self.params.get("land_speed")
 
 

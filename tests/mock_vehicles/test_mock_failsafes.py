@@ -1,0 +1,84 @@
+"""Offboard-loss (PX4) and GCS-loss (ArduPilot) failsafes fire after their timeouts, not before."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import near, wait_until
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+SPEEDUP = 10.0
+
+
+def _mode_entered(vehicle, name: str, after: float) -> float | None:
+    return next((t for t, m in vehicle.mode_history if m == name and t >= after), None)
+
+
+def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP, params={"COM_OBL_RC_ACT": 4})
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    target = (3.0, 2.0, -5.0)
+    gcs.stream_setpoint(1, target)
+    assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    # Keep streaming at 10 Hz (simulated) for a while: well inside COM_OF_LOSS_T = 1 s.
+    wait_until(lambda: gcs.stream_setpoint(1, target, 1) or near(vehicle.position_ned, target), 10)
+    gcs.stream_setpoint(1, target, 20)
+    gcs.setpoint(1, *target)
+    last_setpoint = vehicle.sim_time  # read after the last send: not later than its arrival
+    assert vehicle.mode_name == "OFFBOARD"
+
+    wait_until(lambda: _mode_entered(vehicle, "LAND", last_setpoint), 10)
+    hold = _mode_entered(vehicle, "LOITER", last_setpoint)
+    land = _mode_entered(vehicle, "LAND", last_setpoint)
+    assert 1.0 < hold - last_setpoint <= 1.0 + 0.3  # COM_OF_LOSS_T
+    assert land - hold == pytest.approx(5.0, abs=fleet.dt * 1.5)  # COM_FAIL_ACT_T, then land
+    assert [m for t, m in vehicle.mode_history if t >= last_setpoint] == ["LOITER", "LAND"]
+    wait_until(lambda: not vehicle.armed, 20)
+
+
+def _heartbeats_until(gcs, predicate, timeout: float = 10.0) -> None:
+    """Send a GCS heartbeat every 0.5 simulated s (paced by ATTITUDE) until `predicate`."""
+
+    def beat() -> bool:
+        gcs.send_heartbeat()
+        for _ in range(5):
+            gcs.recv("ATTITUDE")
+        return predicate()
+
+    wait_until(beat, timeout)
+
+
+def test_ardupilot_gcs_loss_returns_home(make_fleet, gcs_factory):
+    fleet = make_fleet(2, autopilot="ardupilot", speedup=SPEEDUP)
+    watched, unwatched = fleet.vehicles
+    gcs = gcs_factory(fleet.client_urls[0])
+    silent_gcs = gcs_factory(fleet.client_urls[1])  # never sends a heartbeat
+    silent_gcs.recv("HEARTBEAT", 2)
+    silent_gcs.mav.command_long_send(2, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0)
+    for g, sysid in ((gcs, 1), (silent_gcs, 2)):
+        if g is gcs:
+            gcs.heartbeat(1)
+            assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+        wait_until(lambda sysid=sysid: fleet.vehicles[sysid - 1].mode_name == "GUIDED", 5)
+        assert g.command(sysid, ARM, 1) == ACCEPTED
+        assert g.command(sysid, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 6) == ACCEPTED
+        g.setpoint(sysid, 10, 0, -6)
+    _heartbeats_until(gcs, lambda: near(watched.position_ned, (10, 0, -6)))
+    _heartbeats_until(gcs, lambda: watched.sim_time > 12.0)
+    gcs.send_heartbeat()
+    last_heartbeat = watched.sim_time
+    assert watched.mode_name == "GUIDED"
+
+    wait_until(lambda: _mode_entered(watched, "RTL", last_heartbeat), 10)
+    assert 5.0 < _mode_entered(watched, "RTL", last_heartbeat) - last_heartbeat <= 5.0 + 0.3
+    wait_until(lambda: watched.landed and not watched.armed, 20)
+    assert near(watched.position_ned, (0, 0, 0))
+    # No GCS heartbeat was ever seen by vehicle 2, so its failsafe never armed.
+    assert unwatched.mode_name == "GUIDED" and unwatched.armed
+    assert [m for _, m in unwatched.mode_history] == ["STABILIZE", "GUIDED"]
