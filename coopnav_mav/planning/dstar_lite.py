@@ -12,8 +12,12 @@ Each step the vehicle moves to the neighbour s' minimising c(s, s') + g(s'), tie
 lowest node number. In ``true-map`` mode every cell's true weight is known from the
 start, so the planner follows the full-knowledge optimum (the oracle's cost).
 
-Cells are held in a padded grid (one ring of blocked sentinel cells around the map) so
-neighbour loops need no bounds checks; padding keeps the order of node numbers.
+Costs are exact integers in units of 2^-32 (each step's cost rounded up, the heuristic
+rounded down, so it stays consistent): D* Lite decides by equality (g = rhs, equal keys),
+and float sums of one path length in two orders differ in the last bit, which would leave
+vertices looking inconsistent forever. Reported costs are within 2^-32 per step of the
+real ones. Cells are held in a padded grid (one ring of blocked sentinel cells around the
+map) so neighbour loops need no bounds checks; padding keeps the order of node numbers.
 """
 
 from __future__ import annotations
@@ -26,9 +30,10 @@ import numpy as np
 from coopnav_mav.grid import Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
 from coopnav_mav.planning.graph import SQRT2
-from coopnav_mav.planning.support import TIE, lowest_weight, passable_weights
+from coopnav_mav.planning.support import lowest_weight, passable_weights
 
 INF = math.inf
+UNIT = 2**32
 
 
 class DStarLite:
@@ -41,24 +46,27 @@ class DStarLite:
         pw = width + 2
         self._pw = pw
         padded = np.full((height + 2, pw), INF)
-        on_map = np.asarray(weight[: width * height], dtype=float)
-        padded[1:-1, 1:-1] = on_map.reshape(height, width)
-        n = padded.size
-        self.w: list[float] = padded.ravel().tolist()
+        padded[1:-1, 1:-1] = np.asarray(weight[: width * height], dtype=float).reshape(
+            height, width)
+        flat = padded.ravel().tolist()
+        n = len(flat)
+        # Cost of entering each cell by a straight and by a diagonal step.
+        self._straight: list[float] = [_units(1.0, w) for w in flat]
+        self._diagonal: list[float] = [_units(SQRT2, w) for w in flat]
         self.g: list[float] = [INF] * n
         self.rhs: list[float] = [INF] * n
         self._key: list[tuple[float, float, int] | None] = [None] * n
         self._heap: list[tuple[float, float, int]] = []
         # Ascending offsets, so the first of equal-cost neighbours has the lowest number.
-        self._moves = [(dy * pw + dx, SQRT2 if dx and dy else 1.0)
+        self._moves = [(dy * pw + dx, self._diagonal if dx and dy else self._straight)
                        for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dx or dy]
-        self._scale = scale
-        self.km = 0.0
+        self._scale = scale * UNIT
+        self.km = 0
         self.start = self._pad(start)
         self._last = self.start
         self.goal = self._pad(goal)
         self.expanded = 0
-        self.rhs[self.goal] = 0.0
+        self.rhs[self.goal] = 0
         self._push(self.goal)
 
     def _pad(self, flat: int) -> int:
@@ -69,13 +77,13 @@ class DStarLite:
         y, x = divmod(p, self._pw)
         return (y - 1) * self.width + x - 1
 
-    def _h(self, a: int, b: int) -> float:
+    def _h(self, a: int, b: int) -> int:
         ay, ax = divmod(a, self._pw)
         by, bx = divmod(b, self._pw)
         dx, dy = abs(ax - bx), abs(ay - by)
         if dx < dy:
             dx, dy = dy, dx
-        return self._scale * (dx + (SQRT2 - 1.0) * dy)
+        return int(self._scale * (dx + (SQRT2 - 1.0) * dy))
 
     def _push(self, s: int) -> None:
         """Queue s under its current key (an older entry becomes stale)."""
@@ -93,14 +101,17 @@ class DStarLite:
 
     def _best_rhs(self, s: int) -> float:
         """min over successors s' of c(s, s') + g(s')."""
-        w, g = self.w, self.g
+        g = self.g
         best = INF
-        for off, ln in self._moves:
+        for off, cost in self._moves:
             v = s + off
-            c = ln * w[v] + g[v]
+            c = cost[v] + g[v]
             if c < best:
                 best = c
         return best
+
+    def _blocked(self, s: int) -> bool:
+        return self._straight[s] == INF
 
     def move_to(self, flat: int) -> None:
         """The vehicle is now at ``flat`` (km catches up at the next weight change)."""
@@ -113,34 +124,36 @@ class DStarLite:
             return
         self.km += self._h(self._last, self.start)
         self._last = self.start
-        w, g, rhs, goal = self.w, self.g, self.rhs, self.goal
-        for flat, new in zip(cells.tolist(), weights.tolist(), strict=True):
+        g, rhs, goal = self.g, self.rhs, self.goal
+        straight, diagonal = self._straight, self._diagonal
+        for flat, w in zip(cells.tolist(), weights.tolist(), strict=True):
             v = self._pad(flat)
-            old = w[v]
-            if old == new:
+            old_s, old_d = straight[v], diagonal[v]
+            new_s, new_d = _units(1.0, w), _units(SQRT2, w)
+            if new_s == old_s:
                 continue
-            w[v] = new
+            straight[v], diagonal[v] = new_s, new_d
             gv = g[v]
-            if new == INF and v != goal:
+            if new_s == INF and v != goal:
                 g[v] = rhs[v] = INF
                 self._key[v] = None
-            for off, ln in self._moves:
+            for off, cost in self._moves:
                 u = v - off
-                if w[u] == INF or u == goal:
+                if self._blocked(u) or u == goal:
                     continue
+                old, new = (old_d, new_d) if cost is diagonal else (old_s, new_s)
                 if new < old:
-                    c = ln * new + gv
-                    if c < rhs[u]:
-                        rhs[u] = c
+                    if new + gv < rhs[u]:
+                        rhs[u] = new + gv
                         self._update(u)
-                elif rhs[u] == ln * old + gv:
+                elif rhs[u] == old + gv:
                     rhs[u] = self._best_rhs(u)
                     self._update(u)
 
     def compute(self) -> None:
         """ComputeShortestPath: settle vertices until the vehicle's cell is consistent."""
-        heap, key, g, rhs, w = self._heap, self._key, self.g, self.rhs, self.w
-        moves, goal, start = self._moves, self.goal, self.start
+        heap, key, g, rhs = self._heap, self._key, self.g, self.rhs
+        moves, goal, start, straight = self._moves, self.goal, self.start, self._straight
         h, km = self._h, self.km
         pop, push = heapq.heappop, heapq.heappush
         while heap:
@@ -163,14 +176,13 @@ class DStarLite:
             pop(heap)
             key[u] = None
             self.expanded += 1
-            wu = w[u]
             if gu > ru:
                 g[u] = ru
-                for off, ln in moves:
+                for off, cost in moves:
                     s = u + off
-                    if w[s] == INF or s == goal:
+                    if straight[s] == INF or s == goal:
                         continue
-                    c = ln * wu + ru
+                    c = cost[u] + ru
                     if c < rhs[s]:
                         rhs[s] = c
                         gs_ = g[s]
@@ -183,29 +195,29 @@ class DStarLite:
                             push(heap, entry)
             else:
                 g[u] = INF
-                for off, ln in moves:
+                for off, cost in moves:
                     s = u + off
-                    if w[s] == INF or s == goal:
+                    if straight[s] == INF or s == goal:
                         continue
-                    if rhs[s] == ln * wu + gu:
+                    if rhs[s] == cost[u] + gu:
                         rhs[s] = self._best_rhs(s)
                         self._update(s)
                 self._update(u)
 
     def cost(self) -> float:
         """Cost of the cheapest path from the vehicle's cell to the goal (inf if none)."""
-        return self.rhs[self.start] if self.start != self.goal else 0.0
+        return 0.0 if self.start == self.goal else self.rhs[self.start] / UNIT
 
     def next_cell(self, s: int | None = None) -> int | None:
         """The successor of s (default the vehicle's cell) on the cheapest path, as a flat
         index; ties to the lowest node number; None if the goal cannot be reached."""
         s = self.start if s is None else self._pad(s)
-        w, g = self.w, self.g
+        g = self.g
         best, best_cost = None, INF
-        for off, ln in self._moves:
+        for off, cost in self._moves:
             v = s + off
-            c = ln * w[v] + g[v]
-            if c < INF and (best is None or c < best_cost - TIE * max(1.0, best_cost)):
+            c = cost[v] + g[v]
+            if c < best_cost:
                 best, best_cost = v, c
         return None if best is None else self._unpad(best)
 
@@ -220,6 +232,12 @@ class DStarLite:
                 break
             out.append(nxt)
         return out
+
+
+def _units(length: float, weight: float) -> float:
+    """The cost of a step of ``length`` into a cell of ``weight``, in exact integer units
+    rounded up (inf stays inf)."""
+    return INF if weight == INF else math.ceil(length * weight * UNIT)
 
 
 class DStarLitePlanner:

@@ -2,46 +2,77 @@
 
 The thesis picks the POI p closest to the target, J = ||x* - p||, which ignores the cost of
 getting to p and lets the choice flip between POIs on opposite sides of an obstacle (its
-Future work 1). Here J(p) = d(at, p) + h(p): the cheapest known path to p plus the
-cheapest cost from p to the target on the known map with every unknown cell assumed free
-at lambda_F and known obstacles impassable (one Dijkstra from the target per step). h
-never overestimates, and between two steps that reveal nothing J of the chosen POI falls
-by exactly the step's cost while no other J falls faster, so the choice stays put; ties
-keep the previous goal. The same h is the dead-end test: a POI whose only way on runs
-back out of a known pocket carries that detour in h, and a POI from which no optimistic
-path reaches the target has h = inf and is never chosen. POIs come from every
-discovered-edge loop (Future work 3).
+Future work 1). Here J(p) = d(at, p) + h(p): the cheapest known path to p plus an
+optimistic cost from p to the target, the cheapest path on the known map with known
+obstacles impassable and each unknown cell at the cheapest type it can have (lambda_B
+next to a known obstacle, since every obstacle wears a boundary ring; lambda_F elsewhere).
+h never overestimates, and between two steps that reveal nothing J of the chosen POI
+falls by exactly the step's cost while no other J falls faster, so the choice stays put;
+ties keep the previous goal. The same h is the dead-end test: a POI whose only way on
+runs back out of a known pocket carries that detour in h, and a POI from which no
+optimistic path reaches the target has h = inf and is never chosen.
+
+Candidates are Algorithm 2's POIs on every discovered-edge loop (Future work 3), plus the
+frontier cells on the map's own border, which the thesis never makes POIs (its premise,
+that they lead nowhere unknown, fails for a border cell beside unknown cells on the map).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from coopnav_mav.grid import KnownMap
+from coopnav_mav.grid import Cell, KnownMap, dilate
+from coopnav_mav.planning.base import Problem
 from coopnav_mav.planning.edges import edge_loops
 from coopnav_mav.planning.poi import points_of_interest
 from coopnav_mav.planning.support import (
     GoalPlanner,
     cost_to_go,
+    frontier,
     passable_weights,
     weighted_graph,
 )
 
 
+def ring_weights(problem: Problem, known: np.ndarray) -> np.ndarray:
+    """Passable weights with each unknown cell at the cheapest type it can have: lambda_B
+    next to a known obstacle (such a cell is B or O), lambda_F elsewhere."""
+    weight = passable_weights(problem, known)
+    ring = dilate(known & (problem.world.types == Cell.OBSTACLE)) & ~known
+    weight[:-1][ring.ravel()] = problem.weights.boundary
+    return weight
+
+
 class LookaheadPlanner(GoalPlanner):
     """The thesis's POIs with J = path cost to p + optimistic cost from p to the target."""
 
+    def __init__(self, problem: Problem) -> None:
+        super().__init__(problem)
+        w, h = problem.world.width, problem.world.height
+        border = np.zeros((h, w), dtype=bool)
+        border[[0, -1], :] = border[:, [0, -1]] = True
+        self._border = border.ravel()
+        self._weight: np.ndarray | None = None
+        self._h = np.empty(0)
+
     def candidates(self, known: KnownMap) -> list[int]:
-        """Algorithm 2's POIs on every edge loop, the target last once it is known."""
+        """Algorithm 2's POIs in walk order, the target once known, then the border's
+        frontier cells in node order."""
         p = self.problem
-        return points_of_interest(p.world, edge_loops(known.mask), p.free_space_threshold,
+        pois = points_of_interest(p.world, edge_loops(known.mask), p.free_space_threshold,
                                   self.target, bool(known.mask.flat[self.target]))
+        seen = set(pois)
+        edge = frontier(known.mask)
+        return pois + [c for c in edge[self._border[edge]].tolist() if c not in seen]
 
     def estimate(self, known: KnownMap) -> np.ndarray:
-        """Cost-to-go under the freespace assumption on what is known now."""
-        weight = passable_weights(self.problem, known.mask)
-        return cost_to_go(weighted_graph(self.problem, weight), self.target)
+        """The optimistic cost-to-go, recomputed only when the assumed weights changed."""
+        weight = ring_weights(self.problem, known.mask)
+        if self._weight is None or not np.array_equal(weight, self._weight):
+            self._weight = weight
+            self._h = cost_to_go(weighted_graph(self.problem, weight), self.target)
+        return self._h
 
     def reported_pois(self, candidates: list[int]) -> list[int]:
-        """The POIs themselves."""
+        """Every candidate: the thesis's POIs and the border frontier cells."""
         return candidates

@@ -1,8 +1,9 @@
 """``oracle``: the full-knowledge shortest path, the lower bound every planner is held to.
 
 It plans on the true map as if r were infinite (in both graph modes): one Dijkstra from
-the target over the true passable cells gives every cell's cost-to-go, and each step goes
-to the neighbour minimising step cost + cost-to-go, ties to the lowest node number.
+the target over the true passable cells gives every cell's cost-to-go, and the path
+descends it, each cell going to the neighbour minimising step cost + cost-to-go, ties to
+the lowest node number. The path is traced once and reused while the vehicle stays on it.
 """
 
 from __future__ import annotations
@@ -20,17 +21,29 @@ class OraclePlanner:
         self._weight = passable_weights(problem)
         self._target = problem.world.index(problem.target)
         self._field = cost_to_go(weighted_graph(problem, self._weight), self._target)
+        self._path: tuple[Coord, ...] = ()
+        self._where: dict[Coord, int] = {}
 
     def plan(self, known: KnownMap, at: Coord) -> Decision:
-        """One step down the true cost-to-go field from ``at``."""
+        """The next step of the true shortest path from ``at``."""
+        if at not in self._where and not self._trace(at):
+            return Decision(None, reason="target unreachable on the true map")
+        i = self._where[at]
+        rest = self._path[i:]
+        if len(rest) < 2:
+            return Decision(None, reason="already at the target")
+        return Decision(rest[1], (), self.problem.target,
+                        float(self._field[self.problem.world.index(at)]), rest)
+
+    def _trace(self, at: Coord) -> bool:
+        """Trace the path from ``at`` down the field; False if the target is unreachable."""
         world = self.problem.world
         path = [world.index(at)]
         while path[-1] != self._target:
             nxt = descend(world.width, world.height, self._weight, self._field, path[-1])
             if nxt is None:
-                return Decision(None, reason="target unreachable on the true map")
+                return False
             path.append(nxt)
-        coords = tuple(world.coord(c) for c in path)
-        return Decision(coords[1] if len(coords) > 1 else None, (), self.problem.target,
-                        float(self._field[path[0]]), coords,
-                        "" if len(coords) > 1 else "already at the target")
+        self._path = tuple(world.coord(c) for c in path)
+        self._where = {c: i for i, c in enumerate(self._path)}
+        return True
