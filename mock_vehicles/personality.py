@@ -82,11 +82,11 @@ class Personality:
         """The mode a heartbeat/SET_MODE custom_mode denotes, or None if unknown."""
         return next((m for m in self.modes if m.custom_mode == custom_mode), None)
 
-    def custom_from_command(self, main: float, sub: float) -> int:
+    def custom_from_command(self, main: int, sub: int) -> int:
         """custom_mode from DO_SET_MODE param2 (and param3 on PX4)."""
         if self.autopilot == mavlink.MAV_AUTOPILOT_PX4:
-            return (int(main) << 16) | (int(sub) << 24)
-        return int(main)
+            return (main << 16) | (sub << 24)
+        return main
 
 
 def _px4_mode(main: int, sub: int = 0) -> int:

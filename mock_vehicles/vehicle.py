@@ -267,8 +267,10 @@ class MockVehicle:
     def _handle(self, msg: mavlink.MAVLink_message) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
-            unknown = "unknown MAVLink message ID" in str(getattr(msg, "reason", ""))
-            self._counters["unknown_message" if unknown else "bad_data"] += 1
+            self._counters["bad_data"] += 1
+            return
+        if kind.startswith("UNKNOWN_"):  # an id outside the dialect: no CRC seed, not checkable
+            self._counters["unknown_message"] += 1
             return
         self._counters["received"] += 1
         target = getattr(msg, "target_system", 0)
@@ -484,6 +486,8 @@ class MockVehicle:
             altitude -= self.home.alt
         if not math.isfinite(altitude) or altitude <= 0:
             altitude = self.params.get("takeoff_alt")
+        if altitude > ABSURD_M:
+            return mavlink.MAV_RESULT_DENIED
         if p.takeoff_mode is not None:
             self._takeoff_alt = altitude
             self._set_mode(p.mode(p.takeoff_mode))
@@ -503,22 +507,24 @@ class MockVehicle:
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_do_set_mode(self, cmd: Command) -> int:
-        if not int(cmd.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        if not _as_int(cmd.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return mavlink.MAV_RESULT_DENIED
-        custom = self.personality.custom_from_command(cmd.params[1], cmd.params[2])
+        custom = self.personality.custom_from_command(
+            _as_int(cmd.params[1]), _as_int(cmd.params[2])
+        )
         if self._request_mode(self.personality.mode_for_custom(custom)):
             return mavlink.MAV_RESULT_ACCEPTED
         return self.personality.mode_refused
 
     def _cmd_set_message_interval(self, cmd: Command) -> int:
-        msg_id = int(cmd.params[0])
+        msg_id = _as_int(cmd.params[0], -1)
         if msg_id not in BUILDERS or not math.isfinite(cmd.params[1]):
             return mavlink.MAV_RESULT_DENIED
         self._streams.set_interval_us(msg_id, cmd.params[1], self._now)
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_request_message(self, cmd: Command) -> int:
-        ok = math.isfinite(cmd.params[0]) and int(cmd.params[0]) in BUILDERS
+        ok = _as_int(cmd.params[0], -1) in BUILDERS
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
 
     def _cmd_request_autopilot_capabilities(self, _cmd: Command) -> int:
@@ -635,6 +641,11 @@ class MockVehicle:
     def _descend(self, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
         vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)
         return vn, ve, self.params.get("land_speed")
+
+
+def _as_int(value: float, default: int = 0) -> int:
+    """An integer command parameter; NaN (MAVLink's "unset") and absurd values give `default`."""
+    return int(value) if math.isfinite(value) and abs(value) < 2**32 else default
 
 
 def _param_name(raw: bytes | str) -> str:

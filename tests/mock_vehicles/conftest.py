@@ -106,6 +106,11 @@ class Gcs:
                 return msg
         pytest.fail(f"no {kind} from sysid {sysid} within {timeout} s")
 
+    def drain(self) -> None:
+        """Discard everything already received (e.g. ACKs provoked by a fuzzer using our ids)."""
+        while self.conn.recv_match(blocking=False) is not None:
+            pass
+
     def heartbeat(self, sysid: int | None = None, timeout: float = 5.0) -> Any:
         """Wait for a vehicle heartbeat (component 1); this also tells udpin vehicles where we are."""
         self.send_heartbeat()
