@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import threading
 import time
 from pathlib import Path
@@ -12,7 +11,7 @@ from typing import Any
 
 class MissionLog:
     """``mission.jsonl``: each record gets ``type`` and ``t`` (Unix time, s) and is flushed
-    and fsynced at once, so a killed process leaves every record written so far."""
+    to the OS at once, so a killed process leaves every record written so far."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -27,7 +26,6 @@ class MissionLog:
             if not self._file.closed:
                 self._file.write(line)
                 self._file.flush()
-                os.fsync(self._file.fileno())
         return record
 
     def close(self) -> None:

@@ -152,6 +152,9 @@ class MissionManager:
         self.event("heartbeat_back", lost)
         t = lost.telemetry()
         self._seen[lost.name] = t
+        if not t.armed:
+            raise VehicleError(f"{describe(lost)} came back landed and disarmed (its own "
+                               f"failsafe, mode {t.mode}) after the link loss")
         if t.mode != lost.flavour.setpoint_mode and self._airborne:
             self.event("failsafe", lost, mode=t.mode)
             lost.resume()

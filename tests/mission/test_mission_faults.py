@@ -1,0 +1,160 @@
+"""Scripted failures: no heartbeat, arm denied, link blackouts, packet loss, Ctrl-C."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from flying import CONFIGS, mission
+
+from coopnav_mav.cli import main
+from coopnav_mav.logs import read_records
+from coopnav_mav.mission.run import RunError
+from coopnav_mav.sim import simulate
+from mock_vehicles import Faults
+
+pytestmark = pytest.mark.integration
+
+DENY_ARM = 400  # MAV_CMD_COMPONENT_ARM_DISARM
+
+
+def config_file(tmp_path: Path, name: str, **ground_station: float) -> Path:
+    """A copy of a bundled config with a ``[ground_station]`` table appended."""
+    text = (CONFIGS / f"{name}.toml").read_text()
+    table = "\n".join(f"{k} = {v}" for k, v in ground_station.items())
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f"{text}\n[ground_station]\n{table}\n")
+    return path
+
+
+def events(summary: dict) -> list[tuple[str, str | None]]:
+    """(event, vehicle) pairs of a run summary."""
+    return [(e["event"], e.get("vehicle")) for e in summary["events"]]
+
+
+def last_summary(log_dir: Path) -> dict:
+    """The summary record of the one run under ``log_dir``."""
+    (run,) = log_dir.iterdir()
+    records, warning = read_records(run / "mission.jsonl")
+    assert warning is None
+    assert records[-1]["type"] == "summary"
+    return records[-1]
+
+
+@pytest.mark.timeout(60)
+def test_no_heartbeat_is_one_clear_error_and_a_nonzero_exit(fleet_factory, tmp_path, capsys):
+    config = mission("simple_example")
+    fleet = fleet_factory(config, faults=Faults(no_heartbeat=True))
+    low, high = fleet.client_urls
+    path = config_file(tmp_path, "simple_example", heartbeat_timeout_s=1.0)
+    status = main(["run", str(path), "--low", low, "--high", high, "--log-dir",
+                   str(tmp_path / "runs")])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.strip().splitlines() == [
+        f"coopnav: error: no heartbeat from the low vehicle at {low} within 1 s"]
+    assert not any(v.armed for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(60)
+def test_arm_denied_aborts_with_its_reason_and_leaves_nothing_armed(fly):
+    with pytest.raises(RunError, match=r"low vehicle \(sysid 1, .*\) refused to arm: DENIED"):
+        fly(mission("simple_example"), faults=[Faults(deny_commands={DENY_ARM}), Faults()])
+
+
+@pytest.mark.timeout(60)
+def test_arm_denied_after_the_high_vehicle_took_off_lands_it(fly, fleet_factory, tmp_path):
+    config = mission("simple_example")
+    with contextlib.suppress(RunError):
+        fly(config, faults=[Faults(deny_commands={DENY_ARM}), Faults()])
+    summary = last_summary(tmp_path)
+    assert summary["status"] == "aborted"
+    assert ("takeoff", "high") in events(summary) and ("landed", "high") in events(summary)
+
+
+# A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for
+# ArduPilot's GCS failsafe (RTL) to bring the vehicle home and land it, so that personality
+# flies with the failsafe off (the ground station's own pause and resume are under test).
+@pytest.mark.timeout(90)
+@pytest.mark.parametrize(("autopilot", "params"), [("px4", None),
+                                                   ("ardupilot", {"FS_GCS_ENABLE": 0})])
+def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopilot, params):
+    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
+
+    def cut_high_link(fleet, record):
+        if record["step"] == 3:
+            fleet.vehicles[1].faults.blackout_for(1.0 * fleet.speedup)  # one wall second
+
+    summary, fleet = fly(config, autopilot, progress=cut_high_link, params=params)
+    assert summary["path"] == simulate(config).to_json()["path"]
+    assert ("heartbeat_lost", "high") in events(summary)
+    assert ("heartbeat_back", "high") in events(summary)
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(90)
+def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, tmp_path):
+    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=1.0)
+    fleets = []
+
+    def cut_high_link(fleet, record):
+        fleets.append(fleet)
+        if record["step"] == 3:
+            fleet.vehicles[1].faults.blackout_for(30.0 * fleet.speedup)
+
+    with pytest.raises(RunError, match=r"lost the link to high vehicle .* 1 s grace period"):
+        fly(config, progress=cut_high_link)
+    low = fleets[0].vehicles[0]
+    assert low.landed and not low.armed
+    summary = last_summary(tmp_path)
+    assert ("abort", None) in events(summary) and ("landed", "low") in events(summary)
+
+
+@pytest.mark.timeout(90)
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_ten_percent_packet_loss_both_ways_completes(fly, autopilot):
+    config = mission("complex_01", 5)
+    lossy = Faults(loss_in=0.1, loss_out=0.1)
+    summary, fleet = fly(config, autopilot, faults=lossy, seed=7)
+    assert summary["path"] == simulate(config).to_json()["path"]
+    assert all(v.counters["dropped_in"] > 0 and v.counters["dropped_out"] > 0
+               for v in fleet.vehicles)
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(120)
+def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, tmp_path):
+    config = mission("complex_01", 5)
+    fleet = fleet_factory(config, speedup=10.0)
+    low, high = fleet.client_urls
+    log_dir = tmp_path / "runs"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "coopnav_mav.cli", "run", str(CONFIGS / "complex_01.toml"),
+         "--low", low, "--high", high, "--speedup", "10", "--log-dir", str(log_dir), "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            logs = list(log_dir.glob("*/mission.jsonl"))
+            if logs and logs[0].read_text().count('"type":"step"') >= 3:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("the mission never reached its third step")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 2
+    assert "interrupted (Ctrl-C)" in err and "Traceback" not in err
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
+    summary = last_summary(log_dir)
+    assert summary["status"] == "aborted"
+    assert {("landed", "low"), ("landed", "high")} <= set(events(summary))
+    json.dumps(summary)  # the whole log line parsed, so it is complete
