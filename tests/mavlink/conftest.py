@@ -1,0 +1,45 @@
+"""Links to real mock vehicles on 127.0.0.1: fleets that always stop, links that always close."""
+
+from __future__ import annotations
+
+import sys
+import threading
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+# The repository root goes first on sys.path: tests/mock_vehicles/ (no __init__.py) would
+# otherwise shadow the mock_vehicles package as a namespace package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from coopnav_mav.mavlink import MavlinkLink
+from mock_vehicles import Fleet, free_udp_port_block
+
+
+@pytest.fixture
+def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
+    """``connect(count, autopilot, speedup, **fleet_options)``: a started fleet and an open
+    link to its first vehicle's URL (or to ``url`` if given); all closed at teardown and no
+    thread may outlive the test."""
+    opened: list[Any] = []
+    before = set(threading.enumerate())
+
+    def make(count: int = 1, autopilot: str = "px4", speedup: float = 20.0,
+             url: str | None = None, **options: Any) -> tuple[Fleet, MavlinkLink]:
+        if "endpoints" not in options:
+            options["base_port"] = free_udp_port_block(count)
+        fleet = Fleet(count=count, autopilot=autopilot, speedup=speedup, **options).start()
+        opened.append(fleet)
+        link = MavlinkLink(url or fleet.client_urls[0], time_scale=speedup).open()
+        opened.append(link)
+        return fleet, link
+
+    yield make
+    for thing in reversed(opened):
+        (thing.close if isinstance(thing, MavlinkLink) else thing.stop)()
+    leaked = [t for t in threading.enumerate() if t not in before]
+    for t in leaked:
+        t.join(timeout=3.0)
+    assert not [t.name for t in leaked if t.is_alive()], "threads leaked"

@@ -1,0 +1,87 @@
+"""One vehicle, both backends, both personalities: arm, take off, goto, hold, land, disarm;
+DENIED surfaced as an error; telemetry keyed by system id."""
+
+from __future__ import annotations
+
+import pytest
+
+from coopnav_mav.mavlink import (
+    CommandError,
+    CommandResult,
+    LandedState,
+    Ned,
+    arm_when_ready,
+    flavour_of,
+    goto,
+    make_vehicle,
+    wait_landed,
+)
+from coopnav_mav.mavlink.flavour import Autopilot
+from coopnav_mav.mavlink.vehicle import wait_until
+from mock_vehicles import Faults
+
+pytestmark = pytest.mark.integration
+
+# MAVSDK streams offboard setpoints at 20 Hz of wall time, so it flies slower mocks.
+COMBOS = [("pymavlink", "px4", 20.0), ("pymavlink", "ardupilot", 20.0),
+          ("mavsdk", "px4", 5.0), ("mavsdk", "ardupilot", 5.0)]
+
+
+def vehicle_on(link, backend: str, autopilot: str, speedup: float):
+    """The vehicle of sysid 1 on ``link`` with ``backend``."""
+    link.wait_vehicles(1, 5.0)
+    return make_vehicle(backend, "low", link, 1, flavour_of(Autopilot(autopilot)),
+                        time_scale=speedup)
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize(("backend", "autopilot", "speedup"), COMBOS)
+def test_fly_a_square_and_land(connect, backend, autopilot, speedup):
+    fleet, link = connect(autopilot=autopilot, speedup=speedup, max_speed_h=4.0)
+    mock = fleet.vehicles[0]
+    v = vehicle_on(link, backend, autopilot, speedup)
+    try:
+        arm_when_ready(v, 10.0)
+        assert v.telemetry().armed and mock.armed
+        v.takeoff(3.0)
+        assert wait_until(lambda: abs(mock.position_ned[2] + 3.0) < 0.3, 10.0)
+        assert v.telemetry().mode == v.flavour.setpoint_mode
+        for target in (Ned(4.0, 0.0, -3.0), Ned(4.0, 4.0, -3.0), Ned(0.0, 4.0, -3.0)):
+            goto(v, target, 0.3, 10.0)
+            n, e, d = mock.position_ned
+            assert Ned(n, e, d).distance(target) < 0.35
+        v.hold()
+        v.land()
+        assert wait_landed(v, 20.0)
+        assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
+        assert v.telemetry().landed in (LandedState.ON_GROUND, LandedState.UNKNOWN)
+    finally:
+        v.close()
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
+def test_denied_arm_is_surfaced(connect, backend):
+    _, link = connect(speedup=5.0, faults=Faults(deny_commands={400}))
+    v = vehicle_on(link, backend, "px4", 5.0)
+    try:
+        with pytest.raises(CommandError, match=r"low vehicle \(sysid 1, .*\) refused to arm: "
+                                               r"DENIED") as caught:
+            arm_when_ready(v, 5.0)
+        assert caught.value.result is CommandResult.DENIED
+    finally:
+        v.close()
+
+
+@pytest.mark.timeout(30)
+def test_link_alive_follows_the_heartbeat(connect):
+    fleet, link = connect(speedup=20.0)
+    v = vehicle_on(link, "pymavlink", "px4", 20.0)
+    try:
+        assert wait_until(lambda: v.telemetry().alive, 2.0)
+        fleet.vehicles[0].faults.no_heartbeat = True
+        assert wait_until(lambda: not v.telemetry().alive, 4.0)
+        fleet.vehicles[0].faults.no_heartbeat = False
+        assert wait_until(lambda: v.telemetry().alive, 2.0)
+    finally:
+        v.close()
