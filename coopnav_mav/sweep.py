@@ -27,7 +27,7 @@ from coopnav_mav.errors import UserError
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 from coopnav_mav.sim import simulate
 
-KEY = ("config", "planner", "graph", "free_space_threshold", "radius")
+KEY = ("config", "planner", "graph", "free_space_threshold", "max_steps", "radius")
 COLUMNS = (*KEY, "width", "height", "reached", "status", "steps", "time", "cost",
            "optimal_time", "optimal_cost", "shortest_time", "ratio", "revisits",
            "back_and_forth")
@@ -45,7 +45,8 @@ class Task:
     def key(self) -> tuple[str, ...]:
         """The run's identity in the CSV (as strings, the way the CSV stores them)."""
         c = self.config
-        return (self.label, c.planner, c.graph, str(c.free_space_threshold), str(c.radius))
+        return (self.label, c.planner, c.graph, str(c.free_space_threshold), str(c.step_cap),
+                str(c.radius))
 
 
 def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
@@ -103,7 +104,8 @@ def expand_configs(paths: Iterable[str]) -> list[Path]:
 
 
 def make_tasks(paths: Sequence[Path], radii: Sequence[int], planners: Sequence[str | None],
-               graphs: Sequence[str | None], thresholds: Sequence[int | None]) -> list[Task]:
+               graphs: Sequence[str | None], thresholds: Sequence[int | None],
+               max_steps: int | None = None) -> list[Task]:
     """Every combination, in task order; ``None`` keeps the config's own setting."""
     tasks = []
     for path in paths:
@@ -112,7 +114,8 @@ def make_tasks(paths: Sequence[Path], radii: Sequence[int], planners: Sequence[s
                                                                     thresholds, radii):
             try:
                 config = base.replace(planner=planner, graph=graph,
-                                      free_space_threshold=threshold, radius=radius)
+                                      free_space_threshold=threshold, radius=radius,
+                                      max_steps=max_steps)
             except UserError as exc:
                 raise UserError(f"{path}: {exc}") from None
             tasks.append(Task(path.as_posix(), config))
@@ -232,6 +235,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"graph mode(s): {', '.join(GRAPH_MODES)} (default: each config's)")
     p.add_argument("--planner", metavar="NAME[,NAME...]",
                    help="planner(s) (default: each config's)")
+    p.add_argument("--max-steps", type=int,
+                   help="end a run as step-cap after this many moves (default: each config's)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                    help="worker processes (default: one per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
@@ -253,7 +258,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         expand_configs(args.configs), parse_radii(args.radius),
         _choices(args.planner, str, sorted(PLANNERS), "--planner"),
         _choices(args.graph, str, GRAPH_MODES, "--graph"),
-        _choices(args.free_space_threshold, int, None, "--free-space-threshold"))
+        _choices(args.free_space_threshold, int, None, "--free-space-threshold"),
+        args.max_steps)
     t0 = time.perf_counter()
     rows = run_sweep(tasks, args.out, args.jobs, args.scheduler, args.timing,
                      progress=not args.quiet and sys.stderr.isatty())

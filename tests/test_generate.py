@@ -1,0 +1,94 @@
+"""Map generators: the thesis's random rule, feasibility, determinism, the CLI."""
+
+from __future__ import annotations
+
+import random
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coopnav_mav.cli import main
+from coopnav_mav.config import load_config
+from coopnav_mav.generate import KINDS, _maze_links, write_maps
+from coopnav_mav.grid import Cell
+
+
+def test_simple_follows_the_thesis_rule(tmp_path: Path) -> None:
+    for path in write_maps("simple", 0, 20, 10, tmp_path):
+        c = load_config(path)
+        obstacles = {(x + 1, y + 1) for y, x in zip(*np.nonzero(c.grid.types == Cell.OBSTACLE),
+                                                    strict=True)}
+        assert (c.grid.width, c.grid.height, c.start, c.target) == (10, 10, (1, 1), (10, 10))
+        assert len(obstacles) == 5
+        assert all(3 <= x <= 8 and 3 <= y <= 8 for x, y in obstacles)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_kind_is_feasible_seeded_and_loadable(tmp_path: Path, kind: str) -> None:
+    size = 10 if kind == "simple" else 34
+    a = write_maps(kind, 5, 6, size, tmp_path / "a")
+    b = write_maps(kind, 5, 6, size, tmp_path / "b")
+    texts = [p.read_text() for p in a]
+    assert texts == [p.read_text() for p in b]
+    assert len(set(texts)) == len(texts)
+    for path in a:
+        c = load_config(path)  # validation includes a feasible start-target path
+        assert (c.start, c.target) == ((1, 1), (c.grid.width, c.grid.height))
+        assert c.grid.width == c.grid.height == size
+
+
+def test_rectangles_reach_the_density(tmp_path: Path) -> None:
+    (path,) = write_maps("rects", 1, 1, 40, tmp_path, density=0.3)
+    types = load_config(path).grid.types
+    assert np.count_nonzero(types == Cell.OBSTACLE) >= 0.3 * types.size
+
+
+def test_city_keeps_the_outer_streets_open(tmp_path: Path) -> None:
+    (path,) = write_maps("city", 2, 1, 50, tmp_path, block=6, street=2, closed=0.5)
+    types = load_config(path).grid.types
+    assert not np.any(types[:2] == Cell.OBSTACLE) and not np.any(types[:, :2] == Cell.OBSTACLE)
+    assert np.any(types == Cell.OBSTACLE)
+
+
+@pytest.mark.parametrize("depth", [1, 2, 4])
+def test_maze_is_a_tree_with_dead_ends_no_deeper_than_asked(depth: int) -> None:
+    nx, ny = 9, 7
+    links = _maze_links(random.Random(depth), nx, ny, depth)
+    nodes = {c for link in links for c in link}
+    adj: dict[tuple[int, int], set[tuple[int, int]]] = {c: set() for c in nodes}
+    for a, b in links:
+        assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
+        adj[a].add(b)
+        adj[b].add(a)
+    assert len(links) == len(nodes) - 1  # with the BFS below: connected and acyclic
+    parent = {(0, 0): (0, 0)}
+    queue = deque([(0, 0)])
+    while queue:
+        c = queue.popleft()
+        for n in adj[c] - parent.keys():
+            parent[n] = c
+            queue.append(n)
+    assert parent.keys() == nodes
+    route = [(nx - 1, ny - 1)]
+    while route[-1] != (0, 0):
+        route.append(parent[route[-1]])
+    on_route = set(route)
+    for c in nodes - on_route:
+        hops = 0
+        while c not in on_route:
+            c, hops = parent[c], hops + 1
+        assert hops <= depth
+
+
+def test_cli_writes_count_files_and_rejects_bad_input(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    assert main(["generate", "maze", "--seed", "3", "--count", "2", "--size", "21",
+                 "--depth", "2", "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_21_s3.toml", "maze_21_s4.toml"]
+    capsys.readouterr()
+    assert main(["generate", "rects", "--seed", "1", "--density", "0.9",
+                 "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("coopnav: error: ") and err.count("\n") == 1
