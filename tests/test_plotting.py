@@ -1,0 +1,101 @@
+"""Pictures: thesis colours, the step views behind Figs. 3.1-4.1, the CLI's PNG and GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+from matplotlib.figure import Figure
+from PIL import Image
+
+from coopnav_mav.cli import main
+from coopnav_mav.config import load_config
+from coopnav_mav.grid import Cell
+from coopnav_mav.plotting import (
+    CELL_COLOURS,
+    UNKNOWN_SHADE,
+    cell_image,
+    draw_mission,
+    step_view,
+    sweep_figure,
+)
+from coopnav_mav.sim import simulate
+
+THESIS = Path(__file__).resolve().parents[1] / "mission_configs" / "thesis"
+FIG3_1 = THESIS / "fig3_1.toml"
+
+
+def test_cell_image_uses_thesis_colours_and_darkens_the_unknown() -> None:
+    c = load_config(FIG3_1)
+    known = np.zeros((c.grid.height, c.grid.width), dtype=bool)
+    known[: c.grid.height // 2] = True
+    img = cell_image(c.grid, known)
+    for y in range(c.grid.height):
+        for x in range(c.grid.width):
+            colour = np.array(to_rgb(CELL_COLOURS[Cell(c.grid.types[y, x])]))
+            expected = colour if known[y, x] else colour * UNKNOWN_SHADE
+            assert np.allclose(img[y, x], expected)
+
+
+def test_step_view_of_fig3_1_has_the_thesis_pois_and_their_trajectories() -> None:
+    c = load_config(FIG3_1)
+    result = simulate(c)
+    view = step_view(c, result, 0)
+    assert set(view.pois) == {(3, 6), (4, 11), (7, 11), (9, 11), (9, 9), (9, 5), (5, 5)}
+    assert view.known.sum() == 7 * 7
+    assert {t[-1] for t in view.trajectories} == set(view.pois)
+    assert all(t[0] == (6, 8) for t in view.trajectories)
+    assert view.chosen[0] == (6, 8) and view.chosen[-1] == result.records[0].chosen
+    assert view.chosen[1] == result.path[1]
+
+
+def test_draw_mission_draws_path_pois_and_edge() -> None:
+    c = load_config(FIG3_1)
+    result = simulate(c)
+    view = step_view(c, result, 0)
+    ax = Figure().subplots()
+    handles = draw_mission(ax, c.grid, view.known, view.pois, result.path, c.target,
+                           start=c.start)
+    labels = {h.get_label() for h in handles}
+    assert {"free", "boundary", "obstacle", "undiscovered", "discovered edge", "flown path",
+            "point of interest", "start", "target"} <= labels
+    path_line = next(ln for ln in ax.lines if len(ln.get_xdata()) == len(result.path))
+    assert list(zip(path_line.get_xdata(), path_line.get_ydata(), strict=True)) == list(
+        result.path)
+
+
+def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None:
+    rows = [{"config": f"env{e}", "planner": "thesis", "graph": "known",
+             "free_space_threshold": "1", "radius": str(r), "reached": "True",
+             "time": str(30 - r + e), "optimal_time": str(20 + e)}
+            for e in range(3) for r in range(3, 9)]
+    (ax,) = [a for a in sweep_figure(rows).axes if a.get_visible()]
+    curves = [ln for ln in ax.lines if ln.get_linestyle() == "-"]
+    dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
+    assert len(curves) == len(dashed) == 3
+    assert sorted(ln.get_ydata()[0] for ln in dashed) == [20.0, 21.0, 22.0]
+    assert ax.get_xlabel() and ax.get_ylabel() and ax.get_legend() is not None
+
+
+def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
+    config = THESIS / "complex_01.toml"
+    assert main(["plot", str(config), "--radius", "5", "--step", "3",
+                 "--out", str(tmp_path / "s.png"), "--animate", str(tmp_path / "a.gif")]) == 0
+    assert main(["plot", str(config), "--compare", "5,8", "--out", str(tmp_path / "p.png")]) == 0
+    steps = simulate(load_config(config).replace(radius=5)).steps
+    with Image.open(tmp_path / "a.gif") as gif:
+        assert gif.n_frames == steps + 1
+    for name in ("s.png", "p.png"):
+        with Image.open(tmp_path / name) as png:
+            assert png.format == "PNG" and min(png.size) > 400
+
+
+@pytest.mark.parametrize("argv", [["--radius", "5", "--step", "999", "--out", "x.png"],
+                                  ["--radius", "5"]])
+def test_cli_bad_input_exits_2(argv: list[str], capsys: pytest.CaptureFixture) -> None:
+    assert main(["plot", str(THESIS / "complex_01.toml"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("coopnav: error: ") and err.count("\n") == 1
+
