@@ -74,10 +74,6 @@ class Personality:
                 return mode
         raise KeyError(f"{self.name} has no mode {name}")
 
-    def has_mode(self, name: str) -> bool:
-        """Whether this autopilot has a mode called `name`."""
-        return any(m.name == name for m in self.modes)
-
     def mode_for_custom(self, custom_mode: int) -> Mode | None:
         """The mode a heartbeat/SET_MODE custom_mode denotes, or None if unknown."""
         return next((m for m in self.modes if m.custom_mode == custom_mode), None)

@@ -296,3 +296,46 @@ def test_other_links(make_fleet, gcs_factory, link):
     assert gcs.heartbeat(2).autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
     assert gcs.command(2, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
     assert fleet.vehicles[1].armed and not fleet.vehicles[0].armed
+
+
+def test_command_int_and_set_mode(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP)
+    one = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
+    gcs.mav.command_int_send(
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        mavlink.MAV_CMD_NAV_TAKEOFF,
+        0,
+        0,
+        NAN,
+        0,
+        0,
+        NAN,
+        0,
+        0,
+        6.0,
+    )
+    ack = gcs.recv("COMMAND_ACK", 1, where=lambda m: m.command == mavlink.MAV_CMD_NAV_TAKEOFF)
+    assert (ack.result, ack.target_system) == (ACCEPTED, GCS_SYSID)
+    wait_until(lambda: one.mode_name == "LOITER", 10)
+    assert one.position_ned[2] == pytest.approx(-6.0)  # relative frame: 6 m above home
+    gcs.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, (4 << 16) | (6 << 24))
+    wait_until(lambda: one.mode_name == "LAND", 5)
+
+    ap = make_fleet(1, autopilot="ardupilot", speedup=SPEEDUP)
+    ap_gcs = gcs_factory(ap.client_urls[0])
+    ap_gcs.heartbeat(1)
+    ap_gcs.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 16)  # POSHOLD
+    ack = ap_gcs.recv(
+        "COMMAND_ACK", 1, where=lambda m: m.command == mavlink.MAVLINK_MSG_ID_SET_MODE
+    )
+    assert ack.result == ACCEPTED and ap.vehicles[0].mode_name == "POSHOLD"
+    ap_gcs.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99)
+    ack = ap_gcs.recv(
+        "COMMAND_ACK", 1, where=lambda m: m.command == mavlink.MAVLINK_MSG_ID_SET_MODE
+    )
+    assert ack.result == mavlink.MAV_RESULT_FAILED
