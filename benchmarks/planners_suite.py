@@ -2,7 +2,7 @@
 
     python benchmarks/planners_suite.py build runs/planners_suite
     coopnav sweep ... --timing --out runs/planners_suite/<suite>.csv   (commands in the doc)
-    python benchmarks/planners_suite.py report runs/planners_suite
+    python benchmarks/planners_suite.py report runs/planners_suite   (reads <suite>*.csv)
 
 Suites: ``complex`` (the thesis's 10 complex maps, r = 3..16), ``simple`` (the thesis's 4
 simple maps we have plus 9 drawn with its random rule, seeds 1..9, r = 3..9) and
@@ -134,12 +134,14 @@ def report(folder: Path, figures: Path) -> None:
     """Print every suite's table and write its figure."""
     figures.mkdir(parents=True, exist_ok=True)
     for suite in SUITES:
-        path = folder / f"{suite}.csv"
-        if not path.exists():
-            print(f"## {suite}: no {path}", file=sys.stderr)
+        paths = sorted(folder.glob(f"{suite}*.csv"))
+        if not paths:
+            print(f"## {suite}: no {folder}/{suite}*.csv", file=sys.stderr)
             continue
-        with path.open(newline="") as f:
-            rows = [r for r in csv.DictReader(f) if r["planner"] in PLANNERS]
+        rows = []
+        for path in paths:
+            with path.open(newline="") as f:
+                rows += [r for r in csv.DictReader(f) if r["planner"] in PLANNERS]
         print(f"## {suite}\n\n{table(rows)}\n")
         if suite == "generated":
             for kind in GENERATED_KINDS:
