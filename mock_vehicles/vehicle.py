@@ -89,8 +89,6 @@ class Command:
     command: int
     params: tuple[float, ...]
     frame: int | None
-    source: tuple[int, int]
-    key: bytes
 
 
 Sender = Callable[[bytes], None]
@@ -306,14 +304,14 @@ class MockVehicle:
     def _on_command(self, msg: Any, params: tuple[float, ...], frame: int | None) -> None:
         source = (msg.get_srcSystem(), msg.get_srcComponent())
         key = struct.pack("<H7d", msg.command, *params) + bytes([frame or 0])
-        cmd = Command(msg.command, params, frame, source, key)
+        cmd = Command(msg.command, params, frame)
         previous = self._last_commands.get(source)
         # A retry repeats the last command: COMMAND_LONG marks it with confirmation > 0,
         # COMMAND_INT cannot, so there only the short window decides.
         retry = frame is not None or msg.confirmation > 0
         if retry and previous and previous[0] == key and self._wall - previous[1] < RETRY_WINDOW_S:
             self._counters["retries"] += 1
-            self._ack(cmd, previous[2])
+            self._ack(msg, cmd.command, previous[2])
             return
         if cmd.command in self.faults.deny_commands:
             result = mavlink.MAV_RESULT_DENIED
@@ -325,12 +323,14 @@ class MockVehicle:
         elif result != mavlink.MAV_RESULT_ACCEPTED:
             self._counters["denied"] += 1
         self._last_commands[source] = (key, self._wall, result)
-        self._ack(cmd, result)
+        self._ack(msg, cmd.command, result)
         if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
             self._emit(BUILDERS[_REPLY_AFTER_ACK[cmd.command](cmd)](self))
 
-    def _ack(self, cmd: Command, result: int) -> None:
-        self._emit(self.mav.command_ack_encode(cmd.command, result, 0, 0, *cmd.source))
+    def _ack(self, msg: Any, command: int, result: int) -> None:
+        """COMMAND_ACK addressed to the sender of `msg`."""
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
+        self._emit(self.mav.command_ack_encode(command, result, 0, 0, *source))
 
     def _on_set_mode(self, msg: Any) -> None:
         ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
@@ -338,10 +338,7 @@ class MockVehicle:
         )
         if self.personality.acks_set_mode:
             result = mavlink.MAV_RESULT_ACCEPTED if ok else self.personality.mode_refused
-            source = (msg.get_srcSystem(), msg.get_srcComponent())
-            self._emit(
-                self.mav.command_ack_encode(mavlink.MAVLINK_MSG_ID_SET_MODE, result, 0, 0, *source)
-            )
+            self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
         mask, frame = msg.type_mask, msg.coordinate_frame
@@ -434,24 +431,14 @@ class MockVehicle:
         )
 
     def _on_mission_clear_all(self, msg: Any) -> None:
-        self._emit(
-            self.mav.mission_ack_encode(
-                msg.get_srcSystem(),
-                msg.get_srcComponent(),
-                mavlink.MAV_MISSION_ACCEPTED,
-                msg.mission_type,
-            )
-        )
+        self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
 
     def _on_mission_count(self, msg: Any) -> None:
-        self._emit(
-            self.mav.mission_ack_encode(
-                msg.get_srcSystem(),
-                msg.get_srcComponent(),
-                mavlink.MAV_MISSION_UNSUPPORTED,
-                msg.mission_type,
-            )
-        )
+        self._mission_ack(msg, mavlink.MAV_MISSION_UNSUPPORTED)  # no mission upload
+
+    def _mission_ack(self, msg: Any, result: int) -> None:
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
+        self._emit(self.mav.mission_ack_encode(*source, result, msg.mission_type))
 
     # ---- commands: each returns a MAV_RESULT ----
 
