@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import math
 import sys
 import threading
@@ -15,27 +14,11 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+# The repository root goes first on sys.path: this folder (no __init__.py, and tests/ is on
+# sys.path) would otherwise shadow the mock_vehicles package as a namespace package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-def _import_real_package() -> None:
-    """Import the installed `mock_vehicles`, not this folder.
-
-    tests/conftest.py puts tests/ on sys.path, where this folder (no __init__.py) would be
-    found first as a namespace package of the same name and hide the editable install.
-    """
-    tests_dir = Path(__file__).resolve().parent.parent
-    if getattr(sys.modules.get("mock_vehicles"), "__file__", None) is None:
-        sys.modules.pop("mock_vehicles", None)
-    saved = sys.path[:]
-    sys.path[:] = [p for p in saved if Path(p or ".").resolve() != tests_dir]
-    try:
-        importlib.import_module("mock_vehicles")
-    finally:
-        sys.path[:] = saved
-
-
-_import_real_package()
-
-from mock_vehicles import Fleet, free_udp_port_block  # noqa: E402 - must follow the fix above
+from mock_vehicles import Fleet, free_udp_port_block
 
 GCS_SYSID = 255
 
