@@ -237,7 +237,7 @@ def write_maps(kind: str, seed: int, count: int, size: int, out: Path,
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for s in range(seed, seed + count):
-        path = out / f"{kind}_{size}_s{s}.toml"
+        path = out / f"{kind}_{size}_s{s:04d}.toml"
         path.write_text(generate(kind, s, size, **options), encoding="utf-8")
         paths.append(path)
     return paths

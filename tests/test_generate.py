@@ -86,7 +86,7 @@ def test_cli_writes_count_files_and_rejects_bad_input(tmp_path: Path,
                                                        capsys: pytest.CaptureFixture) -> None:
     assert main(["generate", "maze", "--seed", "3", "--count", "2", "--size", "21",
                  "--depth", "2", "--out", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_21_s3.toml", "maze_21_s4.toml"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_21_s0003.toml", "maze_21_s0004.toml"]
     capsys.readouterr()
     assert main(["generate", "rects", "--seed", "1", "--density", "0.9",
                  "--out", str(tmp_path)]) == 2
