@@ -24,7 +24,7 @@ class Faults:
     blackout: tuple[float, float] | None = None
     deny_commands: set[int] = field(default_factory=set)
     no_heartbeat: bool = False
-    _clock: Callable[[], float] | None = field(default=None, repr=False, compare=False)
+    _clock: Callable[[], float] | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         """Reject probabilities and delays no link can have."""

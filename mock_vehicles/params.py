@@ -33,17 +33,20 @@ class ParamTable:
     def set_role(self, role: str, si_value: float) -> None:
         """Set the parameter playing `role` from an SI value (constructor overrides)."""
         spec = self._by_role[role]
-        self._values[spec.name] = si_value / spec.scale
+        if not self.set_native(spec.name, si_value / spec.scale):
+            raise ValueError(f"{spec.name} = {si_value / spec.scale:g} is out of its range.")
 
     def has_role(self, role: str) -> bool:
         """Whether this autopilot has a parameter for `role`."""
         return role in self._by_role
 
     def set_native(self, name: str, value: float) -> bool:
-        """Set `name` in native units; False if unknown or not a finite number."""
+        """Set `name` in native units; False if unknown, not finite or out of its range."""
         if name not in self._index or not math.isfinite(value):
             return False
         spec = self._specs[self._index[name]]
+        if not spec.low <= value <= spec.high:
+            return False
         self._values[name] = float(round(value)) if spec.is_int else float(value)
         return True
 

@@ -33,13 +33,15 @@ class Mode:
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One parameter: native name, default in native units, the SI role it feeds, unit scale."""
+    """One parameter: native name, default, the SI role it feeds, unit scale, accepted range."""
 
     name: str
     default: float
     role: str | None = None
     scale: float = 1.0
     is_int: bool = False
+    low: float = 0.0
+    high: float = 1e6
 
 
 @dataclass(frozen=True)
@@ -129,15 +131,15 @@ PX4 = Personality(
     default_home=Home(47.397742, 8.545594, 488.0),
     params=(
         ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
-        ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h"),
-        ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up"),
-        ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down"),
-        ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed"),
+        ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h", low=0.01),
+        ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up", low=0.01),
+        ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down", low=0.01),
+        ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed", low=0.01),
         ParamSpec("RTL_RETURN_ALT", 60.0, "rtl_alt"),
         ParamSpec("COM_OF_LOSS_T", 1.0, "offboard_loss_timeout"),
-        ParamSpec("COM_OBL_RC_ACT", 0, "offboard_loss_action", is_int=True),
+        ParamSpec("COM_OBL_RC_ACT", 0, "offboard_loss_action", is_int=True, high=5),
         ParamSpec("COM_FAIL_ACT_T", 5.0, "failsafe_delay"),
-        ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True),
+        ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True, low=1, high=255),
     ),
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
     gcs_failsafe_actions={},
@@ -178,15 +180,15 @@ ARDUPILOT = Personality(
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=(
         ParamSpec("PILOT_TKOFF_ALT", 250.0, "takeoff_alt", 0.01),
-        ParamSpec("WPNAV_SPEED", 1000.0, "speed_h", 0.01),
-        ParamSpec("WPNAV_SPEED_UP", 250.0, "speed_up", 0.01),
-        ParamSpec("WPNAV_SPEED_DN", 150.0, "speed_down", 0.01),
-        ParamSpec("LAND_SPEED", 50.0, "land_speed", 0.01),
+        ParamSpec("WPNAV_SPEED", 1000.0, "speed_h", 0.01, low=1),
+        ParamSpec("WPNAV_SPEED_UP", 250.0, "speed_up", 0.01, low=1),
+        ParamSpec("WPNAV_SPEED_DN", 150.0, "speed_down", 0.01, low=1),
+        ParamSpec("LAND_SPEED", 50.0, "land_speed", 0.01, low=1),
         ParamSpec("RTL_ALT", 1500.0, "rtl_alt", 0.01),
-        ParamSpec("FS_GCS_ENABLE", 1, "gcs_action", is_int=True),
+        ParamSpec("FS_GCS_ENABLE", 1, "gcs_action", is_int=True, high=7),
         ParamSpec("FS_GCS_TIMEOUT", 5.0, "gcs_timeout"),
-        ParamSpec("SYSID_THISMAV", 1, "sysid", is_int=True),
-        ParamSpec("SYSID_MYGCS", 255, "gcs_sysid", is_int=True),
+        ParamSpec("SYSID_THISMAV", 1, "sysid", is_int=True, low=1, high=255),
+        ParamSpec("SYSID_MYGCS", 255, "gcs_sysid", is_int=True, low=1, high=255),
     ),
     offboard_loss_actions={},
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},

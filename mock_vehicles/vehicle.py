@@ -114,8 +114,10 @@ class MockVehicle:
             if value is not None:
                 self.params.set_role(role, value)
         for name, value in config.params.items():
-            if not self.params.set_native(name, value):
+            if self.params.index_of(name) is None:
                 raise ValueError(f"{self.personality.name} has no parameter {name}.")
+            if not self.params.set_native(name, value):
+                raise ValueError(f"{name} = {value:g} is out of its range.")
         self.faults = replace(faults) if faults is not None else Faults()
         self.faults.deny_commands = set(self.faults.deny_commands)
         self.faults._clock = lambda: self._now

@@ -65,6 +65,8 @@ def test_taken_port_fails_in_start():
         ({"speedup": 0}, "speedup"),
         ({"count": 2, "faults": []}, "one Faults per vehicle"),
         ({"params": {"NO_SUCH": 1}}, "no parameter NO_SUCH"),
+        ({"max_speed_h": -1.0}, "MPC_XY_VEL_MAX = -1 is out of its range"),
+        ({"autopilot": "ardupilot", "params": {"FS_GCS_ENABLE": 9}}, "out of its range"),
     ],
 )
 def test_bad_configuration_is_one_sentence(kwargs, message):
@@ -149,27 +151,21 @@ def test_cli_bad_arguments_exit_2_with_one_sentence():
 @pytest.mark.integration
 def test_cli_runs_until_ctrl_c(gcs_factory):
     port = free_udp_port_block(2)
+    args = ["--count", "2", "--autopilot", "ardupilot", "--speedup", "5"]
+    args += ["--out", f"udpout:127.0.0.1:{port}", "--deny", str(ARM), "--no-heartbeat", "1"]
     proc = subprocess.Popen(
-        [
-            str(CLI),
-            "--count",
-            "2",
-            "--autopilot",
-            "ardupilot",
-            "--speedup",
-            "5",
-            "--out",
-            f"udpout:127.0.0.1:{port}",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+        [str(CLI), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     try:
         lines = [proc.stdout.readline() for _ in range(3)]
         assert f"pymavlink udpin:127.0.0.1:{port + 1}" in lines[2]
-        gcs = gcs_factory(f"udpin:127.0.0.1:{port + 1}")
-        assert gcs.heartbeat(2).autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        second = gcs_factory(f"udpin:127.0.0.1:{port + 1}")
+        assert second.heartbeat(2).autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        assert second.command(2, ARM, 1) == mavlink.MAV_RESULT_DENIED  # --deny 400
+        first = gcs_factory(f"udpin:127.0.0.1:{port}")
+        kinds = {first.recv("LOCAL_POSITION_NED", 1).get_type()}
+        kinds |= {first.conn.recv_match(blocking=True, timeout=1).get_type() for _ in range(100)}
+        assert "HEARTBEAT" not in kinds  # --no-heartbeat 1
         proc.send_signal(signal.SIGINT)
         assert proc.wait(5) == 0
     finally:

@@ -225,6 +225,9 @@ def test_parameters(make_fleet, gcs_factory):
         1,
         where=lambda m: m.param_id == "MIS_TAKEOFF_ALT" and m.param_value == pytest.approx(7.5),
     )
+    gcs.mav.param_set_send(1, 1, b"MPC_XY_VEL_MAX", -3.0, mavlink.MAV_PARAM_TYPE_REAL32)
+    refused = gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "MPC_XY_VEL_MAX")
+    assert refused.param_value == pytest.approx(4.0)  # out of range: the old value comes back
     gcs.mav.param_request_read_send(1, 1, b"COM_OF_LOSS_T", -1)
     assert (
         gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == "COM_OF_LOSS_T").param_value == 1.0
