@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-import threading
 from collections.abc import Sequence
 
 from mock_vehicles.faults import Faults
@@ -119,7 +119,8 @@ def _fleet(args: argparse.Namespace) -> Fleet:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the fleet until Ctrl-C; 0 on a clean stop, 2 on bad arguments, 1 if a port is taken."""
+    """Run the fleet until Ctrl-C: 0 on a clean stop, 2 on bad arguments, 1 on a taken port
+    or an internal failure."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -138,12 +139,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
     ):
         print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
+    with contextlib.suppress(KeyboardInterrupt):
+        fleet.wait()
     try:
-        threading.Event().wait()
-    except KeyboardInterrupt:
-        pass
-    finally:
         fleet.stop()
+    except RuntimeError as exc:
+        print(
+            f"coopnav-mock: the fleet stopped on an internal error: {exc.__cause__!r}.",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

@@ -171,6 +171,13 @@ class Fleet:
         self._thread.start()
         return self
 
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the fleet thread ends (on `stop()` or a failure); True if it has."""
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout)
+        return not self.running
+
     def stop(self) -> None:
         """Stop the thread and close every socket; safe to call twice or before start."""
         self._stop.set()
