@@ -31,7 +31,13 @@ from coopnav_mav.mavlink.types import (
     VehicleError,
     origin_from,
 )
-from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check, describe
+from coopnav_mav.mavlink.vehicle import (
+    MAX_WALL_HZ,
+    TELEMETRY_HZ,
+    check,
+    describe,
+    retry_rejected,
+)
 
 _RESULTS = {
     ActionResult.SUCCESS: CommandResult.ACCEPTED,
@@ -172,7 +178,8 @@ class MavsdkVehicle:
             raise CommandError(f"{describe(self)}: no setpoint to resume on",
                                CommandResult.FAILED)
         self._stop.wait(self._lead_in)
-        check(self, f"switch to {self.flavour.setpoint_mode}", _call(self._offboard.start))
+        check(self, f"switch to {self.flavour.setpoint_mode}",
+              retry_rejected(lambda: _call(self._offboard.start)))
 
     def set_target(self, target: Ned) -> None:
         """Offboard.set_position_ned(target): MAVSDK streams it at 20 Hz (wall clock)."""

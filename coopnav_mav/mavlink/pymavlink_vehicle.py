@@ -15,7 +15,7 @@ from coopnav_mav.mavlink.types import (
     Telemetry,
     origin_from,
 )
-from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check
+from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check, retry_rejected
 
 EKF_STATUS_REPORT_ID = 193
 EKF_POS_HORIZ_ABS = 0x10
@@ -104,7 +104,8 @@ class PymavlinkVehicle:
         return self._link.command_long(self.sysid, command, params, **self._cmd)
 
     def _set_mode(self, mode: str) -> None:
-        result = self._command(mavlink.MAV_CMD_DO_SET_MODE, self.flavour.set_mode_params(mode))
+        params = self.flavour.set_mode_params(mode)
+        result = retry_rejected(lambda: self._command(mavlink.MAV_CMD_DO_SET_MODE, params))
         check(self, f"switch to {mode}", result)
 
     def arm(self) -> CommandResult:

@@ -82,21 +82,40 @@ def check(vehicle: Vehicle, what: str, result: CommandResult) -> None:
         raise CommandError(f"{describe(vehicle)} refused to {what}: {reason}", result)
 
 
-def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float = 0.005) -> bool:
-    """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held."""
+def retry_rejected(request: Callable[[], CommandResult], timeout_s: float = 2.0,
+                   period_s: float = 0.05) -> CommandResult:
+    """Repeat ``request`` while the vehicle answers TEMPORARILY_REJECTED (PX4 refuses OFFBOARD
+    until it sees the setpoint stream), up to ``timeout_s``; the last result."""
     deadline = time.monotonic() + timeout_s
-    while not condition():
+    while (result := request()) is CommandResult.TEMPORARILY_REJECTED:
+        if time.monotonic() + period_s > deadline:
+            break
+        time.sleep(period_s)
+    return result
+
+
+def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float = 0.005,
+               on_poll: Callable[[], None] | None = None) -> bool:
+    """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held.
+    ``on_poll`` runs before every check and may raise to interrupt."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if on_poll is not None:
+            on_poll()
+        if condition():
+            return True
         if time.monotonic() >= deadline:
             return False
         time.sleep(period_s)
-    return True
 
 
-def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5) -> None:
+def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5,
+                   on_poll: Callable[[], None] | None = None) -> None:
     """Wait for a position estimate, then arm, retrying TEMPORARILY_REJECTED / FAILED /
-    TIMEOUT with exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise."""
+    TIMEOUT with exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise.
+    ``on_poll`` runs while waiting and may raise to interrupt."""
     deadline = time.monotonic() + timeout_s
-    wait_until(lambda: vehicle.telemetry().position_ok, timeout_s)
+    wait_until(lambda: vehicle.telemetry().position_ok, timeout_s, on_poll=on_poll)
     while True:
         result = vehicle.arm()
         if result is CommandResult.ACCEPTED:
@@ -107,7 +126,7 @@ def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5) -
             check(vehicle, "arm", result)
         if time.monotonic() + backoff_s > deadline:
             check(vehicle, f"arm within the pre-flight timeout of {timeout_s:g} s", result)
-        time.sleep(backoff_s)
+        wait_until(lambda: False, backoff_s, on_poll=on_poll)
         backoff_s = min(backoff_s * 2, 5.0)
 
 

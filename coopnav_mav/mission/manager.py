@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import contextlib
-import signal
+import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,20 +34,6 @@ from coopnav_mav.sim import GridMission
 LANDING_TIMEOUT_S = 120.0
 MAX_REENGAGE = 3
 """How often a vehicle may drop out of OFFBOARD / GUIDED by itself before the mission aborts."""
-
-
-@contextlib.contextmanager
-def interrupts_deferred() -> Iterator[None]:
-    """Ignore Ctrl-C while the vehicles are being brought down (main thread only)."""
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread: signals cannot arrive here anyway
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 class MissionAborted(VehicleError):
@@ -94,6 +80,8 @@ class MissionManager:
         self.frames: dict[str, VehicleFrame] = {}
         self.mission = GridMission(config)
         self.events: list[dict[str, Any]] = []
+        self.interrupt = threading.Event()
+        """Set (by a signal handler, say) to abort the mission at the next safe point."""
         self._targets: dict[Vehicle, Ned] = {}
         self._seen: dict[str, Telemetry] = {}
         self._airborne = False
@@ -110,9 +98,16 @@ class MissionManager:
         record = self.log.write("event", **fields)
         self.events.append({k: v for k, v in record.items() if k != "type"})
 
+    def _check_interrupt(self) -> None:
+        """Raise KeyboardInterrupt here, at a safe point, once an interrupt was requested."""
+        if self.interrupt.is_set():
+            raise KeyboardInterrupt
+
     def _watch(self) -> None:
         """Log telemetry changes; on link loss pause (the other vehicle holds), resume if the
-        link returns within the grace period, else raise ``LinkLost``."""
+        link returns within the grace period, else raise ``LinkLost``; act on an interrupt
+        request."""
+        self._check_interrupt()
         for v in self.vehicles:
             t = v.telemetry()
             before = self._seen.get(v.name)
@@ -214,15 +209,15 @@ class MissionManager:
         self._align()
         for v in self.vehicles:
             self._seen[v.name] = v.telemetry()
-            arm_when_ready(v, self.gs.preflight_timeout_s)
+            arm_when_ready(v, self.gs.preflight_timeout_s, on_poll=self._check_interrupt)
             self._airborne = True
             self._takeoff_time = self._takeoff_time or time.monotonic()
             self.event("armed", v)
             self._seen[v.name] = v.telemetry()
             altitude = self.frames[v.name].altitude_m
+            here = self._position(v)  # on the ground, before the climb starts
             v.takeoff(altitude)
             self.event("takeoff", v, altitude_m=altitude)
-            here = self._position(v)
             self._fly({v: Ned(here.north, here.east, here.down - altitude)},
                       send=v.flavour.offboard_takeoff)
         self._fly(self._targets_for(self.config.start))
@@ -288,8 +283,7 @@ class MissionManager:
         except (VehicleError, KeyboardInterrupt) as exc:
             reason = str(exc) if isinstance(exc, VehicleError) else "interrupted (Ctrl-C)"
             self.event("abort", reason=reason, action=self.gs.abort_action)
-            with interrupts_deferred():
-                self._land(self.gs.abort_action)
+            self._land(self.gs.abort_action)
         summary = self.summary(reason)
         self.log.write("summary", **summary)
         if reason is not None:

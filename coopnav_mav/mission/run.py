@@ -49,33 +49,51 @@ def run_dir_for(config: MissionConfig, log_dir: str | Path | None = None) -> Pat
     return path
 
 
+JITTER_TOLERANCE_S = 0.25
+"""Wall seconds of host scheduling jitter the bundled mocks' link-loss failsafes tolerate."""
+
+
+def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
+    """Failsafe timeouts for mocks at ``speedup``: at least ``JITTER_TOLERANCE_S`` of wall
+    time, so a busy host does not trip PX4's offboard loss (1 s of vehicle time is 20 ms of
+    wall time at speedup 50) or ArduPilot's GCS failsafe."""
+    if autopilot == "px4":
+        return {"COM_OF_LOSS_T": max(1.0, JITTER_TOLERANCE_S * speedup)}
+    return {"FS_GCS_TIMEOUT": max(5.0, JITTER_TOLERANCE_S * speedup)}
+
+
 @contextlib.contextmanager
 def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
     """Start two mock vehicles (low = sysid 1, high = sysid 2) cruising at ``[world]
     speed_m_s``; their client URLs."""
     from mock_vehicles import Fleet, free_udp_port_block
 
-    with Fleet(count=2, autopilot=config.vehicles.autopilot,
-               speedup=config.ground_station.speedup, home=config.world.home,
-               base_port=free_udp_port_block(2), max_speed_h=config.world.speed_m_s) as fleet:
+    autopilot, speedup = config.vehicles.autopilot, config.ground_station.speedup
+    with Fleet(count=2, autopilot=autopilot, speedup=speedup, home=config.world.home,
+               base_port=free_udp_port_block(2), max_speed_h=config.world.speed_m_s,
+               params=mock_params(autopilot, speedup)) as fleet:
         yield list(fleet.client_urls)
 
 
 @contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """Turn SIGTERM into KeyboardInterrupt, so a terminated run lands its vehicles."""
-    def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
+def signals_handled(handler: Callable[[], None]) -> Iterator[None]:
+    """Call ``handler()`` on SIGINT and SIGTERM instead of raising wherever the main thread
+    happens to be (a lock held mid-write, say); the previous handlers come back after."""
+    signals = (signal.SIGINT, signal.SIGTERM)
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread
+        previous = [signal.signal(s, lambda signum, frame: handler()) for s in signals]
+    except ValueError:  # not the main thread: no signals arrive here
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, p in zip(signals, previous, strict=True):
+            signal.signal(s, p)
+
+
+def _raise_interrupt() -> None:
+    raise KeyboardInterrupt
 
 
 def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
@@ -139,7 +157,7 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     run_dir = run_dir_for(config, log_dir)
     log = MissionLog(run_dir / "mission.jsonl")
     try:
-        with contextlib.ExitStack() as stack, sigterm_as_interrupt():
+        with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
             if low.url is None:
                 urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
@@ -158,7 +176,8 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
             manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
                                      progress=progress)
             try:
-                summary = manager.run()
+                with signals_handled(manager.interrupt.set):
+                    summary = manager.run()
             except VehicleError as exc:
                 raise RunError(f"mission aborted, both vehicles brought down: {exc} "
                                f"(logs in {run_dir})") from None

@@ -15,6 +15,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from coopnav_mav.mavlink import MavlinkLink
+from coopnav_mav.mission.run import mock_params
 from mock_vehicles import Fleet, free_udp_port_block
 
 
@@ -30,6 +31,7 @@ def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
              url: str | None = None, **options: Any) -> tuple[Fleet, MavlinkLink]:
         if "endpoints" not in options:
             options["base_port"] = free_udp_port_block(count)
+        options.setdefault("params", mock_params(autopilot, speedup))
         fleet = Fleet(count=count, autopilot=autopilot, speedup=speedup, **options).start()
         opened.append(fleet)
         link = MavlinkLink(url or fleet.client_urls[0], time_scale=speedup).open()

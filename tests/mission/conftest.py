@@ -17,19 +17,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from flying import with_urls
 
 from coopnav_mav.config import MissionConfig
-from coopnav_mav.mission.run import run_mission
+from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import Fleet, free_udp_port_block
 
 
 @pytest.fixture
 def fleet_factory() -> Iterator[Callable[..., Fleet]]:
-    """Start two-vehicle mock fleets on free ports; all are stopped at teardown, and no
-    thread may outlive the test."""
+    """Start two-vehicle mock fleets on free ports, with the bundled mocks' jitter-tolerant
+    failsafe timeouts; all are stopped at teardown, and no thread may outlive the test."""
     fleets: list[Fleet] = []
     before = set(threading.enumerate())
 
     def make(config: MissionConfig, autopilot: str = "px4", speedup: float = 50.0,
              **options: Any) -> Fleet:
+        options["params"] = {**mock_params(autopilot, speedup), **(options.get("params") or {})}
         fleet = Fleet(count=2, autopilot=autopilot, speedup=speedup,
                       base_port=free_udp_port_block(2), home=config.world.home,
                       max_speed_h=config.world.speed_m_s, **options)
