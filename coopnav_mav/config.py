@@ -15,11 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Cell, Coord, GridMap, MapError, Obstacle
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Weights
+from coopnav_mav.planning.graph import free_space_distances
 
 AUTOPILOTS = ("px4", "ardupilot")
 BACKENDS = ("pymavlink", "mavsdk")
@@ -233,9 +233,8 @@ def _validate(c: MissionConfig) -> None:
 
 
 def _connected(g: GridMap, a: Coord, b: Coord) -> bool:
-    """Whether a and b share an 8-connected component of non-obstacle cells."""
-    labels, _ = ndimage.label(g.types != Cell.OBSTACLE, structure=np.ones((3, 3)))
-    return labels[a[1] - 1, a[0] - 1] == labels[b[1] - 1, b[0] - 1]
+    """Whether a path of 8-adjacent non-obstacle cells leads from a to b."""
+    return bool(np.isfinite(free_space_distances(g, g.index(a))[g.index(b)]))
 
 
 def _grid(m: dict[str, Any]) -> GridMap:

@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 
 from coopnav_mav.config import MissionConfig
-from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.planning import Problem, make_planner, path_cost, path_time
-from coopnav_mav.planning.graph import GridGraph, cell_weights
+from coopnav_mav.planning.graph import GridGraph, cell_weights, free_space_distances
 
 
 @dataclass(frozen=True)
@@ -99,10 +99,8 @@ def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> R
     s, t = grid.index(start), grid.index(target)
     dist = full.distances(s)
     path = tuple(grid.coord(c) for c in full.trace(dist, s, t) or [s])
-    free = grid.flat != Cell.OBSTACLE
-    geometric = GridGraph(grid.width, grid.height, free, np.append(np.ones(n), np.inf))
     return Reference(path_time(list(path)), float(dist[t]), path,
-                     float(geometric.distances(s)[t]))
+                     float(free_space_distances(grid, s)[t]))
 
 
 class GridMission:

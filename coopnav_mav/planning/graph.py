@@ -12,13 +12,16 @@ import itertools
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from coopnav_mav.grid import Cell, GridMap
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 SQRT2 = math.sqrt(2.0)
 
@@ -63,6 +66,8 @@ def to_networkx(grid: GridMap, weights: Weights = Weights(), mask: np.ndarray | 
     """Algorithm 1 as a networkx ``DiGraph`` over the cells of ``grid`` (only those where
     ``mask[y-1, x-1]`` is True, if given); nodes are (x, y) with attribute ``type``
     (``Cell``), edges carry ``weight``."""
+    import networkx as nx  # only here: it is slow to import and the planners never need it
+
     lam = weights.by_type()
     g = nx.DiGraph()
     for y in range(1, grid.height + 1):
@@ -161,3 +166,11 @@ def cell_weights(grid: GridMap, weights: Weights) -> np.ndarray:
 def obstacle_free(grid: GridMap, path: list[int]) -> bool:
     """Whether no cell of a flat-index path is an obstacle."""
     return not np.any(grid.flat[path] == Cell.OBSTACLE)
+
+
+def free_space_distances(grid: GridMap, source: int) -> np.ndarray:
+    """Geometric path lengths from ``source`` over non-obstacle cells (1 per straight step,
+    sqrt(2) per diagonal): the lower bound on any run's time, inf where unreachable."""
+    n = grid.width * grid.height
+    free = grid.flat != Cell.OBSTACLE
+    return GridGraph(grid.width, grid.height, free, np.append(np.ones(n), np.inf)).distances(source)
