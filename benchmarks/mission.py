@@ -58,9 +58,11 @@ def fly_external(config: MissionConfig, speedup: float, log_dir: Path) -> dict[s
         mocks.wait(timeout=10)
     records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
     steps = [r for r in records if r["type"] == "step"]
-    ideal = [config.world.cell_size_m * (math.sqrt(2) if r["cell"][0] != r["reached"][0]
-             and r["cell"][1] != r["reached"][1] else 1) / config.world.speed_m_s / speedup
-             for r in steps]
+    # the time the vehicles need to come within the acceptance radius, at cruise speed
+    accept = config.ground_station.acceptance_radius_m
+    ideal = [(config.world.cell_size_m * (math.sqrt(2) if r["cell"][0] != r["reached"][0]
+              and r["cell"][1] != r["reached"][1] else 1) - accept)
+             / config.world.speed_m_s / speedup for r in steps]
     arrival = [max(r["arrival_s"].values()) for r in steps]
     return {
         "speedup": speedup, "reached": summary["reached"], "steps": summary["steps"],

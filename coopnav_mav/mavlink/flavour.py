@@ -35,7 +35,6 @@ class Flavour:
     """Mode name -> custom_mode for MAV_CMD_DO_SET_MODE (param 2)."""
     setpoint_mode: str
     """The mode that follows SET_POSITION_TARGET_LOCAL_NED: OFFBOARD or GUIDED."""
-    hold_mode: str
     position_type_mask: int
     """SET_POSITION_TARGET_LOCAL_NED type_mask that uses position only (plus yaw)."""
     offboard_takeoff: bool
@@ -79,7 +78,6 @@ PX4 = Flavour(
            "STABILIZED": _px4(7), "READY": _px4(4, 1), "TAKEOFF": _px4(4, 2),
            "HOLD": _px4(4, 3), "MISSION": _px4(4, 4), "RTL": _px4(4, 5), "LAND": _px4(4, 6)},
     setpoint_mode="OFFBOARD",
-    hold_mode="HOLD",
     position_type_mask=0x09F8,
     offboard_takeoff=True,
     setpoint_lead_in_s=1.2,
@@ -90,7 +88,6 @@ ARDUPILOT = Flavour(
     modes={"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
            "LAND": 9, "POSHOLD": 16, "BRAKE": 17, "SMART_RTL": 21},
     setpoint_mode="GUIDED",
-    hold_mode="LOITER",
     position_type_mask=0x0DF8,
     offboard_takeoff=False,
     setpoint_lead_in_s=0.0,

@@ -228,11 +228,6 @@ class MavlinkLink:
         return self.command_long(sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
                                  [msg_id, 1e6 / rate_hz], timeout_s=0.3, retries=3)
 
-    @property
-    def stream_period(self) -> float:
-        """Seconds between two streamed setpoints."""
-        return self._stream_period
-
     def encoder(self) -> Any:
         """The pymavlink encoder (``*_encode`` methods) of this link."""
         return self._conn.mav

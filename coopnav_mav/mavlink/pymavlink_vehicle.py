@@ -116,17 +116,14 @@ class PymavlinkVehicle:
 
     def takeoff(self, altitude_m: float) -> None:
         """PX4: switch to OFFBOARD on the streamed hover setpoint; ArduPilot: NAV_TAKEOFF."""
-        here = self.telemetry().position or Ned(0.0, 0.0, 0.0)
-        above = Ned(here.north, here.east, here.down - altitude_m)
         if self.flavour.offboard_takeoff:
-            self.set_target(above)
+            here = self.telemetry().position or Ned(0.0, 0.0, 0.0)
+            self.set_target(Ned(here.north, here.east, here.down - altitude_m))
             self.resume()
         else:
             result = self._command(mavlink.MAV_CMD_NAV_TAKEOFF,
                                    self.flavour.takeoff_params(altitude_m))
             check(self, "take off", result)
-            with self._lock:
-                self._target = above
 
     def resume(self) -> None:
         """Enter the setpoint mode, after streaming setpoints for the lead-in time."""

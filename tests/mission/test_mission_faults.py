@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import signal
 import subprocess
@@ -11,11 +10,11 @@ import time
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission
+from flying import CONFIGS, mission, with_urls
 
 from coopnav_mav.cli import main
 from coopnav_mav.logs import read_records
-from coopnav_mav.mission.run import RunError
+from coopnav_mav.mission.run import RunError, run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import Faults
 
@@ -69,13 +68,21 @@ def test_arm_denied_aborts_with_its_reason_and_leaves_nothing_armed(fly):
 
 
 @pytest.mark.timeout(60)
-def test_arm_denied_after_the_high_vehicle_took_off_lands_it(fly, fleet_factory, tmp_path):
-    config = mission("simple_example")
-    with contextlib.suppress(RunError):
-        fly(config, faults=[Faults(deny_commands={DENY_ARM}), Faults()])
+@pytest.mark.parametrize(("action", "mode"), [("land", "LAND"), ("rtl", "RTL")])
+def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(fleet_factory, tmp_path,
+                                                                   action, mode):
+    config = mission("simple_example", abort_action=action)
+    fleet = fleet_factory(config, faults=[Faults(deny_commands={DENY_ARM}), Faults()])
+    with pytest.raises(RunError, match="refused to arm: DENIED"):
+        run_mission(with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path,
+                    speedup=fleet.speedup)
     summary = last_summary(tmp_path)
     assert summary["status"] == "aborted"
     assert ("takeoff", "high") in events(summary) and ("landed", "high") in events(summary)
+    assert (action, "high") in events(summary)
+    high = fleet.vehicles[1]
+    assert mode in [name for _, name in high.mode_history]
+    assert high.landed and not high.armed
 
 
 # A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for
