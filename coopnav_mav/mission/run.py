@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime as dt
 import signal
 from collections.abc import Callable, Iterator
@@ -48,6 +49,10 @@ def run_dir_for(config: MissionConfig, log_dir: str | Path | None = None) -> Pat
     path.mkdir(parents=True, exist_ok=False)
     return path
 
+
+MAVSDK_MAX_SPEEDUP = 5.0
+"""Fastest bundled mocks the MAVSDK backend flies: MAVSDK streams offboard setpoints at
+20 Hz of wall time, and PX4 enters OFFBOARD only while they come at > 2 Hz of its time."""
 
 JITTER_TOLERANCE_S = 0.25
 """Wall seconds of host scheduling jitter the bundled mocks' link-loss failsafes tolerate."""
@@ -148,8 +153,9 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 speedup: float | None = None,
                 progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
-    ``[ground_station] speedup``; ``speedup`` tells how fast named vehicles run (a SITL's
-    speedup). Raises ``RunError`` (both vehicles down first) when the mission fails."""
+    ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
+    ``speedup`` tells how fast named vehicles run (a SITL's speedup). Raises ``RunError``
+    (both vehicles down first) when the mission fails."""
     low, high = config.vehicles.low, config.vehicles.high
     if (low.url is None) != (high.url is None):
         raise RunError("give a URL for both vehicles or for neither (neither starts the "
@@ -159,6 +165,10 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     try:
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
             if low.url is None:
+                if "mavsdk" in (low.backend, high.backend):
+                    config = config.replace(ground_station=dataclasses.replace(
+                        config.ground_station,
+                        speedup=min(config.ground_station.speedup, MAVSDK_MAX_SPEEDUP)))
                 urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
             else:
