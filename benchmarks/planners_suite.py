@@ -36,6 +36,8 @@ GENERATED_PER_KIND = 100
 SIZES = (16, 24, 32, 48, 64, 96, 128)
 CAP = 5
 ORDER = ("thesis", "poi-lookahead", "dstar-lite", "frontier", "oracle")
+STYLE = {"thesis": ("o", "-"), "poi-lookahead": ("s", "-"), "dstar-lite": ("^", "--"),
+         "frontier": ("v", ":"), "oracle": ("x", "-.")}
 SUITES = ("complex", "simple", "generated")
 
 
@@ -100,7 +102,7 @@ def table(rows: list[dict[str, str]]) -> str:
             s = stats.get((planner, graph))
             if s is None:
                 continue
-            lines.append(f"| {planner} | {graph} | {s['runs']:.0f} | {s['mean']:.3f} | "
+            lines.append(f"| {planner} | {graph} | {s['runs']:.0f} | {s['mean']:.4f} | "
                          f"{s['p95']:.3f} | {s['worst']:.3f} | {s['reach']:.1f} % | "
                          f"{s['bf']:.2f} | {s['osc_runs']:.1f} % | {s['revisits']:.1f} | "
                          f"{s['ms']:.2f} |")
@@ -118,8 +120,9 @@ def figure(rows: list[dict[str, str]], title: str, out: Path) -> None:
                     by_r[int(r["radius"])].append(float(r["ratio"]))
             if by_r:
                 radii = sorted(by_r)
-                ax.plot(radii, [sum(by_r[k]) / len(by_r[k]) for k in radii], marker="o",
-                        label=planner)
+                marker, line = STYLE[planner]
+                ax.plot(radii, [sum(by_r[k]) / len(by_r[k]) for k in radii], marker=marker,
+                        linestyle=line, label=planner, alpha=0.85)
         ax.set_title(f"{title}, graph = {graph}")
         ax.set_xlabel("radius of view r")
         ax.grid(alpha=0.3)
