@@ -142,7 +142,10 @@ def test_ardupilot_over_mavsdk(make_fleet):
 
 
 def test_two_vehicles_one_mavsdk(make_fleet):
-    fleet = make_fleet(2, autopilot="px4", speedup=3.0, params={"MPC_LAND_SPEED": 3.0})
+    # Two offboard streams from one MAVSDK on a loaded 2-core host: a 1 s (wall) offboard-loss
+    # timeout keeps scheduling jitter from ending offboard; cross-talk is what is tested here.
+    params = {"MPC_LAND_SPEED": 3.0, "COM_OF_LOSS_T": 3.0}
+    fleet = make_fleet(2, autopilot="px4", speedup=3.0, params=params)
     targets = {1: (8.0, 3.0, -4.0), 2: (-5.0, -6.0, -7.0)}
 
     async def fly() -> None:
