@@ -137,17 +137,20 @@ class MissionManager:
         self._seen[v.name] = v.telemetry()
 
     def _pause_for(self, lost: Vehicle) -> None:
+        """Hold the other vehicle while ``lost`` is silent; resume or raise ``LinkLost``."""
+        was_armed = self._seen[lost.name].armed
         self.event("heartbeat_lost", lost)
         others = [v for v in self.vehicles if v is not lost]
         for v in others:
             v.hold()
-        if not wait_until(lambda: lost.telemetry().alive, self.gs.link_grace_s, 0.01):
+        if not wait_until(lambda: lost.telemetry().alive, self.gs.link_grace_s, 0.01,
+                          on_poll=self._check_interrupt):
             raise LinkLost(f"lost the link to {describe(lost)} for longer than the "
                            f"{self.gs.link_grace_s:g} s grace period")
         self.event("heartbeat_back", lost)
         t = lost.telemetry()
         self._seen[lost.name] = t
-        if not t.armed:
+        if was_armed and not t.armed:
             raise VehicleError(f"{describe(lost)} came back landed and disarmed (its own "
                                f"failsafe, mode {t.mode}) after the link loss")
         if t.mode != lost.flavour.setpoint_mode and self._airborne:

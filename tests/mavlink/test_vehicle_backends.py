@@ -3,6 +3,9 @@ DENIED surfaced as an error; telemetry keyed by system id."""
 
 from __future__ import annotations
 
+import threading
+import time
+
 import pytest
 
 from coopnav_mav.mavlink import (
@@ -69,6 +72,24 @@ def test_denied_arm_is_surfaced(connect, backend):
                                                r"DENIED") as caught:
             arm_when_ready(v, 5.0)
         assert caught.value.result is CommandResult.DENIED
+    finally:
+        v.close()
+
+
+@pytest.mark.timeout(30)
+def test_arming_retries_with_back_off_until_the_vehicle_answers(connect):
+    fleet, link = connect(speedup=5.0)
+    v = vehicle_on(link, "pymavlink", "px4", 5.0)
+    mock = fleet.vehicles[0]
+    try:
+        mock.faults.loss_in = 1.0  # deaf for longer than one command's five sends (2.5 s)
+        healed = threading.Timer(3.2, lambda: setattr(mock.faults, "loss_in", 0.0))
+        healed.start()
+        started = time.monotonic()
+        arm_when_ready(v, 10.0)
+        assert time.monotonic() - started > 3.0
+        assert mock.armed
+        healed.join()
     finally:
         v.close()
 
