@@ -21,12 +21,13 @@ class TlogWriter:
         self._lock = threading.Lock()
         self.frames = 0
 
-    def write_frame(self, frame: bytes) -> None:
-        """Append one frame stamped with the current time."""
-        usec = int(time.time() * 1e6)
+    def write_frame(self, frame: bytes, usec: int | None = None) -> None:
+        """Append one frame stamped ``usec`` (Unix microseconds; None: now)."""
         with self._lock:
             if self._file.closed:
                 return
+            if usec is None:  # stamped under the lock: the file's stamps never go back
+                usec = time.time_ns() // 1000
             self._file.write(struct.pack(">Q", usec) + frame)
             self._file.flush()
             self.frames += 1

@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -24,6 +25,8 @@ GCS_SYSID = 255
 GCS_COMPID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 
 MIN_STREAM_PERIOD_S = 0.002
+BACKLOG_FRAMES = 2000
+"""Frames kept per system until it gets a tap (so a tlog starts with the first heartbeat)."""
 
 Message = Any
 """A pymavlink message object (``MAVLink_*_message``)."""
@@ -32,8 +35,8 @@ Message = Any
 class FrameTap(Protocol):
     """Receives every raw frame in and out for one system (a tlog writer, say)."""
 
-    def write_frame(self, frame: bytes) -> None:
-        """Record one raw MAVLink frame."""
+    def write_frame(self, frame: bytes, usec: int | None = None) -> None:
+        """Record one raw MAVLink frame, seen at ``usec`` (Unix microseconds; None: now)."""
 
 
 @dataclass
@@ -80,6 +83,7 @@ class MavlinkLink:
         self._conn: Any = None
         self._states: dict[int, SystemState] = {}
         self._taps: dict[int, list[FrameTap]] = {}
+        self._backlog: dict[int, deque[tuple[int, bytes]]] = {}
         self._listeners: dict[int, list[Callable[[bytes], None]]] = {}
         self._streams: dict[int, Callable[[], Message | None]] = {}
         self._cond = threading.Condition()
@@ -122,8 +126,12 @@ class MavlinkLink:
 
     # -- registration -----------------------------------------------------------------
     def add_tap(self, sysid: int, tap: FrameTap) -> None:
-        """Copy every frame from and to ``sysid`` (broadcasts included) to ``tap``."""
+        """Copy every frame from and to ``sysid`` (broadcasts included) to ``tap``, starting
+        with the ones the link kept from before (the last ``BACKLOG_FRAMES``)."""
         with self._cond:
+            before = sorted([*self._backlog.pop(sysid, ()), *self._backlog.get(0, ())])
+            for usec, frame in before:
+                tap.write_frame(frame, usec)
             self._taps.setdefault(sysid, []).append(tap)
 
     def add_listener(self, sysid: int, listener: Callable[[bytes], None]) -> None:
@@ -234,8 +242,12 @@ class MavlinkLink:
 
     # -- threads ----------------------------------------------------------------------
     def _tap(self, sysid: int, frame: bytes) -> None:
+        """Hand a frame to the taps of ``sysid`` (0: of every system), or keep it for later."""
         with self._cond:
             taps = [t for s, ts in self._taps.items() if sysid in (0, s) for t in ts]
+            if sysid == 0 or not taps:
+                self._backlog.setdefault(sysid, deque(maxlen=BACKLOG_FRAMES)).append(
+                    (time.time_ns() // 1000, frame))
         for tap in taps:
             tap.write_frame(frame)
 
@@ -266,11 +278,9 @@ class MavlinkLink:
             elif kind == "COMMAND_ACK" and getattr(msg, "target_system", 0) in (0, GCS_SYSID):
                 count = state.acks.get(msg.command, (0, 0))[0] + 1
                 state.acks[msg.command] = (count, msg.result)
-            taps = list(self._taps.get(sysid, ()))
             listeners = list(self._listeners.get(sysid, ()))
             self._cond.notify_all()
-        for tap in taps:
-            tap.write_frame(frame)
+        self._tap(sysid, frame)
         with self._dispatch_lock:
             for listener in listeners:
                 listener(frame)

@@ -59,6 +59,13 @@ def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
         positions = [m for m in messages if m.get_type() == "LOCAL_POSITION_NED"]
         assert positions and all(m.get_srcSystem() == sysid for m in positions)
         assert any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 255 for m in messages)
+        # from before the vehicle's system id was known: its heartbeat, then our requests
+        kinds = [(m.get_type(), m.get_srcSystem()) for m in messages]
+        first_request = kinds.index(("COMMAND_LONG", 255))
+        assert ("HEARTBEAT", sysid) in kinds[:first_request]
+        assert messages[first_request].command == 511  # SET_MESSAGE_INTERVAL comes first
+        stamps = [m._timestamp for m in messages]
+        assert stamps == sorted(stamps)
     assert records[-1]["type"] == "summary"
     assert records[-1]["path"] == summary["path"]
 
