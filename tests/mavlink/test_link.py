@@ -121,12 +121,14 @@ def test_closing_twice_is_harmless():
 
 
 class _Collect:
-    """A frame tap that decodes frames and hands each message to ``on_message``."""
+    """A frame tap that decodes live frames (not the replayed backlog) and hands each
+    message to ``on_message``."""
 
     def __init__(self, on_message) -> None:
         self.on_message = on_message
         self.parser = mavlink.MAVLink(None)
 
-    def write_frame(self, frame: bytes) -> None:
-        for msg in self.parser.parse_buffer(frame) or []:
-            self.on_message(msg)
+    def write_frame(self, frame: bytes, usec: int | None = None) -> None:
+        if usec is None:
+            for msg in self.parser.parse_buffer(frame) or []:
+                self.on_message(msg)
