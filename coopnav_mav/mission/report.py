@@ -61,7 +61,7 @@ def build_report(run_dir: str | Path) -> dict[str, Any]:
     if summary is not None and "abort_reason" in summary:
         report["abort_reason"] = summary["abort_reason"]
     opt = report["optimal_time"]
-    report["ratio"] = report["time"] / opt if opt else None
+    report["ratio"] = report["time"] / opt if opt and report["reached"] else None
     if summary is None:
         report["warnings"].append("no summary record: the run was cut short")
         report["matches_summary"] = None
@@ -78,7 +78,7 @@ def format_report(report: dict[str, Any]) -> str:
         f"{report['name']} (r = {report['radius']}): {report['status']} after "
         f"{report['steps']} steps, target {'reached' if report['reached'] else 'not reached'}",
         f"grid time {report['time']:.2f}"
-        + (f", optimal {opt:.2f}, ratio {ratio:.3f}" if opt else "")
+        + (f", optimal {opt:.2f}" if opt else "") + (f", ratio {ratio:.3f}" if ratio else "")
         + (f"; flight time {report['flight_time_s']:.1f} s"
            if report["flight_time_s"] is not None else ""),
     ]
