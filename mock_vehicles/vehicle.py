@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import random
 import struct
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -140,7 +139,6 @@ class MockVehicle:
         self._guided_takeoff: Setpoint | None = None  # the GUIDED target NAV_TAKEOFF set
         self._rtl_alt = 0.0
         self._setpoint: Setpoint | None = None
-        self._setpoint_times: deque[float] = deque(maxlen=2)
         self._failsafe_action: tuple[float, str] | None = None
         self._gcs_last: float | None = None
         self._gcs_failsafe = False
@@ -398,7 +396,6 @@ class MockVehicle:
             self._counters["ignored_setpoints"] += 1
             return
         self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
-        self._setpoint_times.append(self._now)
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):
@@ -541,12 +538,9 @@ class MockVehicle:
             self._setpoint = None
 
     def _stream_alive(self) -> bool:
-        times = self._setpoint_times
-        return (
-            len(times) == 2
-            and self._now - times[1] <= SETPOINT_STREAM_GAP_S
-            and times[1] - times[0] <= SETPOINT_STREAM_GAP_S
-        )
+        """Whether setpoints are streaming: the last one is at most one 2 Hz period old."""
+        sp = self._setpoint
+        return sp is not None and self._now - sp.time <= SETPOINT_STREAM_GAP_S
 
     def _param_or(self, role: str, default: float) -> float:
         return self.params.get(role) if self.params.has_role(role) else default
@@ -554,7 +548,7 @@ class MockVehicle:
     def _check_failsafes(self) -> None:
         p = self.personality
         if self._mode.needs_setpoints:
-            last = self._setpoint_times[-1] if self._setpoint_times else -math.inf
+            last = self._setpoint.time if self._setpoint else -math.inf
             if self._now - last > self.params.get("offboard_loss_timeout"):
                 action = p.offboard_loss_actions.get(int(self.params.get("offboard_loss_action")))
                 self._set_mode(p.mode("LOITER"))

@@ -91,15 +91,19 @@ def test_speedup_scales_wall_time(make_fleet, gcs_factory, speedup):
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
+    position = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+    assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, position, 20_000) == ACCEPTED
     assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
     assert gcs.command(1, ARM, 1) == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
     wait_until(lambda: near(vehicle.position_ned, (0, 0, -5)), 10)
-    sim0, wall0 = vehicle.sim_time, time.monotonic()
-    gcs.setpoint(1, 40, 0, -5)  # 40 m at 10 m/s: 4 s simulated
-    wait_until(lambda: vehicle.position_ned[0] >= 40.0, 10, interval=0.001)
-    sim, wall = vehicle.sim_time - sim0, time.monotonic() - wall0
-    assert sim == pytest.approx(4.0, abs=3 * fleet.dt)
+    leg_s = max(4.0, speedup)  # at least 1 s of wall time
+    gcs.setpoint(1, 10.0 * leg_s, 0, -5)  # at 10 m/s
+    sim0, wall0 = vehicle.sim_time, time.monotonic()  # sim0: no later than the setpoint's arrival
+    arrival = gcs.recv("LOCAL_POSITION_NED", 1, timeout=20, where=lambda m: m.x >= 10 * leg_s)
+    wall = time.monotonic() - wall0
+    sim = arrival.time_boot_ms / 1000 - sim0  # telemetry at the physics rate: exact arrival
+    assert leg_s - fleet.dt <= sim <= leg_s + 3 * fleet.dt
     assert sim / wall == pytest.approx(speedup, rel=0.2)
 
 

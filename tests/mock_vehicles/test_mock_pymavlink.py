@@ -95,6 +95,12 @@ def test_refusals(make_fleet, gcs_factory, autopilot):
     if autopilot == "px4":
         refused = gcs.set_mode(1, autopilot, "OFFBOARD")  # no setpoint stream
         assert refused == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        gcs.setpoint(1, 0, 0, -3)
+        for _ in range(6):  # 0.6 s simulated: the setpoint is older than a 2 Hz period
+            gcs.recv("ATTITUDE", 1)
+        assert gcs.set_mode(1, autopilot, "OFFBOARD") == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        gcs.setpoint(1, 0, 0, -3)
+        assert gcs.set_mode(1, autopilot, "OFFBOARD") == ACCEPTED
     else:
         assert gcs.set_mode(1, autopilot, "LOITER") == ACCEPTED
         assert gcs.command(1, arm, 1) == ACCEPTED
