@@ -243,10 +243,10 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
         raise UserError("nothing to plot: the sweep has no rows")
     n = len(groups)
     cols = min(n, 2)
-    fig = Figure(figsize=(7.5 * cols, 5.2 * -(-n // cols) + 0.6), layout="constrained")
+    fig = Figure(figsize=(7.5 * cols, 5.2 * -(-n // cols) + 1.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(-(-n // cols), cols)).ravel()
-    colours = _colours(len({r["config"] for r in rows}))
     names = sorted({r["config"] for r in rows})
+    colours = _colours(len(names))
     for ax, ((planner, graph, threshold), by_config) in zip(axes, sorted(groups.items()),
                                                            strict=False):
         for name, runs in sorted(by_config.items()):
@@ -254,7 +254,7 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
             runs = sorted(runs, key=lambda r: int(r["radius"]))
             ok = [r for r in runs if r["reached"] == "True"]
             ax.plot([int(r["radius"]) for r in ok], [float(r["time"]) for r in ok],
-                    marker="o", markersize=4, color=colour, label=Path(name).stem)
+                    marker="o", markersize=4, color=colour)
             failed = [r for r in runs if r["reached"] != "True"]
             if failed:
                 ax.plot([int(r["radius"]) for r in failed],
@@ -268,13 +268,14 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
         ax.grid(alpha=0.3)
         radii = sorted({int(r["radius"]) for runs in by_config.values() for r in runs})
         ax.set_xticks(radii)
-        handles, _ = ax.get_legend_handles_labels()
-        handles.append(Line2D([], [], color="grey", linestyle="--", label="minimum time"))
-        if any(r["reached"] != "True" for runs in by_config.values() for r in runs):
-            handles.append(Line2D([], [], color="grey", marker="x", linestyle="none",
-                                  label="not reached (time when stopped)"))
-        ax.legend(handles=handles, fontsize=8, ncol=2 if len(by_config) > 6 else 1,
-                  loc="upper right")
+    handles = {name: Line2D([], [], color=colours[i], marker="o", markersize=4,
+                            label=Path(name).stem) for i, name in enumerate(names)}
+    extra = [Line2D([], [], color="grey", linestyle="--", label="minimum time")]
+    if any(r["reached"] != "True" for r in rows):
+        extra.append(Line2D([], [], color="grey", marker="x", linestyle="none",
+                            label="not reached (time when stopped)"))
+    fig.legend(handles=[*handles.values(), *extra], loc="outside lower center",
+               ncol=min(5, len(handles) + len(extra)), fontsize=9)
     for ax in axes[n:]:
         ax.set_visible(False)
     return fig

@@ -71,12 +71,16 @@ def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None
              "free_space_threshold": "1", "radius": str(r), "reached": "True",
              "time": str(30 - r + e), "optimal_time": str(20 + e)}
             for e in range(3) for r in range(3, 9)]
-    (ax,) = [a for a in sweep_figure(rows).axes if a.get_visible()]
+    fig = sweep_figure(rows)
+    (ax,) = [a for a in fig.axes if a.get_visible()]
     curves = [ln for ln in ax.lines if ln.get_linestyle() == "-"]
     dashed = [ln for ln in ax.lines if ln.get_linestyle() == "--"]
     assert len(curves) == len(dashed) == 3
     assert sorted(ln.get_ydata()[0] for ln in dashed) == [20.0, 21.0, 22.0]
-    assert ax.get_xlabel() and ax.get_ylabel() and ax.get_legend() is not None
+    assert ax.get_xlabel() and ax.get_ylabel()
+    (legend,) = fig.legends
+    assert {t.get_text() for t in legend.get_texts()} == {"env0", "env1", "env2",
+                                                          "minimum time"}
 
 
 def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
