@@ -25,7 +25,7 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.logs import read_records
-from coopnav_mav.mission.run import run_mission
+from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import free_udp_port_block
 
 CONFIGS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
@@ -45,7 +45,8 @@ def fly_external(config: MissionConfig, speedup: float, log_dir: Path) -> dict[s
     mocks = subprocess.Popen(
         [sys.executable, "-m", "mock_vehicles.cli", "--count", "2", "--speedup", str(speedup),
          "--out", f"udpout:127.0.0.1:{port}", "--param",
-         f"MPC_XY_VEL_MAX={config.world.speed_m_s}"],
+         f"MPC_XY_VEL_MAX={config.world.speed_m_s}",
+         *(f"--param={k}={v}" for k, v in mock_params("px4", speedup).items())],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         cpu0, wall0 = time.process_time(), time.perf_counter()
