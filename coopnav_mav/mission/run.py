@@ -141,9 +141,12 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
         tlog = TlogWriter(run_dir / f"{role}.tlog")
         stack.callback(tlog.close)
         link.add_tap(sysid, tlog)
-        vehicle = make_vehicle(e.backend, role, link, sysid, flavour_of(autopilot),
-                               link_loss_timeout_s=gs.link_loss_timeout_s,
-                               time_scale=e.time_scale)
+        try:
+            vehicle = make_vehicle(e.backend, role, link, sysid, flavour_of(autopilot),
+                                   link_loss_timeout_s=gs.link_loss_timeout_s,
+                                   time_scale=e.time_scale)
+        except VehicleError as exc:
+            raise RunError(str(exc)) from None
         stack.callback(vehicle.close)
         vehicles[role] = vehicle
     return vehicles
