@@ -109,7 +109,7 @@ def test_an_incremental_step_expands_far_fewer_vertices_than_a_fresh_search():
         mission.observe(rec.next_cell)
         step += 1
     assert mission.status == "reached"
-    assert incremental * 3 < fresh
+    assert incremental * 10 < fresh
 
 
 def test_true_map_mode_flies_the_full_knowledge_optimum():

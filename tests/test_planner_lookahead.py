@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from coopnav_mav.config import load_config
-from coopnav_mav.grid import GridMap, KnownMap
+from coopnav_mav.grid import Cell, GridMap, KnownMap, dilate
 from coopnav_mav.planning import Problem, make_planner, points_of_interest
 from coopnav_mav.planning.edges import edge_loops
 from coopnav_mav.planning.lookahead import ring_weights
@@ -62,23 +62,43 @@ def test_an_unknown_cell_beside_a_known_obstacle_costs_lambda_b():
 
 
 @pytest.mark.parametrize("name", ["fig3_1", "complex_01", "complex_08"])
-def test_candidates_are_the_thesis_pois_then_the_border_frontier(name):
+def test_candidates_are_the_thesis_pois_then_passage_ends_and_the_border_frontier(name):
     config = load_config(THESIS / f"{name}.toml")
-    problem = Problem(config.grid, config.start, config.target, config.free_space_threshold)
-    known = KnownMap(config.grid.width, config.grid.height)
+    grid = config.grid
+    problem = Problem(grid, config.start, config.target, config.free_space_threshold)
+    known = KnownMap(grid.width, grid.height)
     known.reveal(config.start, config.radius)
-    planner = make_planner("poi-lookahead", problem)
-    cands = planner.candidates(known)
-    target = config.grid.index(config.target)
-    pois = points_of_interest(config.grid, edge_loops(known.mask), config.free_space_threshold,
+    cands = make_planner("poi-lookahead", problem).candidates(known)
+    target = grid.index(config.target)
+    pois = points_of_interest(grid, edge_loops(known.mask), config.free_space_threshold,
                               target, bool(known.mask.flat[target]))
     assert cands[: len(pois)] == pois
-    w, h = config.grid.width, config.grid.height
-    for c in cands[len(pois):]:
-        x, y = config.grid.coord(c)
-        assert x in (1, w) or y in (1, h)
     assert len(set(cands)) == len(cands)
-    assert all(known.mask.flat[c] for c in cands)
+    unknown_nearby = dilate(~known.mask).ravel()
+    for c in cands[len(pois):]:
+        x, y = grid.coord(c)
+        assert known.mask.flat[c] and unknown_nearby[c]
+        assert x in (1, grid.width) or y in (1, grid.height) or grid.flat[c] == Cell.BOUNDARY
+
+
+def test_a_passage_of_boundary_cells_only_is_a_candidate():
+    # A two-cell-wide gap between obstacles is all boundary cells: Algorithm 2 finds no
+    # POI in it, the O <-> B crossings of the edge walk do.
+    grid = GridMap.from_rows([
+        "..............",
+        "..............",
+        "#####..#######",
+        "..............",
+        "..............",
+    ])
+    problem = Problem(grid, (7, 1), (7, 5), free_space_threshold=1)
+    known = KnownMap(grid.width, grid.height)
+    known.reveal((7, 1), 2)
+    cands = make_planner("poi-lookahead", problem).candidates(known)
+    gap = {grid.index((6, 3)), grid.index((7, 3))}
+    assert not gap & set(points_of_interest(grid, edge_loops(known.mask), 1,
+                                            grid.index((7, 5)), False))
+    assert gap <= set(cands)
 
 
 @pytest.mark.parametrize("path", sorted(THESIS.glob("*.toml")), ids=lambda p: p.stem)

@@ -12,9 +12,13 @@ ties keep the previous goal. The same h is the dead-end test: a POI whose only w
 runs back out of a known pocket carries that detour in h, and a POI from which no
 optimistic path reaches the target has h = inf and is never chosen.
 
-Candidates are Algorithm 2's POIs on every discovered-edge loop (Future work 3), plus the
-frontier cells on the map's own border, which the thesis never makes POIs (its premise,
-that they lead nowhere unknown, fails for a border cell beside unknown cells on the map).
+Candidates are Algorithm 2's POIs on every discovered-edge loop (Future work 3), then two
+kinds of edge cell it cannot see: passage ends made of boundary cells only (Algorithm 2
+marks a passage where the edge walk crosses F <-> B; a passage at most two cells wide has
+no free cell, so here the walk's O <-> B crossings mark it the same way: O -> B adds N2,
+B -> O adds N1), and the frontier cells on the map's own border, which the thesis never
+makes POIs (its premise, that they lead nowhere unknown, fails for a border cell beside
+unknown cells on the map). Only cells with an unknown neighbour on the map are added.
 """
 
 from __future__ import annotations
@@ -43,6 +47,19 @@ def ring_weights(problem: Problem, known: np.ndarray) -> np.ndarray:
     return weight
 
 
+def passage_ends(types: np.ndarray, cells: tuple[int, ...]) -> list[int]:
+    """Where an edge ring's walk crosses between obstacle and boundary: O -> B gives N2,
+    B -> O gives N1 (Algorithm 2's F <-> B rule, one type down)."""
+    out = []
+    for n1, n2 in zip(cells, cells[1:] + cells[:1], strict=True):
+        t1, t2 = types[n1], types[n2]
+        if t1 == Cell.OBSTACLE and t2 == Cell.BOUNDARY:
+            out.append(n2)
+        elif t1 == Cell.BOUNDARY and t2 == Cell.OBSTACLE:
+            out.append(n1)
+    return out
+
+
 class LookaheadPlanner(GoalPlanner):
     """The thesis's POIs with J = path cost to p + optimistic cost from p to the target."""
 
@@ -56,14 +73,22 @@ class LookaheadPlanner(GoalPlanner):
         self._h = np.empty(0)
 
     def candidates(self, known: KnownMap) -> list[int]:
-        """Algorithm 2's POIs in walk order, the target once known, then the border's
-        frontier cells in node order."""
+        """Algorithm 2's POIs in walk order and the target once known, then the passage
+        ends in walk order, then the border's frontier cells in node order."""
         p = self.problem
-        pois = points_of_interest(p.world, edge_loops(known.mask), p.free_space_threshold,
-                                  self.target, bool(known.mask.flat[self.target]))
-        seen = set(pois)
+        loops = edge_loops(known.mask)
+        pois = points_of_interest(p.world, loops, p.free_space_threshold, self.target,
+                                  bool(known.mask.flat[self.target]))
         edge = frontier(known.mask)
-        return pois + [c for c in edge[self._border[edge]].tolist() if c not in seen]
+        on_edge = np.zeros(self._border.size, dtype=bool)
+        on_edge[edge] = True
+        out, seen = list(pois), set(pois)
+        extra = [c for loop in loops for c in passage_ends(p.world.flat, loop.cells)]
+        for c in [*extra, *edge[self._border[edge]].tolist()]:
+            if on_edge[c] and c not in seen:
+                seen.add(c)
+                out.append(c)
+        return out
 
     def estimate(self, known: KnownMap) -> np.ndarray:
         """The optimistic cost-to-go, recomputed only when the assumed weights changed."""
@@ -74,5 +99,5 @@ class LookaheadPlanner(GoalPlanner):
         return self._h
 
     def reported_pois(self, candidates: list[int]) -> list[int]:
-        """Every candidate: the thesis's POIs and the border frontier cells."""
+        """Every candidate: the thesis's POIs, passage ends and border frontier cells."""
         return candidates
