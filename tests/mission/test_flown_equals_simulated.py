@@ -71,6 +71,20 @@ def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
 
 
 @pytest.mark.timeout(120)
+def test_report_command_rebuilds_the_summary_and_draws_the_picture(fly, tmp_path, capsys):
+    summary, _ = fly(mission("fig3_1", 3))
+    picture = tmp_path / "flown.png"
+    status = main(["report", summary["run_dir"], "--plot", str(picture), "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert status == 0
+    assert report["matches_summary"] is True
+    assert {k: report[k] for k in ("reached", "steps", "time", "path")} == \
+        {k: summary[k] for k in ("reached", "steps", "time", "path")}
+    assert report["ratio"] == pytest.approx(summary["time"] / summary["optimal_time"])
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.timeout(120)
 def test_default_run_starts_the_bundled_mocks_and_prints_the_summary(tmp_path, capsys):
     config = Path(__file__).resolve().parents[2] / "mission_configs/thesis/complex_01.toml"
     status = main(["run", str(config), "--json", "--log-dir", str(tmp_path)])
