@@ -358,8 +358,11 @@ def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
 
 def _outcome(result: SimResult) -> str:
     ratio = result.time / result.reference.optimal_time
-    return (f"{result.status}, time {result.time:.2f} "
+    text = (f"{result.status}, time {result.time:.2f} "
             f"(min {result.reference.optimal_time:.2f}, x{ratio:.2f})")
+    if result.revisits:
+        text += f"\n{result.revisits} revisits, {result.back_and_forth} back-and-forth moves"
+    return text
 
 
 def _xy(cells: Iterable[Coord]) -> tuple[list[int], list[int]]:
