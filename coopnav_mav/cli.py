@@ -135,9 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the POIs as JSON")
     p.set_defaults(func=cmd_pois)
 
-    from coopnav_mav import generate, plotting, sweep
+    from coopnav_mav import generate, plot_cli, sweep
     from coopnav_mav.mission import cli as mission_cli  # run, report
-    for module in (generate, sweep, plotting, mission_cli):
+    for module in (generate, sweep, plot_cli, mission_cli):
         module.register(sub)
     return parser
 
