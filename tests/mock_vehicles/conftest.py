@@ -23,6 +23,15 @@ from mock_vehicles import Fleet, free_udp_port_block
 GCS_SYSID = 255
 
 
+def jitter_tolerant(speedup: float) -> dict[str, float]:
+    """PX4 offboard-loss timeout of at least 0.5 s of wall time, for tests not about it.
+
+    At speedup 25 the default 1 s is 40 ms of wall time: a busy CI host can pause a test's
+    setpoint stream that long.
+    """
+    return {"COM_OF_LOSS_T": max(1.0, 0.5 * speedup)}
+
+
 def wait_until(predicate: Callable[[], Any], timeout: float, interval: float = 0.005) -> Any:
     """Poll `predicate` until it is truthy and return its value; fail the test at the deadline."""
     deadline = time.monotonic() + timeout

@@ -10,7 +10,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
-SPEEDUP = 10.0
+SPEEDUP = 5.0  # setpoints and heartbeats stream in wall time: keep 1 s simulated >= 0.2 s
 
 
 def _mode_entered(vehicle, name: str, after: float) -> float | None:
@@ -18,7 +18,8 @@ def _mode_entered(vehicle, name: str, after: float) -> float | None:
 
 
 def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
-    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP, params={"COM_OBL_RC_ACT": 4})
+    params = {"COM_OBL_RC_ACT": 4, "MPC_LAND_SPEED": 3.0}
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP, params=params)
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
@@ -55,22 +56,20 @@ def _heartbeats_until(gcs, predicate, timeout: float = 10.0) -> None:
 
 
 def test_ardupilot_gcs_loss_returns_home(make_fleet, gcs_factory):
-    fleet = make_fleet(2, autopilot="ardupilot", speedup=SPEEDUP)
+    fleet = make_fleet(2, autopilot="ardupilot", speedup=SPEEDUP, params={"LAND_SPEED": 300})
     watched, unwatched = fleet.vehicles
     gcs = gcs_factory(fleet.client_urls[0])
     silent_gcs = gcs_factory(fleet.client_urls[1])  # never sends a heartbeat
+    gcs.heartbeat(1)
     silent_gcs.recv("HEARTBEAT", 2)
-    silent_gcs.mav.command_long_send(2, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0)
     for g, sysid in ((gcs, 1), (silent_gcs, 2)):
-        if g is gcs:
-            gcs.heartbeat(1)
-            assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
-        wait_until(lambda sysid=sysid: fleet.vehicles[sysid - 1].mode_name == "GUIDED", 5)
+        assert g.set_mode(sysid, "ardupilot", "GUIDED") == ACCEPTED
         assert g.command(sysid, ARM, 1) == ACCEPTED
         assert g.command(sysid, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 6) == ACCEPTED
         g.setpoint(sysid, 10, 0, -6)
     _heartbeats_until(gcs, lambda: near(watched.position_ned, (10, 0, -6)))
-    _heartbeats_until(gcs, lambda: watched.sim_time > 12.0)
+    reached = watched.sim_time
+    _heartbeats_until(gcs, lambda: watched.sim_time > reached + 6.0)  # > FS_GCS_TIMEOUT
     gcs.send_heartbeat()
     last_heartbeat = watched.sim_time
     assert watched.mode_name == "GUIDED"

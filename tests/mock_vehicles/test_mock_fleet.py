@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import near, wait_until
+from conftest import jitter_tolerant, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Fleet, free_udp_port_block
@@ -110,7 +110,13 @@ def test_speedup_scales_wall_time(make_fleet, gcs_factory, speedup):
 @pytest.mark.integration
 def test_two_vehicles_one_pymavlink_socket_no_cross_talk(gcs_factory, make_fleet):
     port = free_udp_port_block(1)
-    fleet = make_fleet(2, autopilot="px4", speedup=20.0, endpoints=[f"udpout:127.0.0.1:{port}"] * 2)
+    fleet = make_fleet(
+        2,
+        autopilot="px4",
+        speedup=20.0,
+        endpoints=[f"udpout:127.0.0.1:{port}"] * 2,
+        params=jitter_tolerant(20.0),
+    )
     gcs = gcs_factory(f"udpin:127.0.0.1:{port}")
     gcs.heartbeat(1)
     gcs.heartbeat(2)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from conftest import GCS_SYSID, near, wait_until
+from conftest import GCS_SYSID, jitter_tolerant, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Faults
@@ -22,12 +22,18 @@ FLIGHT_MODE = {"px4": "OFFBOARD", "ardupilot": "GUIDED"}
 def _fly_mode(gcs, autopilot: str) -> None:
     """Enter the setpoint mode; PX4 wants a setpoint stream first, as real PX4 does."""
     gcs.stream_setpoint(1, (0, 0, -4))
+    gcs.setpoint(1, 0, 0, -4)  # the freshest setpoint right before the switch
     assert gcs.set_mode(1, autopilot, FLIGHT_MODE[autopilot]) == ACCEPTED
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_full_flight(make_fleet, gcs_factory, autopilot):
-    fleet = make_fleet(1, autopilot=autopilot, speedup=SPEEDUP)
+    fleet = make_fleet(
+        1,
+        autopilot=autopilot,
+        speedup=SPEEDUP,
+        params=jitter_tolerant(SPEEDUP) if autopilot == "px4" else {},
+    )
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
     hb = gcs.heartbeat(1)
