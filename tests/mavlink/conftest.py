@@ -2,17 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 import threading
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
-
-# The repository root goes first on sys.path: tests/mock_vehicles/ (no __init__.py) would
-# otherwise shadow the mock_vehicles package as a namespace package.
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from coopnav_mav.mavlink import MavlinkLink
 from coopnav_mav.mission.run import mock_params

@@ -1,24 +1,15 @@
-"""Shared helpers for mock-vehicle tests: a deadline wait, fleets that always stop, a GCS."""
+"""Helpers for mock-vehicle tests: a deadline wait, a pymavlink GCS, mode tables."""
 
 from __future__ import annotations
 
 import math
-import sys
-import threading
 import time
-from collections.abc import Callable, Iterator
-from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
-# The repository root goes first on sys.path: this folder (no __init__.py, and tests/ is on
-# sys.path) would otherwise shadow the mock_vehicles package as a namespace package.
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-
-from mock_vehicles import Fleet, free_udp_port_block
 
 GCS_SYSID = 255
 
@@ -42,31 +33,6 @@ def wait_until(predicate: Callable[[], Any], timeout: float, interval: float = 0
         if time.monotonic() > deadline:
             pytest.fail(f"condition not met within {timeout} s: {predicate}")
         time.sleep(interval)
-
-
-@pytest.fixture
-def make_fleet() -> Iterator[Callable[..., Fleet]]:
-    """Factory for started fleets on free ports; every fleet is stopped at teardown."""
-    fleets: list[Fleet] = []
-
-    def make(count: int = 1, **kwargs: Any) -> Fleet:
-        if "base_port" not in kwargs and "endpoints" not in kwargs:
-            kwargs["base_port"] = free_udp_port_block(count)
-        fleet = Fleet(count=count, **kwargs)
-        fleets.append(fleet)
-        return fleet.start()
-
-    yield make
-    for fleet in fleets:
-        fleet.stop()
-
-
-@pytest.fixture(autouse=True)
-def no_leaked_fleet_threads() -> Iterator[None]:
-    """Fail a test that leaves a fleet thread running."""
-    yield
-    alive = [t for t in threading.enumerate() if t.name == "mock-fleet"]
-    assert not alive, f"leaked fleet threads: {alive}"
 
 
 class Gcs:
@@ -167,18 +133,3 @@ ARDUPILOT_MODES = {"STABILIZE": 0, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9
 def near(a: tuple[float, ...], b: tuple[float, ...], tol: float = 0.05) -> bool:
     """Whether two points are within `tol` metres."""
     return math.dist(a, b) <= tol
-
-
-@pytest.fixture
-def gcs_factory() -> Iterator[Callable[[str], Gcs]]:
-    """Factory for pymavlink ground stations closed at teardown."""
-    opened: list[Gcs] = []
-
-    def make(url: str) -> Gcs:
-        gcs = Gcs(url)
-        opened.append(gcs)
-        return gcs
-
-    yield make
-    for gcs in opened:
-        gcs.close()

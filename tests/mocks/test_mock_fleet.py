@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import jitter_tolerant, near, wait_until
+from mockgcs import jitter_tolerant, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Fleet, free_udp_port_block

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import near, wait_until
+from mockgcs import near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]

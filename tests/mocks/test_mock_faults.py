@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import wait_until
+from mockgcs import wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Faults

@@ -6,7 +6,7 @@ import random
 import socket
 
 import pytest
-from conftest import wait_until
+from mockgcs import wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import free_port_block

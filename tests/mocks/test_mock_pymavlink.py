@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from conftest import GCS_SYSID, jitter_tolerant, near, wait_until
+from mockgcs import GCS_SYSID, jitter_tolerant, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Faults
