@@ -36,13 +36,15 @@ class VehicleConfig:
     """One vehicle's connection and flight settings (``[vehicles.low]``/``[vehicles.high]``).
 
     ``url`` None means the bundled mock vehicle; ``altitude_m`` None means the default
-    (low: 2 m; high: the altitude whose camera sees the window of half-width r).
+    (low: 2 m; high: the altitude whose camera sees the window of half-width r); ``sysid``
+    None means the vehicle's system id is found on its URL (low takes the lower one).
     """
 
     url: str | None = None
     backend: str = "pymavlink"
     altitude_m: float | None = None
     fov_deg: float = 90.0
+    sysid: int | None = None
 
 
 @dataclass(frozen=True)
@@ -65,7 +67,12 @@ class WorldConfig:
 
 @dataclass(frozen=True)
 class GroundStationConfig:
-    """Timeouts and policies of the flying ground station (``[ground_station]``)."""
+    """Timeouts and policies of the flying ground station (``[ground_station]``).
+
+    ``reengage_attempts``: how often the ground station switches a vehicle back to the
+    setpoint mode after the autopilot left it on its own (a setpoint-loss failsafe) before
+    aborting; 0 never fights a mode change, which suits flights with a pilot on the RC.
+    """
 
     heartbeat_timeout_s: float = 10.0
     link_loss_timeout_s: float = 2.0
@@ -77,6 +84,7 @@ class GroundStationConfig:
     separation_m: float = 3.0
     speedup: float = 50.0
     log_dir: str = "runs"
+    reengage_attempts: int = 3
 
 
 @dataclass(frozen=True)
@@ -214,6 +222,9 @@ def _validate(c: MissionConfig) -> None:
         _choice(v.backend, BACKENDS, f"[vehicles.{which}] backend")
         if v.altitude_m is not None and v.altitude_m <= 0:
             raise ConfigError(f"[vehicles.{which}] altitude_m must be > 0, not {v.altitude_m}")
+        if v.sysid is not None and not 1 <= v.sysid <= 255:
+            raise ConfigError(f"[vehicles.{which}] sysid must lie between 1 and 255, "
+                              f"not {v.sysid}")
         if not 0 < v.fov_deg < 180:
             raise ConfigError(f"[vehicles.{which}] fov_deg must lie between 0 and 180, "
                               f"not {v.fov_deg}")
@@ -227,6 +238,12 @@ def _validate(c: MissionConfig) -> None:
     for k, v in dataclasses.asdict(gs).items():
         if isinstance(v, float) and v <= 0:
             raise ConfigError(f"[ground_station] {k} must be > 0, not {v}")
+    if gs.reengage_attempts < 0:
+        raise ConfigError("[ground_station] reengage_attempts must be >= 0, not "
+                          f"{gs.reengage_attempts}")
+    low, high = c.vehicles.low, c.vehicles.high
+    if low.sysid is not None and low.sysid == high.sysid and low.url == high.url:
+        raise ConfigError(f"[vehicles] low and high share the url and sysid {low.sysid}")
     if not _connected(g, c.start, c.target):
         raise ConfigError(f"no feasible path from start {list(c.start)} to target "
                           f"{list(c.target)} through free or boundary cells of the map")
@@ -299,6 +316,8 @@ def _section(cls: type, d: dict[str, Any], where: str) -> Any:
             v = tuple(float(x) for x in v)
         elif isinstance(default, float) or k == "altitude_m":
             v = _number(d, k, where)
+        elif isinstance(default, int) or k == "sysid":
+            v = _int(d, k, where)
         elif not isinstance(v, str):
             raise ConfigError(f"{where} {k} must be a string, not {v!r}")
         values[k] = v

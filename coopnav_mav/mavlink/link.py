@@ -10,7 +10,7 @@ import contextlib
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -175,15 +175,17 @@ class MavlinkLink:
                 self._cond.wait(min(remaining, 0.1))
             return True
 
-    def wait_vehicles(self, count: int, timeout_s: float) -> list[int]:
-        """Wait for heartbeats of ``count`` autopilots; their system ids, sorted (may be
-        fewer on timeout)."""
+    def wait_vehicles(self, count: int, timeout_s: float, required: Collection[int] = ()
+                      ) -> list[int]:
+        """Wait for heartbeats of ``count`` autopilots, the ``required`` system ids among
+        them; every system id seen, sorted (fewer than ``count`` on timeout)."""
         def seen() -> list[int]:
             return sorted(s.sysid for s in self._states.values()
                           if s.heartbeat is not None and s.heartbeat_age() < timeout_s + 1)
-        self.wait_for(lambda: len(seen()) >= count, timeout_s)
+        self.wait_for(lambda: len(seen()) >= count and set(required) <= set(seen()),
+                      timeout_s)
         with self._cond:
-            return seen()[:count]
+            return seen()
 
     # -- sending ----------------------------------------------------------------------
     def send(self, msg: Message) -> None:

@@ -32,8 +32,6 @@ from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission
 
 LANDING_TIMEOUT_S = 120.0
-MAX_REENGAGE = 3
-"""How often a vehicle may drop out of OFFBOARD / GUIDED by itself before the mission aborts."""
 
 
 class MissionAborted(VehicleError):
@@ -127,10 +125,11 @@ class MissionManager:
 
     def _reengage(self, v: Vehicle, mode: str) -> None:
         """The autopilot left the setpoint mode on its own (a setpoint-loss failsafe): switch
-        back, at most ``MAX_REENGAGE`` times per vehicle, then give up."""
+        back, at most ``[ground_station] reengage_attempts`` times per vehicle, then give
+        up."""
         self._reengaged[v.name] = self._reengaged.get(v.name, 0) + 1
         self.event("failsafe", v, mode=mode, reengage=self._reengaged[v.name])
-        if self._reengaged[v.name] > MAX_REENGAGE:
+        if self._reengaged[v.name] > self.config.ground_station.reengage_attempts:
             raise VehicleError(f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
                                f"{self._reengaged[v.name]} times")
         v.resume()

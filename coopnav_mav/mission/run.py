@@ -104,7 +104,8 @@ def _raise_interrupt() -> None:
 def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
             stack: contextlib.ExitStack) -> dict[str, Vehicle]:
     """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
-    each vehicle with its backend. Vehicles sharing a URL take its system ids in order."""
+    each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
+    sharing a URL otherwise take its remaining system ids in order (low first)."""
     gs = config.ground_station
     links: dict[str, MavlinkLink] = {}
     for role in ROLES:
@@ -120,20 +121,24 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
             except OSError as exc:
                 raise RunError(f"cannot open {e.url} for the {role} vehicle: "
                                f"{exc.strerror or exc}") from None
-    taken: dict[str, list[int]] = {}
+    taken: dict[str, int] = {}
     for url, link in links.items():
         roles = [r for r in ROLES if endpoints[r].url == url]
-        sysids = link.wait_vehicles(len(roles), gs.heartbeat_timeout_s)
-        for role, sysid in zip(roles, sysids, strict=False):
-            taken.setdefault(role, []).append(sysid)
-        if len(sysids) < len(roles):
-            missing = roles[len(sysids)]
-            raise RunError(f"no heartbeat from the {missing} vehicle at {url} within "
-                           f"{gs.heartbeat_timeout_s:g} s")
+        fixed = {r: getattr(config.vehicles, r).sysid for r in roles
+                 if getattr(config.vehicles, r).sysid is not None}
+        seen = link.wait_vehicles(len(roles), gs.heartbeat_timeout_s, fixed.values())
+        free = iter(s for s in seen if s not in fixed.values())
+        for role in roles:
+            sysid = fixed.get(role, next(free, None))
+            if sysid is None or sysid not in seen:
+                which = f" (sysid {fixed[role]})" if role in fixed else ""
+                raise RunError(f"no heartbeat from the {role} vehicle{which} at {url} within "
+                               f"{gs.heartbeat_timeout_s:g} s")
+            taken[role] = sysid
     vehicles: dict[str, Vehicle] = {}
     for role in ROLES:
         e = endpoints[role]
-        link, sysid = links[e.url], taken[role][0]
+        link, sysid = links[e.url], taken[role]
         autopilot = Autopilot.from_heartbeat(link.state(sysid).autopilot_id)
         if autopilot is None:
             raise RunError(f"the {role} vehicle at {e.url} (sysid {sysid}) is neither PX4 "
