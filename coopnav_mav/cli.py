@@ -121,7 +121,9 @@ def cmd_pois(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``coopnav`` argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(prog="coopnav", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="coopnav", description="Plan, simulate and fly cooperative two-vehicle missions "
+        "(the thesis planner, MAVLink vehicles, bundled mocks).")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("sim", help="run a mission on the grid (no vehicles)")
