@@ -34,6 +34,7 @@ from coopnav_mav.mavlink.types import (
 from coopnav_mav.mavlink.vehicle import (
     MAX_WALL_HZ,
     TELEMETRY_HZ,
+    Vehicle,
     check,
     describe,
     retry_rejected,
@@ -81,7 +82,7 @@ def _call(fn: Any, *args: Any) -> CommandResult:
     return CommandResult.ACCEPTED
 
 
-class MavsdkVehicle:
+class MavsdkVehicle(Vehicle):
     """A vehicle over MAVSDK: actions block until acknowledged, offboard streams setpoints."""
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
@@ -193,12 +194,6 @@ class MavsdkVehicle:
     def _stop_stream(self) -> None:
         with self._lock:
             self._target = None
-
-    def hold(self) -> None:
-        """Hover in place: the setpoint becomes the current position."""
-        here = self.telemetry().position
-        if here is not None:
-            self.set_target(here)
 
     def land(self) -> None:
         """Action.land()."""

@@ -15,7 +15,13 @@ from coopnav_mav.mavlink.types import (
     Telemetry,
     origin_from,
 )
-from coopnav_mav.mavlink.vehicle import MAX_WALL_HZ, TELEMETRY_HZ, check, retry_rejected
+from coopnav_mav.mavlink.vehicle import (
+    MAX_WALL_HZ,
+    TELEMETRY_HZ,
+    Vehicle,
+    check,
+    retry_rejected,
+)
 
 EKF_STATUS_REPORT_ID = 193
 EKF_POS_HORIZ_ABS = 0x10
@@ -74,7 +80,7 @@ def telemetry_of(link: MavlinkLink, sysid: int, flavour: Flavour,
     )
 
 
-class PymavlinkVehicle:
+class PymavlinkVehicle(Vehicle):
     """A vehicle over pymavlink: COMMAND_LONG with retries, setpoints streamed by the link."""
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
@@ -155,12 +161,6 @@ class PymavlinkVehicle:
         with self._lock:
             self._target = None
         self._link.stream(self.sysid, None)
-
-    def hold(self) -> None:
-        """Hover in place: the setpoint becomes the current position."""
-        here = self.telemetry().position
-        if here is not None:
-            self.set_target(here)
 
     def land(self) -> None:
         """MAV_CMD_NAV_LAND where the vehicle is."""

@@ -78,6 +78,14 @@ def origin_from(position: Geodetic, local: Ned) -> Geodetic:
     return Geodetic(lat, lon, position.alt + local.down)
 
 
+def ned_offset(origin: Geodetic, point: Geodetic) -> Ned:
+    """NED position of ``point`` relative to ``origin``; the inverse of ``origin_from``."""
+    north = math.radians(point.lat - origin.lat) * EARTH_RADIUS_M
+    east = (math.radians(point.lon - origin.lon) * EARTH_RADIUS_M
+            * math.cos(math.radians(origin.lat)))
+    return Ned(north, east, origin.alt - point.alt)
+
+
 @dataclass(frozen=True)
 class Telemetry:
     """One snapshot of what a vehicle reported last."""

@@ -31,7 +31,8 @@ time: the ground station's CPU stays flat whatever the speedup."""
 
 
 class Vehicle(Protocol):
-    """One multirotor behind a MAVLink link; positions are in its own local NED frame."""
+    """One multirotor behind a MAVLink link; positions are in its own local NED frame.
+    Backends subclass it and inherit ``hold``."""
 
     name: str
     url: str
@@ -55,7 +56,10 @@ class Vehicle(Protocol):
         """Re-enter the setpoint mode (OFFBOARD / GUIDED) after a failsafe left it."""
 
     def hold(self) -> None:
-        """Stop and hover where the vehicle is."""
+        """Stop and hover where the vehicle is: the setpoint becomes its position."""
+        here = self.telemetry().position
+        if here is not None:
+            self.set_target(here)
 
     def land(self) -> None:
         """Land where the vehicle is."""

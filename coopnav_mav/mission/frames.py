@@ -13,9 +13,8 @@ import math
 from dataclasses import dataclass
 
 from coopnav_mav.grid import Coord
-from coopnav_mav.mavlink.types import Geodetic, Ned
+from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
 
-EARTH_RADIUS_M = 6_378_137.0
 DEFAULT_LOW_ALTITUDE_M = 2.0
 
 
@@ -25,14 +24,6 @@ def high_altitude(radius: int, cell_size_m: float, fov_deg: float, low_altitude_
     vehicle's altitude plus the separation margin."""
     h = radius * cell_size_m / math.tan(math.radians(fov_deg) / 2)
     return max(h, low_altitude_m + separation_m)
-
-
-def ned_offset(origin: Geodetic, point: Geodetic) -> Ned:
-    """NED position of ``point`` relative to ``origin`` (equirectangular, metres)."""
-    north = math.radians(point.lat - origin.lat) * EARTH_RADIUS_M
-    east = (math.radians(point.lon - origin.lon) * EARTH_RADIUS_M
-            * math.cos(math.radians(origin.lat)))
-    return Ned(north, east, origin.alt - point.alt)
 
 
 @dataclass(frozen=True)

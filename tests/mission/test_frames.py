@@ -9,8 +9,8 @@ from flying import mission
 from hypothesis import given
 from hypothesis import strategies as st
 
-from coopnav_mav.mavlink.types import Geodetic, Ned, origin_from
-from coopnav_mav.mission.frames import MissionFrame, high_altitude, ned_offset
+from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset, origin_from
+from coopnav_mav.mission.frames import MissionFrame, high_altitude
 from coopnav_mav.mission.manager import Altitudes
 
 
