@@ -109,8 +109,20 @@ def table(rows: list[dict[str, str]]) -> str:
     return "\n".join(lines)
 
 
+def common_runs(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    """The rows whose (config, radius, graph) every planner of that graph mode has."""
+    planners: dict[str, set[str]] = defaultdict(set)
+    have: dict[tuple[str, str, str], set[str]] = defaultdict(set)
+    for r in rows:
+        planners[r["graph"]].add(r["planner"])
+        have[(r["config"], r["radius"], r["graph"])].add(r["planner"])
+    return [r for r in rows
+            if have[(r["config"], r["radius"], r["graph"])] == planners[r["graph"]]]
+
+
 def figure(rows: list[dict[str, str]], title: str, out: Path) -> None:
-    """Mean time / optimal against r, one line per planner, one panel per graph mode."""
+    """Mean time / optimal against r, one line per planner, one panel per graph mode (fed
+    the runs every planner has, so the curves compare like with like)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, graph in zip(axes, ("known", "true-map"), strict=True):
         for planner in ORDER:
@@ -146,11 +158,15 @@ def report(folder: Path, figures: Path) -> None:
             with path.open(newline="") as f:
                 rows += [r for r in csv.DictReader(f) if r["planner"] in PLANNERS]
         print(f"## {suite}\n\n{table(rows)}\n")
+        common = common_runs(rows)
+        if len(common) < len(rows):
+            print(f"### {suite}: only the runs every planner has ({len(common)} rows)\n\n"
+                  f"{table(common)}\n")
         if suite == "generated":
             for kind in GENERATED_KINDS:
                 sub = [r for r in rows if Path(r["config"]).name.startswith(kind + "_")]
                 print(f"### {suite}: {kind}\n\n{table(sub)}\n")
-        figure(rows, suite, figures / f"planners_{suite}.png")
+        figure(common_runs(rows), suite, figures / f"planners_{suite}.png")
 
 
 def main() -> int:
