@@ -6,15 +6,14 @@ import argparse
 import dataclasses
 from typing import Any
 
-from coopnav_mav.cli import mission_config, print_json
+from coopnav_mav.cli import add_mission_options, mission_config, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
 
 
 def register(sub: Any) -> None:
     """Add the ``run`` and ``report`` subcommands to ``coopnav``'s subparsers."""
     p = sub.add_parser("run", help="fly a mission with two vehicles (bundled mocks by default)")
-    p.add_argument("config", help="mission config (TOML)")
-    p.add_argument("--radius", type=int, help="radius of view r (cells)")
+    add_mission_options(p)
     p.add_argument("--low", metavar="URL", help="low vehicle's connection URL")
     p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
     p.add_argument("--autopilot", choices=AUTOPILOTS, help="personality of the bundled mocks")
@@ -23,7 +22,7 @@ def register(sub: Any) -> None:
                    help="simulation speedup (bundled mocks, or the SITL's own speedup)")
     p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.set_defaults(func=cmd_run, free_space_threshold=None, graph=None, planner=None)
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("report", help="summarise a flown mission from its run directory")
     p.add_argument("run_dir", help="a run directory written by coopnav run")

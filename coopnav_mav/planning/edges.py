@@ -120,3 +120,9 @@ def edge_loops(known: np.ndarray) -> list[EdgeLoop]:
 def edge_mask(known: np.ndarray) -> np.ndarray:
     """Known cells with an unknown or off-map 8-neighbour (the discovered edge as a mask)."""
     return known & dilate(~known, outside=True)
+
+
+def frontier(known: np.ndarray) -> np.ndarray:
+    """Known cells with an unknown 8-neighbour on the map (off-map does not count): the
+    cells from which exploring can go on, as flat indices in order."""
+    return np.flatnonzero(known & dilate(~known))

@@ -14,8 +14,9 @@ import numpy as np
 
 from coopnav_mav.grid import KnownMap
 from coopnav_mav.planning.base import Problem
+from coopnav_mav.planning.edges import frontier
 from coopnav_mav.planning.graph import SQRT2
-from coopnav_mav.planning.support import GoalPlanner, frontier, lowest_weight
+from coopnav_mav.planning.support import GoalPlanner, lowest_weight
 
 
 class FrontierPlanner(GoalPlanner):

@@ -27,12 +27,11 @@ import numpy as np
 
 from coopnav_mav.grid import Cell, KnownMap, dilate
 from coopnav_mav.planning.base import Problem
-from coopnav_mav.planning.edges import edge_loops
+from coopnav_mav.planning.edges import edge_loops, frontier
 from coopnav_mav.planning.poi import points_of_interest
 from coopnav_mav.planning.support import (
     GoalPlanner,
     cost_to_go,
-    frontier,
     passable_weights,
     weighted_graph,
 )

@@ -15,8 +15,9 @@ import math
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from coopnav_mav.grid import Cell, Coord, KnownMap, dilate
+from coopnav_mav.grid import Cell, Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
+from coopnav_mav.planning.edges import frontier
 from coopnav_mav.planning.graph import SQRT2, GridGraph, cell_weights
 
 TIE = 1e-9
@@ -63,11 +64,6 @@ def octile(width: int, a: int, b: int) -> float:
 def lowest_weight(problem: Problem) -> float:
     """The cheapest multiplier of a passable cell, so weight x octile never overestimates."""
     return min(problem.weights.free, problem.weights.boundary)
-
-
-def frontier(known: np.ndarray) -> np.ndarray:
-    """Known cells with an unknown 8-neighbour on the map, as flat indices in order."""
-    return np.flatnonzero(known & dilate(~known))
 
 
 def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopnav_mav.grid import Coord, KnownMap, dilate
+from coopnav_mav.grid import Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
-from coopnav_mav.planning.edges import edge_loops
+from coopnav_mav.planning.edges import edge_loops, frontier
 from coopnav_mav.planning.graph import GridGraph, cell_weights, obstacle_free
 from coopnav_mav.planning.poi import points_of_interest
 
@@ -63,7 +63,7 @@ class ThesisPlanner:
             path = self._path(graph, dist, src, pois[i])
             if path is not None:
                 return self._decide(path, poi_coords, pois[i])
-        for c in sorted(_frontier(known.mask), key=lambda c: (self._j2(c), c)):
+        for c in sorted(frontier(known.mask).tolist(), key=lambda c: (self._j2(c), c)):
             path = self._path(graph, dist, src, c)
             if path is not None:
                 return self._decide(path, poi_coords, c)
@@ -89,8 +89,3 @@ class ThesisPlanner:
         world = self.problem.world
         coords = tuple(world.coord(c) for c in path)
         return Decision(coords[1], pois, world.coord(chosen), self._j2(chosen) ** 0.5, coords)
-
-
-def _frontier(known: np.ndarray) -> list[int]:
-    """Known cells with an unknown 8-neighbour on the map, as flat indices."""
-    return np.flatnonzero(known & dilate(~known)).tolist()

@@ -98,3 +98,16 @@ def test_default_run_starts_the_bundled_mocks_and_prints_the_summary(tmp_path, c
     order = [e["vehicle"] for e in out["events"] if e["event"] == "takeoff"]
     assert order == ["high", "low"]
     assert out["flight_time_s"] > 0
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("planner", ["poi-lookahead", "dstar-lite"])
+def test_run_flies_the_planner_named_on_the_command_line(tmp_path, capsys, planner):
+    config = Path(__file__).resolve().parents[2] / "mission_configs/thesis/optimization_issue.toml"
+    status = main(["run", str(config), "--planner", planner, "--radius", "4", "--json",
+                   "--log-dir", str(tmp_path)])
+    out = json.loads(capsys.readouterr().out)
+    assert status == 0
+    expected = simulate(mission("optimization_issue", 4).replace(planner=planner)).to_json()
+    assert out["path"] == expected["path"]
+    assert out["path"] != simulate(mission("optimization_issue", 4)).to_json()["path"]
