@@ -34,7 +34,7 @@ from coopnav_mav.mavlink.types import (
 from coopnav_mav.mavlink.vehicle import (
     MAX_WALL_HZ,
     TELEMETRY_HZ,
-    Vehicle,
+    LinkedVehicle,
     check,
     describe,
     retry_rejected,
@@ -82,19 +82,13 @@ def _call(fn: Any, *args: Any) -> CommandResult:
     return CommandResult.ACCEPTED
 
 
-class MavsdkVehicle(Vehicle):
+class MavsdkVehicle(LinkedVehicle):
     """A vehicle over MAVSDK: actions block until acknowledged, offboard streams setpoints."""
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
                  link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
                  discovery_timeout_s: float = 10.0) -> None:
-        self.name = name
-        self.url = link.url
-        self.sysid = sysid
-        self.flavour = flavour
-        self._link = link
-        self._loss = link_loss_timeout_s
-        self._lead_in = flavour.setpoint_lead_in_s / time_scale
+        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale)
         _quiet_mavsdk_log()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(
             ComponentType.GROUND_STATION))

@@ -18,7 +18,7 @@ from coopnav_mav.mavlink.types import (
 from coopnav_mav.mavlink.vehicle import (
     MAX_WALL_HZ,
     TELEMETRY_HZ,
-    Vehicle,
+    LinkedVehicle,
     check,
     retry_rejected,
 )
@@ -80,19 +80,13 @@ def telemetry_of(link: MavlinkLink, sysid: int, flavour: Flavour,
     )
 
 
-class PymavlinkVehicle(Vehicle):
+class PymavlinkVehicle(LinkedVehicle):
     """A vehicle over pymavlink: COMMAND_LONG with retries, setpoints streamed by the link."""
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
                  link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
                  command_timeout_s: float = 0.5, command_retries: int = 5) -> None:
-        self.name = name
-        self.url = link.url
-        self.sysid = sysid
-        self.flavour = flavour
-        self._link = link
-        self._loss = link_loss_timeout_s
-        self._lead_in = flavour.setpoint_lead_in_s / time_scale
+        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale)
         self._cmd = {"timeout_s": command_timeout_s, "retries": command_retries}
         self._lock = threading.Lock()
         self._target: Ned | None = None

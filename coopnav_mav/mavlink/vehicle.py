@@ -7,6 +7,7 @@ from collections.abc import Callable, Mapping
 from typing import Protocol
 
 from coopnav_mav.mavlink.flavour import Flavour
+from coopnav_mav.mavlink.link import MavlinkLink
 from coopnav_mav.mavlink.types import (
     CommandError,
     CommandResult,
@@ -72,6 +73,22 @@ class Vehicle(Protocol):
 
     def close(self) -> None:
         """Stop streaming and release the vehicle's resources."""
+
+
+class LinkedVehicle(Vehicle):
+    """What both backends share: the vehicle's identity on its link, the heartbeat age
+    that counts as link loss, and the setpoint lead-in before the mode switch (scaled to
+    wall time)."""
+
+    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour,
+                 link_loss_timeout_s: float, time_scale: float) -> None:
+        self.name = name
+        self.url = link.url
+        self.sysid = sysid
+        self.flavour = flavour
+        self._link = link
+        self._loss = link_loss_timeout_s
+        self._lead_in = flavour.setpoint_lead_in_s / time_scale
 
 
 def describe(vehicle: Vehicle) -> str:

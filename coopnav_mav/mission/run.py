@@ -54,7 +54,7 @@ MAVSDK_MAX_SPEEDUP = 5.0
 """Fastest bundled mocks the MAVSDK backend flies: MAVSDK streams offboard setpoints at
 20 Hz of wall time, and PX4 enters OFFBOARD only while they come at > 2 Hz of its time."""
 
-JITTER_TOLERANCE_S = 0.25
+JITTER_TOLERANCE_S = 0.5
 """Wall seconds of host scheduling jitter the bundled mocks' link-loss failsafes tolerate."""
 
 

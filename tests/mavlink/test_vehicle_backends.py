@@ -57,7 +57,9 @@ def test_fly_a_square_and_land(connect, backend, autopilot, speedup):
         v.land()
         assert wait_landed(v, 20.0)
         assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
-        assert v.telemetry().landed in (LandedState.ON_GROUND, LandedState.UNKNOWN)
+        # the backend's landed state follows with the next EXTENDED_SYS_STATE
+        assert wait_until(lambda: v.telemetry().landed in (LandedState.ON_GROUND,
+                                                           LandedState.UNKNOWN), 2.0)
     finally:
         v.close()
 
