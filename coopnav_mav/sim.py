@@ -11,12 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.planning import Problem, make_planner, path_cost, path_time
-from coopnav_mav.planning.graph import GridGraph, cell_weights, free_space_distances
+from coopnav_mav.planning.graph import free_space_distances, true_map_graph
 
 
 @dataclass(frozen=True)
@@ -93,9 +91,7 @@ class SimResult:
 def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> Reference:
     """Minimum-weight path on the full true map (the r = max(m, n) run) and the geometric
     shortest path over non-obstacle cells."""
-    n = grid.width * grid.height
-    full = GridGraph(grid.width, grid.height, np.ones(n, dtype=bool),
-                     cell_weights(grid, problem.weights))
+    full = true_map_graph(grid, problem.weights)
     s, t = grid.index(start), grid.index(target)
     dist = full.distances(s)
     path = tuple(grid.coord(c) for c in full.trace(dist, s, t) or [s])

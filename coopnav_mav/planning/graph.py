@@ -168,6 +168,12 @@ def obstacle_free(grid: GridMap, path: list[int]) -> bool:
     return not np.any(grid.flat[path] == Cell.OBSTACLE)
 
 
+def true_map_graph(grid: GridMap, weights: Weights) -> GridGraph:
+    """Algorithm 1's digraph over every cell of the true map (full knowledge)."""
+    n = grid.width * grid.height
+    return GridGraph(grid.width, grid.height, np.ones(n, dtype=bool), cell_weights(grid, weights))
+
+
 def free_space_distances(grid: GridMap, source: int) -> np.ndarray:
     """Geometric path lengths from ``source`` over non-obstacle cells (1 per straight step,
     sqrt(2) per diagonal): the lower bound on any run's time, inf where unreachable."""

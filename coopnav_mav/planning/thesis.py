@@ -19,7 +19,7 @@ import numpy as np
 from coopnav_mav.grid import Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
 from coopnav_mav.planning.edges import edge_loops, frontier
-from coopnav_mav.planning.graph import GridGraph, cell_weights, obstacle_free
+from coopnav_mav.planning.graph import GridGraph, cell_weights, obstacle_free, true_map_graph
 from coopnav_mav.planning.poi import points_of_interest
 
 
@@ -31,9 +31,7 @@ class ThesisPlanner:
         world = problem.world
         self._weights = cell_weights(world, problem.weights)
         self._target = world.index(problem.target)
-        self._true_graph = (GridGraph(world.width, world.height,
-                                      np.ones(world.width * world.height, dtype=bool),
-                                      self._weights)
+        self._true_graph = (true_map_graph(world, problem.weights)
                             if problem.graph == "true-map" else None)
 
     def graph(self, known: KnownMap) -> GridGraph:

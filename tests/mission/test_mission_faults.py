@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import subprocess
 import sys
@@ -164,4 +163,3 @@ def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, t
     summary = last_summary(log_dir)
     assert summary["status"] == "aborted"
     assert {("landed", "low"), ("landed", "high")} <= set(events(summary))
-    json.dumps(summary)  # the whole log line parsed, so it is complete
