@@ -140,11 +140,10 @@ class MavlinkLink:
             self._listeners.setdefault(sysid, []).append(listener)
 
     def remove_listener(self, sysid: int, listener: Callable[[bytes], None]) -> None:
-        """Stop calling ``listener`` (returns once no call to it is running)."""
-        with self._cond:
+        """Stop calling ``listener``: once this returns, no call to it runs or will run,
+        so the listener's owner may free what the listener uses (a MAVSDK instance)."""
+        with self._dispatch_lock, self._cond:
             self._listeners.get(sysid, []).remove(listener)
-        with self._dispatch_lock:
-            pass
 
     def stream(self, sysid: int, make: Callable[[], Message | None] | None) -> None:
         """Send ``make()`` to ``sysid`` at the stream rate (None stops the stream)."""
@@ -280,10 +279,11 @@ class MavlinkLink:
             elif kind == "COMMAND_ACK" and getattr(msg, "target_system", 0) in (0, GCS_SYSID):
                 count = state.acks.get(msg.command, (0, 0))[0] + 1
                 state.acks[msg.command] = (count, msg.result)
-            listeners = list(self._listeners.get(sysid, ()))
             self._cond.notify_all()
         self._tap(sysid, frame)
         with self._dispatch_lock:
+            with self._cond:
+                listeners = list(self._listeners.get(sysid, ()))
             for listener in listeners:
                 listener(frame)
 

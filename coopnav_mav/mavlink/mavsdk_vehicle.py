@@ -92,13 +92,16 @@ class MavsdkVehicle(LinkedVehicle):
         _quiet_mavsdk_log()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(
             ComponentType.GROUND_STATION))
+        self._stop = threading.Event()
+        self._feed = self._mavsdk.pass_received_raw_bytes
         if self._mavsdk.add_any_connection("raw://") != ConnectionResult.SUCCESS:
+            self._mavsdk.destroy()
             raise VehicleError(f"MAVSDK could not open a raw connection for {describe(self)}")
         self._mavsdk.subscribe_raw_bytes_to_be_sent(link.send_raw)
-        self._feed = self._mavsdk.pass_received_raw_bytes
         link.add_listener(sysid, self._feed)
         system = self._mavsdk.first_autopilot(discovery_timeout_s)
         if system is None:
+            self.close()
             raise VehicleError(f"MAVSDK found no autopilot behind {describe(self)}")
         self._action = Action(system)
         self._offboard = Offboard(system)
@@ -106,7 +109,6 @@ class MavsdkVehicle(LinkedVehicle):
         self._lock = threading.Lock()
         self._state: dict[str, Any] = {}
         self._target: Ned | None = None
-        self._stop = threading.Event()
         for topic in ("position_velocity_ned", "position", "armed", "flight_mode",
                       "landed_state", "health"):
             getattr(self._telemetry, f"subscribe_{topic}")(self._store, topic)
@@ -205,7 +207,8 @@ class MavsdkVehicle(LinkedVehicle):
         check(self, "disarm", _call(self._action.disarm))
 
     def close(self) -> None:
-        """Stop feeding MAVSDK and destroy its instance."""
+        """Stop feeding MAVSDK, then destroy its instance (a destroyed instance fed one more
+        frame would crash the process)."""
         self._stop.set()
         self._link.remove_listener(self.sysid, self._feed)
         self._mavsdk.destroy()

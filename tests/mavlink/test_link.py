@@ -114,6 +114,35 @@ def test_two_vehicles_behind_one_socket_keep_their_own_state(connect):
     assert not fleet.vehicles[0].armed
 
 
+@pytest.mark.timeout(30)
+def test_a_removed_listener_is_never_called_again(connect):
+    # The reader is held inside a tap, between taking a frame and dispatching it; a
+    # listener removed meanwhile must not get that frame (its owner may be freed by then:
+    # a destroyed MAVSDK instance fed a frame crashes the process).
+    _, link = connect()
+    in_tap, release, removed = threading.Event(), threading.Event(), threading.Event()
+    late_calls: list[bytes] = []
+
+    def listener(frame: bytes) -> None:
+        if removed.is_set():
+            late_calls.append(frame)
+
+    def hold(msg) -> None:
+        if msg.get_srcSystem() == 1 and not in_tap.is_set():
+            in_tap.set()
+            release.wait(5.0)
+
+    link.add_listener(1, listener)
+    link.add_tap(1, _Collect(hold))
+    assert in_tap.wait(5.0)
+    link.remove_listener(1, listener)
+    removed.set()
+    release.set()
+    beat = link.state(1).last_heartbeat
+    assert wait_until(lambda: link.state(1).last_heartbeat > beat, 5.0)  # frames flow on
+    assert late_calls == []
+
+
 def test_closing_twice_is_harmless():
     link = MavlinkLink(f"udpin:127.0.0.1:{free_udp_port_block(1)}").open()
     link.close()
