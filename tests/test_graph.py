@@ -7,6 +7,7 @@ import networkx as nx
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import grids
 
 from coopnav_mav.grid import Cell, GridMap, Obstacle
 from coopnav_mav.planning import GridGraph, Weights, to_networkx
@@ -28,15 +29,8 @@ def test_3x2_map_has_opposite_edges_weighted_by_the_entered_cell():
     assert weights <= {round(k * m, 9) for k in (1, math.sqrt(2)) for m in (1, 10, 10000)}
 
 
-@st.composite
-def maps(draw):
-    w, h = draw(st.integers(2, 9)), draw(st.integers(2, 9))
-    rows = ["".join(draw(st.sampled_from(".....#")) for _ in range(w)) for _ in range(h)]
-    return GridMap.from_rows(rows)
-
-
 @settings(max_examples=60, deadline=None)
-@given(maps(), st.data())
+@given(grids(cells=".....#"), st.data())
 def test_csr_dijkstra_equals_networkx(grid, data):
     weights = Weights()
     known = np.asarray(data.draw(st.lists(st.booleans(), min_size=grid.width * grid.height,

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from test_planners import missions
+from strategies import missions
 
 from coopnav_mav.config import load_config, parse_config
 from coopnav_mav.generate import generate

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import grids
 
 from coopnav_mav.config import load_config
 from coopnav_mav.grid import Cell, GridMap, KnownMap, dilate
@@ -22,9 +23,8 @@ THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 @st.composite
 def knowledge(draw):
     """A random map and a known mask made of a few revealed windows."""
-    w, h = draw(st.integers(3, 12)), draw(st.integers(3, 12))
-    rows = ["".join(draw(st.sampled_from("...#")) for _ in range(w)) for _ in range(h)]
-    grid = GridMap.from_rows(rows)
+    grid = draw(grids(3, 12, "...#"))
+    w, h = grid.width, grid.height
     known = KnownMap(w, h)
     for _ in range(draw(st.integers(1, 4))):
         known.reveal((draw(st.integers(1, w)), draw(st.integers(1, h))),

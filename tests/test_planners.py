@@ -4,37 +4,17 @@ oscillation scenario, determinism, unreachable targets."""
 import itertools
 from pathlib import Path
 
-import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings
+from strategies import MODES, missions
 
-from coopnav_mav.config import ConfigError, MissionConfig, load_config
+from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.grid import Cell, GridMap, KnownMap
 from coopnav_mav.planning import PLANNERS, Problem, make_planner, path_cost
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 NEW = ("poi-lookahead", "dstar-lite", "frontier", "oracle")
-MODES = ("known", "true-map")
-
-
-@st.composite
-def missions(draw):
-    """A small solvable mission: random obstacle cells (with their boundary rings)."""
-    w, h = draw(st.integers(4, 12)), draw(st.integers(4, 12))
-    rows = ["".join(draw(st.sampled_from("....#")) for _ in range(w)) for _ in range(h)]
-    grid = GridMap.from_rows(rows)
-    free = [grid.coord(int(i)) for i in np.flatnonzero(grid.flat != Cell.OBSTACLE)]
-    assume(len(free) >= 2)
-    start, target = draw(st.sampled_from(free)), draw(st.sampled_from(free))
-    assume(start != target)
-    try:
-        return MissionConfig("prop", grid, start, target, radius=draw(st.integers(1, 4)),
-                             free_space_threshold=draw(st.integers(1, 4)),
-                             graph=draw(st.sampled_from(MODES)))
-    except ConfigError:
-        assume(False)
 
 
 def assert_valid_walk(config: MissionConfig, path: tuple) -> None:
