@@ -70,7 +70,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         return 0
     ref = result.reference
     print(f"{config.name}: {result.status} in {result.steps} steps, time {result.time:.2f} "
-          f"(minimum {ref.optimal_time:.2f}, ratio {result.time / ref.optimal_time:.3f}), "
+          f"(minimum {ref.optimal_time:.2f}, ratio {result.ratio:.3f}), "
           f"cost {result.cost:.2f}")
     print(f"radius {config.radius}, threshold {config.free_space_threshold}, graph "
           f"{config.graph}, planner {config.planner}")

@@ -73,6 +73,11 @@ class SimResult:
         """Geometric length of the full-knowledge minimum-weight path."""
         return self.reference.optimal_time
 
+    @property
+    def ratio(self) -> float:
+        """Time over the full-knowledge minimum (1.0 when start is the target)."""
+        return self.time / self.optimal_time if self.optimal_time else 1.0
+
     def to_json(self) -> dict[str, Any]:
         """The stable keys of ``coopnav sim --json``."""
         return {

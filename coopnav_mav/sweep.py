@@ -59,7 +59,7 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
     row.update(width=c.grid.width, height=c.grid.height, reached=r.reached, status=r.status,
                steps=r.steps, time=r.time, cost=r.cost, optimal_time=r.reference.optimal_time,
                optimal_cost=r.reference.optimal_cost, shortest_time=r.reference.shortest_time,
-               ratio=r.time / r.reference.optimal_time if r.reference.optimal_time else 1.0,
+               ratio=r.ratio,
                revisits=r.revisits, back_and_forth=r.back_and_forth)
     if timing:
         row.update(wall_ms=round(wall * 1000, 3),

@@ -73,8 +73,11 @@ def test_toml_error_carries_the_line(tmp_path):
 
 def test_cli_prints_one_sentence_and_exits_2_without_traceback(tmp_path):
     path = write(tmp_path, GOOD.replace("target = [8, 6]", "target = [9, 6]"))
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00[map]")
     for argv in (["sim", str(path)], ["sim", str(tmp_path / "missing.toml")],
-                 ["sim", str(write(tmp_path, GOOD, "good.toml")), "--radius", "0"]):
+                 ["sim", str(write(tmp_path, GOOD, "good.toml")), "--radius", "0"],
+                 ["sim", str(binary)]):
         proc = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", *argv],
                               capture_output=True, text=True)
         assert proc.returncode == 2
@@ -82,3 +85,11 @@ def test_cli_prints_one_sentence_and_exits_2_without_traceback(tmp_path):
         lines = proc.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("coopnav: error: ")
         assert "Traceback" not in proc.stderr
+
+
+def test_a_mission_that_starts_on_its_target_is_reached_in_no_steps(tmp_path):
+    path = write(tmp_path, GOOD.replace("target = [8, 6]", "target = [1, 1]"))
+    proc = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", "sim", str(path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("m: reached in 0 steps, time 0.00 (minimum 0.00, ratio 1.000)")
