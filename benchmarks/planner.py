@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/planner.py`` (add ``--quick`` to skip the 1024 x 1024 map).
 Prints median and p95 per-step time of the thesis planner (known-map graph) on 16 x 16
-(r = 3, 8), a random 256 x 256 map (r = 8) and a random 1024 x 1024 map (r = 16), and the
+(r = 3, 8), a random 256 x 256 map (r = 8) and a random 1024 x 1024 map (r = 16), every
+step of each run (the known map, and so the graph, grows as a run goes on), and the
 whole-run time of the 10 complex environments x r = 3..16 on one core.
 """
 
@@ -21,6 +22,8 @@ from coopnav_mav.grid import GridMap, Obstacle
 from coopnav_mav.sim import GridMission, simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
+WHOLE_RUN = 100_000
+"""More steps than any run here takes: time every step to the end."""
 
 
 def random_map(size: int, density: float, seed: int) -> MissionConfig:
@@ -80,10 +83,13 @@ def main() -> None:
     for r in (3, 8):
         report(f"16 x 16 complex maps, r = {r}",
                [t for c in complex_ for t in step_times(c.replace(radius=r), 10_000)])
-    report("256 x 256 random, r = 8", step_times(random_map(256, 0.2, 1).replace(radius=8), 400))
+    report("256 x 256 random, r = 8", step_times(random_map(256, 0.2, 1).replace(radius=8),
+                                                  WHOLE_RUN))
     if not args.quick:
-        report("1024 x 1024 random, r = 16 (300 steps)",
-               step_times(random_map(1024, 0.2, 1).replace(radius=16), 300))
+        times = step_times(random_map(1024, 0.2, 1).replace(radius=16), WHOLE_RUN)
+        report("1024 x 1024 random, r = 16", times)
+        report("  its first 300 steps", times[:300])
+        report("  the steps after", times[300:])
 
     t0 = time.process_time()
     runs = [simulate(c.replace(radius=r)) for c in complex_ for r in range(3, 17)]

@@ -8,7 +8,8 @@ decisions, so a flown mission and a simulated one visit the same cells.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any
 
 from coopnav_mav.config import MissionConfig
@@ -30,6 +31,8 @@ class StepRecord:
     known_cells: int
     revisits: int = 0
     back_and_forth: int = 0
+    planning_s: float = field(default=0.0, compare=False)
+    """Wall time the planner took over the run (varies run to run, so not compared)."""
     reason: str = ""
 
     def to_json(self) -> dict[str, Any]:
@@ -67,6 +70,8 @@ class SimResult:
     records: tuple[StepRecord, ...]
     revisits: int = 0
     back_and_forth: int = 0
+    planning_s: float = field(default=0.0, compare=False)
+    """Wall time the planner took over the run (varies run to run, so not compared)."""
 
     @property
     def optimal_time(self) -> float:
@@ -120,6 +125,8 @@ class GridMission:
         self._visited = {config.start}
         self.revisits = 0
         self.back_and_forth = 0
+        self.planning_s = 0.0
+        """Wall time spent in the planner so far (not in the simulator)."""
 
     @property
     def done(self) -> bool:
@@ -140,7 +147,9 @@ class GridMission:
         if len(self.path) - 1 >= self.config.step_cap:
             self.status = "step-cap"
             return None
+        t0 = time.perf_counter()
         d = self.planner.plan(self.known, self.position)
+        self.planning_s += time.perf_counter() - t0
         rec = StepRecord(len(self.records), self.position, d.next_cell, d.pois, d.chosen,
                          d.chosen_cost, self.known.count, self.revisits, self.back_and_forth,
                          d.reason)
@@ -171,6 +180,7 @@ class GridMission:
             records=tuple(self.records),
             revisits=self.revisits,
             back_and_forth=self.back_and_forth,
+            planning_s=self.planning_s,
         )
 
 

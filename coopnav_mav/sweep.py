@@ -31,7 +31,7 @@ KEY = ("config", "planner", "graph", "free_space_threshold", "max_steps", "radiu
 COLUMNS = (*KEY, "width", "height", "reached", "status", "steps", "time", "cost",
            "optimal_time", "optimal_cost", "shortest_time", "ratio", "revisits",
            "back_and_forth")
-TIMING = ("wall_ms", "ms_per_step")
+TIMING = ("wall_ms", "ms_per_step", "plan_ms_per_step")
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,8 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
                revisits=r.revisits, back_and_forth=r.back_and_forth)
     if timing:
         row.update(wall_ms=round(wall * 1000, 3),
-                   ms_per_step=round(wall * 1000 / max(1, len(r.records)), 3))
+                   ms_per_step=round(wall * 1000 / max(1, len(r.records)), 3),
+                   plan_ms_per_step=round(r.planning_s * 1000 / max(1, len(r.records)), 3))
     return {k: str(v) for k, v in row.items()}
 
 
@@ -245,7 +246,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", type=Path, metavar="CURVES.png",
                    help="also draw time vs radius per environment")
     p.add_argument("--timing", action="store_true",
-                   help="add wall_ms and ms_per_step columns (these vary run to run)")
+                   help="add wall_ms, ms_per_step (both of the whole simulation) and "
+                   "plan_ms_per_step (the planner alone) columns; these vary run to run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
