@@ -8,7 +8,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from coopnav_mav.errors import UserError
 from coopnav_mav.sweep import parse_radii
 
 
@@ -21,9 +20,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--compare", metavar="R,R,...",
                    help="instead of step panels, one flown-path panel per radius "
                         "(Figs. 6.2, 6.3); same syntax as sweep --radius")
-    p.add_argument("--step", type=int, default=0,
+    p.add_argument("--step", type=int,
                    help="planning step drawn in the step panels (default 0)")
-    p.add_argument("--out", type=Path, help="write the picture here (PNG)")
+    p.add_argument("--out", type=Path,
+                   help="write the picture here (PNG); when neither --out nor --animate "
+                        "is given: <config stem>_r<R>.png in the current folder "
+                        "(<stem>_r<R>_s<K>.png with --step, <stem>_r<R1>-<R2>.png "
+                        "with --compare R1,R2)")
     p.add_argument("--animate", type=Path, metavar="OUT.gif",
                    help="also write a GIF of the whole mission")
     p.set_defaults(func=cmd_plot)
@@ -34,17 +37,26 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from coopnav_mav.cli import mission_config
     from coopnav_mav.plotting import animate, paths_figure, save, step_figure
 
-    if args.out is None and args.animate is None:
-        raise UserError("nothing to do: give --out FIG.png and/or --animate OUT.gif")
     config = mission_config(args)
+    radii = parse_radii(args.compare) if args.compare else None
+    out = args.out
+    if out is None and args.animate is None:
+        out = _default_out(Path(args.config), radii or [config.radius],
+                           None if radii else args.step)
     if args.animate is not None:
         n = animate(config, args.animate)
         print(f"wrote {args.animate} ({n} frames)")
-    if args.out is not None:
-        if args.compare:
-            fig = paths_figure([config.replace(radius=r) for r in parse_radii(args.compare)])
+    if out is not None:
+        if radii:
+            fig = paths_figure([config.replace(radius=r) for r in radii])
         else:
-            fig = step_figure(config, args.step)
-        save(fig, args.out)
-        print(f"wrote {args.out}")
+            fig = step_figure(config, args.step or 0)
+        save(fig, out)
+        print(f"wrote {out}")
     return 0
+
+
+def _default_out(config: Path, radii: list[int], step: int | None) -> Path:
+    """``<config stem>_r<R>[-<R>...][_s<K>].png`` in the current folder."""
+    suffix = "" if step is None else f"_s{step}"
+    return Path(f"{config.stem}_r{'-'.join(map(str, radii))}{suffix}.png")

@@ -1,7 +1,8 @@
 """Pictures in the thesis's style: maps, POIs, trajectories, flown paths, time-vs-radius curves.
 
 Cell colours follow the thesis: free space green, obstacle boundary blue, obstacle red,
-undiscovered cells darkened; the discovered edge is a closed black line. Everything is
+undiscovered cells darkened; the discovered edge is a closed black line, dashed so that it
+stays apart from the flown path (solid black with a white halo). Everything is
 drawn on ``matplotlib.figure.Figure`` objects rendered by Agg, so no screen is needed and
 pyplot's global state is never touched.
 """
@@ -30,7 +31,10 @@ from coopnav_mav.sim import SimResult, simulate
 
 CELL_COLOURS = {Cell.FREE: "#4caf50", Cell.BOUNDARY: "#2f6fd6", Cell.OBSTACLE: "#d83a34"}
 UNKNOWN_SHADE = 0.35
-PATH_COLOUR = "black"
+EDGE_STYLE = {"color": "black", "linewidth": 2.0, "linestyle": (0, (4, 2)),
+              "dash_joinstyle": "miter"}
+PATH_STYLE = {"color": "black", "linewidth": 2.4,
+              "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")]}
 TRAJECTORY_COLOUR = "#ffb300"
 CHOSEN_COLOUR = "#ff00d4"
 POI_STYLE = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
@@ -70,8 +74,8 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
     if edge and known_mask is not None:
         for loop in edge_loops(known_mask):
             xs, ys = _xy([grid.coord(c) for c in (*loop.cells, loop.cells[0])])
-            ax.plot(xs, ys, color="black", linewidth=2.2, solid_joinstyle="miter")
-        handles.append(Line2D([], [], color="black", linewidth=2.2, label="discovered edge"))
+            ax.plot(xs, ys, **EDGE_STYLE)
+        handles.append(Line2D([], [], label="discovered edge", **EDGE_STYLE))
     drawn = False
     for t in trajectories:
         ax.plot(*_xy(t), color=TRAJECTORY_COLOUR, linewidth=1.6, alpha=0.9)
@@ -84,10 +88,8 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
         handles.append(Line2D([], [], color=CHOSEN_COLOUR, linewidth=2.6,
                               label="chosen trajectory"))
     if len(path) > 1:
-        halo = [patheffects.withStroke(linewidth=5, foreground="white")]
-        ax.plot(*_xy(path), color=PATH_COLOUR, linewidth=2.4, path_effects=halo)
-        handles.append(Line2D([], [], color=PATH_COLOUR, linewidth=2.4, path_effects=halo,
-                              label="flown path"))
+        ax.plot(*_xy(path), **PATH_STYLE)
+        handles.append(Line2D([], [], label="flown path", **PATH_STYLE))
     pois = list(pois)
     if pois:
         ax.plot(*_xy(pois), **POI_STYLE)
@@ -316,9 +318,8 @@ def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
 
 
 def _outcome(result: SimResult) -> str:
-    ratio = result.time / result.reference.optimal_time
     text = (f"{result.status}, time {result.time:.2f} "
-            f"(min {result.reference.optimal_time:.2f}, x{ratio:.2f})")
+            f"(min {result.optimal_time:.2f}, x{result.ratio:.2f})")
     if result.revisits:
         text += f"\n{result.revisits} revisits, {result.back_and_forth} back-and-forth moves"
     return text

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from PIL import Image
 
+from coopnav_mav import plotting
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
 from coopnav_mav.grid import Cell
@@ -51,7 +53,7 @@ def test_step_view_of_fig3_1_has_the_thesis_pois_and_their_trajectories() -> Non
     assert view.chosen[1] == result.path[1]
 
 
-def test_draw_mission_draws_path_pois_and_edge() -> None:
+def test_draw_mission_draws_path_pois_and_an_edge_unlike_the_path() -> None:
     c = load_config(FIG3_1)
     result = simulate(c)
     view = step_view(c, result, 0)
@@ -64,6 +66,18 @@ def test_draw_mission_draws_path_pois_and_edge() -> None:
     path_line = next(ln for ln in ax.lines if len(ln.get_xdata()) == len(result.path))
     assert list(zip(path_line.get_xdata(), path_line.get_ydata(), strict=True)) == list(
         result.path)
+    by_label = {h.get_label(): h for h in handles}
+    edge, path = _look(by_label["discovered edge"]), _look(by_label["flown path"])
+    assert edge != path
+    assert _look(path_line) == path
+    loops = [ln for ln in ax.lines
+             if len(ln.get_xdata()) > 2 and (ln.get_xydata()[0] == ln.get_xydata()[-1]).all()]
+    assert loops and all(_look(ln) == edge for ln in loops)
+
+
+def _look(line: Line2D) -> tuple[object, str]:
+    """Colour and line style: what tells two lines (or legend entries) apart."""
+    return line.get_color(), line.get_linestyle()
 
 
 def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None:
@@ -96,10 +110,38 @@ def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
             assert png.format == "PNG" and min(png.size) > 400
 
 
-@pytest.mark.parametrize("argv", [["--radius", "5", "--step", "999", "--out", "x.png"],
-                                  ["--radius", "5"]])
-def test_cli_bad_input_exits_2(argv: list[str], capsys: pytest.CaptureFixture) -> None:
+@pytest.mark.parametrize(("argv", "name"), [(["--radius", "5"], "complex_01_r5.png"),
+                                           (["--radius", "5", "--step", "3"],
+                                            "complex_01_r5_s3.png"),
+                                           (["--compare", "5,8"], "complex_01_r5-8.png")])
+def test_cli_without_out_writes_a_png_named_after_the_config(
+        argv: list[str], name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["plot", str(THESIS / "complex_01.toml"), *argv]) == 0
+    assert capsys.readouterr().out == f"wrote {name}\n"
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+    with Image.open(name) as png:
+        assert png.format == "PNG" and min(png.size) > 400
+
+
+def test_cli_with_animate_alone_writes_no_png(tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(plotting, "animate", lambda config, out: 0)
+    assert main(["plot", str(THESIS / "complex_01.toml"), "--radius", "5",
+                 "--animate", "a.gif"]) == 0
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv", [["--radius", "5", "--step", "999"],
+                                  ["--compare", "8:5"]])
+def test_cli_bad_input_exits_2(argv: list[str], tmp_path: Path,
+                               monkeypatch: pytest.MonkeyPatch,
+                               capsys: pytest.CaptureFixture) -> None:
+    monkeypatch.chdir(tmp_path)
     assert main(["plot", str(THESIS / "complex_01.toml"), *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
 
