@@ -139,7 +139,7 @@ class StepView:
 def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
     """Rebuild step ``step`` of a simulated mission: the known map the planner saw, its
     POIs, the shortest trajectories to them (Dijkstra on the config's graph, the thesis's
-    tie rule) and the chosen one."""
+    tie rule) and the trajectory the mission's planner chose."""
     if not 0 <= step < len(result.records):
         raise UserError(f"--step {step} is out of range: the mission at r = {config.radius} "
                         f"has planning steps 0 .. {len(result.records) - 1}")
@@ -156,11 +156,7 @@ def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
         cells = graph.trace(dist, src, config.grid.index(p))
         if cells is not None and len(cells) > 1 and obstacle_free(config.grid, cells):
             trajectories[p] = tuple(config.grid.coord(c) for c in cells)
-    chosen: tuple[Coord, ...] = ()
-    if rec.chosen is not None:
-        cells = graph.trace(dist, src, config.grid.index(rec.chosen))
-        chosen = tuple(config.grid.coord(c) for c in cells or ())
-    return StepView(step, known.mask, rec.pois, tuple(trajectories.values()), chosen,
+    return StepView(step, known.mask, rec.pois, tuple(trajectories.values()), rec.trajectory,
                     result.path[: step + 1])
 
 

@@ -31,9 +31,9 @@ class StepRecord:
     known_cells: int
     revisits: int = 0
     back_and_forth: int = 0
-    planning_s: float = field(default=0.0, compare=False)
-    """Wall time the planner took over the run (varies run to run, so not compared)."""
     reason: str = ""
+    trajectory: tuple[Coord, ...] = ()
+    """The planned path from ``cell`` to ``chosen`` (not in the JSON record)."""
 
     def to_json(self) -> dict[str, Any]:
         """The record with lists for coordinates."""
@@ -152,7 +152,7 @@ class GridMission:
         self.planning_s += time.perf_counter() - t0
         rec = StepRecord(len(self.records), self.position, d.next_cell, d.pois, d.chosen,
                          d.chosen_cost, self.known.count, self.revisits, self.back_and_forth,
-                         d.reason)
+                         d.reason, d.trajectory)
         self.records.append(rec)
         if d.next_cell is None:
             self.status = "unreachable"

@@ -53,6 +53,16 @@ def test_step_view_of_fig3_1_has_the_thesis_pois_and_their_trajectories() -> Non
     assert view.chosen[1] == result.path[1]
 
 
+@pytest.mark.parametrize("planner", ["poi-lookahead", "dstar-lite", "frontier"])
+def test_step_view_draws_the_trajectory_of_the_mission_planner(planner: str) -> None:
+    c = load_config(THESIS / "optimization_issue.toml").replace(planner=planner)
+    result = simulate(c)
+    for step in (0, len(result.records) // 2):
+        view = step_view(c, result, step)
+        assert view.chosen == result.records[step].trajectory
+        assert view.chosen[:2] == result.path[step : step + 2]
+
+
 def test_draw_mission_draws_path_pois_and_an_edge_unlike_the_path() -> None:
     c = load_config(FIG3_1)
     result = simulate(c)
