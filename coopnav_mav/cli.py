@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -90,6 +91,17 @@ def parse_cell(text: str) -> Coord:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y with integers, not {text!r}") from None
     return (x, y)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a speedup, say)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, not {text!r}")
+    return value
 
 
 def cmd_pois(args: argparse.Namespace) -> int:

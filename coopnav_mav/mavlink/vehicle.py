@@ -116,7 +116,7 @@ def retry_rejected(request: Callable[[], CommandResult], timeout_s: float = 2.0,
 
 
 def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float = 0.005,
-               on_poll: Callable[[], None] | None = None) -> bool:
+               on_poll: Callable[[], object] | None = None) -> bool:
     """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held.
     ``on_poll`` runs before every check and may raise to interrupt."""
     deadline = time.monotonic() + timeout_s
@@ -190,9 +190,11 @@ def goto(vehicle: Vehicle, target: Ned, radius_m: float, timeout_s: float) -> fl
     return wait_arrival({vehicle: target}, radius_m, timeout_s)[vehicle.name]
 
 
-def wait_landed(vehicle: Vehicle, timeout_s: float) -> bool:
-    """Wait until the vehicle reports being on the ground (or disarmed)."""
+def wait_landed(vehicle: Vehicle, timeout_s: float, on_poll: Callable[[], object] | None = None
+                ) -> bool:
+    """Wait until the vehicle reports being on the ground (or disarmed); ``on_poll`` runs
+    while waiting."""
     def down() -> bool:
         t = vehicle.telemetry()
         return not t.armed or t.landed is LandedState.ON_GROUND
-    return wait_until(down, timeout_s, 0.01)
+    return wait_until(down, timeout_s, 0.01, on_poll=on_poll)

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 from typing import Any
 
-from coopnav_mav.cli import add_mission_options, mission_config, print_json
+from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
 
 
@@ -18,7 +18,7 @@ def register(sub: Any) -> None:
     p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
     p.add_argument("--autopilot", choices=AUTOPILOTS, help="personality of the bundled mocks")
     p.add_argument("--backend", choices=BACKENDS, help="vehicle backend for both vehicles")
-    p.add_argument("--speedup", type=float,
+    p.add_argument("--speedup", type=positive_float,
                    help="simulation speedup (bundled mocks, or the SITL's own speedup)")
     p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

@@ -101,11 +101,10 @@ class MissionManager:
         if self.interrupt.is_set():
             raise KeyboardInterrupt
 
-    def _watch(self) -> None:
-        """Log telemetry changes; on link loss pause (the other vehicle holds), resume if the
-        link returns within the grace period, else raise ``LinkLost``; act on an interrupt
-        request."""
-        self._check_interrupt()
+    def _log_changes(self) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
+        """Log every mode and arming change since the last look; (vehicle, before, now)
+        for each vehicle seen before."""
+        looked = []
         for v in self.vehicles:
             t = v.telemetry()
             before = self._seen.get(v.name)
@@ -114,12 +113,27 @@ class MissionManager:
                 continue
             if t.mode != before.mode:
                 self.event("mode", v, mode=t.mode, previous=before.mode)
-                if self._airborne and t.alive and before.mode == v.flavour.setpoint_mode:
-                    self._reengage(v, t.mode)
             if t.armed != before.armed:
                 self.event("armed" if t.armed else "disarmed", v)
-                if not t.armed and self._airborne:
-                    raise VehicleError(f"{describe(v)} disarmed in flight")
+            looked.append((v, before, t))
+        return looked
+
+    def _poll(self) -> None:
+        """Between commands on the ground: act on an interrupt request, log changes."""
+        self._check_interrupt()
+        self._log_changes()
+
+    def _watch(self) -> None:
+        """Log telemetry changes; on link loss pause (the other vehicle holds), resume if the
+        link returns within the grace period, else raise ``LinkLost``; act on an interrupt
+        request."""
+        self._check_interrupt()
+        for v, before, t in self._log_changes():
+            if (t.mode != before.mode and self._airborne and t.alive
+                    and before.mode == v.flavour.setpoint_mode):
+                self._reengage(v, t.mode)
+            if before.armed and not t.armed and self._airborne:
+                raise VehicleError(f"{describe(v)} disarmed in flight")
             if not t.alive:
                 self._pause_for(v)
 
@@ -191,7 +205,6 @@ class MissionManager:
 
     def _align(self) -> None:
         """Frames of both vehicles from their ground positions and geodetic origins."""
-        wait_until(lambda: all(v.telemetry().origin is not None for v in self.vehicles), 2.0)
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
@@ -204,18 +217,28 @@ class MissionManager:
                                       for n, f in self.frames.items()},
                    altitudes={"low": self.altitudes.low, "high": self.altitudes.high})
 
+    def _preflight(self) -> None:
+        """Wait, up to ``[ground_station] preflight_timeout_s`` per vehicle, until each
+        reports a usable position estimate (a booting autopilot's EKF has none yet)."""
+        self._poll()
+        for v in self.vehicles:
+            def ready(v: Vehicle = v) -> bool:
+                t = v.telemetry()
+                return t.position_ok and t.position is not None and t.origin is not None
+            if not wait_until(ready, self.gs.preflight_timeout_s, 0.01, on_poll=self._poll):
+                raise VehicleError(f"{describe(v)} has no position estimate after the "
+                                   f"pre-flight timeout of {self.gs.preflight_timeout_s:g} s")
+            self.event("position_ok", v)
+
     def _take_off(self) -> None:
         """Arm and take off the high vehicle, then the low one; both go over the start cell."""
-        for v in self.vehicles:
-            wait_until(lambda v=v: v.telemetry().position is not None, self.gs.heartbeat_timeout_s)
+        self._preflight()
         self._align()
         for v in self.vehicles:
-            self._seen[v.name] = v.telemetry()
-            arm_when_ready(v, self.gs.preflight_timeout_s, on_poll=self._check_interrupt)
+            arm_when_ready(v, self.gs.preflight_timeout_s, on_poll=self._poll)
             self._airborne = True
             self._takeoff_time = self._takeoff_time or time.monotonic()
-            self.event("armed", v)
-            self._seen[v.name] = v.telemetry()
+            self._log_changes()  # the arming, unless a poll caught it already
             altitude = self.frames[v.name].altitude_m
             here = self._position(v)  # on the ground, before the climb starts
             v.takeoff(altitude)
@@ -264,12 +287,13 @@ class MissionManager:
             self.event(action, v)
             commanded.append(v)
         for v in commanded:
-            if wait_landed(v, LANDING_TIMEOUT_S):
+            if wait_landed(v, LANDING_TIMEOUT_S, on_poll=self._log_changes):
                 self.event("landed", v)
             if v.telemetry().armed:
                 with contextlib.suppress(VehicleError):
                     v.disarm()
                     wait_until(lambda v=v: not v.telemetry().armed, 5.0)
+        self._log_changes()
         self._landed_time = time.monotonic()
 
     # -- the mission ------------------------------------------------------------------

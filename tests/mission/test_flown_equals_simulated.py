@@ -111,3 +111,24 @@ def test_run_flies_the_planner_named_on_the_command_line(tmp_path, capsys, plann
     expected = simulate(mission("optimization_issue", 4).replace(planner=planner)).to_json()
     assert out["path"] == expected["path"]
     assert out["path"] != simulate(mission("optimization_issue", 4)).to_json()["path"]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disarm(
+        fly, autopilot):
+    summary, fleet = fly(mission("simple_example", 3), autopilot)
+    for role in ("low", "high"):
+        mine = [e for e in summary["events"] if e.get("vehicle") == role]
+        kinds = [e["event"] for e in mine]
+        assert kinds[0] == "position_ok"
+        assert kinds.index("position_ok") < kinds.index("armed") < kinds.index("takeoff")
+        assert kinds.count("armed") == kinds.count("disarmed") == 1
+        assert kinds.index("land") < kinds.index("disarmed")
+        modes = [e["mode"] for e in mine if e["event"] == "mode"]
+        setpoint_mode = "OFFBOARD" if autopilot == "px4" else "GUIDED"
+        assert setpoint_mode in modes and modes[-1] == "LAND"
+        for e in mine:
+            if e["event"] == "mode":
+                assert e["previous"] != e["mode"]
+    assert all(v.landed and not v.armed for v in fleet.vehicles)

@@ -163,3 +163,16 @@ def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, t
     summary = last_summary(log_dir)
     assert summary["status"] == "aborted"
     assert {("landed", "low"), ("landed", "high")} <= set(events(summary))
+
+
+@pytest.mark.parametrize("speedup", ["0", "-5", "nan", "fast"])
+def test_a_speedup_that_is_not_a_positive_number_is_refused_before_anything_flies(
+        tmp_path, speedup):
+    proc = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", "run",
+                           str(CONFIGS / "simple_example.toml"), "--low", "udpin:127.0.0.1:9",
+                           "--high", "udpin:127.0.0.1:9", "--speedup", speedup,
+                           "--log-dir", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines()[-1] == (
+        f"coopnav run: error: argument --speedup: expected a number > 0, not '{speedup}'")
+    assert not any(tmp_path.iterdir())
