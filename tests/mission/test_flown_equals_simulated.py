@@ -132,3 +132,19 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
             if e["event"] == "mode":
                 assert e["previous"] != e["mode"]
     assert all(v.landed and not v.armed for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
+def test_px4_setpoints_stream_for_over_a_second_of_vehicle_time_before_offboard(fly, backend):
+    speedup = 5.0
+    summary, _ = fly(mission("simple_example", 3), "px4", backend, speedup)
+    for role, sysid in (("low", 1), ("high", 2)):
+        messages = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
+        first_setpoint = next(m._timestamp for m in messages
+                              if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
+                              and m.target_system == sysid)
+        offboard = next(m._timestamp for m in messages
+                        if m.get_type() == "COMMAND_LONG" and m.command == 176
+                        and m.target_system == sysid and int(m.param2) == 6)
+        assert (offboard - first_setpoint) * speedup > 1.0
