@@ -1,4 +1,5 @@
-"""Hypothesis strategies shared by the planner tests: random grids and solvable missions."""
+"""Hypothesis strategies shared by the planner tests: random grids, solvable missions and
+missions whose target cannot be reached."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from hypothesis import strategies as st
 
 from coopnav_mav.config import ConfigError, MissionConfig
 from coopnav_mav.grid import Cell, GridMap
+from coopnav_mav.planning import Problem
 
 MODES = ("known", "true-map")
 
@@ -36,3 +38,30 @@ def missions(draw: st.DrawFn) -> MissionConfig:
                              graph=draw(st.sampled_from(MODES)))
     except ConfigError:
         assume(False)
+
+
+@st.composite
+def sealed_targets(draw: st.DrawFn) -> tuple[Problem, int]:
+    """A problem whose target is walled in, and a radius of view.
+
+    The target sits inside a rectangle whose rim is obstacle cells (the map's edge closes
+    a side the rim would cross), on a random grid; the start is a non-obstacle cell
+    outside. MissionConfig rejects such a map, so this is a ``Problem``.
+    """
+    obstacle = draw(grids(4, 10)).types == Cell.OBSTACLE
+    h, w = obstacle.shape
+    tx, ty = draw(st.integers(0, w - 1)), draw(st.integers(0, h - 1))
+    x0, x1 = tx - draw(st.integers(1, 2)), tx + draw(st.integers(1, 2))
+    y0, y1 = ty - draw(st.integers(1, 2)), ty + draw(st.integers(1, 2))
+    inside = np.zeros_like(obstacle)
+    inside[max(y0, 0): y1 + 1, max(x0, 0): x1 + 1] = True
+    rim = inside.copy()
+    rim[max(y0 + 1, 0): y1, max(x0 + 1, 0): x1] = False
+    obstacle |= rim
+    obstacle[ty, tx] = False
+    outside = np.flatnonzero(~(inside | obstacle).ravel())
+    assume(outside.size > 0)
+    grid = GridMap.from_rows(["".join("#" if o else "." for o in row) for row in obstacle[::-1]])
+    start = grid.coord(int(draw(st.sampled_from(outside.tolist()))))
+    return (Problem(grid, start, grid.coord(ty * w + tx), draw(st.integers(1, 4)),
+                    draw(st.sampled_from(MODES))), draw(st.integers(1, 3)))

@@ -7,6 +7,9 @@ from pathlib import Path
 import pytest
 
 from coopnav_mav.config import ConfigError, load_config
+from coopnav_mav.sim import simulate
+
+THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 
 GOOD = """
 [map]
@@ -93,3 +96,15 @@ def test_a_mission_that_starts_on_its_target_is_reached_in_no_steps(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("m: reached in 0 steps, time 0.00 (minimum 0.00, ratio 1.000)")
+
+
+def test_the_mission_planner_key_chooses_the_planner(tmp_path):
+    # The thesis's oscillation scenario with [mission] planner set: it must fly
+    # poi-lookahead's walk (no back-and-forth), not the thesis's.
+    text = (THESIS / "optimization_issue.toml").read_text()
+    assert "planner" not in text and text.rstrip().endswith('graph = "known"')
+    config = load_config(write(tmp_path, text + 'planner = "poi-lookahead"\n'))
+    assert config.planner == "poi-lookahead"
+    result, thesis = simulate(config), simulate(config.replace(planner="thesis"))
+    assert result.reached and result.back_and_forth == 0 < thesis.back_and_forth
+    assert result.path != thesis.path

@@ -92,16 +92,19 @@ def test_revealed_free_cells_cost_no_work():
 def test_an_incremental_step_expands_far_fewer_vertices_than_a_fresh_search():
     config = maze(5, 65).replace(radius=3, planner="dstar-lite")
     mission = GridMission(config)
-    search = mission.planner.search
     mission.observe(config.start)
     incremental = fresh = step = 0
     while True:
+        # Read the search afresh each step: a planner that built a new one would start
+        # its own count, all of which is that step's work.
+        search = mission.planner.search
         before = search.expanded
         rec = mission.plan()
         if rec is None or rec.next_cell is None:
             break
         if step % 4 == 3:  # step 0 is a fresh search itself
-            incremental += search.expanded - before
+            after = mission.planner.search
+            incremental += after.expanded - (before if after is search else 0)
             again = DStarLitePlanner(mission.problem)
             again.observe(mission.known, rec.cell)
             fresh += again.search.expanded

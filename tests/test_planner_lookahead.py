@@ -109,3 +109,60 @@ def test_the_chosen_poi_changes_only_when_a_step_reveals_something(path, graph):
     for before, after in zip(result.records, result.records[1:], strict=False):
         if after.known_cells == before.known_cells and before.chosen != before.next_cell:
             assert after.chosen == before.chosen
+
+
+def test_a_pocket_seen_to_be_closed_is_not_entered():
+    # A pocket opening to the left, its walls and its closed right-hand end already seen
+    # (flown along from outside), its middle unknown; the vehicle is back at the mouth and
+    # the target lies straight on behind the end wall. By straight-line distance the cells
+    # at the mouth are the best candidates; the estimate knows the only way on from them
+    # runs back out, so the planner goes round the outside instead.
+    grid = GridMap.from_rows([
+        "....................",
+        "....................",
+        "...##########.......",
+        ".............#......",
+        ".............#......",
+        ".............#......",
+        ".............#......",
+        ".............#......",
+        "...##########.......",
+        "....................",
+        "....................",
+    ])
+    start, mouth = (2, 6), (5, 6)
+    problem = Problem(grid, start, (20, 6), free_space_threshold=1)
+    known = KnownMap(grid.width, grid.height)
+    known.reveal((3, 6), 2)
+    for x in range(4, 17):
+        known.reveal((x, 10), 1)
+        known.reveal((x, 2), 1)
+    known.reveal((15, 6), 2)
+    walls = [grid.coord(int(c)) for c in np.flatnonzero(grid.flat == Cell.OBSTACLE)]
+    assert all(c in known for c in walls) and (8, 6) not in known
+    pocket = {(x, y) for x in range(4, 14) for y in range(4, 9)}
+    planner = make_planner("poi-lookahead", problem)
+    assert grid.index(mouth) in planner.candidates(known)
+    d = planner.plan(known, start)
+    assert d.chosen not in pocket and d.next_cell not in pocket
+    assert not pocket & set(d.trajectory)
+
+
+def test_equal_j_keeps_the_previous_goal():
+    # A wall between the vehicle and the target, the same knowledge on both sides of the
+    # axis y = 6. From (3, 5) the way round below is strictly best; from (3, 6), where the
+    # low vehicle lands instead (a gust), the ways round above and below cost the same,
+    # the first candidate is above, and the planner must keep going below.
+    grid = GridMap.from_rows(["." * 13] * 3 + ["......#......"] * 5 + ["." * 13] * 3)
+    problem = Problem(grid, (3, 5), (13, 6), free_space_threshold=1)
+    known = KnownMap(grid.width, grid.height)
+    known.reveal((4, 6), 4)
+    below = make_planner("poi-lookahead", problem).plan(known, (3, 5)).chosen
+    assert below is not None and below[1] < 6
+    fresh = make_planner("poi-lookahead", problem).plan(known, (3, 6))
+    assert fresh.chosen is not None and fresh.chosen[1] > 6
+    planner = make_planner("poi-lookahead", problem)
+    planner.plan(known, (3, 5))
+    kept = planner.plan(known, (3, 6))
+    assert kept.chosen == below
+    assert kept.chosen_cost == pytest.approx(fresh.chosen_cost, rel=1e-12)

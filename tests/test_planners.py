@@ -2,27 +2,45 @@
 oscillation scenario, determinism, unreachable targets."""
 
 import itertools
+from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
-from strategies import MODES, missions
+from strategies import MODES, missions, sealed_targets
 
-from coopnav_mav.config import MissionConfig, load_config
-from coopnav_mav.grid import Cell, GridMap, KnownMap
-from coopnav_mav.planning import PLANNERS, Problem, make_planner, path_cost
+from coopnav_mav.config import load_config
+from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.planning import PLANNERS, Decision, Problem, make_planner, path_cost
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 NEW = ("poi-lookahead", "dstar-lite", "frontier", "oracle")
 
 
-def assert_valid_walk(config: MissionConfig, path: tuple) -> None:
+def assert_valid_walk(grid: GridMap, start: Coord, path: Sequence[Coord]) -> None:
     """Starts at the start, moves to an 8-neighbour each step, never enters an obstacle."""
-    assert path[0] == config.start
+    assert path[0] == start
     for a, b in itertools.pairwise(path):
         assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1
-        assert config.grid[b] != Cell.OBSTACLE
+        assert grid[b] != Cell.OBSTACLE
+
+
+def fly(planner: str, problem: Problem, radius: int, max_steps: int
+        ) -> tuple[list[Coord], Decision]:
+    """Fly a planner on a bare problem (no MissionConfig, so unreachable targets are
+    allowed) until it makes no move; return the walk and the final decision."""
+    grid = problem.world
+    planner_ = make_planner(planner, problem)
+    known = KnownMap(grid.width, grid.height)
+    path = [problem.start]
+    while True:
+        known.reveal(path[-1], radius)
+        decision = planner_.plan(known, path[-1])
+        if decision.next_cell is None:
+            return path, decision
+        path.append(decision.next_cell)
+        assert len(path) - 1 <= max_steps, f"{planner} still moving after {max_steps} steps"
 
 
 @pytest.mark.parametrize("planner", sorted(PLANNERS))
@@ -35,7 +53,7 @@ def test_every_planner_reaches_a_reachable_target_on_a_valid_walk(planner, confi
     result = simulate(config)
     assert result.status == "reached", (planner, config.grid.to_rows(), result.status)
     assert result.path[-1] == config.target
-    assert_valid_walk(config, result.path)
+    assert_valid_walk(config.grid, config.start, result.path)
     oracle = simulate(config.replace(planner="oracle"))
     assert result.cost >= oracle.cost - 1e-9
 
@@ -51,20 +69,23 @@ def test_an_unreachable_target_ends_with_no_move_and_no_obstacle_entered(planner
         "..........",
         "..........",
     ])
-    start, target = (1, 1), (8, 4)
-    problem = Problem(grid, start, target)
-    planner_ = make_planner(planner, problem)
-    known = KnownMap(grid.width, grid.height)
-    at, steps = start, 0
-    while True:
-        known.reveal(at, 2)
-        decision = planner_.plan(known, at)
-        if decision.next_cell is None:
-            break
-        assert grid[decision.next_cell] != Cell.OBSTACLE
-        at, steps = decision.next_cell, steps + 1
-        assert steps < 200
+    problem = Problem(grid, (1, 1), (8, 4))
+    path, decision = fly(planner, problem, 2, 200)
+    assert_valid_walk(grid, problem.start, path)
     assert decision.reason
+
+
+@pytest.mark.parametrize("planner", sorted(PLANNERS))
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(case=sealed_targets())
+def test_every_planner_stops_short_of_a_walled_in_target(planner, case):
+    # Within the simulator's default step cap (20 x cells) the planner must say the
+    # target is unreachable, having walked only through non-obstacle cells.
+    problem, radius = case
+    grid = problem.world
+    path, decision = fly(planner, problem, radius, 20 * grid.width * grid.height)
+    assert_valid_walk(grid, problem.start, path)
+    assert decision.next_cell is None and "unreachable" in decision.reason
 
 
 def test_the_oracle_costs_exactly_the_full_knowledge_optimum_on_every_thesis_map():

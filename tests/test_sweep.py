@@ -78,6 +78,18 @@ def test_dask_local_cluster_gives_the_local_csv(tmp_path: Path) -> None:
     assert (tmp_path / "dask.csv").read_bytes() == (tmp_path / "local.csv").read_bytes()
 
 
+def test_each_planner_named_gets_its_own_rows(tmp_path: Path) -> None:
+    # The thesis's oscillation scenario, where the two planners fly differently.
+    out = tmp_path / "p.csv"
+    assert main(["sweep", str(THESIS / "optimization_issue.toml"), "--radius", "3",
+                 "--planner", "thesis,poi-lookahead", "--jobs", "1", "--quiet",
+                 "--out", str(out)]) == 0
+    thesis, look = read(out)
+    assert (thesis["planner"], look["planner"]) == ("thesis", "poi-lookahead")
+    assert int(thesis["back_and_forth"]) > 0 and look["back_and_forth"] == "0"
+    assert float(look["ratio"]) < float(thesis["ratio"])
+
+
 def test_timing_columns_only_on_request(tmp_path: Path) -> None:
     tasks = sweep.make_tasks([Path(COMPLEX[0])], [4], [None], [None], [None])
     (row,) = sweep.run_sweep(tasks, tmp_path / "t.csv", timing=True)
