@@ -12,9 +12,9 @@ from strategies import missions
 from coopnav_mav.config import load_config, parse_config
 from coopnav_mav.generate import generate
 from coopnav_mav.grid import Cell, GridMap
-from coopnav_mav.planning.dstar_lite import DStarLitePlanner
+from coopnav_mav.planning.dstar_lite import UNIT, DStarLite, DStarLitePlanner
 from coopnav_mav.planning.graph import step_length
-from coopnav_mav.planning.support import passable_weights, weighted_graph
+from coopnav_mav.planning.support import octile, passable_weights, weighted_graph
 from coopnav_mav.sim import GridMission, simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
@@ -113,6 +113,16 @@ def test_an_incremental_step_expands_far_fewer_vertices_than_a_fresh_search():
         step += 1
     assert mission.status == "reached"
     assert incremental * 10 < fresh
+
+
+def test_the_heuristic_is_support_octile_times_the_cheapest_weight_rounded_down():
+    width, height, lowest = 7, 5, 2.5
+    search = DStarLite(width, height, np.ones(width * height + 1), 0, 1, lowest)
+    y, x = np.divmod(np.arange(width * height), width)
+    dx, dy = np.abs(x[:, None] - x[None, :]), np.abs(y[:, None] - y[None, :])
+    want = np.floor(lowest * UNIT * octile(dx, dy)).astype(np.int64)
+    pad = [search._pad(i) for i in range(width * height)]
+    assert [[search._h(a, b) for b in pad] for a in pad] == want.tolist()
 
 
 def test_true_map_mode_flies_the_full_knowledge_optimum():

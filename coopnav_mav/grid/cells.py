@@ -13,8 +13,3 @@ class Cell(IntEnum):
     FREE = 0
     BOUNDARY = 1
     OBSTACLE = 2
-
-    @property
-    def letter(self) -> str:
-        """The thesis's one-letter name: F, B or O."""
-        return "FBO"[self]

@@ -78,6 +78,10 @@ class DStarLite:
         return (y - 1) * self.width + x - 1
 
     def _h(self, a: int, b: int) -> int:
+        """support.octile x the cheapest weight, in units, rounded down (a test pins it)."""
+        # Written out rather than calling support.octile: a shared form that also takes
+        # ints (no max/min, one more call per vertex) made fresh searches ~5 % slower
+        # (513 x 513 maze, true-map mode: 207 -> 218 ms).
         ay, ax = divmod(a, self._pw)
         by, bx = divmod(b, self._pw)
         dx, dy = abs(ax - bx), abs(ay - by)

@@ -15,8 +15,7 @@ import numpy as np
 from coopnav_mav.grid import KnownMap
 from coopnav_mav.planning.base import Problem
 from coopnav_mav.planning.edges import frontier
-from coopnav_mav.planning.graph import SQRT2
-from coopnav_mav.planning.support import GoalPlanner, lowest_weight
+from coopnav_mav.planning.support import GoalPlanner, lowest_weight, octile
 
 
 class FrontierPlanner(GoalPlanner):
@@ -28,8 +27,7 @@ class FrontierPlanner(GoalPlanner):
         tx, ty = problem.target[0] - 1, problem.target[1] - 1
         dx = np.abs(np.arange(w)[None, :] - tx)
         dy = np.abs(np.arange(h)[:, None] - ty)
-        oct_ = np.maximum(dx, dy) + (SQRT2 - 1.0) * np.minimum(dx, dy)
-        self._estimate = np.append(lowest_weight(problem) * oct_.ravel(), np.inf)
+        self._estimate = np.append(lowest_weight(problem) * octile(dx, dy).ravel(), np.inf)
 
     def candidates(self, known: KnownMap) -> list[int]:
         """The frontier, then the target once it is known."""

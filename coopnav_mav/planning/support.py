@@ -54,11 +54,9 @@ def cost_to_go(graph: GridGraph, target: int) -> np.ndarray:
     return out
 
 
-def octile(width: int, a: int, b: int) -> float:
-    """The 8-connected distance between two flat indices with every step at weight 1."""
-    dx = abs(a % width - b % width)
-    dy = abs(a // width - b // width)
-    return max(dx, dy) + (SQRT2 - 1.0) * min(dx, dy)
+def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """The 8-connected distance of moves by (dx, dy) >= 0 cells at weight 1, element-wise."""
+    return np.maximum(dx, dy) + (SQRT2 - 1.0) * np.minimum(dx, dy)
 
 
 def lowest_weight(problem: Problem) -> float:
