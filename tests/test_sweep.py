@@ -94,6 +94,7 @@ def test_timing_columns_only_on_request(tmp_path: Path) -> None:
     tasks = sweep.make_tasks([Path(COMPLEX[0])], [4], [None], [None], [None])
     (row,) = sweep.run_sweep(tasks, tmp_path / "t.csv", timing=True)
     assert float(row["wall_ms"]) > 0 and float(row["ms_per_step"]) > 0
+    assert 0 < float(row["plan_ms_per_step"]) < float(row["ms_per_step"])
     with pytest.raises(UserError, match="columns"):
         sweep.run_sweep(tasks, tmp_path / "t.csv")
 
