@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import random
 import struct
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -24,7 +25,9 @@ ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
 ABSURD_M_S = 1.0e3
 LANDED_EPS_M = 1e-6
 REACHED_M = 1e-3
-SETPOINT_STREAM_GAP_S = 0.5  # PX4 enters OFFBOARD only while setpoints arrive at > 2 Hz
+# PX4 enters OFFBOARD only while setpoints stream at > 2 Hz: the last two arrived less than
+# this apart and the newer is younger than this (simulated seconds).
+SETPOINT_STREAM_PERIOD_S = 0.5
 
 MAV_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
 MAV_FRAME_LOCAL_OFFSET_NED = mavlink.MAV_FRAME_LOCAL_OFFSET_NED
@@ -139,6 +142,7 @@ class MockVehicle:
         self._guided_takeoff: Setpoint | None = None  # the GUIDED target NAV_TAKEOFF set
         self._rtl_alt = 0.0
         self._setpoint: Setpoint | None = None
+        self._setpoint_arrivals: deque[float] = deque(maxlen=2)  # the last two, simulated s
         self._failsafe_action: tuple[float, str] | None = None
         self._gcs_last: float | None = None
         self._gcs_failsafe = False
@@ -396,6 +400,7 @@ class MockVehicle:
             self._counters["ignored_setpoints"] += 1
             return
         self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
+        self._setpoint_arrivals.append(self._now)
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):
@@ -538,9 +543,13 @@ class MockVehicle:
             self._setpoint = None
 
     def _stream_alive(self) -> bool:
-        """Whether setpoints are streaming: the last one is at most one 2 Hz period old."""
-        sp = self._setpoint
-        return sp is not None and self._now - sp.time <= SETPOINT_STREAM_GAP_S
+        """Whether setpoints stream at > 2 Hz: the last two < 0.5 s apart, the newer < 0.5 s old."""
+        arrivals, period = self._setpoint_arrivals, SETPOINT_STREAM_PERIOD_S
+        return (
+            len(arrivals) == 2
+            and arrivals[1] - arrivals[0] < period
+            and self._now - arrivals[1] < period
+        )
 
     def _param_or(self, role: str, default: float) -> float:
         return self.params.get(role) if self.params.has_role(role) else default

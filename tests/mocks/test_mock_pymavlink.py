@@ -98,20 +98,44 @@ def test_refusals(make_fleet, gcs_factory, autopilot):
     assert gcs.command(1, arm, 1, 21196) == ACCEPTED  # forced arming skips the mode check
     assert gcs.command(1, arm, 0) == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_DO_FENCE_ENABLE, 1) == mavlink.MAV_RESULT_UNSUPPORTED
-    if autopilot == "px4":
-        refused = gcs.set_mode(1, autopilot, "OFFBOARD")  # no setpoint stream
-        assert refused == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
-        gcs.setpoint(1, 0, 0, -3)
-        for _ in range(6):  # 0.6 s simulated: the setpoint is older than a 2 Hz period
-            gcs.recv("ATTITUDE", 1)
-        assert gcs.set_mode(1, autopilot, "OFFBOARD") == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
-        gcs.setpoint(1, 0, 0, -3)
-        assert gcs.set_mode(1, autopilot, "OFFBOARD") == ACCEPTED
-    else:
+    if autopilot == "ardupilot":
         assert gcs.set_mode(1, autopilot, "LOITER") == ACCEPTED
         assert gcs.command(1, arm, 1) == ACCEPTED
         assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == DENIED  # not GUIDED
     assert fleet.vehicles[0].counters["denied"] >= 2
+
+
+def test_px4_offboard_needs_a_setpoint_stream(make_fleet, gcs_factory):
+    # Speedup 5: one 2 Hz period (0.5 s simulated) is 0.1 s of wall time for this client.
+    fleet = make_fleet(1, autopilot="px4", speedup=5.0)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    rejected = mavlink.MAV_RESULT_TEMPORARILY_REJECTED  # PX4's answer to a refused mode change
+    point = (0.0, 0.0, -3.0)
+
+    def offboard() -> int:
+        return gcs.set_mode(1, "px4", "OFFBOARD")
+
+    def idle_after_ack(seconds: float) -> None:
+        """Let `seconds` of simulated time pass after the last ACK (so after all we sent)."""
+        since = vehicle.sim_time
+        wait_until(lambda: vehicle.sim_time >= since + seconds, 5)
+
+    assert offboard() == rejected  # no setpoint at all
+    gcs.setpoint(1, *point)
+    assert offboard() == rejected  # one setpoint, however fresh, is not a stream
+    idle_after_ack(0.6)
+    gcs.setpoint(1, *point)
+    assert offboard() == rejected  # two setpoints 0.6 s apart: slower than 2 Hz
+    gcs.drain()  # so each setpoint below waits for a fresh 10 Hz ATTITUDE
+    gcs.stream_setpoint(1, point)
+    assert offboard() == ACCEPTED  # a 10 Hz stream
+    assert vehicle.mode_name == "OFFBOARD"
+    assert gcs.set_mode(1, "px4", "LOITER") == ACCEPTED
+    idle_after_ack(0.6)
+    assert offboard() == rejected  # the stream stopped more than a 2 Hz period ago
+    assert vehicle.mode_name == "LOITER"
 
 
 def test_disarm_in_air_needs_force(make_fleet, gcs_factory):
