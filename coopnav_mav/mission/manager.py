@@ -35,7 +35,11 @@ LANDING_TIMEOUT_S = 120.0
 
 
 class MissionAborted(VehicleError):
-    """The mission stopped before its end; both vehicles were brought down."""
+    """The mission stopped before its end; whatever had taken off was brought down."""
+
+    def __init__(self, reason: str, took_off: bool) -> None:
+        super().__init__(reason)
+        self.took_off = took_off
 
 
 class LinkLost(VehicleError):
@@ -313,7 +317,7 @@ class MissionManager:
         summary = self.summary(reason)
         self.log.write("summary", **summary)
         if reason is not None:
-            raise MissionAborted(reason)
+            raise MissionAborted(reason, took_off=self._takeoff_time is not None)
         return summary
 
     def summary(self, abort_reason: str | None) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from coopnav_mav.mavlink import (
     flavour_of,
     make_vehicle,
 )
-from coopnav_mav.mission.manager import MissionManager
+from coopnav_mav.mission.manager import MissionAborted, MissionManager
 
 ROLES = ("low", "high")
 
@@ -196,9 +196,9 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
             try:
                 with signals_handled(manager.interrupt.set):
                     summary = manager.run()
-            except VehicleError as exc:
-                raise RunError(f"mission aborted, both vehicles brought down: {exc} "
-                               f"(logs in {run_dir})") from None
+            except MissionAborted as exc:
+                when = "both vehicles brought down" if exc.took_off else "before take-off"
+                raise RunError(f"mission aborted, {when}: {exc} (logs in {run_dir})") from None
     finally:
         log.close()
     return {**summary, "run_dir": str(run_dir)}

@@ -84,6 +84,40 @@ def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(fleet_factory
     assert high.landed and not high.armed
 
 
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_vehicles_booting_without_a_position_are_waited_for_then_flown(fly, autopilot):
+    # 100 s of vehicle time without a position (2 wall seconds at speedup 50): longer than
+    # the heartbeat timeout, well within the pre-flight timeout.
+    config = mission("simple_example", 3, heartbeat_timeout_s=1.0, preflight_timeout_s=30.0)
+    started = time.monotonic()
+    summary, fleet = fly(config, autopilot, faults=Faults(position_delay_s=100.0))
+    assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
+    ready = [e for e in summary["events"] if e["event"] == "position_ok"]
+    assert [e["vehicle"] for e in ready] == ["high", "low"]
+    first_arming = next(e["t"] for e in summary["events"] if e["event"] == "armed")
+    assert ready[-1]["t"] <= first_arming and time.monotonic() - started > 2.0
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(60)
+def test_no_position_within_the_preflight_timeout_is_one_clear_error(fleet_factory, tmp_path,
+                                                                    capsys):
+    config = mission("simple_example")
+    fleet = fleet_factory(config, faults=Faults(position_delay_s=10_000.0))
+    low, high = fleet.client_urls
+    path = config_file(tmp_path, "simple_example", preflight_timeout_s=0.5)
+    status = main(["run", str(path), "--low", low, "--high", high, "--speedup", "50",
+                   "--log-dir", str(tmp_path / "runs")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2
+    assert len(err) == 1 and err[0].startswith(
+        "coopnav: error: mission aborted, before take-off: high vehicle (sysid 2")
+    assert "has no position estimate after the pre-flight timeout of 0.5 s (logs in" in err[0]
+    assert not any(v.armed for v in fleet.vehicles)
+    assert last_summary(tmp_path / "runs")["status"] == "aborted"
+
+
 # A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for
 # ArduPilot's GCS failsafe (RTL) to bring the vehicle home and land it, so that personality
 # flies with the failsafe off (the ground station's own pause and resume are under test).
