@@ -213,6 +213,16 @@ class MockVehicle:
         return mavlink.MAV_LANDED_STATE_IN_AIR
 
     @property
+    def setpoints_streaming(self) -> bool:
+        """Whether setpoints stream at > 2 Hz: the last two < 0.5 s apart, the newer < 0.5 s old."""
+        arrivals, period = self._setpoint_arrivals, SETPOINT_STREAM_PERIOD_S
+        return (
+            len(arrivals) == 2
+            and arrivals[1] - arrivals[0] < period
+            and self._now - arrivals[1] < period
+        )
+
+    @property
     def sim_time(self) -> float:
         """Simulated seconds since the fleet started."""
         return self._now
@@ -453,7 +463,7 @@ class MockVehicle:
         if arm:
             mode = self._mode
             if not force and (
-                not mode.arming or (mode.needs_setpoints and not self._stream_alive())
+                not mode.arming or (mode.needs_setpoints and not self.setpoints_streaming)
             ):
                 return mavlink.MAV_RESULT_DENIED
             self._armed = True
@@ -525,7 +535,7 @@ class MockVehicle:
 
     def _request_mode(self, mode: Mode | None) -> bool:
         """Switch to `mode` if the autopilot would allow it now."""
-        if mode is None or (mode.needs_setpoints and not self._stream_alive()):
+        if mode is None or (mode.needs_setpoints and not self.setpoints_streaming):
             return False
         self._set_mode(mode)
         return True
@@ -541,15 +551,6 @@ class MockVehicle:
             self._rtl_alt = max(-self._pos[2], self.params.get("rtl_alt"))
         if mode.behaviour is Behaviour.SETPOINT and not mode.needs_setpoints:
             self._setpoint = None
-
-    def _stream_alive(self) -> bool:
-        """Whether setpoints stream at > 2 Hz: the last two < 0.5 s apart, the newer < 0.5 s old."""
-        arrivals, period = self._setpoint_arrivals, SETPOINT_STREAM_PERIOD_S
-        return (
-            len(arrivals) == 2
-            and arrivals[1] - arrivals[0] < period
-            and self._now - arrivals[1] < period
-        )
 
     def _param_or(self, role: str, default: float) -> float:
         return self.params.get(role) if self.params.has_role(role) else default

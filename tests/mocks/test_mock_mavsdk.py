@@ -43,13 +43,26 @@ def ground_station() -> Mavsdk:
     return Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
 
 
+async def start_offboard(
+    offboard: OffboardAsync, vehicle: Any, target: tuple[float, float, float]
+) -> None:
+    """`set_position_ned(target)`, then `start()` once the mock sees a > 2 Hz stream.
+
+    MAVSDK sends the setpoint at once and again on the first tick of its 20 Hz stream, and that
+    tick sometimes goes out after `start()`'s DO_SET_MODE: one setpoint is no stream to the PX4
+    mock, and MAVSDK does not retry the TEMPORARILY_REJECTED.
+    """
+    await offboard.set_position_ned(PositionNedYaw(*target, 0.0))
+    await until(lambda: vehicle.setpoints_streaming, 5)
+    await offboard.start()
+
+
 async def long_offboard_leg(
     system: Any, vehicle: Any, target: tuple[float, float, float], wall_s: float
 ) -> None:
     """Fly offboard to `target` over more than MAVSDK's ~3 s mode check; stay active throughout."""
     offboard, telemetry = OffboardAsync(system), TelemetryAsync(system)
-    await offboard.set_position_ned(PositionNedYaw(*target, 0.0))
-    await offboard.start()
+    await start_offboard(offboard, vehicle, target)
     started = time.monotonic()
     while not near(vehicle.position_ned, target):
         assert await offboard.is_active(), "MAVSDK dropped offboard mid-flight"
@@ -164,8 +177,7 @@ def test_two_vehicles_one_mavsdk(make_fleet):
                 system, vehicle = systems[sysid], fleet.vehicles[sysid - 1]
                 action, offboard = ActionAsync(system), OffboardAsync(system)
                 await action.arm()
-                await offboard.set_position_ned(PositionNedYaw(*targets[sysid], 0.0))
-                await offboard.start()
+                await start_offboard(offboard, vehicle, targets[sysid])
                 await until(lambda: near(vehicle.position_ned, targets[sysid]), 15)
                 await action.land()
                 await until(lambda: not vehicle.armed, 30)

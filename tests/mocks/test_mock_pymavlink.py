@@ -136,6 +136,9 @@ def test_px4_offboard_needs_a_setpoint_stream(make_fleet, gcs_factory):
     idle_after_ack(0.6)
     assert offboard() == rejected  # the stream stopped more than a 2 Hz period ago
     assert vehicle.mode_name == "LOITER"
+    gcs.setpoint(1, *point)
+    gcs.setpoint(1, *point)
+    assert offboard() == ACCEPTED  # no minimum duration: MAVSDK's two setpoints are enough
 
 
 def test_disarm_in_air_needs_force(make_fleet, gcs_factory):
