@@ -86,6 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SYSID",
         help="this vehicle never sends HEARTBEAT",
     )
+    p.add_argument(
+        "--position-delay",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="no position estimate for the first S simulated s (a booting EKF)",
+    )
     return p
 
 
@@ -101,6 +108,7 @@ def _fleet(args: argparse.Namespace) -> Fleet:
             blackout=args.blackout,
             deny_commands=set(args.deny),
             no_heartbeat=sysid in args.no_heartbeat,
+            position_delay_s=args.position_delay,
         )
         for sysid in range(1, args.count + 1)
     ]

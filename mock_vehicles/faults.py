@@ -15,7 +15,9 @@ T = TypeVar("T")
 class Faults:
     """What goes wrong on one vehicle; all off by default and mutable while the fleet runs.
 
-    Times are simulated seconds. `latency_s` is added in each direction.
+    Times are simulated seconds. `latency_s` is added in each direction. For the first
+    `position_delay_s` the vehicle boots without a position estimate: no position messages,
+    GPS and pre-arm health bits unhealthy, arming refused.
     """
 
     loss_in: float = 0.0
@@ -24,6 +26,7 @@ class Faults:
     blackout: tuple[float, float] | None = None
     deny_commands: set[int] = field(default_factory=set)
     no_heartbeat: bool = False
+    position_delay_s: float = 0.0
     _clock: Callable[[], float] | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -33,6 +36,8 @@ class Faults:
                 raise ValueError(f"Faults.{name} must be a probability in [0, 1].")
         if self.latency_s < 0:
             raise ValueError("Faults.latency_s must not be negative.")
+        if not self.position_delay_s >= 0:
+            raise ValueError("Faults.position_delay_s must be a non-negative number of seconds.")
 
     def blackout_for(self, seconds: float) -> None:
         """Cut the link both ways for `seconds` of simulated time from now."""

@@ -62,7 +62,7 @@ class Personality:
     velocity_timeout_s: float | None
     param_bytewise: bool
     acks_set_mode: bool
-    mode_refused: int
+    check_failed: int  # COMMAND_ACK result of a mode switch or arming that fails a check
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -127,7 +127,7 @@ PX4 = Personality(
     velocity_timeout_s=None,
     param_bytewise=True,
     acks_set_mode=False,
-    mode_refused=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+    check_failed=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,  # PX4 commander
     default_home=Home(47.397742, 8.545594, 488.0),
     params=(
         ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
@@ -176,7 +176,7 @@ ARDUPILOT = Personality(
     velocity_timeout_s=3.0,
     param_bytewise=False,
     acks_set_mode=True,
-    mode_refused=mavlink.MAV_RESULT_FAILED,
+    check_failed=mavlink.MAV_RESULT_FAILED,  # ArduPilot GCS_MAVLINK
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=(
         ParamSpec("PILOT_TKOFF_ALT", 250.0, "takeoff_alt", 0.01),

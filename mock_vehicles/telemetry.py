@@ -30,6 +30,17 @@ HEALTHY_SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
     | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 )
+# Reported present and enabled but unhealthy while there is no position estimate: MAVSDK reads
+# GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
+NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
+# What an autopilot without a position estimate does not send.
+POSITION_MESSAGES = frozenset(
+    {
+        mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+        mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+        mavlink.MAVLINK_MSG_ID_HOME_POSITION,
+    }
+)
 
 
 def _ms(v: MockVehicle) -> int:
@@ -48,7 +59,8 @@ def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
 
 def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
     s = HEALTHY_SENSORS
-    return v.mav.sys_status_encode(s, s, s, 200, 16200, 500, 90, 0, 0, 0, 0, 0, 0)
+    health = s if v.position_known else s & ~NO_POSITION_UNHEALTHY
+    return v.mav.sys_status_encode(s, s, health, 200, 16200, 500, 90, 0, 0, 0, 0, 0, 0)
 
 
 def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:

@@ -16,7 +16,7 @@ from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, integrate, rotate_by
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
-from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, StreamSchedule
+from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, POSITION_MESSAGES, StreamSchedule
 
 COMPONENT_ID = 1
 ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
@@ -228,6 +228,11 @@ class MockVehicle:
         return self._now
 
     @property
+    def position_known(self) -> bool:
+        """Whether the vehicle has a position estimate (not during `Faults.position_delay_s`)."""
+        return self._now >= self.faults.position_delay_s
+
+    @property
     def counters(self) -> dict[str, int]:
         """Counts of received, malformed, ignored, denied ... messages."""
         return dict(self._counters)
@@ -257,11 +262,16 @@ class MockVehicle:
         self._check_failsafes()
         self._fly(dt)
         for msg_id in self._streams.due(now):
-            if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT and self.faults.no_heartbeat:
-                continue
-            self._emit(BUILDERS[msg_id](self))
+            if not self._withheld(msg_id):
+                self._emit(BUILDERS[msg_id](self))
         for buf in self._outbox.pop_due(now):
             self._send(buf)
+
+    def _withheld(self, msg_id: int) -> bool:
+        """Whether a fault keeps `msg_id` from going out now (streamed or requested)."""
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            return self.faults.no_heartbeat
+        return msg_id in POSITION_MESSAGES and not self.position_known
 
     def _emit(self, msg: mavlink.MAVLink_message) -> None:
         faults = self.faults
@@ -351,7 +361,7 @@ class MockVehicle:
             self.personality.mode_for_custom(msg.custom_mode)
         )
         if self.personality.acks_set_mode:
-            result = mavlink.MAV_RESULT_ACCEPTED if ok else self.personality.mode_refused
+            result = mavlink.MAV_RESULT_ACCEPTED if ok else self.personality.check_failed
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
@@ -466,6 +476,8 @@ class MockVehicle:
                 not mode.arming or (mode.needs_setpoints and not self.setpoints_streaming)
             ):
                 return mavlink.MAV_RESULT_DENIED
+            if not force and not self.position_known:  # a pre-arm check, as the autopilot answers
+                return self.personality.check_failed
             self._armed = True
             self._hold = self._pos
         else:
@@ -515,7 +527,7 @@ class MockVehicle:
         )
         if self._request_mode(self.personality.mode_for_custom(custom)):
             return mavlink.MAV_RESULT_ACCEPTED
-        return self.personality.mode_refused
+        return self.personality.check_failed
 
     def _cmd_set_message_interval(self, cmd: Command) -> int:
         msg_id = _as_int(cmd.params[0], -1)
@@ -525,7 +537,8 @@ class MockVehicle:
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_request_message(self, cmd: Command) -> int:
-        ok = _as_int(cmd.params[0], -1) in BUILDERS
+        msg_id = _as_int(cmd.params[0], -1)
+        ok = msg_id in BUILDERS and not self._withheld(msg_id)
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
 
     def _cmd_request_autopilot_capabilities(self, _cmd: Command) -> int:

@@ -1,6 +1,8 @@
-"""Fault injection: loss each way, latency, blackouts and a vehicle without heartbeats."""
+"""Fault injection: loss each way, latency, blackouts, no heartbeats, a late position fix."""
 
 from __future__ import annotations
+
+import math
 
 import pytest
 from mockgcs import wait_until
@@ -66,8 +68,68 @@ def test_vehicle_that_never_sends_heartbeat(make_fleet, gcs_factory):
     silent = gcs_factory(fleet.client_urls[0])
     normal = gcs_factory(fleet.client_urls[1])
     normal.recv("HEARTBEAT", 2)
+    silent.recv("ATTITUDE", 1)  # so the silent vehicle's replies have an address
+    request = (mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HEARTBEAT)
+    assert silent.command(1, *request) == mavlink.MAV_RESULT_DENIED  # not even on request
     kinds = {silent.conn.recv_match(blocking=True, timeout=1).get_type() for _ in range(300)}
     assert "LOCAL_POSITION_NED" in kinds and "HEARTBEAT" not in kinds  # 300 messages: > 3 s
+
+
+POSITION_KINDS = ["LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "HOME_POSITION"]
+GPS_AND_PREARM = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
+
+
+def _stamp_s(msg) -> float:
+    """Simulated time at which the mock built a position message."""
+    usec = msg.time_usec if msg.get_type() == "HOME_POSITION" else msg.time_boot_ms * 1000
+    return usec / 1e6
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "refused", "force"),
+    [
+        ("px4", mavlink.MAV_RESULT_TEMPORARILY_REJECTED, 21196),
+        ("ardupilot", mavlink.MAV_RESULT_FAILED, 2989),
+    ],
+)
+def test_position_delay_boots_without_a_position(
+    make_fleet, gcs_factory, autopilot, refused, force
+):
+    delay = 8.0  # simulated: 1.6 s of wall time at speedup 5
+    fleet = make_fleet(1, autopilot=autopilot, speedup=5.0, faults=Faults(position_delay_s=delay))
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    status = gcs.recv("SYS_STATUS", 1)
+    assert status.onboard_control_sensors_present & GPS_AND_PREARM == GPS_AND_PREARM
+    assert status.onboard_control_sensors_enabled & GPS_AND_PREARM == GPS_AND_PREARM
+    assert not status.onboard_control_sensors_health & GPS_AND_PREARM
+    home = mavlink.MAVLINK_MSG_ID_HOME_POSITION
+    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, home) == mavlink.MAV_RESULT_DENIED
+    assert gcs.command(1, ARM, 1) == refused  # the pre-arm check's answer on each autopilot
+    assert not vehicle.armed
+    assert gcs.command(1, ARM, 1, force) == mavlink.MAV_RESULT_ACCEPTED  # forced: no checks
+    assert gcs.command(1, ARM, 0) == mavlink.MAV_RESULT_ACCEPTED
+    # Watch from more than one HOME_POSITION period (2 s, the slowest of them) before the end.
+    assert vehicle.sim_time < delay - 2.5, "the test started too late to watch the delay"
+    first: dict[str, float] = {}
+
+    def every_kind_after_delay() -> bool:
+        msg = gcs.conn.recv_match(type=POSITION_KINDS, blocking=True, timeout=0.05)
+        if msg is not None and msg.get_srcSystem() == 1:
+            assert _stamp_s(msg) >= delay, f"{msg.get_type()} sent during the delay"
+            first.setdefault(msg.get_type(), _stamp_s(msg))
+        return len(first) == len(POSITION_KINDS)
+
+    wait_until(every_kind_after_delay, 10)
+    assert first["LOCAL_POSITION_NED"] < delay + 0.2  # 10 Hz again right after the delay
+    healthy = gcs.recv(
+        "SYS_STATUS", 1, where=lambda m: m.onboard_control_sensors_health & GPS_AND_PREARM
+    )
+    assert healthy.onboard_control_sensors_health & GPS_AND_PREARM == GPS_AND_PREARM
+    assert gcs.command(1, mavlink.MAV_CMD_REQUEST_MESSAGE, home) == mavlink.MAV_RESULT_ACCEPTED
+    assert gcs.command(1, ARM, 1) == mavlink.MAV_RESULT_ACCEPTED
+    assert vehicle.armed
 
 
 def test_faults_reject_impossible_values():
@@ -75,3 +137,6 @@ def test_faults_reject_impossible_values():
         Faults(loss_in=1.5)
     with pytest.raises(ValueError, match="latency"):
         Faults(latency_s=-1)
+    for delay in (-1.0, math.nan):
+        with pytest.raises(ValueError, match="position_delay_s"):
+            Faults(position_delay_s=delay)

@@ -151,6 +151,7 @@ def test_cli_bad_arguments_exit_2_with_one_sentence():
         ["--home", "1,2"],
         ["--out", "serial:/dev/tty"],
         ["--count", "2", "--out", "udpout:a:1", "--out", "udpout:a:2", "--out", "udpout:a:3"],
+        ["--position-delay", "-1"],
     ):
         result = subprocess.run([str(CLI), *args], capture_output=True, text=True, timeout=30)
         assert result.returncode == 2, args
@@ -163,6 +164,7 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
     port = free_udp_port_block(2)
     args = ["--count", "2", "--autopilot", "ardupilot", "--speedup", "5"]
     args += ["--out", f"udpout:127.0.0.1:{port}", "--deny", str(ARM), "--no-heartbeat", "1"]
+    args += ["--position-delay", "600"]  # simulated s: longer than this test
     proc = subprocess.Popen(
         [str(CLI), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -173,9 +175,10 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
         assert second.heartbeat(2).autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
         assert second.command(2, ARM, 1) == mavlink.MAV_RESULT_DENIED  # --deny 400
         first = gcs_factory(f"udpin:127.0.0.1:{port}")
-        kinds = {first.recv("LOCAL_POSITION_NED", 1).get_type()}
+        kinds = {first.recv("ATTITUDE", 1).get_type()}
         kinds |= {first.conn.recv_match(blocking=True, timeout=1).get_type() for _ in range(100)}
         assert "HEARTBEAT" not in kinds  # --no-heartbeat 1
+        assert not kinds & {"LOCAL_POSITION_NED", "GLOBAL_POSITION_INT"}  # --position-delay
         proc.send_signal(signal.SIGINT)
         assert proc.wait(5) == 0
     finally:

@@ -13,9 +13,12 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.offboard import OffboardAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+from mavsdk.plugins.action import ActionError, ActionResult
 from mavsdk.plugins.offboard import PositionNedYaw
 from mavsdk.plugins.telemetry import FlightMode, LandedState
 from mockgcs import near
+
+from mock_vehicles import Faults
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(90)]
 
@@ -152,6 +155,40 @@ def test_ardupilot_over_mavsdk(make_fleet):
     asyncio.run(fly())
     assert near(vehicle.position_ned, (0, 14, 0))
     assert vehicle.mode_name == "LAND"
+
+
+def test_px4_position_delay_over_mavsdk(make_fleet):
+    # MAVSDK reads the mock's SYS_STATUS and HOME_POSITION as a booting PX4's: no position.
+    delay = 8.0  # simulated: 1.6 s of wall time at speedup 5
+    fleet = make_fleet(1, autopilot="px4", speedup=5.0, faults=Faults(position_delay_s=delay))
+    vehicle = fleet.vehicles[0]
+
+    async def check() -> None:
+        async with ground_station() as mavsdk:
+            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
+            system = await mavsdk.first_autopilot(timeout_s=10)
+            assert system is not None
+            telemetry, action = TelemetryAsync(system), ActionAsync(system)
+            # Gyro healthy means the health comes from a SYS_STATUS, not MAVSDK's defaults.
+            booting = await first(
+                telemetry.subscribe_health(), lambda h: h.is_gyrometer_calibration_ok, 5
+            )
+            assert not booting.is_local_position_ok and not booting.is_global_position_ok
+            assert not booting.is_home_position_ok and not booting.is_armable
+            with pytest.raises(ActionError) as refused:
+                await action.arm()  # PX4's TEMPORARILY_REJECTED is MAVSDK's COMMAND_DENIED
+            assert refused.value.result == ActionResult.COMMAND_DENIED
+            assert vehicle.sim_time < delay and not vehicle.armed
+            ready = await first(
+                telemetry.subscribe_health(),
+                lambda h: h.is_local_position_ok and h.is_home_position_ok and h.is_armable,
+                10,
+            )
+            assert ready.is_global_position_ok and vehicle.sim_time >= delay
+            await action.arm()
+            assert vehicle.armed
+
+    asyncio.run(check())
 
 
 def test_two_vehicles_one_mavsdk(make_fleet):
