@@ -109,8 +109,7 @@ class MavsdkVehicle(LinkedVehicle):
         self._lock = threading.Lock()
         self._state: dict[str, Any] = {}
         self._target: Ned | None = None
-        for topic in ("position_velocity_ned", "position", "armed", "flight_mode",
-                      "landed_state", "health"):
+        for topic in ("position_velocity_ned", "position", "armed", "landed_state", "health"):
             getattr(self._telemetry, f"subscribe_{topic}")(self._store, topic)
         self._set_rates(time_scale)
 
@@ -136,21 +135,19 @@ class MavsdkVehicle(LinkedVehicle):
         origin = (origin_from(Geodetic(pos.latitude_deg, pos.longitude_deg,
                                        pos.absolute_altitude_m), local)
                   if pos is not None and local is not None else None)
-        mode = s.get("flight_mode")
         landed = s.get("landed_state")
         return Telemetry(
             position=local, origin=origin, armed=bool(s.get("armed", False)),
-            mode=self._mode_name(mode), landed=_LANDED.get(landed, LandedState.UNKNOWN),
+            mode=self._mode_name(), landed=_LANDED.get(landed, LandedState.UNKNOWN),
             alive=self._link.state(self.sysid).heartbeat_age() < self._loss,
             position_ok=bool(health and health.is_local_position_ok),
         )
 
-    def _mode_name(self, mode: Any) -> str:
-        """MAVSDK's FlightMode as this flavour's mode name (the setpoint mode for OFFBOARD)."""
-        if mode is None:
-            return "UNKNOWN"
+    def _mode_name(self) -> str:
+        """The mode in this flavour's names, from the vehicle's last heartbeat (MAVSDK's
+        FlightMode lumps modes together and arrives later)."""
         hb = self._link.state(self.sysid).heartbeat
-        return self.flavour.mode_name(hb.custom_mode) if hb is not None else mode.name
+        return self.flavour.mode_name(hb.custom_mode) if hb is not None else "UNKNOWN"
 
     # -- commands ---------------------------------------------------------------------
     def arm(self) -> CommandResult:
