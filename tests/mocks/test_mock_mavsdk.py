@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
 import time
 from collections.abc import AsyncIterator, Callable
@@ -44,6 +45,16 @@ async def until(predicate: Callable[[], bool], timeout: float) -> None:
 def ground_station() -> Mavsdk:
     """A MAVSDK instance acting as a ground station."""
     return Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+
+
+@contextlib.asynccontextmanager
+async def first_vehicle(fleet: Any) -> AsyncIterator[Any]:
+    """A MAVSDK ground station connected to the fleet's first vehicle: its System."""
+    async with ground_station() as mavsdk:
+        await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
+        system = await mavsdk.first_autopilot(timeout_s=10)
+        assert system is not None
+        yield system
 
 
 async def start_offboard(
@@ -88,10 +99,8 @@ def test_px4_mission_over_mavsdk(make_fleet):
     vehicle = fleet.vehicles[0]
 
     async def fly() -> None:
-        async with ground_station() as mavsdk:
-            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
-            system = await mavsdk.first_autopilot(timeout_s=10)
-            assert system is not None and await system.get_system_id() == 1
+        async with first_vehicle(fleet) as system:
+            assert await system.get_system_id() == 1
             telemetry, action = TelemetryAsync(system), ActionAsync(system)
             pos = await first(
                 telemetry.subscribe_position(), lambda p: not math.isnan(p.latitude_deg), 5
@@ -135,10 +144,7 @@ def test_ardupilot_over_mavsdk(make_fleet):
     vehicle = fleet.vehicles[0]
 
     async def fly() -> None:
-        async with ground_station() as mavsdk:
-            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
-            system = await mavsdk.first_autopilot(timeout_s=10)
-            assert system is not None
+        async with first_vehicle(fleet) as system:
             telemetry, action = TelemetryAsync(system), ActionAsync(system)
             # STABILIZE is reported as MAVSDK's STABILIZED; GUIDED as OFFBOARD.
             assert await first(telemetry.subscribe_flight_mode(), bool, 5) == FlightMode.STABILIZED
@@ -164,10 +170,7 @@ def test_px4_position_delay_over_mavsdk(make_fleet):
     vehicle = fleet.vehicles[0]
 
     async def check() -> None:
-        async with ground_station() as mavsdk:
-            await mavsdk.add_any_connection(fleet.mavsdk_urls[0])
-            system = await mavsdk.first_autopilot(timeout_s=10)
-            assert system is not None
+        async with first_vehicle(fleet) as system:
             telemetry, action = TelemetryAsync(system), ActionAsync(system)
             # Gyro healthy means the health comes from a SYS_STATUS, not MAVSDK's defaults.
             booting = await first(
