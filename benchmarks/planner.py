@@ -57,8 +57,10 @@ def step_times(config: MissionConfig, max_steps: int) -> list[float]:
     while len(out) < max_steps:
         t0 = time.perf_counter()
         rec = mission.plan()
+        if rec is None:  # at the target: no planning done
+            break
         out.append(time.perf_counter() - t0)
-        if rec is None or rec.next_cell is None:
+        if rec.next_cell is None:
             break
         mission.advance(rec.next_cell)
         mission.observe(rec.next_cell)

@@ -150,9 +150,11 @@ class GridMission:
         t0 = time.perf_counter()
         d = self.planner.plan(self.known, self.position)
         self.planning_s += time.perf_counter() - t0
-        rec = StepRecord(len(self.records), self.position, d.next_cell, d.pois, d.chosen,
-                         d.chosen_cost, self.known.count, self.revisits, self.back_and_forth,
-                         d.reason, d.trajectory)
+        rec = StepRecord(step=len(self.records), cell=self.position, next_cell=d.next_cell,
+                         pois=d.pois, chosen=d.chosen, chosen_cost=d.chosen_cost,
+                         known_cells=self.known.count, revisits=self.revisits,
+                         back_and_forth=self.back_and_forth, reason=d.reason,
+                         trajectory=d.trajectory)
         self.records.append(rec)
         if d.next_cell is None:
             self.status = "unreachable"

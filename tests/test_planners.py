@@ -35,12 +35,12 @@ def fly(planner: str, problem: Problem, radius: int, max_steps: int
     known = KnownMap(grid.width, grid.height)
     path = [problem.start]
     while True:
+        assert len(path) - 1 < max_steps, f"{planner} still moving after {max_steps} steps"
         known.reveal(path[-1], radius)
         decision = planner_.plan(known, path[-1])
         if decision.next_cell is None:
             return path, decision
         path.append(decision.next_cell)
-        assert len(path) - 1 <= max_steps, f"{planner} still moving after {max_steps} steps"
 
 
 @pytest.mark.parametrize("planner", sorted(PLANNERS))

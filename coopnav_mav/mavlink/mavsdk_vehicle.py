@@ -37,6 +37,7 @@ from coopnav_mav.mavlink.vehicle import (
     LinkedVehicle,
     check,
     describe,
+    heartbeat_mode,
     retry_rejected,
 )
 
@@ -126,7 +127,7 @@ class MavsdkVehicle(LinkedVehicle):
 
     # -- telemetry --------------------------------------------------------------------
     def telemetry(self) -> Telemetry:
-        """What MAVSDK's Telemetry plugin reported last (link liveness from the link)."""
+        """What MAVSDK's Telemetry plugin reported last (mode and liveness from the link)."""
         with self._lock:
             s = dict(self._state)
         pv, pos, health = s.get("position_velocity_ned"), s.get("position"), s.get("health")
@@ -138,16 +139,11 @@ class MavsdkVehicle(LinkedVehicle):
         landed = s.get("landed_state")
         return Telemetry(
             position=local, origin=origin, armed=bool(s.get("armed", False)),
-            mode=self._mode_name(), landed=_LANDED.get(landed, LandedState.UNKNOWN),
+            mode=heartbeat_mode(self._link, self.sysid, self.flavour),
+            landed=_LANDED.get(landed, LandedState.UNKNOWN),
             alive=self._link.state(self.sysid).heartbeat_age() < self._loss,
             position_ok=bool(health and health.is_local_position_ok),
         )
-
-    def _mode_name(self) -> str:
-        """The mode in this flavour's names, from the vehicle's last heartbeat (MAVSDK's
-        FlightMode lumps modes together and arrives later)."""
-        hb = self._link.state(self.sysid).heartbeat
-        return self.flavour.mode_name(hb.custom_mode) if hb is not None else "UNKNOWN"
 
     # -- commands ---------------------------------------------------------------------
     def arm(self) -> CommandResult:

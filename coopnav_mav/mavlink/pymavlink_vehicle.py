@@ -20,6 +20,7 @@ from coopnav_mav.mavlink.vehicle import (
     TELEMETRY_HZ,
     LinkedVehicle,
     check,
+    heartbeat_mode,
     retry_rejected,
 )
 
@@ -73,7 +74,7 @@ def telemetry_of(link: MavlinkLink, sysid: int, flavour: Flavour,
         position=Ned(local.x, local.y, local.z) if local is not None else None,
         origin=origin_of(link, sysid),
         armed=bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
-        mode=flavour.mode_name(hb.custom_mode) if hb else "UNKNOWN",
+        mode=heartbeat_mode(link, sysid, flavour),
         landed=LandedState(ext.landed_state) if ext is not None else LandedState.UNKNOWN,
         alive=state.heartbeat_age() < link_loss_timeout_s,
         position_ok=position_ok(link, sysid),

@@ -91,6 +91,12 @@ class LinkedVehicle(Vehicle):
         self._lead_in = flavour.setpoint_lead_in_s / time_scale
 
 
+def heartbeat_mode(link: MavlinkLink, sysid: int, flavour: Flavour) -> str:
+    """The mode of ``sysid``'s last heartbeat in the flavour's names (UNKNOWN before one)."""
+    hb = link.state(sysid).heartbeat
+    return flavour.mode_name(hb.custom_mode) if hb is not None else "UNKNOWN"
+
+
 def describe(vehicle: Vehicle) -> str:
     """``low vehicle (sysid 1, udpin:127.0.0.1:14540)``, for messages."""
     return f"{vehicle.name} vehicle (sysid {vehicle.sysid}, {vehicle.url})"
@@ -132,11 +138,10 @@ def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float 
 
 def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5,
                    on_poll: Callable[[], None] | None = None) -> None:
-    """Wait for a position estimate, then arm, retrying TEMPORARILY_REJECTED / FAILED /
-    TIMEOUT with exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise.
-    ``on_poll`` runs while waiting and may raise to interrupt."""
+    """Arm, retrying TEMPORARILY_REJECTED / FAILED / TIMEOUT (a vehicle not ready yet) with
+    exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise. ``on_poll``
+    runs while waiting and may raise to interrupt."""
     deadline = time.monotonic() + timeout_s
-    wait_until(lambda: vehicle.telemetry().position_ok, timeout_s, on_poll=on_poll)
     while True:
         result = vehicle.arm()
         if result is CommandResult.ACCEPTED:

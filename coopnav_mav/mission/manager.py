@@ -105,11 +105,12 @@ class MissionManager:
         if self.interrupt.is_set():
             raise KeyboardInterrupt
 
-    def _log_changes(self) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
-        """Log every mode and arming change since the last look; (vehicle, before, now)
-        for each vehicle seen before."""
+    def _log_changes(self, vehicles: tuple[Vehicle, ...] | None = None
+                     ) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
+        """Log every mode and arming change of ``vehicles`` (default: both) since the last
+        look; (vehicle, before, now) for each vehicle seen before."""
         looked = []
-        for v in self.vehicles:
+        for v in vehicles or self.vehicles:
             t = v.telemetry()
             before = self._seen.get(v.name)
             self._seen[v.name] = t
@@ -151,7 +152,6 @@ class MissionManager:
             raise VehicleError(f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
                                f"{self._reengaged[v.name]} times")
         v.resume()
-        self._seen[v.name] = v.telemetry()
 
     def _pause_for(self, lost: Vehicle) -> None:
         """Hold the other vehicle while ``lost`` is silent; resume or raise ``LinkLost``."""
@@ -165,8 +165,8 @@ class MissionManager:
             raise LinkLost(f"lost the link to {describe(lost)} for longer than the "
                            f"{self.gs.link_grace_s:g} s grace period")
         self.event("heartbeat_back", lost)
-        t = lost.telemetry()
-        self._seen[lost.name] = t
+        self._log_changes((lost,))
+        t = self._seen[lost.name]
         if was_armed and not t.armed:
             raise VehicleError(f"{describe(lost)} came back landed and disarmed (its own "
                                f"failsafe, mode {t.mode}) after the link loss")
@@ -239,7 +239,8 @@ class MissionManager:
         self._preflight()
         self._align()
         for v in self.vehicles:
-            arm_when_ready(v, self.gs.preflight_timeout_s, on_poll=self._poll)
+            arm_when_ready(v, self.gs.preflight_timeout_s,
+                           on_poll=self._watch if self._airborne else self._poll)
             self._airborne = True
             self._takeoff_time = self._takeoff_time or time.monotonic()
             self._log_changes()  # the arming, unless a poll caught it already

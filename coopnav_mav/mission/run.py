@@ -197,7 +197,8 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 with signals_handled(manager.interrupt.set):
                     summary = manager.run()
             except MissionAborted as exc:
-                when = "both vehicles brought down" if exc.took_off else "before take-off"
+                when = ("what had taken off was brought down" if exc.took_off
+                        else "before take-off")
                 raise RunError(f"mission aborted, {when}: {exc} (logs in {run_dir})") from None
     finally:
         log.close()

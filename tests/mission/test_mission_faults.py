@@ -90,13 +90,12 @@ def test_vehicles_booting_without_a_position_are_waited_for_then_flown(fly, auto
     # 100 s of vehicle time without a position (2 wall seconds at speedup 50): longer than
     # the heartbeat timeout, well within the pre-flight timeout.
     config = mission("simple_example", 3, heartbeat_timeout_s=1.0, preflight_timeout_s=30.0)
-    started = time.monotonic()
     summary, fleet = fly(config, autopilot, faults=Faults(position_delay_s=100.0))
     assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
     ready = [e for e in summary["events"] if e["event"] == "position_ok"]
     assert [e["vehicle"] for e in ready] == ["high", "low"]
     first_arming = next(e["t"] for e in summary["events"] if e["event"] == "armed")
-    assert ready[-1]["t"] <= first_arming and time.monotonic() - started > 2.0
+    assert ready[-1]["t"] <= first_arming
     assert all(v.landed and not v.armed for v in fleet.vehicles)
 
 

@@ -63,6 +63,10 @@ def test_a_failsafe_mode_change_is_reengaged_by_default(fly):
     assert summary["path"] == [list(c) for c in simulate(config).path]
     failsafes = [e for e in summary["events"] if e["event"] == "failsafe"]
     assert failsafes and failsafes[0]["vehicle"] == "low"
+    low_modes = [e["mode"] for e in summary["events"]
+                 if e["event"] == "mode" and e["vehicle"] == "low"]
+    left = low_modes.index(failsafes[0]["mode"])
+    assert low_modes[left + 1] == "OFFBOARD"  # the switch back is logged too
 
 
 @pytest.mark.timeout(90)

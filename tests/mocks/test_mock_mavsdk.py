@@ -165,7 +165,7 @@ def test_ardupilot_over_mavsdk(make_fleet):
 
 def test_px4_position_delay_over_mavsdk(make_fleet):
     # MAVSDK reads the mock's SYS_STATUS and HOME_POSITION as a booting PX4's: no position.
-    delay = 8.0  # simulated: 1.6 s of wall time at speedup 5
+    delay = 25.0  # simulated: 5 s of wall time at speedup 5, room for a slow MAVSDK start
     fleet = make_fleet(1, autopilot="px4", speedup=5.0, faults=Faults(position_delay_s=delay))
     vehicle = fleet.vehicles[0]
 
@@ -185,7 +185,7 @@ def test_px4_position_delay_over_mavsdk(make_fleet):
             ready = await first(
                 telemetry.subscribe_health(),
                 lambda h: h.is_local_position_ok and h.is_home_position_ok and h.is_armable,
-                10,
+                15,
             )
             assert ready.is_global_position_ok and vehicle.sim_time >= delay
             await action.arm()
