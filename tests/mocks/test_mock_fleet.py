@@ -98,12 +98,15 @@ def test_speedup_scales_wall_time(make_fleet, gcs_factory, speedup):
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
     wait_until(lambda: near(vehicle.position_ned, (0, 0, -5)), 10)
     leg_s = max(4.0, speedup)  # at least 1 s of wall time
+    wall0 = time.monotonic()
     gcs.setpoint(1, 10.0 * leg_s, 0, -5)  # at 10 m/s
-    sim0, wall0 = vehicle.sim_time, time.monotonic()  # sim0: no later than the setpoint's arrival
+    # telemetry at the physics rate, stamped by the vehicle's clock: the first step that
+    # moves and the step that arrives are exact whatever the host's load
+    moving = gcs.recv("LOCAL_POSITION_NED", 1, timeout=20, where=lambda m: m.x > 0)
     arrival = gcs.recv("LOCAL_POSITION_NED", 1, timeout=20, where=lambda m: m.x >= 10 * leg_s)
     wall = time.monotonic() - wall0
-    sim = arrival.time_boot_ms / 1000 - sim0  # telemetry at the physics rate: exact arrival
-    assert leg_s - fleet.dt <= sim <= leg_s + 3 * fleet.dt
+    sim = (arrival.time_boot_ms - moving.time_boot_ms) / 1000 + fleet.dt
+    assert sim == pytest.approx(leg_s, abs=1.5 * fleet.dt)
     assert sim / wall == pytest.approx(speedup, rel=0.2)
 
 
