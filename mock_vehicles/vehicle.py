@@ -143,6 +143,8 @@ class MockVehicle:
         self._rtl_alt = 0.0
         self._setpoint: Setpoint | None = None
         self._setpoint_arrivals: deque[float] = deque(maxlen=2)  # the last two, simulated s
+        self.first_setpoint_s: float | None = None
+        """Simulated time of the first setpoint taken (None before one)."""
         self._failsafe_action: tuple[float, str] | None = None
         self._gcs_last: float | None = None
         self._gcs_failsafe = False
@@ -421,6 +423,8 @@ class MockVehicle:
             return
         self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
         self._setpoint_arrivals.append(self._now)
+        if self.first_setpoint_s is None:
+            self.first_setpoint_s = self._now
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):

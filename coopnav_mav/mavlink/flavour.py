@@ -80,7 +80,7 @@ PX4 = Flavour(
     setpoint_mode="OFFBOARD",
     position_type_mask=0x09F8,
     offboard_takeoff=True,
-    setpoint_lead_in_s=1.2,
+    setpoint_lead_in_s=1.5,
 )
 
 ARDUPILOT = Flavour(

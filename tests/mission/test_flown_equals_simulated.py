@@ -136,19 +136,7 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
 def test_px4_setpoints_stream_for_over_a_second_of_vehicle_time_before_offboard(fly, backend):
-    summary, _ = fly(mission("simple_example", 3), "px4", backend, 5.0)
-    for role, sysid in (("low", 1), ("high", 2)):
-        messages = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
-        first_setpoint = next(i for i, m in enumerate(messages)
-                              if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
-                              and m.target_system == sysid)
-        offboard = next(i for i, m in enumerate(messages)
-                        if m.get_type() == "COMMAND_LONG" and m.command == 176
-                        and m.target_system == sysid and int(m.param2) == 6)
-        # the vehicle's own clock: its first position after the first setpoint and its
-        # last one before the mode command bound the stream's length from below
-        boot_ms = [(i, m.time_boot_ms) for i, m in enumerate(messages)
-                   if m.get_type() == "LOCAL_POSITION_NED" and m.get_srcSystem() == sysid]
-        after_first = next(t for i, t in boot_ms if i > first_setpoint)
-        before_switch = max(t for i, t in boot_ms if i < offboard)
-        assert before_switch - after_first > 1000
+    _, fleet = fly(mission("simple_example", 3), "px4", backend, 5.0)
+    for vehicle in fleet.vehicles:  # on the vehicle's own clock
+        offboard_at = next(t for t, mode in vehicle.mode_history if mode == "OFFBOARD")
+        assert offboard_at - vehicle.first_setpoint_s > 1.0
