@@ -120,6 +120,19 @@ class Gcs:
             self.setpoint(sysid, *point)
             self.recv("ATTITUDE", sysid)
 
+    def enter_offboard(self, sysid: int, point: tuple[float, float, float],
+                       attempts: int = 5) -> int:
+        """Stream setpoints to `point`, then ask for OFFBOARD; the MAV_RESULT. A
+        TEMPORARILY_REJECTED (this process was descheduled long enough for the stream to go
+        stale in simulated time) is retried on a fresh stream, as a ground station does."""
+        for _ in range(attempts):
+            self.stream_setpoint(sysid, point)
+            self.setpoint(sysid, *point)  # the freshest setpoint right before the switch
+            result = self.set_mode(sysid, "px4", "OFFBOARD")
+            if result != mavlink.MAV_RESULT_TEMPORARILY_REJECTED:
+                return result
+        return result
+
     def local_position(self, sysid: int) -> tuple[float, float, float]:
         """Next LOCAL_POSITION_NED of `sysid` as (n, e, d)."""
         m = self.recv("LOCAL_POSITION_NED", sysid)

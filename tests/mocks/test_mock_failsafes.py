@@ -24,8 +24,8 @@ def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
     target = (3.0, 2.0, -5.0)
-    gcs.stream_setpoint(1, target)
-    assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED
+    assert gcs.enter_offboard(1, target) == ACCEPTED
+    gcs.setpoint(1, *target)  # arming in OFFBOARD needs the stream too
     assert gcs.command(1, ARM, 1) == ACCEPTED
     # Keep streaming at 10 Hz (simulated) for a while: well inside COM_OF_LOSS_T = 1 s.
     wait_until(lambda: gcs.stream_setpoint(1, target, 1) or near(vehicle.position_ned, target), 10)

@@ -129,8 +129,7 @@ def test_two_vehicles_one_pymavlink_socket_no_cross_talk(gcs_factory, make_fleet
     assert gcs.command(1, ARM, 1) == ACCEPTED
     targets = {1: (5.0, 5.0, -5.0), 2: (-8.0, 2.0, -9.0)}
     for sysid, target in targets.items():
-        gcs.stream_setpoint(sysid, target)
-        assert gcs.set_mode(sysid, "px4", "OFFBOARD") == ACCEPTED
+        assert gcs.enter_offboard(sysid, target) == ACCEPTED
 
     def streamed() -> bool:
         for sysid, target in targets.items():

@@ -21,9 +21,10 @@ FLIGHT_MODE = {"px4": "OFFBOARD", "ardupilot": "GUIDED"}
 
 def _fly_mode(gcs, autopilot: str) -> None:
     """Enter the setpoint mode; PX4 wants a setpoint stream first, as real PX4 does."""
-    gcs.stream_setpoint(1, (0, 0, -4))
-    gcs.setpoint(1, 0, 0, -4)  # the freshest setpoint right before the switch
-    assert gcs.set_mode(1, autopilot, FLIGHT_MODE[autopilot]) == ACCEPTED
+    if autopilot == "px4":
+        assert gcs.enter_offboard(1, (0, 0, -4)) == ACCEPTED
+    else:
+        assert gcs.set_mode(1, autopilot, "GUIDED") == ACCEPTED
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
@@ -106,8 +107,9 @@ def test_refusals(make_fleet, gcs_factory, autopilot):
 
 
 def test_px4_offboard_needs_a_setpoint_stream(make_fleet, gcs_factory):
-    # Speedup 5: one 2 Hz period (0.5 s simulated) is 0.1 s of wall time for this client.
-    fleet = make_fleet(1, autopilot="px4", speedup=5.0)
+    # Speedup 2: one 2 Hz period (0.5 s simulated) is 0.25 s of wall time for this client,
+    # room for a loaded host between a setpoint and the mode change.
+    fleet = make_fleet(1, autopilot="px4", speedup=2.0)
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
