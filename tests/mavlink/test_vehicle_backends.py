@@ -30,81 +30,79 @@ COMBOS = [("pymavlink", "px4", 20.0), ("pymavlink", "ardupilot", 20.0),
           ("mavsdk", "px4", 5.0), ("mavsdk", "ardupilot", 5.0)]
 
 
-def vehicle_on(link, backend: str, autopilot: str, speedup: float):
-    """The vehicle of sysid 1 on ``link`` with ``backend``."""
-    link.wait_vehicles(1, 5.0)
-    return make_vehicle(backend, "low", link, 1, flavour_of(Autopilot(autopilot)),
-                        time_scale=speedup)
+@pytest.fixture
+def vehicle_on(connect):
+    """``vehicle_on(link, backend, autopilot, speedup)``: the vehicle of sysid 1 on ``link``
+    with ``backend``, closed at teardown before its link (``connect`` tears down after)."""
+    made = []
+
+    def make(link, backend: str, autopilot: str, speedup: float):
+        link.wait_vehicles(1, 5.0)
+        made.append(make_vehicle(backend, "low", link, 1, flavour_of(Autopilot(autopilot)),
+                                 time_scale=speedup))
+        return made[-1]
+
+    yield make
+    for vehicle in made:
+        vehicle.close()
 
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize(("backend", "autopilot", "speedup"), COMBOS)
-def test_fly_a_square_and_land(connect, backend, autopilot, speedup):
+def test_fly_a_square_and_land(connect, vehicle_on, backend, autopilot, speedup):
     fleet, link = connect(autopilot=autopilot, speedup=speedup, max_speed_h=4.0)
     mock = fleet.vehicles[0]
     v = vehicle_on(link, backend, autopilot, speedup)
-    try:
-        arm_when_ready(v, 10.0)
-        assert v.telemetry().armed and mock.armed
-        v.takeoff(3.0)
-        assert wait_until(lambda: abs(mock.position_ned[2] + 3.0) < 0.3, 10.0)
-        assert v.telemetry().mode == v.flavour.setpoint_mode
-        for target in (Ned(4.0, 0.0, -3.0), Ned(4.0, 4.0, -3.0), Ned(0.0, 4.0, -3.0)):
-            goto(v, target, 0.3, 10.0)
-            n, e, d = mock.position_ned
-            assert Ned(n, e, d).distance(target) < 0.35
-        v.hold()
-        v.land()
-        assert wait_landed(v, 20.0)
-        assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
-        # the backend's landed state follows with the next EXTENDED_SYS_STATE
-        assert wait_until(lambda: v.telemetry().landed in (LandedState.ON_GROUND,
-                                                           LandedState.UNKNOWN), 2.0)
-    finally:
-        v.close()
+    arm_when_ready(v, 10.0)
+    assert v.telemetry().armed and mock.armed
+    v.takeoff(3.0)
+    assert wait_until(lambda: abs(mock.position_ned[2] + 3.0) < 0.3, 10.0)
+    assert v.telemetry().mode == v.flavour.setpoint_mode
+    for target in (Ned(4.0, 0.0, -3.0), Ned(4.0, 4.0, -3.0), Ned(0.0, 4.0, -3.0)):
+        goto(v, target, 0.3, 10.0)
+        n, e, d = mock.position_ned
+        assert Ned(n, e, d).distance(target) < 0.35
+    v.hold()
+    v.land()
+    assert wait_landed(v, 20.0)
+    assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
+    # the backend's landed state follows with the next EXTENDED_SYS_STATE
+    assert wait_until(lambda: v.telemetry().landed in (LandedState.ON_GROUND,
+                                                       LandedState.UNKNOWN), 2.0)
 
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
-def test_denied_arm_is_surfaced(connect, backend):
+def test_denied_arm_is_surfaced(connect, vehicle_on, backend):
     _, link = connect(speedup=5.0, faults=Faults(deny_commands={400}))
     v = vehicle_on(link, backend, "px4", 5.0)
-    try:
-        with pytest.raises(CommandError, match=r"low vehicle \(sysid 1, .*\) refused to arm: "
-                                               r"DENIED") as caught:
-            arm_when_ready(v, 5.0)
-        assert caught.value.result is CommandResult.DENIED
-    finally:
-        v.close()
+    with pytest.raises(CommandError, match=r"low vehicle \(sysid 1, .*\) refused to arm: "
+                                           r"DENIED") as caught:
+        arm_when_ready(v, 5.0)
+    assert caught.value.result is CommandResult.DENIED
 
 
 @pytest.mark.timeout(30)
-def test_arming_retries_with_back_off_until_the_vehicle_answers(connect):
+def test_arming_retries_with_back_off_until_the_vehicle_answers(connect, vehicle_on):
     fleet, link = connect(speedup=5.0)
     v = vehicle_on(link, "pymavlink", "px4", 5.0)
     mock = fleet.vehicles[0]
-    try:
-        mock.faults.loss_in = 1.0  # deaf for longer than one command's five sends (2.5 s)
-        healed = threading.Timer(3.2, lambda: setattr(mock.faults, "loss_in", 0.0))
-        healed.start()
-        started = time.monotonic()
-        arm_when_ready(v, 10.0)
-        assert time.monotonic() - started > 3.0
-        assert mock.armed
-        healed.join()
-    finally:
-        v.close()
+    mock.faults.loss_in = 1.0  # deaf for longer than one command's five sends (2.5 s)
+    healed = threading.Timer(3.2, lambda: setattr(mock.faults, "loss_in", 0.0))
+    healed.start()
+    started = time.monotonic()
+    arm_when_ready(v, 10.0)
+    assert time.monotonic() - started > 3.0
+    assert mock.armed
+    healed.join()
 
 
 @pytest.mark.timeout(30)
-def test_link_alive_follows_the_heartbeat(connect):
+def test_link_alive_follows_the_heartbeat(connect, vehicle_on):
     fleet, link = connect(speedup=20.0)
     v = vehicle_on(link, "pymavlink", "px4", 20.0)
-    try:
-        assert wait_until(lambda: v.telemetry().alive, 2.0)
-        fleet.vehicles[0].faults.no_heartbeat = True
-        assert wait_until(lambda: not v.telemetry().alive, 4.0)
-        fleet.vehicles[0].faults.no_heartbeat = False
-        assert wait_until(lambda: v.telemetry().alive, 2.0)
-    finally:
-        v.close()
+    assert wait_until(lambda: v.telemetry().alive, 2.0)
+    fleet.vehicles[0].faults.no_heartbeat = True
+    assert wait_until(lambda: not v.telemetry().alive, 4.0)
+    fleet.vehicles[0].faults.no_heartbeat = False
+    assert wait_until(lambda: v.telemetry().alive, 2.0)
