@@ -58,11 +58,15 @@ class VehiclesConfig:
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """How the grid lies in the world: cell size, cruise speed, home (lat, lon, alt)."""
+    """How the grid lies in the world: cell size, cruise speed, home (lat, lon, alt), and the
+    bundled mocks' opt-in realism: an acceleration limit (None: first-order, instant speed
+    changes) and hover wander of ``position_noise_m`` metres."""
 
     cell_size_m: float = 2.0
     speed_m_s: float = 2.0
     home: tuple[float, float, float] = DEFAULT_HOME
+    accel_m_s2: float | None = None
+    position_noise_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,14 @@ class GroundStationConfig:
     ``reengage_attempts``: how often the ground station switches a vehicle back to the
     setpoint mode after the autopilot left it on its own (a setpoint-loss failsafe) before
     aborting; 0 never fights a mode change, which suits flights with a pilot on the RC.
+
+    Safety: every setpoint stays inside the mission fence (the map's extent plus
+    ``fence_margin_m``, up to ``max_altitude_m`` above the start cell); a telemetry sample
+    that is non-finite, out of range or implies a speed above ``max_speed_m_s`` (plus
+    ``jump_margin_m``) is dropped, and telemetry invalid for ``telemetry_timeout_s`` counts
+    as a lost link. ``landing_timeout_s`` bounds the wait for each vehicle to be on the
+    ground and disarmed. ``gcs_sysid`` is our own MAVLink system id; ``allow_other_gcs``
+    lets another ground station command the vehicles (else an error before take-off).
     """
 
     heartbeat_timeout_s: float = 10.0
@@ -85,6 +97,14 @@ class GroundStationConfig:
     speedup: float = 50.0
     log_dir: str = "runs"
     reengage_attempts: int = 3
+    fence_margin_m: float = 5.0
+    max_altitude_m: float = 120.0
+    max_speed_m_s: float = 20.0
+    jump_margin_m: float = 3.0
+    telemetry_timeout_s: float = 2.0
+    landing_timeout_s: float = 120.0
+    gcs_sysid: int = 255
+    allow_other_gcs: bool = False
 
 
 @dataclass(frozen=True)
@@ -240,6 +260,9 @@ def _validate(c: MissionConfig) -> None:
     for k, v in dataclasses.asdict(gs).items():
         if isinstance(v, float) and v <= 0:
             raise ConfigError(f"[ground_station] {k} must be > 0, not {v}")
+    if not 1 <= gs.gcs_sysid <= 255:
+        raise ConfigError(f"[ground_station] gcs_sysid must lie between 1 and 255, not "
+                          f"{gs.gcs_sysid}")
     if gs.reengage_attempts < 0:
         raise ConfigError("[ground_station] reengage_attempts must be >= 0, not "
                           f"{gs.reengage_attempts}")
@@ -316,7 +339,10 @@ def _section(cls: type, d: dict[str, Any], where: str) -> Any:
                     and all(isinstance(x, int | float) for x in v)):
                 raise ConfigError(f"{where} {k} must be a list of {len(default)} numbers")
             v = tuple(float(x) for x in v)
-        elif isinstance(default, float) or k == "altitude_m":
+        elif isinstance(default, bool):
+            if not isinstance(v, bool):
+                raise ConfigError(f"{where} {k} must be true or false, not {v!r}")
+        elif isinstance(default, float) or k in ("altitude_m", "accel_m_s2"):
             v = _number(d, k, where)
         elif isinstance(default, int) or k == "sysid":
             v = _int(d, k, where)
