@@ -41,6 +41,12 @@ class Flavour:
     """PX4 climbs on the streamed setpoint in OFFBOARD; ArduPilot needs NAV_TAKEOFF."""
     setpoint_lead_in_s: float
     """How long setpoints stream before the switch into ``setpoint_mode``."""
+    arming_mode: str
+    """The mode a vehicle is put in before arming: one that arms without a setpoint stream
+    (PX4 returns to OFFBOARD after a landing and refuses to arm there until setpoints
+    stream; ArduPilot takes off only from GUIDED)."""
+    landing_modes: tuple[str, ...] = ("LAND", "RTL")
+    """Modes in which the vehicle is coming down on its own."""
 
     def mode_name(self, custom_mode: int) -> str:
         """The name of a HEARTBEAT custom_mode, or ``MODE_<n>`` if unknown."""
@@ -81,6 +87,7 @@ PX4 = Flavour(
     position_type_mask=0x09F8,
     offboard_takeoff=True,
     setpoint_lead_in_s=1.5,
+    arming_mode="HOLD",
 )
 
 ARDUPILOT = Flavour(
@@ -91,6 +98,8 @@ ARDUPILOT = Flavour(
     position_type_mask=0x0DF8,
     offboard_takeoff=False,
     setpoint_lead_in_s=0.0,
+    arming_mode="GUIDED",
+    landing_modes=("LAND", "RTL", "SMART_RTL"),
 )
 
 

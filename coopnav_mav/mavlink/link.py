@@ -7,6 +7,7 @@ pymavlink's ``mavutil`` stays inside this module. One link may carry several veh
 from __future__ import annotations
 
 import contextlib
+import socket
 import threading
 import time
 from collections import deque
@@ -16,13 +17,19 @@ from typing import Any, Protocol
 
 from pymavlink import mavutil
 
+from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
 from coopnav_mav.mavlink.types import CommandResult
 from coopnav_mav.mavlink.urls import normalize_url
 
 mavlink = mavutil.mavlink
 
 GCS_SYSID = 255
+"""Our default MAVLink system id (``[ground_station] gcs_sysid``)."""
 GCS_COMPID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+ACK_SETTLE_S = 0.05
+"""Wall seconds after an answered command during which more ACKs of the same command id
+count as duplicates (PX4 ACKs DO_SET_MODE twice, 1-9 ms apart); a new command of that id
+waits them out, so a late duplicate can never answer it."""
 
 MIN_STREAM_PERIOD_S = 0.002
 BACKLOG_FRAMES = 2000
@@ -40,20 +47,51 @@ class FrameTap(Protocol):
 
 
 @dataclass
+class Pending:
+    """A command of ours waiting for its COMMAND_ACK from one vehicle component."""
+
+    compid: int
+    result: int | None = None
+    answered_at: float = -1.0
+
+
+@dataclass
 class SystemState:
     """What one remote system (a vehicle) reported last, keyed by message type."""
 
     sysid: int
     last_heartbeat: float = -1.0
+    heartbeats: int = 0
     autopilot_id: int = 0
     heartbeat: Message | None = None
     messages: dict[str, Message] = field(default_factory=dict)
-    acks: dict[int, tuple[int, int]] = field(default_factory=dict)
-    """command id -> (ack counter, MAV_RESULT) of the last COMMAND_ACK for us."""
+    last_position_at: float = -1.0
+    """Wall (monotonic) time of the last believed LOCAL_POSITION_NED."""
+    pending: dict[int, Pending] = field(default_factory=dict)
+    """command id -> our command waiting for (or just answered by) its ACK."""
+    acks: dict[int, int] = field(default_factory=dict)
+    """command id -> MAV_RESULT of the last COMMAND_ACK to anyone (MAVSDK's included)."""
+    stray_acks: int = 0
+    """ACKs for us that no pending command was waiting for (duplicates, unsolicited)."""
+    other_gcs: set[int] = field(default_factory=set)
+    """System ids of other ground stations this vehicle answered commands of."""
+    blocked: int = 0
+    blocked_reason: str | None = None
+    """Setpoints to this vehicle the fence kept from leaving, and why the last one was."""
 
     def heartbeat_age(self) -> float:
         """Seconds since the last heartbeat (infinite if none yet)."""
         return time.monotonic() - self.last_heartbeat if self.last_heartbeat >= 0 else float("inf")
+
+
+def probe_udp_port(device: str) -> None:
+    """Raise ``OSError`` (EADDRINUSE) if the ``udpin`` port of ``device`` is taken: pymavlink
+    binds with SO_REUSEADDR, so a second ground station on the same port would not notice."""
+    kind, host, port = device.split(":")
+    if kind != "udpin":
+        return
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind((host, int(port)))
 
 
 def _is_vehicle_heartbeat(msg: Message) -> bool:
@@ -74,9 +112,17 @@ class MavlinkLink:
     """
 
     def __init__(self, url: str, *, heartbeat: bool = True, stream_hz: float = 20.0,
-                 time_scale: float = 1.0) -> None:
+                 time_scale: float = 1.0, gcs_sysid: int = GCS_SYSID,
+                 plausibility: Plausibility | None = None) -> None:
         self.url = url
         self.device = normalize_url(url)
+        self.gcs_sysid = gcs_sysid
+        self.own_sysids = {gcs_sysid}
+        """Ground-station system ids that are us (MAVSDK's own id joins when it flies)."""
+        self.other_gcs_heartbeats: set[int] = set()
+        """System ids of other ground stations whose HEARTBEAT reached this link."""
+        self.guard = TelemetryGuard(plausibility or Plausibility(), time_scale)
+        self._fences: dict[int, Fence] = {}
         self._heartbeat = heartbeat
         self._heartbeat_period = 1.0 / time_scale
         self._stream_period = max(1.0 / (stream_hz * time_scale), MIN_STREAM_PERIOD_S)
@@ -91,14 +137,16 @@ class MavlinkLink:
         self._dispatch_lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._parser = mavlink.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=GCS_COMPID)
+        self._parser = mavlink.MAVLink(None, srcSystem=gcs_sysid, srcComponent=GCS_COMPID)
         self._parser.robust_parsing = True
 
     # -- life cycle -------------------------------------------------------------------
     def open(self) -> MavlinkLink:
-        """Open the socket and start the reader and ticker threads."""
+        """Open the socket and start the reader and ticker threads; ``OSError`` if a
+        ``udpin`` port is already taken."""
+        probe_udp_port(self.device)
         self._conn = mavutil.mavlink_connection(
-            self.device, source_system=GCS_SYSID, source_component=GCS_COMPID,
+            self.device, source_system=self.gcs_sysid, source_component=GCS_COMPID,
             autoreconnect=True)
         for target in (self._read_loop, self._tick_loop):
             thread = threading.Thread(target=target, name=f"mavlink-{target.__name__}",
@@ -145,6 +193,15 @@ class MavlinkLink:
         with self._dispatch_lock, self._cond:
             self._listeners.get(sysid, []).remove(listener)
 
+    def set_fence(self, sysid: int, fence: Fence | None) -> None:
+        """Let setpoints to ``sysid`` leave only inside ``fence`` (its local frame); without
+        a fence no setpoint to it leaves at all."""
+        with self._cond:
+            if fence is None:
+                self._fences.pop(sysid, None)
+            else:
+                self._fences[sysid] = fence
+
     def stream(self, sysid: int, make: Callable[[], Message | None] | None) -> None:
         """Send ``make()`` to ``sysid`` at the stream rate (None stops the stream)."""
         with self._cond:
@@ -187,49 +244,84 @@ class MavlinkLink:
             return seen()
 
     # -- sending ----------------------------------------------------------------------
-    def send(self, msg: Message) -> None:
-        """Pack and send one message; tap it for its target system (all, if broadcast)."""
-        if self._conn is None:
-            return
+    def _blocked(self, msg: Message) -> bool:
+        """Whether the fence keeps ``msg`` from leaving (counted on its target's state)."""
+        if msg.get_type() not in SETPOINT_TYPES:
+            return False
+        sysid = msg.target_system
+        with self._cond:
+            fence = self._fences.get(sysid)
+            reason = "no mission fence is set" if fence is None else fence.check(msg)
+            if reason is None:
+                return False
+            state = self._states.setdefault(sysid, SystemState(sysid))
+            state.blocked += 1
+            state.blocked_reason = reason
+        return True
+
+    def send(self, msg: Message) -> bool:
+        """Pack and send one message, unless it is a setpoint the fence blocks; tap it for
+        its target system (all, if broadcast). Whether it was sent."""
+        if self._conn is None or self._blocked(msg):
+            return False
         with self._send_lock:
             self._conn.mav.send(msg)
             frame = msg.get_msgbuf()
         self._tap(getattr(msg, "target_system", 0), frame)
+        return True
 
     def send_raw(self, data: bytes) -> None:
-        """Send bytes another MAVLink stack produced; tap each frame for its target."""
+        """Send the frames another MAVLink stack produced (MAVSDK), each through the same
+        fence as our own; tap each frame for its target."""
         if self._conn is None:
             return
         with self._send_lock:
-            self._conn.write(data)
-            frames = self._parser.parse_buffer(data) or []
+            frames = [m for m in self._parser.parse_buffer(data) or []
+                      if m.get_type() != "BAD_DATA"]
         for msg in frames:
+            if self._blocked(msg):
+                continue
+            with self._send_lock:
+                self._conn.write(msg.get_msgbuf())
             self._tap(getattr(msg, "target_system", 0), msg.get_msgbuf())
 
     def command_long(self, sysid: int, command: int, params: list[float], *,
                      timeout_s: float = 0.5, retries: int = 5, compid: int = 1) -> CommandResult:
         """Send COMMAND_LONG until its COMMAND_ACK (confirmation counts the retries).
 
-        IN_PROGRESS keeps waiting; no ACK after ``retries`` sends is TIMEOUT.
+        Only an ACK from ``sysid``/``compid`` for this command id, addressed to us, while
+        the command waits, answers it. IN_PROGRESS keeps waiting; no ACK after ``retries``
+        sends is TIMEOUT.
         """
         state = self.state(sysid)
         p = (list(params) + [0.0] * 7)[:7]
+        with self._cond:
+            before = state.pending.get(command)
+            settle = before.answered_at + ACK_SETTLE_S - time.monotonic() if before else 0.0
+        if settle > 0:
+            time.sleep(settle)  # let a duplicate ACK of the previous command arrive first
+        pending = Pending(compid)
+        with self._cond:
+            state.pending[command] = pending
         for confirmation in range(retries):
-            with self._cond:
-                seen = state.acks.get(command, (0, 0))[0]
             self.send(self._conn.mav.command_long_encode(
                 sysid, compid, command, min(confirmation, 255), *p))
             deadline = time.monotonic() + timeout_s
             while True:
-                got = self.wait_for(lambda seen=seen: state.acks.get(command, (0, 0))[0] > seen,
-                                    deadline - time.monotonic())
-                if not got:
+                if not self.wait_for(lambda: pending.result is not None,
+                                     deadline - time.monotonic()):
                     break
                 with self._cond:
-                    seen, result = state.acks[command]
-                if result != mavlink.MAV_RESULT_IN_PROGRESS:
-                    return CommandResult.from_ack(result)
+                    result = pending.result
+                    if result == mavlink.MAV_RESULT_IN_PROGRESS:
+                        pending.result = None  # keep waiting for the final answer
+                    else:
+                        pending.answered_at = time.monotonic()
+                        return CommandResult.from_ack(result)
                 deadline = time.monotonic() + timeout_s
+        with self._cond:
+            pending.answered_at = time.monotonic()
+            pending.result = mavlink.MAV_RESULT_FAILED  # late ACKs of it are strays
         return CommandResult.TIMEOUT
 
     def set_message_interval(self, sysid: int, msg_id: int, rate_hz: float) -> CommandResult:
@@ -265,27 +357,52 @@ class MavlinkLink:
 
     def _on_message(self, msg: Message) -> None:
         sysid = msg.get_srcSystem()
-        if sysid == GCS_SYSID:
+        if sysid in self.own_sysids:
             return
         frame = msg.get_msgbuf()
         kind = msg.get_type()
+        now = time.monotonic()
         with self._cond:
             state = self._states.setdefault(sysid, SystemState(sysid))
-            state.messages[kind] = msg
+            believed = self.guard.admit(sysid, msg, now)
+            if believed:
+                state.messages[kind] = msg
+                if kind == "LOCAL_POSITION_NED":
+                    state.last_position_at = now
             if kind == "HEARTBEAT" and _is_vehicle_heartbeat(msg):
                 state.heartbeat = msg
                 state.autopilot_id = msg.autopilot
-                state.last_heartbeat = time.monotonic()
-            elif kind == "COMMAND_ACK" and getattr(msg, "target_system", 0) in (0, GCS_SYSID):
-                count = state.acks.get(msg.command, (0, 0))[0] + 1
-                state.acks[msg.command] = (count, msg.result)
+                state.last_heartbeat = now
+                state.heartbeats += 1
+            elif kind == "HEARTBEAT" and msg.type == mavlink.MAV_TYPE_GCS:
+                self.other_gcs_heartbeats.add(sysid)
+            elif kind == "COMMAND_ACK":
+                self._on_ack(state, msg, now)
             self._cond.notify_all()
         self._tap(sysid, frame)
+        if not believed:
+            return  # MAVSDK never sees a sample the guard dropped
         with self._dispatch_lock:
             with self._cond:
                 listeners = list(self._listeners.get(sysid, ()))
             for listener in listeners:
                 listener(frame)
+
+    def _on_ack(self, state: SystemState, msg: Message, now: float) -> None:
+        """Match a COMMAND_ACK to the pending command it answers, or count it as stray."""
+        target = getattr(msg, "target_system", 0)
+        state.acks[msg.command] = msg.result
+        if target not in (0, *self.own_sysids):
+            state.other_gcs.add(target)
+            return
+        if target != self.gcs_sysid and target != 0:
+            return  # MAVSDK's own command: it matches its ACKs itself
+        pending = state.pending.get(msg.command)
+        if (pending is None or pending.answered_at >= 0 or pending.result is not None
+                or msg.get_srcComponent() != pending.compid):
+            state.stray_acks += 1
+            return
+        pending.result = msg.result
 
     def _tick_loop(self) -> None:
         next_heartbeat = 0.0
@@ -301,4 +418,4 @@ class MavlinkLink:
             for make in makers:
                 msg = make()
                 if msg is not None:
-                    self.send(msg)
+                    self.send(msg)  # a blocked setpoint is counted on its vehicle's state

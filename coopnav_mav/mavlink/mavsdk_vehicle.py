@@ -20,7 +20,7 @@ from mavsdk.plugins.telemetry import Telemetry as MavsdkTelemetry
 from mavsdk.plugins.telemetry import TelemetryError
 
 from coopnav_mav.mavlink.flavour import Flavour
-from coopnav_mav.mavlink.link import MavlinkLink
+from coopnav_mav.mavlink.link import MavlinkLink, mavlink
 from coopnav_mav.mavlink.types import (
     CommandError,
     CommandResult,
@@ -62,6 +62,9 @@ _RESULTS = {
 _LANDED = {MavsdkLanded.ON_GROUND: LandedState.ON_GROUND, MavsdkLanded.IN_AIR: LandedState.IN_AIR,
            MavsdkLanded.TAKING_OFF: LandedState.TAKEOFF, MavsdkLanded.LANDING: LandedState.LANDING}
 
+MAVSDK_SYSID = 245
+"""The system id MAVSDK speaks as: its heartbeats and the ACKs addressed to it are ours."""
+
 _quiet = False
 
 
@@ -74,13 +77,6 @@ def _quiet_mavsdk_log() -> None:
         _quiet = True
 
 
-def _call(fn: Any, *args: Any) -> CommandResult:
-    """Run a blocking MAVSDK request; its result as a :class:`CommandResult`."""
-    try:
-        fn(*args)
-    except (ActionError, OffboardError) as exc:
-        return _RESULTS.get(exc.result, CommandResult.FAILED)
-    return CommandResult.ACCEPTED
 
 
 class MavsdkVehicle(LinkedVehicle):
@@ -88,9 +84,11 @@ class MavsdkVehicle(LinkedVehicle):
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
                  link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
-                 discovery_timeout_s: float = 10.0) -> None:
-        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale)
+                 telemetry_timeout_s: float = 2.0, discovery_timeout_s: float = 10.0) -> None:
+        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale,
+                         telemetry_timeout_s)
         _quiet_mavsdk_log()
+        link.own_sysids.add(MAVSDK_SYSID)
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(
             ComponentType.GROUND_STATION))
         self._stop = threading.Event()
@@ -141,14 +139,30 @@ class MavsdkVehicle(LinkedVehicle):
             position=local, origin=origin, armed=bool(s.get("armed", False)),
             mode=heartbeat_mode(self._link, self.sysid, self.flavour),
             landed=_LANDED.get(landed, LandedState.UNKNOWN),
-            alive=self._link.state(self.sysid).heartbeat_age() < self._loss,
             position_ok=bool(health and health.is_local_position_ok),
+            heartbeats=self._link.state(self.sysid).heartbeats,
+            **self._liveness(),
         )
 
     # -- commands ---------------------------------------------------------------------
+    def _call(self, command: int, fn: Any, *args: Any) -> CommandResult:
+        """Run a blocking MAVSDK request for MAV_CMD ``command``; its result as a
+        :class:`CommandResult`. MAVSDK 4 reports TEMPORARILY_REJECTED as COMMAND_DENIED:
+        the vehicle's own ACK, which the link saw, says which it was."""
+        try:
+            fn(*args)
+        except (ActionError, OffboardError) as exc:
+            result = _RESULTS.get(exc.result, CommandResult.FAILED)
+            acked = self._link.state(self.sysid).acks.get(command)
+            if (result is CommandResult.DENIED
+                    and acked == mavlink.MAV_RESULT_TEMPORARILY_REJECTED):
+                return CommandResult.TEMPORARILY_REJECTED
+            return result
+        return CommandResult.ACCEPTED
+
     def arm(self) -> CommandResult:
         """Action.arm()."""
-        return _call(self._action.arm)
+        return self._call(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, self._action.arm)
 
     def takeoff(self, altitude_m: float) -> None:
         """PX4: Offboard.start() on a hover setpoint; ArduPilot: Action.takeoff()."""
@@ -159,8 +173,9 @@ class MavsdkVehicle(LinkedVehicle):
             self.resume()
             return
         check(self, "set the take-off altitude",
-              _call(self._action.set_takeoff_altitude, altitude_m))
-        check(self, "take off", _call(self._action.takeoff))
+              self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.set_takeoff_altitude,
+                         altitude_m))
+        check(self, "take off", self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.takeoff))
 
     def resume(self) -> None:
         """Offboard.start() once setpoints have streamed for the lead-in time."""
@@ -169,7 +184,8 @@ class MavsdkVehicle(LinkedVehicle):
                                CommandResult.FAILED)
         self._stop.wait(self._lead_in)
         check(self, f"switch to {self.flavour.setpoint_mode}",
-              retry_rejected(lambda: _call(self._offboard.start)))
+              retry_rejected(lambda: self._call(mavlink.MAV_CMD_DO_SET_MODE,
+                                                self._offboard.start)))
 
     def set_target(self, target: Ned) -> None:
         """Offboard.set_position_ned(target): MAVSDK streams it at 20 Hz (wall clock)."""
@@ -187,17 +203,19 @@ class MavsdkVehicle(LinkedVehicle):
     def land(self) -> None:
         """Action.land()."""
         self._stop_stream()
-        check(self, "land", _call(self._action.land))
+        check(self, "land", self._call(mavlink.MAV_CMD_NAV_LAND, self._action.land))
 
     def return_to_launch(self) -> None:
         """Action.return_to_launch()."""
         self._stop_stream()
-        check(self, "return to launch", _call(self._action.return_to_launch))
+        check(self, "return to launch", self._call(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                                                   self._action.return_to_launch))
 
     def disarm(self) -> None:
         """Action.disarm()."""
         self._stop_stream()
-        check(self, "disarm", _call(self._action.disarm))
+        check(self, "disarm", self._call(mavlink.MAV_CMD_COMPONENT_ARM_DISARM,
+                                         self._action.disarm))
 
     def close(self) -> None:
         """Stop feeding MAVSDK, then destroy its instance (a destroyed instance fed one more

@@ -21,7 +21,6 @@ from coopnav_mav.mavlink.vehicle import (
     LinkedVehicle,
     check,
     heartbeat_mode,
-    retry_rejected,
 )
 
 EKF_STATUS_REPORT_ID = 193
@@ -63,22 +62,12 @@ def position_ok(link: MavlinkLink, sysid: int) -> bool:
     return link.last(sysid, "LOCAL_POSITION_NED") is not None
 
 
-def telemetry_of(link: MavlinkLink, sysid: int, flavour: Flavour,
-                 link_loss_timeout_s: float) -> Telemetry:
-    """A telemetry snapshot of ``sysid`` from the link's last messages."""
-    state = link.state(sysid)
-    hb = state.heartbeat
-    local = state.messages.get("LOCAL_POSITION_NED")
-    ext = state.messages.get("EXTENDED_SYS_STATE")
-    return Telemetry(
-        position=Ned(local.x, local.y, local.z) if local is not None else None,
-        origin=origin_of(link, sysid),
-        armed=bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
-        mode=heartbeat_mode(link, sysid, flavour),
-        landed=LandedState(ext.landed_state) if ext is not None else LandedState.UNKNOWN,
-        alive=state.heartbeat_age() < link_loss_timeout_s,
-        position_ok=position_ok(link, sysid),
-    )
+def landed_state(ext: Message | None) -> LandedState:
+    """EXTENDED_SYS_STATE's landed state (UNKNOWN without one, or for a value out of range)."""
+    try:
+        return LandedState(ext.landed_state) if ext is not None else LandedState.UNKNOWN
+    except ValueError:
+        return LandedState.UNKNOWN
 
 
 class PymavlinkVehicle(LinkedVehicle):
@@ -86,8 +75,10 @@ class PymavlinkVehicle(LinkedVehicle):
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
                  link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
-                 command_timeout_s: float = 0.5, command_retries: int = 5) -> None:
-        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale)
+                 telemetry_timeout_s: float = 2.0, command_timeout_s: float = 0.5,
+                 command_retries: int = 5) -> None:
+        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale,
+                         telemetry_timeout_s)
         self._cmd = {"timeout_s": command_timeout_s, "retries": command_retries}
         self._lock = threading.Lock()
         self._target: Ned | None = None
@@ -97,22 +88,28 @@ class PymavlinkVehicle(LinkedVehicle):
 
     # -- telemetry --------------------------------------------------------------------
     def telemetry(self) -> Telemetry:
-        """What the vehicle reported last."""
-        return telemetry_of(self._link, self.sysid, self.flavour, self._loss)
+        """What the vehicle reported last (positions only as far as the guard believed)."""
+        link, sysid = self._link, self.sysid
+        state = link.state(sysid)
+        hb = state.heartbeat
+        local = state.messages.get("LOCAL_POSITION_NED")
+        return Telemetry(
+            position=Ned(local.x, local.y, local.z) if local is not None else None,
+            origin=origin_of(link, sysid),
+            armed=bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+            mode=heartbeat_mode(link, sysid, self.flavour),
+            landed=landed_state(state.messages.get("EXTENDED_SYS_STATE")),
+            position_ok=position_ok(link, sysid),
+            heartbeats=state.heartbeats,
+            **self._liveness(),
+        )
 
     # -- commands ---------------------------------------------------------------------
     def _command(self, command: int, params: list[float]) -> CommandResult:
         return self._link.command_long(self.sysid, command, params, **self._cmd)
 
-    def _set_mode(self, mode: str) -> None:
-        params = self.flavour.set_mode_params(mode)
-        result = retry_rejected(lambda: self._command(mavlink.MAV_CMD_DO_SET_MODE, params))
-        check(self, f"switch to {mode}", result)
-
     def arm(self) -> CommandResult:
         """Send the arm command once (with the link's retries); the acknowledgement."""
-        if self.flavour.autopilot is Autopilot.ARDUPILOT:
-            self._set_mode("GUIDED")
         return self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1])
 
     def takeoff(self, altitude_m: float) -> None:
@@ -131,7 +128,7 @@ class PymavlinkVehicle(LinkedVehicle):
         with self._lock:
             streaming_since = self._streaming_since
         time.sleep(max(0.0, streaming_since + self._lead_in - time.monotonic()))
-        self._set_mode(self.flavour.setpoint_mode)
+        self.set_mode(self.flavour.setpoint_mode)
 
     def set_target(self, target: Ned) -> None:
         """Stream ``target`` as SET_POSITION_TARGET_LOCAL_NED from now on (sent at once)."""

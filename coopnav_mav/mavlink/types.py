@@ -98,9 +98,30 @@ class Telemetry:
     mode: str
     landed: LandedState
     alive: bool
-    """A heartbeat arrived within the link-loss timeout."""
+    """A heartbeat arrived within the link-loss timeout, and (once the vehicle has sent a
+    believable position) a believable position within the telemetry timeout."""
     position_ok: bool
     """The autopilot reports a usable position estimate (EKF / SYS_STATUS)."""
+    heartbeat_ok: bool = True
+    """A heartbeat arrived within the link-loss timeout (commands can reach the vehicle)."""
+    heartbeats: int = 0
+    """Heartbeats received so far: a mode read after a command is current once this grew."""
+    stale_reason: str | None = None
+    """Why ``alive`` is False: no heartbeat, or no believable position (and the last
+    rejected sample's reason)."""
+
+
+@dataclass(frozen=True)
+class LinkReport:
+    """What the link saw around one vehicle that no telemetry field says: samples the guard
+    dropped, setpoints the fence kept back, ACKs nobody waited for, other ground stations."""
+
+    rejected: int
+    rejection: str | None
+    blocked: int
+    blocked_reason: str | None
+    stray_acks: int
+    other_gcs: frozenset[int]
 
 
 class VehicleError(RuntimeError):

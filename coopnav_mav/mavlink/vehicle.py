@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from typing import Protocol
+from typing import Any, Protocol
 
 from coopnav_mav.mavlink.flavour import Flavour
-from coopnav_mav.mavlink.link import MavlinkLink
+from coopnav_mav.mavlink.guard import Fence
+from coopnav_mav.mavlink.link import MavlinkLink, mavlink
 from coopnav_mav.mavlink.types import (
     CommandError,
     CommandResult,
     LandedState,
+    LinkReport,
     Ned,
     Telemetry,
     VehicleError,
@@ -42,6 +44,15 @@ class Vehicle(Protocol):
 
     def telemetry(self) -> Telemetry:
         """What the vehicle reported last."""
+
+    def link_report(self) -> LinkReport:
+        """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""
+
+    def set_fence(self, fence: Fence) -> None:
+        """Let setpoints leave only inside ``fence`` (this vehicle's local frame)."""
+
+    def prepare_to_arm(self) -> None:
+        """Put the vehicle in its flavour's arming mode if it is not there already."""
 
     def arm(self) -> CommandResult:
         """Send the arm command once; the result of its acknowledgement."""
@@ -76,19 +87,57 @@ class Vehicle(Protocol):
 
 
 class LinkedVehicle(Vehicle):
-    """What both backends share: the vehicle's identity on its link, the heartbeat age
-    that counts as link loss, and the setpoint lead-in before the mode switch (scaled to
-    wall time)."""
+    """What both backends share: the vehicle's identity on its link, liveness (heartbeat
+    age and believable-position age), the fence, mode switches through the link's command
+    protocol, and the setpoint lead-in before the mode switch (scaled to wall time)."""
 
     def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour,
-                 link_loss_timeout_s: float, time_scale: float) -> None:
+                 link_loss_timeout_s: float, time_scale: float,
+                 telemetry_timeout_s: float = 2.0) -> None:
         self.name = name
         self.url = link.url
         self.sysid = sysid
         self.flavour = flavour
         self._link = link
         self._loss = link_loss_timeout_s
+        self._stale = telemetry_timeout_s
         self._lead_in = flavour.setpoint_lead_in_s / time_scale
+
+    def _liveness(self) -> dict[str, Any]:
+        """``alive``, ``heartbeat_ok`` and ``stale_reason`` of a telemetry snapshot."""
+        state = self._link.state(self.sysid)
+        if state.heartbeat_age() >= self._loss:
+            return {"alive": False, "heartbeat_ok": False,
+                    "stale_reason": f"no heartbeat for {self._loss:g} s"}
+        now = time.monotonic()
+        if state.last_position_at >= 0 and now - state.last_position_at >= self._stale:
+            why = self._link.guard.state(self.sysid).last_reason or "none sent"
+            return {"alive": False, "heartbeat_ok": True, "stale_reason":
+                    f"no believable position for {self._stale:g} s (last rejected: {why})"}
+        return {"alive": True, "heartbeat_ok": True, "stale_reason": None}
+
+    def link_report(self) -> LinkReport:
+        """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""
+        state, guard = self._link.state(self.sysid), self._link.guard.state(self.sysid)
+        return LinkReport(guard.rejected, guard.last_reason, state.blocked,
+                          state.blocked_reason, state.stray_acks,
+                          frozenset(state.other_gcs | self._link.other_gcs_heartbeats))
+
+    def set_fence(self, fence: Fence) -> None:
+        """Let setpoints leave only inside ``fence`` (this vehicle's local frame)."""
+        self._link.set_fence(self.sysid, fence)
+
+    def set_mode(self, mode: str) -> None:
+        """Switch to ``mode`` with MAV_CMD_DO_SET_MODE (retried while TEMPORARILY_REJECTED)."""
+        params = self.flavour.set_mode_params(mode)
+        result = retry_rejected(lambda: self._link.command_long(
+            self.sysid, mavlink.MAV_CMD_DO_SET_MODE, params))
+        check(self, f"switch to {mode}", result)
+
+    def prepare_to_arm(self) -> None:
+        """Put the vehicle in its flavour's arming mode if it is not there already."""
+        if heartbeat_mode(self._link, self.sysid, self.flavour) != self.flavour.arming_mode:
+            self.set_mode(self.flavour.arming_mode)
 
 
 def heartbeat_mode(link: MavlinkLink, sysid: int, flavour: Flavour) -> str:
@@ -138,11 +187,12 @@ def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float 
 
 def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5,
                    on_poll: Callable[[], None] | None = None) -> None:
-    """Arm, retrying TEMPORARILY_REJECTED / FAILED / TIMEOUT (a vehicle not ready yet) with
-    exponential back-off until ``timeout_s``; DENIED and UNSUPPORTED raise. ``on_poll``
-    runs while waiting and may raise to interrupt."""
+    """Put the vehicle in its arming mode, then arm, retrying TEMPORARILY_REJECTED / FAILED /
+    TIMEOUT (a vehicle not ready yet) with exponential back-off until ``timeout_s``; DENIED
+    and UNSUPPORTED raise. ``on_poll`` runs while waiting and may raise to interrupt."""
     deadline = time.monotonic() + timeout_s
     while True:
+        vehicle.prepare_to_arm()
         result = vehicle.arm()
         if result is CommandResult.ACCEPTED:
             if wait_until(lambda: vehicle.telemetry().armed, max(deadline - time.monotonic(), 2)):
@@ -195,11 +245,14 @@ def goto(vehicle: Vehicle, target: Ned, radius_m: float, timeout_s: float) -> fl
     return wait_arrival({vehicle: target}, radius_m, timeout_s)[vehicle.name]
 
 
+def is_down(t: Telemetry) -> bool:
+    """Whether a vehicle is on the ground and disarmed, as its own heartbeat and
+    EXTENDED_SYS_STATE say (a vehicle that sends no landed state: disarmed is enough)."""
+    return not t.armed and t.landed in (LandedState.ON_GROUND, LandedState.UNKNOWN)
+
+
 def wait_landed(vehicle: Vehicle, timeout_s: float, on_poll: Callable[[], object] | None = None
                 ) -> bool:
-    """Wait until the vehicle reports being on the ground (or disarmed); ``on_poll`` runs
+    """Wait until the vehicle reports being on the ground and disarmed; ``on_poll`` runs
     while waiting."""
-    def down() -> bool:
-        t = vehicle.telemetry()
-        return not t.armed or t.landed is LandedState.ON_GROUND
-    return wait_until(down, timeout_s, 0.01, on_poll=on_poll)
+    return wait_until(lambda: is_down(vehicle.telemetry()), timeout_s, 0.01, on_poll=on_poll)

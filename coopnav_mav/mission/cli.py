@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
@@ -21,6 +22,10 @@ def register(sub: Any) -> None:
     p.add_argument("--speedup", type=positive_float,
                    help="simulation speedup (bundled mocks, or the SITL's own speedup)")
     p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
+    p.add_argument("--gcs-sysid", type=int, metavar="ID",
+                   help="our MAVLink system id (default 255)")
+    p.add_argument("--allow-other-gcs", action="store_true",
+                   help="fly even though another ground station commands the vehicles")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=cmd_run)
 
@@ -44,6 +49,10 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
     gs = config.ground_station
     if args.speedup is not None and low.url is None:
         gs = dataclasses.replace(gs, speedup=args.speedup)
+    if args.gcs_sysid is not None:
+        gs = dataclasses.replace(gs, gcs_sysid=args.gcs_sysid)
+    if args.allow_other_gcs:
+        gs = dataclasses.replace(gs, allow_other_gcs=True)
     return config.replace(vehicles=vehicles, ground_station=gs)
 
 
@@ -57,20 +66,28 @@ def _progress(record: dict[str, Any]) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Fly a mission and print its summary."""
-    from coopnav_mav.mission.run import run_mission
+    """Fly a mission and print its summary; the exit status says how it ended (``run.EXIT_*``:
+    0 reached, 1 stopped short, 2 error or abort with both vehicles down, 3 a vehicle may
+    still be in the air), and ``--json`` prints the summary in every case."""
+    from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
 
     config = run_config(args)
     speedup = args.speedup if config.vehicles.low.url is not None else None
-    summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
-                          progress=None if args.json else _progress)
+    try:
+        summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
+                              progress=None if args.json else _progress)
+    except RunError as exc:
+        if args.json and exc.summary is not None:
+            print_json(exc.summary)
+        print(f"coopnav: error: {exc}", file=sys.stderr)
+        return exc.exit_status
     if args.json:
         print_json(summary)
     else:
         print(f"{config.name}: {summary['status']} in {summary['steps']} steps, grid time "
               f"{summary['time']:.2f} (minimum {summary['optimal_time']:.2f}), flight "
               f"{summary['flight_time_s']:.1f} s; logs in {summary['run_dir']}")
-    return 0 if summary["reached"] else 1
+    return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
 
 
 def cmd_report(args: argparse.Namespace) -> int:

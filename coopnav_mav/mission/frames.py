@@ -13,9 +13,13 @@ import math
 from dataclasses import dataclass
 
 from coopnav_mav.grid import Coord
+from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
 
 DEFAULT_LOW_ALTITUDE_M = 2.0
+FENCE_FLOOR_M = 1.0
+"""How far below the start cell's ground a setpoint may point (a hold on the ground of a
+vehicle standing a little lower than the start cell)."""
 
 
 def high_altitude(radius: int, cell_size_m: float, fov_deg: float, low_altitude_m: float,
@@ -57,6 +61,16 @@ class MissionFrame:
         """The mission-frame point above the centre of ``cell`` at ``altitude_m``."""
         return Ned((cell[1] - self.start[1]) * self.cell_size_m,
                    (cell[0] - self.start[0]) * self.cell_size_m, -altitude_m)
+
+    def fence(self, width: int, height: int, margin_m: float, ceiling_m: float) -> Fence:
+        """The mission volume in the mission frame: the map's cells (1..width, 1..height)
+        plus ``margin_m`` around, from :data:`FENCE_FLOOR_M` below ground up to
+        ``ceiling_m``."""
+        s, (x0, y0) = self.cell_size_m, self.start
+        pad = s / 2 + margin_m
+        return Fence(((1 - y0) * s - pad, (height - y0) * s + pad),
+                     ((1 - x0) * s - pad, (width - x0) * s + pad),
+                     (-ceiling_m, FENCE_FLOOR_M))
 
     def nearest_cell(self, point: Ned) -> Coord:
         """The cell whose centre is nearest to ``point`` (horizontally)."""

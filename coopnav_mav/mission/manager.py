@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import threading
 import time
 from collections.abc import Callable
@@ -12,14 +11,14 @@ from typing import Any
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import MissionLog
-from coopnav_mav.mavlink.types import Ned, Telemetry, VehicleError
+from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError
 from coopnav_mav.mavlink.vehicle import (
     Vehicle,
     arm_when_ready,
     describe,
+    is_down,
     send_targets,
     wait_arrival,
-    wait_landed,
     wait_until,
 )
 from coopnav_mav.mission.frames import (
@@ -31,19 +30,28 @@ from coopnav_mav.mission.frames import (
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission
 
-LANDING_TIMEOUT_S = 120.0
+REPORT_PERIOD_S = 1.0
+"""Wall seconds between two ``telemetry_rejected`` / ``stray_acks`` events of one vehicle."""
+MODE_SETTLE_HEARTBEATS = 2
+"""Heartbeats after a mode command before the heartbeat's mode counts as the vehicle's."""
 
 
 class MissionAborted(VehicleError):
-    """The mission stopped before its end; whatever had taken off was brought down."""
+    """The mission stopped before its end; ``summary`` says where each vehicle ended up."""
 
-    def __init__(self, reason: str, took_off: bool) -> None:
+    def __init__(self, reason: str, summary: dict[str, Any]) -> None:
         super().__init__(reason)
-        self.took_off = took_off
+        self.summary = summary
+
+    @property
+    def took_off(self) -> bool:
+        """Whether any vehicle had been armed by the mission."""
+        return self.summary.get("flight_time_s", 0.0) > 0 or any(
+            v["state"] != "down" for v in self.summary.get("vehicles", {}).values())
 
 
 class LinkLost(VehicleError):
-    """A vehicle's heartbeat stayed away longer than the grace period."""
+    """A vehicle's heartbeat (or believable telemetry) stayed away past the grace period."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +87,8 @@ class MissionManager:
         self.gs = config.ground_station
         self.altitudes = Altitudes.of(config)
         self.grid_frame = MissionFrame(config.start, config.world.cell_size_m)
+        self.fence = self.grid_frame.fence(config.grid.width, config.grid.height,
+                                           self.gs.fence_margin_m, self.gs.max_altitude_m)
         self.frames: dict[str, VehicleFrame] = {}
         self.mission = GridMission(config)
         self.events: list[dict[str, Any]] = []
@@ -88,8 +98,13 @@ class MissionManager:
         self._seen: dict[str, Telemetry] = {}
         self._airborne = False
         self._reengaged: dict[str, int] = {}
+        self._engaged: dict[str, int] = {}
+        """Vehicle name -> heartbeat count when it was put in the setpoint mode."""
+        self._reported: dict[str, tuple[float, int, int]] = {}
+        """Vehicle name -> (time, rejected, stray ACKs) of its last link event."""
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
+        self._outcome: dict[str, dict[str, Any]] = {}
 
     # -- events -----------------------------------------------------------------------
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None:
@@ -108,10 +123,12 @@ class MissionManager:
     def _log_changes(self, vehicles: tuple[Vehicle, ...] | None = None
                      ) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
         """Log every mode and arming change of ``vehicles`` (default: both) since the last
-        look; (vehicle, before, now) for each vehicle seen before."""
+        look, and what the link dropped (rate-limited); (vehicle, before, now) for each
+        vehicle seen before."""
         looked = []
         for v in vehicles or self.vehicles:
             t = v.telemetry()
+            self._report_link(v)
             before = self._seen.get(v.name)
             self._seen[v.name] = t
             if before is None:
@@ -123,56 +140,100 @@ class MissionManager:
             looked.append((v, before, t))
         return looked
 
+    def _report_link(self, v: Vehicle) -> None:
+        """Log samples the guard dropped and stray ACKs, at most once a ``REPORT_PERIOD_S``."""
+        r = v.link_report()
+        at, rejected, strays = self._reported.get(v.name, (0.0, 0, 0))
+        now = time.monotonic()
+        if (r.rejected, r.stray_acks) == (rejected, strays) or now - at < REPORT_PERIOD_S:
+            return
+        self._reported[v.name] = (now, r.rejected, r.stray_acks)
+        if r.rejected > rejected:
+            self.event("telemetry_rejected", v, count=r.rejected - rejected, total=r.rejected,
+                       reason=r.rejection)
+        if r.stray_acks > strays:
+            self.event("stray_acks", v, count=r.stray_acks - strays, total=r.stray_acks)
+
+    def _check_link(self, v: Vehicle) -> None:
+        """Raise if a setpoint to ``v`` was kept back by the fence, or another ground station
+        commands it (unless ``allow_other_gcs``)."""
+        r = v.link_report()
+        if r.blocked:
+            raise VehicleError(f"a setpoint for the {describe(v)} was not sent: "
+                               f"{r.blocked_reason}")
+        if r.other_gcs and not self.gs.allow_other_gcs:
+            ids = ", ".join(str(i) for i in sorted(r.other_gcs))
+            raise VehicleError(f"another ground station (sysid {ids}) is on the link of the "
+                               f"{describe(v)}; stop it, or set [ground_station] "
+                               "allow_other_gcs = true to fly beside it")
+
     def _poll(self) -> None:
-        """Between commands on the ground: act on an interrupt request, log changes."""
+        """Between commands on the ground: act on an interrupt request, log changes, check
+        the links."""
         self._check_interrupt()
         self._log_changes()
+        for v in self.vehicles:
+            self._check_link(v)
 
     def _watch(self) -> None:
-        """Log telemetry changes; on link loss pause (the other vehicle holds), resume if the
-        link returns within the grace period, else raise ``LinkLost``; act on an interrupt
-        request."""
+        """In flight: what ``_poll`` does; a vehicle that disarmed raises; one out of the
+        setpoint mode is switched back (``_reengage``); on link loss (or telemetry that
+        stayed unbelievable) pause, resume if it returns within the grace period, else
+        raise ``LinkLost``."""
         self._check_interrupt()
         for v, before, t in self._log_changes():
-            if (t.mode != before.mode and self._airborne and t.alive
-                    and before.mode == v.flavour.setpoint_mode):
-                self._reengage(v, t.mode)
+            self._check_link(v)
             if before.armed and not t.armed and self._airborne:
                 raise VehicleError(f"{describe(v)} disarmed in flight")
             if not t.alive:
-                self._pause_for(v)
+                self._pause_for(v, t.stale_reason)
+            elif self._out_of_setpoint_mode(v, t):
+                self._reengage(v, t.mode)
+
+    def _engage(self, v: Vehicle) -> None:
+        """Note that ``v`` was just put in its setpoint mode."""
+        self._engaged[v.name] = v.telemetry().heartbeats
+
+    def _out_of_setpoint_mode(self, v: Vehicle, t: Telemetry) -> bool:
+        """Whether an engaged vehicle's heartbeats, well after the mode command, show
+        another mode (a failsafe, a pilot, or a change we never saw happen)."""
+        engaged = self._engaged.get(v.name)
+        return (self._airborne and engaged is not None and t.mode != v.flavour.setpoint_mode
+                and t.heartbeats >= engaged + MODE_SETTLE_HEARTBEATS)
 
     def _reengage(self, v: Vehicle, mode: str) -> None:
-        """The autopilot left the setpoint mode on its own (a setpoint-loss failsafe): switch
-        back, at most ``[ground_station] reengage_attempts`` times per vehicle, then give
-        up."""
+        """The vehicle left the setpoint mode on its own: switch back, at most
+        ``[ground_station] reengage_attempts`` times per vehicle, then give up."""
         self._reengaged[v.name] = self._reengaged.get(v.name, 0) + 1
         self.event("failsafe", v, mode=mode, reengage=self._reengaged[v.name])
-        if self._reengaged[v.name] > self.config.ground_station.reengage_attempts:
+        if self._reengaged[v.name] > self.gs.reengage_attempts:
             raise VehicleError(f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
                                f"{self._reengaged[v.name]} times")
         v.resume()
+        self._engage(v)
+        self.event("reengaged", v, mode=v.flavour.setpoint_mode)
 
-    def _pause_for(self, lost: Vehicle) -> None:
-        """Hold the other vehicle while ``lost`` is silent; resume or raise ``LinkLost``."""
+    def _pause_for(self, lost: Vehicle, why: str | None) -> None:
+        """Hold the other vehicle while ``lost`` is silent (or its telemetry unbelievable);
+        resume or raise ``LinkLost``."""
         was_armed = self._seen[lost.name].armed
-        self.event("heartbeat_lost", lost)
-        others = [v for v in self.vehicles if v is not lost]
-        for v in others:
-            v.hold()
+        self.event("heartbeat_lost", lost, reason=why)
+        for v in self.vehicles:
+            if v is not lost and v.telemetry().position is not None:
+                v.hold()
         if not wait_until(lambda: lost.telemetry().alive, self.gs.link_grace_s, 0.01,
                           on_poll=self._check_interrupt):
-            raise LinkLost(f"lost the link to {describe(lost)} for longer than the "
-                           f"{self.gs.link_grace_s:g} s grace period")
+            why = lost.telemetry().stale_reason or why
+            raise LinkLost(f"lost the {describe(lost)} for longer than the "
+                           f"{self.gs.link_grace_s:g} s grace period ({why})")
         self.event("heartbeat_back", lost)
         self._log_changes((lost,))
         t = self._seen[lost.name]
         if was_armed and not t.armed:
             raise VehicleError(f"{describe(lost)} came back landed and disarmed (its own "
                                f"failsafe, mode {t.mode}) after the link loss")
-        if t.mode != lost.flavour.setpoint_mode and self._airborne:
-            self.event("failsafe", lost, mode=t.mode)
-            lost.resume()
+        if self._airborne and t.mode != lost.flavour.setpoint_mode:
+            self._reengage(lost, t.mode)
         send_targets(self._targets)
 
     # -- flying -----------------------------------------------------------------------
@@ -184,6 +245,8 @@ class MissionManager:
         self._targets = targets
         if send:
             send_targets(targets)
+            for v in targets:
+                self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
         arrivals = wait_arrival(targets, self.gs.acceptance_radius_m, self.gs.step_timeout_s,
                                 self._watch)
@@ -208,7 +271,8 @@ class MissionManager:
                 for v in self.vehicles}
 
     def _align(self) -> None:
-        """Frames of both vehicles from their ground positions and geodetic origins."""
+        """Frames of both vehicles from their ground positions and geodetic origins; each
+        vehicle must stand inside the mission fence, which then bounds its setpoints."""
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
@@ -217,9 +281,23 @@ class MissionManager:
             "high": self.grid_frame.align(takeoff, low_t.origin, high_t.origin,
                                           self.altitudes.high),
         }
+        fences = {}
+        for v in self.vehicles:
+            frame = self.frames[v.name]
+            here = frame.to_mission(self._position(v))
+            if not self.fence.contains(here):
+                raise VehicleError(
+                    f"{describe(v)} stands {abs(here.north):.0f} m north / "
+                    f"{abs(here.east):.0f} m east of the start cell, outside the mission "
+                    f"fence ({self.gs.fence_margin_m:g} m around the map)")
+            o = frame.origin_in_mission
+            fences[v.name] = self.fence.shifted(Ned(-o.north, -o.east, -o.down))
+            v.set_fence(fences[v.name])
         self.event("frames", origins={n: f.origin_in_mission.to_list()
                                       for n, f in self.frames.items()},
                    altitudes={"low": self.altitudes.low, "high": self.altitudes.high})
+        self.event("fence", mission=self.fence.to_json(),
+                   local={n: f.to_json() for n, f in fences.items()})
 
     def _preflight(self) -> None:
         """Wait, up to ``[ground_station] preflight_timeout_s`` per vehicle, until each
@@ -247,6 +325,7 @@ class MissionManager:
             altitude = self.frames[v.name].altitude_m
             here = self._position(v)  # on the ground, before the climb starts
             v.takeoff(altitude)
+            self._engage(v)
             self.event("takeoff", v, altitude_m=altitude)
             self._fly({v: Ned(here.north, here.east, here.down - altitude)},
                       send=v.flavour.offboard_takeoff)
@@ -275,59 +354,112 @@ class MissionManager:
             self.progress(record)
         return True
 
+    # -- landing ----------------------------------------------------------------------
+    def _altitude(self, v: Vehicle, t: Telemetry) -> float | None:
+        """Metres above the start cell's ground, from the last believable position."""
+        frame = self.frames.get(v.name)
+        if t.position is None or frame is None:
+            return None
+        return round(-frame.to_mission(t.position).down, 2)
+
     def _land(self, action: str = "land") -> None:
-        """Bring both vehicles down (``land`` or ``rtl``) and disarm those still armed.
-        Refusals are logged, never raised; a vehicle that did not take the command (its link
-        is gone) is left to its own failsafe rather than waited for."""
+        """Bring both vehicles down and see them there: each vehicle not yet on the ground
+        and disarmed is told to ``action`` (``land`` or ``rtl``), the other action when it
+        refuses or does not answer, again when it leaves the landing modes (a vehicle whose
+        link is gone is commanded once it is back); once on the ground it is disarmed if
+        its autopilot did not. Waits up to ``landing_timeout_s``; where each vehicle ended
+        up is in ``self._outcome``."""
         self._airborne = False
-        commanded = []
+        actions = (action, "rtl" if action == "land" else "land")
+        tries: dict[str, int] = {}
+        commanded_at: dict[str, int] = {}
+
+        def settle() -> bool:
+            self._log_changes()
+            waiting = False
+            for v in self.vehicles:
+                t = v.telemetry()
+                if is_down(t):
+                    if v.name in commanded_at and v.name not in self._outcome:
+                        self.event("landed", v)
+                    self._outcome.setdefault(v.name, {"state": "down"})
+                    continue
+                waiting = True
+                if not t.heartbeat_ok:
+                    continue  # no command reaches it; wait for the link to come back
+                if t.heartbeats < commanded_at.get(v.name, -MODE_SETTLE_HEARTBEATS) + \
+                        MODE_SETTLE_HEARTBEATS:
+                    continue  # the last command may not show in its heartbeat yet
+                commanded_at[v.name] = t.heartbeats
+                if t.landed is LandedState.ON_GROUND:
+                    self._command(v, "disarm")
+                elif t.mode not in v.flavour.landing_modes:
+                    n = tries.get(v.name, 0)
+                    tries[v.name] = n + 1
+                    self._command(v, actions[n % 2])
+            return not waiting
+
+        wait_until(settle, self.gs.landing_timeout_s, 0.01)
         for v in self.vehicles:
-            if not v.telemetry().armed:
-                continue
-            try:
-                v.land() if action == "land" else v.return_to_launch()
-            except VehicleError as exc:
-                self.event("refused", v, action=action, reason=str(exc))
-                continue
-            self.event(action, v)
-            commanded.append(v)
-        for v in commanded:
-            if wait_landed(v, LANDING_TIMEOUT_S, on_poll=self._log_changes):
-                self.event("landed", v)
-            if v.telemetry().armed:
-                with contextlib.suppress(VehicleError):
-                    v.disarm()
-                    wait_until(lambda v=v: not v.telemetry().armed, 5.0)
-        self._log_changes()
+            t = v.telemetry()
+            if v.name not in self._outcome:
+                state = "airborne" if t.heartbeats and t.alive else "unknown"
+                self._outcome[v.name] = {"state": state, "armed": t.armed, "mode": t.mode,
+                                         "altitude_m": self._altitude(v, t)}
+                self.event("not_landed", v, **self._outcome[v.name])
         self._landed_time = time.monotonic()
+
+    def _command(self, v: Vehicle, action: str) -> None:
+        """Send one landing-phase command; a refusal is logged, never raised."""
+        run = {"land": v.land, "rtl": v.return_to_launch, "disarm": v.disarm}[action]
+        try:
+            run()
+        except VehicleError as exc:
+            self.event("refused", v, action=action, reason=str(exc))
+            return
+        self.event(action, v)
 
     # -- the mission ------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        """Fly the whole mission; the summary (also logged). Any failure or Ctrl-C brings
-        both vehicles down before ``MissionAborted`` is raised with the reason."""
+        """Fly the whole mission; the summary (also logged). Any failure, Ctrl-C or
+        unexpected error brings both vehicles down before ``MissionAborted`` is raised
+        with the reason and the summary."""
         reason: str | None = None
         try:
             self._take_off()
             while self._step():
                 pass
-            self._land()
         except (VehicleError, KeyboardInterrupt) as exc:
             reason = str(exc) if isinstance(exc, VehicleError) else "interrupted (Ctrl-C)"
+        except Exception as exc:  # whatever broke, the vehicles come down first
+            reason = f"internal error: {type(exc).__name__}: {exc}"
+        if reason is not None:
             self.event("abort", reason=reason, action=self.gs.abort_action)
-            self._land(self.gs.abort_action)
+        self._land(self.gs.abort_action if reason else "land")
         summary = self.summary(reason)
         self.log.write("summary", **summary)
-        if reason is not None:
-            raise MissionAborted(reason, took_off=self._takeoff_time is not None)
+        if reason is not None or not self.all_down:
+            raise MissionAborted(reason or "a vehicle did not land", summary)
         return summary
 
+    @property
+    def all_down(self) -> bool:
+        """Whether both vehicles were seen on the ground and disarmed at the end."""
+        return all(o["state"] == "down" for o in self._outcome.values()) and bool(self._outcome)
+
     def summary(self, abort_reason: str | None) -> dict[str, Any]:
-        """The ``coopnav run --json`` summary: the sim result's keys plus flight figures."""
+        """The ``coopnav run --json`` summary: the sim result's keys plus flight figures,
+        where each vehicle ended up, and ``status`` / ``reason`` of an abort."""
         out = self.mission.result().to_json()
         flight = (self._landed_time - self._takeoff_time
                   if self._takeoff_time and self._landed_time else 0.0)
         out.update(flight_time_s=round(flight, 3), events=self.events,
-                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high})
+                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
+                   vehicles={v.name: self._outcome.get(v.name, {"state": "unknown"})
+                             for v in self.vehicles})
         if abort_reason is not None:
-            out.update(status="aborted", reached=False, abort_reason=abort_reason)
+            out.update(status="aborted", reached=False, abort_reason=abort_reason,
+                       reason=abort_reason)
+        elif not self.all_down:
+            out.update(status="not_landed", reason="a vehicle did not land")
         return out

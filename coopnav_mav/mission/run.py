@@ -23,13 +23,30 @@ from coopnav_mav.mavlink import (
     flavour_of,
     make_vehicle,
 )
+from coopnav_mav.mavlink.guard import Plausibility
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
 
 ROLES = ("low", "high")
 
+EXIT_REACHED = 0
+"""The target was reached and both vehicles were seen on the ground, disarmed."""
+EXIT_STOPPED = 1
+"""The planner stopped short of the target; both vehicles are down."""
+EXIT_ERROR = 2
+"""Bad input, no vehicle, or an abort after which both vehicles are down (or never flew)."""
+EXIT_AIRBORNE = 3
+"""A vehicle may still be in the air (no link to it, or it did not land in time)."""
+
 
 class RunError(UserError):
-    """A mission that could not start or had to be aborted; one sentence for the user."""
+    """A mission that could not start or had to be aborted; one sentence for the user, the
+    summary written to the mission log (if any) and the exit status it calls for."""
+
+    def __init__(self, message: str, summary: dict[str, Any] | None = None,
+                 exit_status: int = EXIT_ERROR) -> None:
+        super().__init__(message)
+        self.summary = summary
+        self.exit_status = exit_status
 
 
 @dataclass(frozen=True)
@@ -42,11 +59,17 @@ class Endpoint:
 
 
 def run_dir_for(config: MissionConfig, log_dir: str | Path | None = None) -> Path:
-    """A fresh ``<log_dir>/<UTC timestamp>-<config name>/`` directory."""
+    """A fresh ``<log_dir>/<UTC timestamp>-<config name>/`` directory; ``RunError`` if the
+    log folder is a file or cannot be written."""
     base = Path(log_dir or config.ground_station.log_dir)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S.%fZ")
     path = base / f"{stamp}-{config.name}"
-    path.mkdir(parents=True, exist_ok=False)
+    try:
+        path.mkdir(parents=True, exist_ok=False)
+        (path / "mission.jsonl").touch()
+    except OSError as exc:
+        raise RunError(f"cannot write the mission logs under {base}: "
+                       f"{exc.strerror or exc}") from None
     return path
 
 
@@ -113,14 +136,17 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
         if e.url not in links:
             try:
                 link = MavlinkLink(e.url, heartbeat=e.backend == "pymavlink",
-                                   time_scale=e.time_scale)
+                                   time_scale=e.time_scale, gcs_sysid=gs.gcs_sysid,
+                                   plausibility=Plausibility(gs.max_speed_m_s,
+                                                             gs.jump_margin_m))
             except UrlError as exc:
                 raise RunError(f"[vehicles.{role}] url: {exc}") from None
             try:
                 links[e.url] = stack.enter_context(link)
             except OSError as exc:
                 raise RunError(f"cannot open {e.url} for the {role} vehicle: "
-                               f"{exc.strerror or exc}") from None
+                               f"{exc.strerror or exc} (is another ground station using "
+                               "it?)") from None
     taken: dict[str, int] = {}
     for url, link in links.items():
         roles = [r for r in ROLES if endpoints[r].url == url]
@@ -149,6 +175,7 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
         try:
             vehicle = make_vehicle(e.backend, role, link, sysid, flavour_of(autopilot),
                                    link_loss_timeout_s=gs.link_loss_timeout_s,
+                                   telemetry_timeout_s=gs.telemetry_timeout_s,
                                    time_scale=e.time_scale)
         except VehicleError as exc:
             raise RunError(str(exc)) from None
@@ -157,13 +184,30 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
     return vehicles
 
 
+def _where(summary: dict[str, Any]) -> tuple[str, int]:
+    """Where the vehicles ended up, in words, and the exit status that follows."""
+    up = []
+    for name, v in summary.get("vehicles", {}).items():
+        if v["state"] == "down":
+            continue
+        alt = v.get("altitude_m")
+        at = f"last altitude {alt:g} m" if alt is not None else "altitude unknown"
+        link = "no link" if v["state"] == "unknown" else f"mode {v.get('mode')}"
+        up.append(f"the {name} vehicle may still be in the air ({at}, {link})")
+    if up:
+        return "; ".join(up), EXIT_AIRBORNE
+    return "both vehicles are on the ground and disarmed", EXIT_ERROR
+
+
 def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 speedup: float | None = None,
                 progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
     ``speedup`` tells how fast named vehicles run (a SITL's speedup). Raises ``RunError``
-    (both vehicles down first) when the mission fails."""
+    with the logged summary when the mission fails (after bringing both vehicles down, or
+    with ``EXIT_AIRBORNE`` when one may still be in the air); Ctrl-C at any stage is such
+    an abort."""
     low, high = config.vehicles.low, config.vehicles.high
     if (low.url is None) != (high.url is None):
         raise RunError("give a URL for both vehicles or for neither (neither starts the "
@@ -186,20 +230,22 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                          for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
             log.write("config", config=config.to_dict(),
                       urls={r: e.url for r, e in endpoints.items()}, time_scale=scale)
-            try:
-                vehicles = connect(endpoints, config, run_dir, stack)
-            except RunError as exc:
-                log.write("summary", status="failed", reached=False, abort_reason=str(exc))
-                raise
+            vehicles = connect(endpoints, config, run_dir, stack)
             manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
                                      progress=progress)
-            try:
-                with signals_handled(manager.interrupt.set):
-                    summary = manager.run()
-            except MissionAborted as exc:
-                when = ("what had taken off was brought down" if exc.took_off
-                        else "before take-off")
-                raise RunError(f"mission aborted, {when}: {exc} (logs in {run_dir})") from None
+            with signals_handled(manager.interrupt.set):
+                summary = manager.run()
+    except MissionAborted as exc:
+        where, status = _where(exc.summary)
+        when = "" if exc.took_off else " before take-off"
+        raise RunError(f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
+                       {**exc.summary, "run_dir": str(run_dir)}, status) from None
+    except (RunError, KeyboardInterrupt) as exc:
+        reason = str(exc) if isinstance(exc, RunError) else "interrupted (Ctrl-C) before take-off"
+        record = log.write("summary", status="failed", reached=False, abort_reason=reason,
+                           reason=reason)
+        summary = {k: v for k, v in record.items() if k not in ("type", "t")}
+        raise RunError(reason, {**summary, "run_dir": str(run_dir)}) from None
     finally:
         log.close()
     return {**summary, "run_dir": str(run_dir)}

@@ -20,6 +20,7 @@ from coopnav_mav.mavlink import (
     wait_landed,
 )
 from coopnav_mav.mavlink.flavour import Autopilot
+from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.vehicle import wait_until
 from mock_vehicles import Faults
 
@@ -28,6 +29,10 @@ pytestmark = pytest.mark.integration
 # MAVSDK streams offboard setpoints at 20 Hz of wall time, so it flies slower mocks.
 COMBOS = [("pymavlink", "px4", 20.0), ("pymavlink", "ardupilot", 20.0),
           ("mavsdk", "px4", 5.0), ("mavsdk", "ardupilot", 5.0)]
+
+
+AREA = Fence((-50.0, 50.0), (-50.0, 50.0), (-20.0, 1.0))
+"""Where the vehicles of these tests may be sent (without a fence no setpoint leaves)."""
 
 
 @pytest.fixture
@@ -40,6 +45,7 @@ def vehicle_on(connect):
         link.wait_vehicles(1, 5.0)
         made.append(make_vehicle(backend, "low", link, 1, flavour_of(Autopilot(autopilot)),
                                  time_scale=speedup))
+        made[-1].set_fence(AREA)
         return made[-1]
 
     yield make

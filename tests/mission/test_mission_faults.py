@@ -111,8 +111,9 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(fleet_facto
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
     assert len(err) == 1 and err[0].startswith(
-        "coopnav: error: mission aborted, before take-off: high vehicle (sysid 2")
-    assert "has no position estimate after the pre-flight timeout of 0.5 s (logs in" in err[0]
+        "coopnav: error: mission aborted before take-off: high vehicle (sysid 2")
+    assert ("has no position estimate after the pre-flight timeout of 0.5 s; both vehicles are "
+            "on the ground and disarmed (logs in") in err[0]
     assert not any(v.armed for v in fleet.vehicles)
     assert last_summary(tmp_path / "runs")["status"] == "aborted"
 
@@ -147,7 +148,7 @@ def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, t
         if record["step"] == 3:
             fleet.vehicles[1].faults.blackout_for(30.0 * fleet.speedup)
 
-    with pytest.raises(RunError, match=r"lost the link to high vehicle .* 1 s grace period"):
+    with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):
         fly(config, progress=cut_high_link)
     low = fleets[0].vehicles[0]
     assert low.landed and not low.armed
