@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
 from coopnav_mav.mavlink.types import CommandResult
@@ -137,7 +138,7 @@ class MavlinkLink:
         self._dispatch_lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._parser = mavlink.MAVLink(None, srcSystem=gcs_sysid, srcComponent=GCS_COMPID)
+        self._parser = mavlink2.MAVLink(None, srcSystem=gcs_sysid, srcComponent=GCS_COMPID)
         self._parser.robust_parsing = True
 
     # -- life cycle -------------------------------------------------------------------
@@ -271,18 +272,21 @@ class MavlinkLink:
         return True
 
     def send_raw(self, data: bytes) -> None:
-        """Send the frames another MAVLink stack produced (MAVSDK), each through the same
-        fence as our own; tap each frame for its target."""
+        """Send the bytes another MAVLink stack produced (MAVSDK), less any setpoint frame
+        the fence blocks; tap each frame for its target."""
         if self._conn is None:
             return
         with self._send_lock:
-            frames = [m for m in self._parser.parse_buffer(data) or []
-                      if m.get_type() != "BAD_DATA"]
+            frames = self._parser.parse_buffer(data) or []
+        sent = []
         for msg in frames:
             if self._blocked(msg):
-                continue
-            with self._send_lock:
-                self._conn.write(msg.get_msgbuf())
+                data = data.replace(bytes(msg.get_msgbuf()), b"", 1)
+            else:
+                sent.append(msg)
+        with self._send_lock:
+            self._conn.write(data)
+        for msg in sent:
             self._tap(getattr(msg, "target_system", 0), msg.get_msgbuf())
 
     def command_long(self, sysid: int, command: int, params: list[float], *,
