@@ -45,6 +45,19 @@ class ParamSpec:
 
 
 @dataclass(frozen=True)
+class Refusal:
+    """How an autopilot refuses a request: the COMMAND_ACK result and the STATUSTEXT it sends."""
+
+    result: int
+    text: str | None = None
+    severity: int = mavlink.MAV_SEVERITY_CRITICAL
+
+
+# Why a request is refused; each personality answers every one of these in `refusals`.
+REFUSAL_REASONS = ("arm_in_mode", "arm_without_setpoints", "arm_without_position", "mode_change")
+
+
+@dataclass(frozen=True)
 class Personality:
     """Everything that differs between the PX4 and ArduPilot stand-ins."""
 
@@ -62,12 +75,24 @@ class Personality:
     velocity_timeout_s: float | None
     param_bytewise: bool
     acks_set_mode: bool
-    check_failed: int  # COMMAND_ACK result of a mode switch or arming that fails a check
+    set_mode_acks: int  # COMMAND_ACKs sent for one accepted DO_SET_MODE (PX4 sends two)
+    refusals: dict[str, Refusal]  # reason (REFUSAL_REASONS) -> answer
+    mode_checks_disarmed: bool  # False: any mode may be selected while disarmed (PX4)
+    disarm_on_touchdown: frozenset[Behaviour]  # behaviours whose touchdown disarms at once
+    disarm_landed_role: str | None  # delay parameter: on the ground after a flight
+    disarm_preflight_role: str | None  # delay parameter: armed on the ground, never flown
+    returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
     gcs_failsafe_actions: dict[int, str]
     capabilities: int
+
+    def __post_init__(self) -> None:
+        """Every refusal reason has an answer."""
+        missing = set(REFUSAL_REASONS) - set(self.refusals)
+        if missing:
+            raise ValueError(f"{self.name} has no refusal for {sorted(missing)}.")
 
     def mode(self, name: str) -> Mode:
         """The mode called `name` (KeyError if this autopilot has none)."""
@@ -100,6 +125,9 @@ _CAPS_COMMON = (
 )
 
 B = Behaviour
+_TEMP = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+_FAILED = mavlink.MAV_RESULT_FAILED
+_PX4_HEALTH_TEXT = "Arming denied: Resolve system health failures first"
 
 PX4 = Personality(
     name="px4",
@@ -127,7 +155,18 @@ PX4 = Personality(
     velocity_timeout_s=None,
     param_bytewise=True,
     acks_set_mode=False,
-    check_failed=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,  # PX4 commander
+    set_mode_acks=2,  # measured on PX4 SITL: two ACCEPTED 1-9 ms apart
+    refusals={  # PX4 commander; the real reason is sent only through the events protocol
+        "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
+        "arm_without_setpoints": Refusal(_TEMP, _PX4_HEALTH_TEXT),
+        "arm_without_position": Refusal(_TEMP, _PX4_HEALTH_TEXT),
+        "mode_change": Refusal(_TEMP),
+    },
+    mode_checks_disarmed=False,  # UserModeIntention: any mode change is allowed disarmed
+    disarm_on_touchdown=frozenset(),
+    disarm_landed_role="disarm_landed_s",
+    disarm_preflight_role="disarm_preflight_s",
+    returns_to_user_mode=True,
     default_home=Home(47.397742, 8.545594, 488.0),
     params=(
         ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
@@ -139,6 +178,8 @@ PX4 = Personality(
         ParamSpec("COM_OF_LOSS_T", 1.0, "offboard_loss_timeout"),
         ParamSpec("COM_OBL_RC_ACT", 0, "offboard_loss_action", is_int=True, high=5),
         ParamSpec("COM_FAIL_ACT_T", 5.0, "failsafe_delay"),
+        ParamSpec("COM_DISARM_LAND", 2.0, "disarm_landed_s", low=-1.0, high=20.0),
+        ParamSpec("COM_DISARM_PRFLT", 10.0, "disarm_preflight_s", low=-1.0, high=1e6),
         ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True, low=1, high=255),
     ),
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -176,7 +217,18 @@ ARDUPILOT = Personality(
     velocity_timeout_s=3.0,
     param_bytewise=False,
     acks_set_mode=True,
-    check_failed=mavlink.MAV_RESULT_FAILED,  # ArduPilot GCS_MAVLINK
+    set_mode_acks=1,
+    refusals={  # ArduPilot GCS_MAVLINK answers a failed check FAILED
+        "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
+        "arm_without_setpoints": Refusal(mavlink.MAV_RESULT_DENIED),
+        "arm_without_position": Refusal(_FAILED, "PreArm: Need Position Estimate"),
+        "mode_change": Refusal(_FAILED),
+    },
+    mode_checks_disarmed=True,
+    disarm_on_touchdown=frozenset({Behaviour.LAND, Behaviour.RTL}),  # ModeLand: landed -> disarm
+    disarm_landed_role="disarm_delay_s",
+    disarm_preflight_role="disarm_delay_s",
+    returns_to_user_mode=False,
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=(
         ParamSpec("PILOT_TKOFF_ALT", 250.0, "takeoff_alt", 0.01),
@@ -187,6 +239,7 @@ ARDUPILOT = Personality(
         ParamSpec("RTL_ALT", 1500.0, "rtl_alt", 0.01),
         ParamSpec("FS_GCS_ENABLE", 1, "gcs_action", is_int=True, high=7),
         ParamSpec("FS_GCS_TIMEOUT", 5.0, "gcs_timeout"),
+        ParamSpec("DISARM_DELAY", 10, "disarm_delay_s", is_int=True, high=127),
         ParamSpec("SYSID_THISMAV", 1, "sysid", is_int=True, low=1, high=255),
         ParamSpec("SYSID_MYGCS", 255, "gcs_sysid", is_int=True, low=1, high=255),
     ),

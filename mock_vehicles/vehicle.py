@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import random
 import struct
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -25,9 +24,10 @@ ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
 ABSURD_M_S = 1.0e3
 LANDED_EPS_M = 1e-6
 REACHED_M = 1e-3
-# PX4 enters OFFBOARD only while setpoints stream at > 2 Hz: the last two arrived less than
-# this apart and the newer is younger than this (simulated seconds).
-SETPOINT_STREAM_PERIOD_S = 0.5
+# How young the newest setpoint must be to count as a live stream where the autopilot has no
+# offboard-loss parameter (ArduPilot); PX4 uses COM_OF_LOSS_T.
+DEFAULT_SIGNAL_TIMEOUT_S = 1.0
+STATUSTEXT_CHARS = 50
 
 MAV_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
 MAV_FRAME_LOCAL_OFFSET_NED = mavlink.MAV_FRAME_LOCAL_OFFSET_NED
@@ -137,12 +137,17 @@ class MockVehicle:
         self._armed = False
         self._mode = self.personality.mode(self.personality.boot_mode)
         self._mode_history: list[tuple[float, str]] = [(0.0, self._mode.name)]
+        self._arming_history: list[tuple[float, bool]] = []
         self._hold: Vec3 = self._pos
         self._takeoff_alt = 0.0
         self._guided_takeoff: Setpoint | None = None  # the GUIDED target NAV_TAKEOFF set
         self._rtl_alt = 0.0
         self._setpoint: Setpoint | None = None
-        self._setpoint_arrivals: deque[float] = deque(maxlen=2)  # the last two, simulated s
+        self._user_mode = self._mode  # PX4 returns here on disarm
+        self._flown = False  # whether it left the ground since arming
+        self._ground_since: float | None = None  # armed on the ground since (simulated s)
+        self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
+        self._statustext_id = 0
         self.first_setpoint_s: float | None = None
         """Simulated time of the first setpoint taken (None before one)."""
         self._failsafe_action: tuple[float, str] | None = None
@@ -198,6 +203,11 @@ class MockVehicle:
         return tuple(self._mode_history)
 
     @property
+    def arming_history(self) -> tuple[tuple[float, bool], ...]:
+        """Every arming (True) and disarming (False), with the simulated time it happened."""
+        return tuple(self._arming_history)
+
+    @property
     def landed(self) -> bool:
         """Whether the vehicle is on the ground."""
         return self._pos[2] >= -LANDED_EPS_M
@@ -216,13 +226,12 @@ class MockVehicle:
 
     @property
     def setpoints_streaming(self) -> bool:
-        """Whether setpoints stream at > 2 Hz: the last two < 0.5 s apart, the newer < 0.5 s old."""
-        arrivals, period = self._setpoint_arrivals, SETPOINT_STREAM_PERIOD_S
-        return (
-            len(arrivals) == 2
-            and arrivals[1] - arrivals[0] < period
-            and self._now - arrivals[1] < period
-        )
+        """Whether there is an offboard signal: the newest setpoint is younger than COM_OF_LOSS_T
+        (PX4's rule for entering OFFBOARD armed and for arming in it; 1 s on ArduPilot)."""
+        if self._setpoint is None:
+            return False
+        timeout = self._param_or("offboard_loss_timeout", DEFAULT_SIGNAL_TIMEOUT_S)
+        return self._now - self._setpoint.time < timeout
 
     @property
     def sim_time(self) -> float:
@@ -263,6 +272,10 @@ class MockVehicle:
             self._handle(msg)
         self._check_failsafes()
         self._fly(dt)
+        self._check_ground_disarm()
+        for msg in self._repeat_acks:
+            self._emit(msg)
+        self._repeat_acks.clear()
         for msg_id in self._streams.due(now):
             if not self._withheld(msg_id):
                 self._emit(BUILDERS[msg_id](self))
@@ -349,21 +362,44 @@ class MockVehicle:
         elif result != mavlink.MAV_RESULT_ACCEPTED:
             self._counters["denied"] += 1
         self._last_commands[source] = (key, self._wall, result)
-        self._ack(msg, cmd.command, result)
+        ack = self._ack(msg, cmd.command, result)
+        if cmd.command == mavlink.MAV_CMD_DO_SET_MODE and result == mavlink.MAV_RESULT_ACCEPTED:
+            self._repeat_acks.extend([ack] * (self.personality.set_mode_acks - 1))
         if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
             self._emit(BUILDERS[_REPLY_AFTER_ACK[cmd.command](cmd)](self))
 
-    def _ack(self, msg: Any, command: int, result: int) -> None:
-        """COMMAND_ACK addressed to the sender of `msg`."""
+    def _ack(self, msg: Any, command: int, result: int) -> mavlink.MAVLink_message:
+        """Send a COMMAND_ACK addressed to the sender of `msg`; the ACK."""
         source = (msg.get_srcSystem(), msg.get_srcComponent())
-        self._emit(self.mav.command_ack_encode(command, result, 0, 0, *source))
+        ack = self.mav.command_ack_encode(command, result, 0, 0, *source)
+        self._emit(ack)
+        return ack
+
+    def _refuse(self, reason: str) -> int:
+        """The personality's answer to a refused request: its STATUSTEXT now, its MAV_RESULT."""
+        refusal = self.personality.refusals[reason]
+        if refusal.text is not None:
+            self._statustext(refusal.severity, refusal.text)
+        return refusal.result
+
+    def _statustext(self, severity: int, text: str) -> None:
+        """STATUSTEXT; longer than one message's 50 characters it goes out in chunks sharing
+        a non-zero id, the last one shorter than 50 (MAVLink 2, as PX4 sends them)."""
+        raw = text.encode()
+        if len(raw) <= STATUSTEXT_CHARS:
+            self._emit(self.mav.statustext_encode(severity, raw))
+            return
+        self._statustext_id = self._statustext_id % 0xFFFF + 1
+        for seq, start in enumerate(range(0, len(raw) + 1, STATUSTEXT_CHARS)):
+            chunk = raw[start : start + STATUSTEXT_CHARS]
+            self._emit(self.mav.statustext_encode(severity, chunk, self._statustext_id, seq))
 
     def _on_set_mode(self, msg: Any) -> None:
         ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
             self.personality.mode_for_custom(msg.custom_mode)
         )
         if self.personality.acks_set_mode:
-            result = mavlink.MAV_RESULT_ACCEPTED if ok else self.personality.check_failed
+            result = mavlink.MAV_RESULT_ACCEPTED if ok else self._refuse("mode_change")
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
@@ -422,7 +458,6 @@ class MockVehicle:
             self._counters["ignored_setpoints"] += 1
             return
         self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
-        self._setpoint_arrivals.append(self._now)
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
 
@@ -476,18 +511,19 @@ class MockVehicle:
             return mavlink.MAV_RESULT_ACCEPTED
         if arm:
             mode = self._mode
-            if not force and (
-                not mode.arming or (mode.needs_setpoints and not self.setpoints_streaming)
-            ):
-                return mavlink.MAV_RESULT_DENIED
+            if not force and not mode.arming:
+                return self._refuse("arm_in_mode")
+            if not force and mode.needs_setpoints and not self.setpoints_streaming:
+                return self._refuse("arm_without_setpoints")
             if not force and not self.position_known:  # a pre-arm check, as the autopilot answers
-                return self.personality.check_failed
-            self._armed = True
+                return self._refuse("arm_without_position")
+            self._armed, self._flown, self._ground_since = True, False, None
+            self._arming_history.append((self._now, True))
             self._hold = self._pos
         else:
             if not self.landed and not force:
                 return mavlink.MAV_RESULT_DENIED
-            self._armed = False
+            self._disarm()
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_takeoff(self, cmd: Command) -> int:
@@ -507,7 +543,7 @@ class MockVehicle:
             return mavlink.MAV_RESULT_DENIED
         if p.takeoff_mode is not None:
             self._takeoff_alt = altitude
-            self._set_mode(p.mode(p.takeoff_mode))
+            self._choose_mode(p.mode(p.takeoff_mode))
         else:
             self._setpoint = Setpoint(
                 "position", (self._pos[0], self._pos[1], -altitude), None, self._now
@@ -516,11 +552,11 @@ class MockVehicle:
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_land(self, _cmd: Command) -> int:
-        self._set_mode(self.personality.mode("LAND"))
+        self._choose_mode(self.personality.mode("LAND"))
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_rtl(self, _cmd: Command) -> int:
-        self._set_mode(self.personality.mode("RTL"))
+        self._choose_mode(self.personality.mode("RTL"))
         return mavlink.MAV_RESULT_ACCEPTED
 
     def _cmd_do_set_mode(self, cmd: Command) -> int:
@@ -531,7 +567,7 @@ class MockVehicle:
         )
         if self._request_mode(self.personality.mode_for_custom(custom)):
             return mavlink.MAV_RESULT_ACCEPTED
-        return self.personality.check_failed
+        return self._refuse("mode_change")
 
     def _cmd_set_message_interval(self, cmd: Command) -> int:
         msg_id = _as_int(cmd.params[0], -1)
@@ -551,11 +587,27 @@ class MockVehicle:
     # ---- modes, failsafes, motion ----
 
     def _request_mode(self, mode: Mode | None) -> bool:
-        """Switch to `mode` if the autopilot would allow it now."""
-        if mode is None or (mode.needs_setpoints and not self.setpoints_streaming):
+        """Switch to `mode` if the autopilot would allow it now (PX4: anything while disarmed)."""
+        if mode is None:
             return False
-        self._set_mode(mode)
+        checked = self._armed or self.personality.mode_checks_disarmed
+        if checked and mode.needs_setpoints and not self.setpoints_streaming:
+            return False
+        self._choose_mode(mode)
         return True
+
+    def _choose_mode(self, mode: Mode) -> None:
+        """A mode change the user asked for (not a failsafe); PX4 remembers the last one that
+        can arm, other than take-off, to return to on disarm (its UserModeIntention)."""
+        self._set_mode(mode)
+        if mode.arming and mode.behaviour is not Behaviour.TAKEOFF:
+            self._user_mode = mode
+
+    def _disarm(self) -> None:
+        self._armed, self._ground_since = False, None
+        self._arming_history.append((self._now, False))
+        if self.personality.returns_to_user_mode:
+            self._set_mode(self._user_mode)
 
     def _set_mode(self, mode: Mode) -> None:
         if mode != self._mode:
@@ -574,7 +626,7 @@ class MockVehicle:
 
     def _check_failsafes(self) -> None:
         p = self.personality
-        if self._mode.needs_setpoints:
+        if self._armed and self._mode.needs_setpoints:
             last = self._setpoint.time if self._setpoint else -math.inf
             if self._now - last > self.params.get("offboard_loss_timeout"):
                 action = p.offboard_loss_actions.get(int(self.params.get("offboard_loss_action")))
@@ -594,7 +646,7 @@ class MockVehicle:
             if action:
                 self._gcs_failsafe = True
                 if self.landed:
-                    self._armed = False
+                    self._disarm()
                 else:
                     self._set_mode(p.mode(action))
 
@@ -614,8 +666,25 @@ class MockVehicle:
         self._vel = vel
         if self._setpoint and self._setpoint.yaw is not None:
             self._yaw = self._setpoint.yaw
-        if was_airborne and self.landed and self._mode.behaviour in (Behaviour.LAND, Behaviour.RTL):
-            self._armed = False
+        if self._armed and not self.landed:
+            self._flown = True
+        elif was_airborne and self._mode.behaviour in self.personality.disarm_on_touchdown:
+            self._disarm()
+
+    def _check_ground_disarm(self) -> None:
+        """Disarm an armed vehicle that sat on the ground for the autopilot's delay: after a
+        flight PX4 COM_DISARM_LAND, never flown COM_DISARM_PRFLT, ArduPilot DISARM_DELAY
+        (a delay <= 0 disables it, as on the real autopilots)."""
+        p = self.personality
+        role = p.disarm_landed_role if self._flown else p.disarm_preflight_role
+        if not self._armed or self.landed_state != mavlink.MAV_LANDED_STATE_ON_GROUND or not role:
+            self._ground_since = None
+            return
+        if self._ground_since is None:
+            self._ground_since = self._now
+        delay = self.params.get(role)
+        if delay > 0 and self._now - self._ground_since >= delay:
+            self._disarm()
 
     def _command_velocity(self, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
         """Velocity the current mode asks for, and whether it may lift the vehicle off."""
@@ -623,7 +692,7 @@ class MockVehicle:
         if behaviour is Behaviour.TAKEOFF:
             target = (self._hold[0], self._hold[1], -self._takeoff_alt)
             if abs(pos[2] - target[2]) < REACHED_M and self.personality.after_takeoff_mode:
-                self._set_mode(self.personality.mode(self.personality.after_takeoff_mode))
+                self._choose_mode(self.personality.mode(self.personality.after_takeoff_mode))
             return limits.toward(pos, target, dt), True
         if behaviour is Behaviour.LAND:
             return self._descend(self._hold, limits, dt), False

@@ -82,20 +82,18 @@ class Gcs:
         """Send COMMAND_LONG to `sysid` and return the MAV_RESULT of its ACK."""
         p = [*params, *([0.0] * (7 - len(params)))]
         self.mav.command_long_send(sysid, 1, command, 0, *p)
-        ack = self.recv(
-            "COMMAND_ACK",
-            sysid,
-            timeout,
-            lambda m: m.command == command and m.target_system == GCS_SYSID,
-        )
-        return ack.result
+        return self.recv("COMMAND_ACK", sysid, timeout, _acks(command)).result
 
     def set_mode(self, sysid: int, autopilot: str, mode: str) -> int:
-        """DO_SET_MODE by name for either personality; returns the MAV_RESULT."""
+        """DO_SET_MODE by name for either personality; returns the MAV_RESULT. PX4 ACKs an
+        accepted one twice: the second ACK is taken here, so it cannot answer a later command."""
         flag = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if autopilot == "px4":
             main, sub = PX4_MODES[mode]
-            return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
+            result = self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
+            if result == mavlink.MAV_RESULT_ACCEPTED:
+                self.recv("COMMAND_ACK", sysid, where=_acks(mavlink.MAV_CMD_DO_SET_MODE))
+            return result
         return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, ARDUPILOT_MODES[mode])
 
     def setpoint(
@@ -137,6 +135,11 @@ class Gcs:
         """Next LOCAL_POSITION_NED of `sysid` as (n, e, d)."""
         m = self.recv("LOCAL_POSITION_NED", sysid)
         return m.x, m.y, m.z
+
+
+def _acks(command: int) -> Callable[[Any], bool]:
+    """Whether a COMMAND_ACK answers `command` sent by this ground station."""
+    return lambda m: m.command == command and m.target_system == GCS_SYSID
 
 
 PX4_MODES = {"POSCTL": (3, 0), "LOITER": (4, 3), "OFFBOARD": (6, 0), "LAND": (4, 6), "RTL": (4, 5)}

@@ -39,8 +39,10 @@ def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
     land = _mode_entered(vehicle, "LAND", last_setpoint)
     assert 1.0 < hold - last_setpoint <= 1.0 + 0.3  # COM_OF_LOSS_T
     assert land - hold == pytest.approx(5.0, abs=fleet.dt * 1.5)  # COM_FAIL_ACT_T, then land
-    assert [m for t, m in vehicle.mode_history if t >= last_setpoint] == ["LOITER", "LAND"]
     wait_until(lambda: not vehicle.armed, 20)
+    # Failsafe modes are not the user's choice: on disarm PX4 is back in OFFBOARD.
+    after = [m for t, m in vehicle.mode_history if t >= last_setpoint]
+    assert after == ["LOITER", "LAND", "OFFBOARD"]
 
 
 def _heartbeats_until(gcs, predicate, timeout: float = 10.0) -> None:

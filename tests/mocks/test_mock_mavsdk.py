@@ -57,17 +57,10 @@ async def first_vehicle(fleet: Any) -> AsyncIterator[Any]:
         yield system
 
 
-async def start_offboard(
-    offboard: OffboardAsync, vehicle: Any, target: tuple[float, float, float]
-) -> None:
-    """`set_position_ned(target)`, then `start()` once the mock sees a > 2 Hz stream.
-
-    MAVSDK sends the setpoint at once and again on the first tick of its 20 Hz stream, and that
-    tick sometimes goes out after `start()`'s DO_SET_MODE: one setpoint is no stream to the PX4
-    mock, and MAVSDK does not retry the TEMPORARILY_REJECTED.
-    """
+async def start_offboard(offboard: OffboardAsync, target: tuple[float, float, float]) -> None:
+    """`set_position_ned(target)`, then `start()` at once, as MAVSDK's offboard example does:
+    the one setpoint MAVSDK sends right away is enough for PX4 (and the mock) to enter OFFBOARD."""
     await offboard.set_position_ned(PositionNedYaw(*target, 0.0))
-    await until(lambda: vehicle.setpoints_streaming, 5)
     await offboard.start()
 
 
@@ -76,7 +69,7 @@ async def long_offboard_leg(
 ) -> None:
     """Fly offboard to `target` over more than MAVSDK's ~3 s mode check; stay active throughout."""
     offboard, telemetry = OffboardAsync(system), TelemetryAsync(system)
-    await start_offboard(offboard, vehicle, target)
+    await start_offboard(offboard, target)
     started = time.monotonic()
     while not near(vehicle.position_ned, target):
         assert await offboard.is_active(), "MAVSDK dropped offboard mid-flight"
@@ -134,6 +127,7 @@ def test_px4_mission_over_mavsdk(make_fleet):
         "LOITER",
         "OFFBOARD",
         "LAND",
+        "OFFBOARD",  # PX4 returns to the last mode the user chose when it disarms
     ]
 
 
@@ -217,7 +211,7 @@ def test_two_vehicles_one_mavsdk(make_fleet):
                 system, vehicle = systems[sysid], fleet.vehicles[sysid - 1]
                 action, offboard = ActionAsync(system), OffboardAsync(system)
                 await action.arm()
-                await start_offboard(offboard, vehicle, targets[sysid])
+                await start_offboard(offboard, targets[sysid])
                 await until(lambda: near(vehicle.position_ned, targets[sysid]), 15)
                 await action.land()
                 await until(lambda: not vehicle.armed, 30)
@@ -227,4 +221,4 @@ def test_two_vehicles_one_mavsdk(make_fleet):
     asyncio.run(fly())
     for v in fleet.vehicles:
         assert near(v.position_ned, (*targets[v.sysid][:2], 0.0))
-        assert [m for _, m in v.mode_history] == ["LOITER", "OFFBOARD", "LAND"]
+        assert [m for _, m in v.mode_history] == ["LOITER", "OFFBOARD", "LAND", "OFFBOARD"]
