@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
 from collections.abc import Sequence
 
@@ -39,6 +40,21 @@ def _home(text: str) -> tuple[float, ...]:
 
 def _interval(text: str) -> tuple[float, ...]:
     return _floats(text, 2, "--blackout")
+
+
+def _offset(text: str) -> tuple[float, ...]:
+    return _floats(text, 3, "--position-offset")
+
+
+def _mode_blackout(text: str) -> tuple[str, float]:
+    mode, _, seconds = text.partition(",")
+    try:
+        value = float(seconds)
+    except ValueError:
+        value = math.nan
+    if not mode or not value >= 0:
+        raise argparse.ArgumentTypeError(f"--blackout-on-mode must be MODE,SECONDS, got {text!r}")
+    return mode.upper(), value
 
 
 def _endpoint(text: str) -> EndpointSpec:
@@ -93,6 +109,27 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="no position estimate for the first S simulated s (a booting EKF)",
     )
+    p.add_argument("--nan-position", action="store_true", help="LOCAL_POSITION_NED all NaN")
+    p.add_argument(
+        "--position-offset",
+        type=_offset,
+        default=(0.0, 0.0, 0.0),
+        metavar="N,E,D",
+        help="metres added to every reported position (a forged or glitching fix)",
+    )
+    p.add_argument(
+        "--garbage-global", action="store_true", help="GLOBAL_POSITION_INT lat/lon out of range"
+    )
+    p.add_argument(
+        "--silent", type=int, action="append", default=[], help="MAV_CMD id never executed or ACKed"
+    )
+    p.add_argument("--stray-acks", action="store_true", help="unsolicited ACCEPTED COMMAND_ACKs")
+    p.add_argument(
+        "--blackout-on-mode",
+        type=_mode_blackout,
+        metavar="MODE,S",
+        help="a blackout of S simulated s each time the vehicle enters MODE (e.g. OFFBOARD,50)",
+    )
     return p
 
 
@@ -109,6 +146,12 @@ def _fleet(args: argparse.Namespace) -> Fleet:
             deny_commands=set(args.deny),
             no_heartbeat=sysid in args.no_heartbeat,
             position_delay_s=args.position_delay,
+            nan_position=args.nan_position,
+            position_offset=args.position_offset,
+            garbage_global=args.garbage_global,
+            silent_commands=set(args.silent),
+            stray_acks=args.stray_acks,
+            blackout_on_mode=args.blackout_on_mode,
         )
         for sysid in range(1, args.count + 1)
     ]

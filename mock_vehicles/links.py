@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-Deliver = Callable[[list[mavlink.MAVLink_message]], None]
+# Frames from one peer, and that peer (an opaque key `send(..., exclude=peer)` understands).
+Deliver = Callable[[list[mavlink.MAVLink_message], object], None]
 
 MAX_PEERS = 8
 MAX_DATAGRAMS_PER_WAKE = 256
@@ -82,7 +83,8 @@ def _loopback_or_any(host: str) -> str:
 
 
 class UdpEndpoint:
-    """A vehicle's UDP socket: sends to its remote (udpout) and to whoever spoke to it."""
+    """A vehicle's UDP socket: sends every frame to its remote (udpout) and to whoever spoke to
+    it (up to MAX_PEERS), so each peer sees what the vehicle says to the others."""
 
     def __init__(self, spec: EndpointSpec, sysid: int, deliver: Deliver) -> None:
         """Bind now, so a taken port fails in the caller's thread."""
@@ -118,13 +120,14 @@ class UdpEndpoint:
                 if len(self._peers) >= MAX_PEERS:
                     self._peers.pop(next(iter(self._peers)))
                 self._peers[addr] = None
-            self._deliver(decode_datagram(self._parser, data))
+            self._deliver(decode_datagram(self._parser, data), addr)
 
-    def send(self, buf: bytes) -> None:
-        """Send one frame to every known peer; an unreachable peer is not an error."""
+    def send(self, buf: bytes, exclude: object = None) -> None:
+        """Send one frame to every known peer but `exclude`; an unreachable peer is no error."""
         for addr in self._peers:
-            with contextlib.suppress(OSError):
-                self.sock.sendto(buf, addr)
+            if addr != exclude:
+                with contextlib.suppress(OSError):
+                    self.sock.sendto(buf, addr)
 
     def close(self) -> None:
         """Close the socket."""
@@ -183,11 +186,13 @@ class TcpEndpoint:
         if not data:
             self._drop(conn)
             return
-        self._deliver(decode(self._clients[conn].parser, data))
+        self._deliver(decode(self._clients[conn].parser, data), conn)
 
-    def send(self, buf: bytes) -> None:
-        """Queue one frame to every client and push out what the kernel takes."""
+    def send(self, buf: bytes, exclude: object = None) -> None:
+        """Queue one frame to every client but `exclude` and push out what the kernel takes."""
         for conn, client in list(self._clients.items()):
+            if conn is exclude:
+                continue
             client.pending += buf
             try:
                 sent = conn.send(client.pending)

@@ -34,6 +34,8 @@ HEALTHY_SENSORS = (
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # What an autopilot without a position estimate does not send.
+# `Faults.garbage_global`: 150 deg latitude, 200 deg longitude, both out of range (degE7).
+GARBAGE_LAT_LON_E7 = (1_500_000_000, 2_000_000_000)
 POSITION_MESSAGES = frozenset(
     {
         mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
@@ -64,7 +66,7 @@ def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
 
 
 def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
-    lat, lon, alt = v.global_position
+    lat, lon, alt = v.home.to_global(v.faults.reported(v.position_ned))
     vn, ve, _ = v.velocity_ned
     cog = int(math.degrees(math.atan2(ve, vn)) * 100) % 36000
     return v.mav.gps_raw_int_encode(
@@ -86,19 +88,27 @@ def _attitude(v: MockVehicle) -> mavlink.MAVLink_message:
 
 
 def _local_position_ned(v: MockVehicle) -> mavlink.MAVLink_message:
-    return v.mav.local_position_ned_encode(_ms(v), *v.position_ned, *v.velocity_ned)
+    if v.faults.nan_position:
+        return v.mav.local_position_ned_encode(_ms(v), *[math.nan] * 6)
+    return v.mav.local_position_ned_encode(
+        _ms(v), *v.faults.reported(v.position_ned), *v.velocity_ned
+    )
 
 
 def _global_position_int(v: MockVehicle) -> mavlink.MAVLink_message:
-    lat, lon, alt = v.global_position
+    reported = v.faults.reported(v.position_ned)
+    lat, lon, alt = v.home.to_global(reported)
+    lat_e7, lon_e7 = (
+        GARBAGE_LAT_LON_E7 if v.faults.garbage_global else (int(lat * 1e7), int(lon * 1e7))
+    )
     vn, ve, vd = v.velocity_ned
     hdg = int(math.degrees(v.yaw) * 100) % 36000
     return v.mav.global_position_int_encode(
         _ms(v),
-        int(lat * 1e7),
-        int(lon * 1e7),
+        lat_e7,
+        lon_e7,
         int(alt * 1000),
-        int(-v.position_ned[2] * 1000),
+        int(-reported[2] * 1000),
         int(vn * 100),
         int(ve * 100),
         int(vd * 100),

@@ -57,6 +57,7 @@ COUNTER_NAMES = (
     "dropped_in",
     "dropped_out",
     "unknown_params",
+    "silenced",
 )
 
 
@@ -93,7 +94,7 @@ class Command:
     frame: int | None
 
 
-Sender = Callable[[bytes], None]
+Sender = Callable[[bytes, object], None]  # a frame, and the peer not to send it to (or None)
 
 
 class MockVehicle:
@@ -122,11 +123,14 @@ class MockVehicle:
                 raise ValueError(f"{name} = {value:g} is out of its range.")
         self.faults = replace(faults) if faults is not None else Faults()
         self.faults.deny_commands = set(self.faults.deny_commands)
+        self.faults.silent_commands = set(self.faults.silent_commands)
         self.faults._clock = lambda: self._now
         self._rng = random.Random(config.seed)
-        self._send: Sender = lambda _buf: None
-        self._inbox: DelayLine[mavlink.MAVLink_message] = DelayLine()
-        self._outbox: DelayLine[bytes] = DelayLine()
+        self._send: Sender = lambda _buf, _exclude: None
+        self._inbox: DelayLine[tuple[mavlink.MAVLink_message, object]] = DelayLine()
+        self._outbox: DelayLine[tuple[bytes, object]] = DelayLine()
+        self._origin: object = None  # the peer the message being handled came from
+        self._peer: tuple[int, int] = (0, 0)  # sysid, compid of the last GCS that spoke
         self._streams = StreamSchedule()
         self._counters = dict.fromkeys(COUNTER_NAMES, 0)
         self._now = 0.0
@@ -254,33 +258,38 @@ class MockVehicle:
         """Route this vehicle's outgoing frames to `send`."""
         self._send = send
 
-    def receive(self, messages: list[mavlink.MAVLink_message]) -> None:
-        """Take decoded frames from the link, applying inbound loss, blackout and latency."""
+    def receive(self, messages: list[mavlink.MAVLink_message], origin: object = None) -> None:
+        """Take decoded frames from the link peer `origin`, applying inbound loss, blackout and
+        latency."""
         faults = self.faults
         for msg in messages:
             if faults.in_blackout(self._now) or dropped(faults.loss_in, self._rng):
                 self._counters["dropped_in"] += 1
             elif faults.latency_s > 0:
-                self._inbox.push(self._now + faults.latency_s, msg)
+                self._inbox.push(self._now + faults.latency_s, (msg, origin))
             else:
-                self._handle(msg)
+                self._handle(msg, origin)
 
     def step(self, now: float, dt: float, wall: float) -> None:
         """Advance to simulated time `now`: delayed input, failsafes, motion, telemetry, output."""
         self._now, self._wall = now, wall
-        for msg in self._inbox.pop_due(now):
-            self._handle(msg)
+        for msg, origin in self._inbox.pop_due(now):
+            self._handle(msg, origin)
         self._check_failsafes()
         self._fly(dt)
         self._check_ground_disarm()
         for msg in self._repeat_acks:
             self._emit(msg)
         self._repeat_acks.clear()
+        stray = self.faults.stray_ack_due(now)
+        if stray is not None:
+            self._emit(self.mav.command_ack_encode(stray, mavlink.MAV_RESULT_ACCEPTED, 0, 0,
+                                                   *self._peer))
         for msg_id in self._streams.due(now):
             if not self._withheld(msg_id):
                 self._emit(BUILDERS[msg_id](self))
-        for buf in self._outbox.pop_due(now):
-            self._send(buf)
+        for buf, exclude in self._outbox.pop_due(now):
+            self._send(buf, exclude)
 
     def _withheld(self, msg_id: int) -> bool:
         """Whether a fault keeps `msg_id` from going out now (streamed or requested)."""
@@ -289,19 +298,22 @@ class MockVehicle:
         return msg_id in POSITION_MESSAGES and not self.position_known
 
     def _emit(self, msg: mavlink.MAVLink_message) -> None:
+        self._emit_frame(msg.pack(self.mav))
+
+    def _emit_frame(self, buf: bytes, exclude: object = None) -> None:
+        """Send one frame to every peer but `exclude`, through the outbound faults."""
         faults = self.faults
         if faults.in_blackout(self._now) or dropped(faults.loss_out, self._rng):
             self._counters["dropped_out"] += 1
-            return
-        buf = msg.pack(self.mav)
-        if faults.latency_s > 0:
-            self._outbox.push(self._now + faults.latency_s, buf)
+        elif faults.latency_s > 0:
+            self._outbox.push(self._now + faults.latency_s, (buf, exclude))
         else:
-            self._send(buf)
+            self._send(buf, exclude)
 
     # ---- inbound dispatch ----
 
-    def _handle(self, msg: mavlink.MAVLink_message) -> None:
+    def _handle(self, msg: mavlink.MAVLink_message, origin: object) -> None:
+        self._origin = origin
         kind = msg.get_type()
         if kind == "BAD_DATA":
             self._counters["bad_data"] += 1
@@ -320,6 +332,11 @@ class MockVehicle:
             handler(self, msg)
 
     def _on_heartbeat(self, msg: Any) -> None:
+        # Forwarded to the other peers, as ArduPilot's and PX4's MAVLink routers forward
+        # heartbeats between links: a ground station can see another one.
+        self._emit_frame(bytes(msg.get_msgbuf()), exclude=self._origin)
+        if msg.type == mavlink.MAV_TYPE_GCS:
+            self._peer = (msg.get_srcSystem(), msg.get_srcComponent())
         if msg.get_srcSystem() == int(self._param_or("gcs_sysid", -1)):
             self._gcs_last = self._now
             self._gcs_failsafe = False
@@ -342,6 +359,10 @@ class MockVehicle:
 
     def _on_command(self, msg: Any, params: tuple[float, ...], frame: int | None) -> None:
         source = (msg.get_srcSystem(), msg.get_srcComponent())
+        self._peer = source
+        if msg.command in self.faults.silent_commands:
+            self._counters["silenced"] += 1
+            return
         key = struct.pack("<H7d", msg.command, *params) + bytes([frame or 0])
         cmd = Command(msg.command, params, frame)
         previous = self._last_commands.get(source)
@@ -612,6 +633,7 @@ class MockVehicle:
     def _set_mode(self, mode: Mode) -> None:
         if mode != self._mode:
             self._mode_history.append((self._now, mode.name))
+            self.faults.entering(mode.name)
         self._mode = mode
         self._hold = self._pos
         self._failsafe_action = None

@@ -38,12 +38,12 @@ def no_leaked_fleet_threads() -> Iterator[None]:
 
 
 @pytest.fixture
-def gcs_factory() -> Iterator[Callable[[str], Gcs]]:
-    """Factory for pymavlink ground stations closed at teardown."""
+def gcs_factory() -> Iterator[Callable[..., Gcs]]:
+    """Factory for pymavlink ground stations (`Gcs(url, sysid=...)`) closed at teardown."""
     opened: list[Gcs] = []
 
-    def make(url: str) -> Gcs:
-        gcs = Gcs(url)
+    def make(url: str, **kwargs: Any) -> Gcs:
+        gcs = Gcs(url, **kwargs)
         opened.append(gcs)
         return gcs
 

@@ -38,9 +38,10 @@ def wait_until(predicate: Callable[[], Any], timeout: float, interval: float = 0
 class Gcs:
     """A pymavlink ground station on one socket, addressing vehicles by explicit sysid."""
 
-    def __init__(self, url: str) -> None:
-        """Open `url` as GCS sysid 255."""
-        self.conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=190)
+    def __init__(self, url: str, sysid: int = GCS_SYSID) -> None:
+        """Open `url` as GCS `sysid` (255 by default), component 190."""
+        self.sysid = sysid
+        self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190)
         self.mav: mavlink.MAVLink = self.conn.mav
 
     def close(self) -> None:
@@ -82,7 +83,11 @@ class Gcs:
         """Send COMMAND_LONG to `sysid` and return the MAV_RESULT of its ACK."""
         p = [*params, *([0.0] * (7 - len(params)))]
         self.mav.command_long_send(sysid, 1, command, 0, *p)
-        return self.recv("COMMAND_ACK", sysid, timeout, _acks(command)).result
+        return self.recv("COMMAND_ACK", sysid, timeout, self.acks(command)).result
+
+    def acks(self, command: int) -> Callable[[Any], bool]:
+        """Whether a COMMAND_ACK answers `command` sent by this ground station."""
+        return lambda m: m.command == command and m.target_system == self.sysid
 
     def set_mode(self, sysid: int, autopilot: str, mode: str) -> int:
         """DO_SET_MODE by name for either personality; returns the MAV_RESULT. PX4 ACKs an
@@ -92,7 +97,7 @@ class Gcs:
             main, sub = PX4_MODES[mode]
             result = self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
             if result == mavlink.MAV_RESULT_ACCEPTED:
-                self.recv("COMMAND_ACK", sysid, where=_acks(mavlink.MAV_CMD_DO_SET_MODE))
+                self.recv("COMMAND_ACK", sysid, where=self.acks(mavlink.MAV_CMD_DO_SET_MODE))
             return result
         return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, ARDUPILOT_MODES[mode])
 
@@ -135,11 +140,6 @@ class Gcs:
         """Next LOCAL_POSITION_NED of `sysid` as (n, e, d)."""
         m = self.recv("LOCAL_POSITION_NED", sysid)
         return m.x, m.y, m.z
-
-
-def _acks(command: int) -> Callable[[Any], bool]:
-    """Whether a COMMAND_ACK answers `command` sent by this ground station."""
-    return lambda m: m.command == command and m.target_system == GCS_SYSID
 
 
 PX4_MODES = {"POSCTL": (3, 0), "LOITER": (4, 3), "OFFBOARD": (6, 0), "LAND": (4, 6), "RTL": (4, 5)}
