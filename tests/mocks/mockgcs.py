@@ -38,9 +38,10 @@ def wait_until(predicate: Callable[[], Any], timeout: float, interval: float = 0
 class Gcs:
     """A pymavlink ground station on one socket, addressing vehicles by explicit sysid."""
 
-    def __init__(self, url: str) -> None:
-        """Open `url` as GCS sysid 255."""
-        self.conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=190)
+    def __init__(self, url: str, sysid: int = GCS_SYSID) -> None:
+        """Open `url` as GCS `sysid` (255 by default), component 190."""
+        self.sysid = sysid
+        self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190)
         self.mav: mavlink.MAVLink = self.conn.mav
 
     def close(self) -> None:
@@ -82,20 +83,22 @@ class Gcs:
         """Send COMMAND_LONG to `sysid` and return the MAV_RESULT of its ACK."""
         p = [*params, *([0.0] * (7 - len(params)))]
         self.mav.command_long_send(sysid, 1, command, 0, *p)
-        ack = self.recv(
-            "COMMAND_ACK",
-            sysid,
-            timeout,
-            lambda m: m.command == command and m.target_system == GCS_SYSID,
-        )
-        return ack.result
+        return self.recv("COMMAND_ACK", sysid, timeout, self.acks(command)).result
+
+    def acks(self, command: int) -> Callable[[Any], bool]:
+        """Whether a COMMAND_ACK answers `command` sent by this ground station."""
+        return lambda m: m.command == command and m.target_system == self.sysid
 
     def set_mode(self, sysid: int, autopilot: str, mode: str) -> int:
-        """DO_SET_MODE by name for either personality; returns the MAV_RESULT."""
+        """DO_SET_MODE by name for either personality; returns the MAV_RESULT. PX4 ACKs an
+        accepted one twice: the second ACK is taken here, so it cannot answer a later command."""
         flag = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if autopilot == "px4":
             main, sub = PX4_MODES[mode]
-            return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
+            result = self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, main, sub)
+            if result == mavlink.MAV_RESULT_ACCEPTED:
+                self.recv("COMMAND_ACK", sysid, where=self.acks(mavlink.MAV_CMD_DO_SET_MODE))
+            return result
         return self.command(sysid, mavlink.MAV_CMD_DO_SET_MODE, flag, ARDUPILOT_MODES[mode])
 
     def setpoint(
