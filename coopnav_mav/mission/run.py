@@ -81,13 +81,22 @@ JITTER_TOLERANCE_S = 0.5
 """Wall seconds of host scheduling jitter the bundled mocks' link-loss failsafes tolerate."""
 
 
+GROUND_WAIT_S = 2.0
+"""Wall seconds an armed mock waits on the ground for its take-off before it disarms."""
+
+
 def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
     """Failsafe timeouts for mocks at ``speedup``: at least ``JITTER_TOLERANCE_S`` of wall
     time, so a busy host does not trip PX4's offboard loss (1 s of vehicle time is 20 ms of
-    wall time at speedup 50) or ArduPilot's GCS failsafe."""
+    wall time at speedup 50) or ArduPilot's GCS failsafe; and the disarm-on-the-ground
+    delays (PX4 COM_DISARM_PRFLT, ArduPilot DISARM_DELAY, 10 s of vehicle time by default)
+    stretched to ``GROUND_WAIT_S`` of wall time."""
+    ground = max(10.0, GROUND_WAIT_S * speedup)
     if autopilot == "px4":
-        return {"COM_OF_LOSS_T": max(1.0, JITTER_TOLERANCE_S * speedup)}
-    return {"FS_GCS_TIMEOUT": max(5.0, JITTER_TOLERANCE_S * speedup)}
+        return {"COM_OF_LOSS_T": max(1.0, JITTER_TOLERANCE_S * speedup),
+                "COM_DISARM_PRFLT": ground}
+    return {"FS_GCS_TIMEOUT": max(5.0, JITTER_TOLERANCE_S * speedup),
+            "DISARM_DELAY": float(min(127, round(ground)))}
 
 
 @contextlib.contextmanager

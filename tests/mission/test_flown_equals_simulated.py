@@ -128,7 +128,9 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
         changes = [e for e in mine if e["event"] == "mode"]
         modes = [e["mode"] for e in changes]
         setpoint_mode = "OFFBOARD" if autopilot == "px4" else "GUIDED"
-        assert setpoint_mode in modes and modes[-1] == "LAND"
+        assert setpoint_mode in modes and "LAND" in modes[modes.index(setpoint_mode):]
+        # PX4 goes back to the last mode a user chose once it disarmed; ArduPilot stays
+        assert modes[-1] == ("OFFBOARD" if autopilot == "px4" else "LAND")
         assert [e["previous"] for e in changes[1:]] == modes[:-1]  # no change missed
     assert all(v.landed and not v.armed for v in fleet.vehicles)
 
