@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -14,3 +15,18 @@ CONFIGS = ROOT / "mission_configs"
 def thesis_configs() -> Path:
     """The folder of the thesis's environments."""
     return CONFIGS / "thesis"
+
+
+@pytest.fixture(autouse=True)
+def no_setpoint_leaves_the_fence(request: pytest.FixtureRequest) -> Iterator[None]:
+    """After every test that kept its runs under ``tmp_path``: no non-finite setpoint and
+    none outside the logged mission fence left the ground station (read from the tlogs)."""
+    if "tmp_path" not in request.fixturenames:
+        yield
+        return
+    tmp_path = request.getfixturevalue("tmp_path")  # torn down after this fixture
+    yield
+    from setpoint_audit import audit_tree
+
+    bad = audit_tree(tmp_path)
+    assert not bad, "setpoints that should never have been sent:\n" + "\n".join(bad[:10])
