@@ -7,13 +7,22 @@ can cause (``UserError``) print one sentence and exit 2, without a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Iterator, Sequence
+from pathlib import Path
 
-from coopnav_mav.config import MissionConfig, load_config
+from coopnav_mav.config import (
+    RANGES,
+    GroundStationConfig,
+    MissionConfig,
+    Range,
+    check_url,
+    load_config,
+)
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Problem, make_planner
@@ -27,6 +36,74 @@ def add_mission_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--free-space-threshold", type=int, help="Algorithm 2's threshold")
     p.add_argument("--graph", choices=GRAPH_MODES, help="plan on the known map or the true map")
     p.add_argument("--planner", choices=sorted(PLANNERS), help="planner (default: thesis)")
+
+
+FLAG_RANGES: dict[str, Range] = {
+    "radius": RANGES[MissionConfig]["radius"],
+    "free_space_threshold": RANGES[MissionConfig]["free_space_threshold"],
+    "max_steps": RANGES[MissionConfig]["max_steps"],
+    "speedup": RANGES[GroundStationConfig]["speedup"],
+    "jobs": Range(1, 256, integer=True),
+}
+"""Numeric flags (by argparse dest) and the range of the config field each overrides (or,
+for ``--jobs``, its own: worker processes are forked up front)."""
+
+
+def check_flag(dest: str, value: float, flag: str | None = None) -> None:
+    """Raise UserError naming ``flag`` (default ``--dest``) unless ``value`` is in the range
+    of ``dest``."""
+    rule = FLAG_RANGES[dest]
+    if not rule.contains(value):
+        flag = flag or f"--{dest.replace('_', '-')}"
+        raise UserError(f"{flag} must be {rule.describe()}, not {value!r}")
+
+
+URL_FLAGS = ("low", "high")
+"""Flags (by argparse dest) holding a vehicle's connection URL."""
+
+
+def check_flags(args: argparse.Namespace) -> None:
+    """Every numeric and URL flag given, before a command reads any file. Flags holding
+    text (a sweep's comma-separated lists) are checked value by value where parsed."""
+    for dest in FLAG_RANGES:
+        value = getattr(args, dest, None)
+        if isinstance(value, int | float):
+            check_flag(dest, value)
+    for dest in URL_FLAGS:
+        if (url := getattr(args, dest, None)) is not None:
+            check_url(url, f"--{dest}")
+
+
+def output_file(path: str | Path, flag: str, suffixes: Collection[str] | None = None) -> Path:
+    """An output file named with ``flag``, checked before any work is done: not a folder,
+    a suffix among ``suffixes`` (lower case, without the dot) when given, its folder
+    created if missing, and writable (probed by opening it for appending)."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(f"{flag} {path} is a folder; name a file")
+    suffix = path.suffix.lower().lstrip(".")
+    if suffixes is not None and suffix not in suffixes:
+        named = f"suffix .{suffix}" if suffix else "no suffix"
+        raise UserError(f"{flag} {path} has {named}; use one of "
+                        + ", ".join(f".{s}" for s in sorted(suffixes)))
+    with writing(path, flag):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        existed = path.exists()
+        with path.open("ab"):
+            pass
+        if not existed:
+            path.unlink()
+    return path
+
+
+@contextlib.contextmanager
+def writing(path: Path, flag: str = "") -> Iterator[None]:
+    """Turn an OSError while writing ``path`` (named with ``flag``) into one sentence."""
+    try:
+        yield
+    except OSError as exc:
+        named = f"{flag} {path}" if flag else str(path)
+        raise UserError(f"{named} cannot be written ({exc.strerror or exc})") from None
 
 
 def mission_config(args: argparse.Namespace) -> MissionConfig:
@@ -161,6 +238,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``coopnav`` console script."""
     args = build_parser().parse_args(argv)
     try:
+        check_flags(args)
         return args.func(args)
     except UserError as exc:
         print(f"coopnav: error: {exc}", file=sys.stderr)

@@ -2,7 +2,8 @@
 
 Every error a user can cause is a ``ConfigError`` whose message is one sentence naming
 the file and the field. Unknown keys are errors, so a typo never silently falls back to
-a default.
+a default. Every number must be finite and lie in the physical range ``RANGES`` gives for
+its field, and a map is at most ``MAX_MAP_SIDE`` cells a side, checked before it is built.
 """
 
 from __future__ import annotations
@@ -25,10 +26,63 @@ AUTOPILOTS = ("px4", "ardupilot")
 BACKENDS = ("pymavlink", "mavsdk")
 ABORT_ACTIONS = ("land", "rtl")
 DEFAULT_HOME = (36.9990, -122.0600, 0.0)
+MAX_MAP_SIDE = 1024
+"""Longest map side in cells: a 1024 x 1024 map (the largest benchmarked) takes about
+0.5 GB to load and check; 2048 x 2048 already 1.7 GB."""
 
 
 class ConfigError(UserError):
     """A mission config that cannot be used; the message is one sentence for the user."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a numeric field may take: finite, ``low`` .. ``high`` (each end included
+    unless ``*_open``), an ``int`` when ``integer``; None only when ``optional``."""
+
+    low: float
+    high: float
+    """May be ``math.inf``: no upper bound (for integers, which are always finite)."""
+    integer: bool = False
+    low_open: bool = False
+    high_open: bool = False
+    optional: bool = False
+    label: str = ""
+    """Names one component of a list field (``home``'s latitude, say)."""
+    note: str = ""
+    """Why the range is what it is, when the bounds alone do not say."""
+
+    def contains(self, value: object) -> bool:
+        """Whether ``value`` is a number of the right kind inside the range."""
+        if isinstance(value, bool) or not isinstance(value, int if self.integer else int | float):
+            return False
+        if not (self.integer or math.isfinite(value)):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def describe(self) -> str:
+        """``an integer >= 1``, ``a finite number > 0 and <= 86400``, ..."""
+        kind = "an integer" if self.integer else "a finite number"
+        text = f"{kind} {'>' if self.low_open else '>='} {_fmt(self.low)}"
+        if math.isfinite(self.high):
+            text += f" and {'<' if self.high_open else '<='} {_fmt(self.high)}"
+        return text + self.note
+
+    def check(self, value: object, name: str) -> None:
+        """Raise ConfigError naming ``name`` unless ``value`` fits (or is an allowed None)."""
+        if value is None and self.optional:
+            return
+        if not self.contains(value):
+            raise ConfigError(f"{name} must be {self.describe()}, not {value!r}")
+
+
+def _fmt(x: float) -> str:
+    """A finite number as a user would write it: ``120``, ``0.3``, ``2000000000``
+    (rounded to 6 decimals, so float noise does not show)."""
+    x = round(x, 6)
+    return str(int(x)) if x == int(x) and abs(x) < 1e15 else f"{x:g}"
 
 
 @dataclass(frozen=True)
@@ -158,9 +212,60 @@ class MissionConfig:
         }
 
 
+SECONDS = Range(0, 86400, low_open=True)
+"""A timeout or grace period: more than nothing, at most a day."""
+METRES = Range(0, 10000, low_open=True)
+"""A distance or altitude: more than nothing, at most 10 km."""
+MAP_SIDE = Range(1, MAX_MAP_SIDE, integer=True,
+                 note=f" (maps are at most {MAX_MAP_SIDE} x {MAX_MAP_SIDE} cells)")
+SPEED = Range(0, 100, low_open=True)
+SYSID = Range(1, 255, integer=True)
+CELLS = Range(1, math.inf, integer=True)
+"""A count of cells (a radius of view, a run of free cells): any beyond the map's longest
+side acts as that side, so there is no upper bound (a flight's radius has the ceiling)."""
+
+RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
+    MissionConfig: {
+        "radius": CELLS,
+        "free_space_threshold": CELLS,
+        "max_steps": Range(1, 20 * MAX_MAP_SIDE**2, integer=True, optional=True),
+    },
+    Weights: dict.fromkeys(("free", "boundary", "obstacle"), Range(0, 1e9, low_open=True)),
+    VehicleConfig: {
+        "altitude_m": dataclasses.replace(METRES, optional=True),
+        "fov_deg": Range(0, 180, low_open=True, high_open=True),
+        "sysid": dataclasses.replace(SYSID, optional=True),
+    },
+    WorldConfig: {
+        "cell_size_m": Range(0, 1000, low_open=True),
+        "speed_m_s": SPEED,
+        "home": (Range(-90, 90, label="latitude"), Range(-180, 180, label="longitude"),
+                 Range(-500, 10000, label="altitude")),
+        "accel_m_s2": Range(0, 100, low_open=True, optional=True),
+        "position_noise_m": Range(0, 100),
+    },
+    GroundStationConfig: {
+        **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
+                         "step_timeout_s", "preflight_timeout_s", "telemetry_timeout_s",
+                         "landing_timeout_s"), SECONDS),
+        **dict.fromkeys(("acceptance_radius_m", "separation_m", "fence_margin_m",
+                         "max_altitude_m", "jump_margin_m"), METRES),
+        "speedup": Range(0, 1000, low_open=True),
+        "max_speed_m_s": SPEED,
+        "reengage_attempts": Range(0, 100, integer=True),
+        "gcs_sysid": SYSID,
+    },
+}
+"""The physical range of every numeric field of each config table, by table type."""
+
+
 def load_config(path: str | Path) -> MissionConfig:
     """Read and validate a mission TOML file."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder, not a config file")
+    if path.exists() and not path.is_file():
+        raise ConfigError(f"{path}: not a regular file, so not a config file")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -221,57 +326,107 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
 def _validate(c: MissionConfig) -> None:
     """Check every field of a resolved config; raise ConfigError naming the first bad one."""
     g = c.grid
+    for k in ("width", "height"):
+        MAP_SIDE.check(getattr(g, k), f"[map] {k}")
     for label, cell in (("start", c.start), ("target", c.target)):
         if not g.in_bounds(cell):
             raise ConfigError(f"[mission] {label} {list(cell)} is outside the "
                               f"{g.width} x {g.height} map")
         if g[cell] == Cell.OBSTACLE:
             raise ConfigError(f"[mission] {label} {list(cell)} is inside an obstacle")
-    if not isinstance(c.radius, int) or c.radius < 1:
-        raise ConfigError(f"[mission] radius must be an integer >= 1, not {c.radius!r}")
-    if not isinstance(c.free_space_threshold, int) or c.free_space_threshold < 1:
-        raise ConfigError("[mission] free_space_threshold must be an integer >= 1, not "
-                          f"{c.free_space_threshold!r}")
+    for where, section in _sections(c):
+        _check_ranges(where, section)
     _choice(c.graph, GRAPH_MODES, "[mission] graph")
     _choice(c.planner, tuple(PLANNERS), "[mission] planner")
-    if c.max_steps is not None and (not isinstance(c.max_steps, int) or c.max_steps < 1):
-        raise ConfigError(f"[mission] max_steps must be an integer >= 1, not {c.max_steps!r}")
-    for k, v in dataclasses.asdict(c.weights).items():
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ConfigError(f"[weights] {k} must be a positive number, not {v!r}")
     _choice(c.vehicles.autopilot, AUTOPILOTS, "[vehicles] autopilot")
     for which, v in (("low", c.vehicles.low), ("high", c.vehicles.high)):
         _choice(v.backend, BACKENDS, f"[vehicles.{which}] backend")
-        if v.altitude_m is not None and v.altitude_m <= 0:
-            raise ConfigError(f"[vehicles.{which}] altitude_m must be > 0, not {v.altitude_m}")
-        if v.sysid is not None and not 1 <= v.sysid <= 255:
-            raise ConfigError(f"[vehicles.{which}] sysid must lie between 1 and 255, "
-                              f"not {v.sysid}")
-        if not 0 < v.fov_deg < 180:
-            raise ConfigError(f"[vehicles.{which}] fov_deg must lie between 0 and 180, "
-                              f"not {v.fov_deg}")
-    for k in ("cell_size_m", "speed_m_s"):
-        if getattr(c.world, k) <= 0:
-            raise ConfigError(f"[world] {k} must be > 0, not {getattr(c.world, k)}")
-    if len(c.world.home) != 3:
-        raise ConfigError("[world] home must be [lat, lon, alt]")
+        if v.url is not None:
+            check_url(v.url, f"[vehicles.{which}] url")
     gs = c.ground_station
     _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
-    for k, v in dataclasses.asdict(gs).items():
-        if isinstance(v, float) and v <= 0:
-            raise ConfigError(f"[ground_station] {k} must be > 0, not {v}")
-    if not 1 <= gs.gcs_sysid <= 255:
-        raise ConfigError(f"[ground_station] gcs_sysid must lie between 1 and 255, not "
-                          f"{gs.gcs_sysid}")
-    if gs.reengage_attempts < 0:
-        raise ConfigError("[ground_station] reengage_attempts must be >= 0, not "
-                          f"{gs.reengage_attempts}")
+    if gs.max_speed_m_s < c.world.speed_m_s:
+        raise ConfigError(f"[ground_station] max_speed_m_s {gs.max_speed_m_s:g} is below "
+                          f"[world] speed_m_s {c.world.speed_m_s:g}: telemetry at cruise speed "
+                          "would be rejected")
     low, high = c.vehicles.low, c.vehicles.high
     if low.sysid is not None and low.sysid == high.sysid and low.url == high.url:
         raise ConfigError(f"[vehicles] low and high share the url and sysid {low.sysid}")
     if not _connected(g, c.start, c.target):
         raise ConfigError(f"no feasible path from start {list(c.start)} to target "
                           f"{list(c.target)} through free or boundary cells of the map")
+
+
+def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
+    """Each config table with the name it has in a TOML file."""
+    return [("[mission]", c), ("[weights]", c.weights), ("[vehicles.low]", c.vehicles.low),
+            ("[vehicles.high]", c.vehicles.high), ("[world]", c.world),
+            ("[ground_station]", c.ground_station)]
+
+
+def _check_ranges(where: str, section: Any) -> None:
+    """Every numeric field of ``section`` against its ``RANGES`` entry."""
+    for key, rule in RANGES[type(section)].items():
+        value = getattr(section, key)
+        if isinstance(rule, Range):
+            rule.check(value, f"{where} {key}")
+            continue
+        if not (isinstance(value, tuple) and len(value) == len(rule)):
+            raise ConfigError(f"{where} {key} must be [{', '.join(r.label for r in rule)}]")
+        for part, v in zip(rule, value, strict=True):
+            part.check(v, f"{where} {key} {part.label}")
+
+
+def check_url(url: str, where: str) -> None:
+    """Raise ConfigError naming ``where`` unless the vehicle links understand ``url``
+    (imported here: the link module loads pymavlink)."""
+    from coopnav_mav.mavlink.urls import UrlError, normalize_url
+
+    try:
+        normalize_url(url)
+    except UrlError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+CEILING_TOLERANCE_M = 1e-6
+"""How far above ``max_altitude_m`` an altitude computed from the radius may come out and
+still count as on the ceiling: float rounding (tan 45 deg < 1) puts r = 60 at
+120.00000000000001 m."""
+
+
+def check_ceiling(c: MissionConfig, radius_from: str = "[mission] radius") -> None:
+    """Raise ConfigError if a vehicle would fly above ``[ground_station] max_altitude_m``,
+    naming the largest radius that fits when the radius (from ``radius_from``, a config
+    field or a flag) sets the high altitude. For flights only: the simulator has no
+    ceiling."""
+    from coopnav_mav.mission.frames import high_altitude
+    from coopnav_mav.mission.manager import Altitudes
+
+    ceiling = c.ground_station.max_altitude_m + CEILING_TOLERANCE_M
+    v, gs = c.vehicles, c.ground_station
+    where = f" of {c.source}" if c.source else ""
+    above = f"above [ground_station] max_altitude_m {_fmt(gs.max_altitude_m)} m{where}"
+    alt = Altitudes.of(c)
+    if alt.low > ceiling:
+        raise ConfigError(f"the low vehicle's altitude {_fmt(alt.low)} m ([vehicles.low] "
+                          f"altitude_m) is {above}")
+    if alt.high <= ceiling:
+        return
+    floor = alt.low + gs.separation_m
+    if floor > ceiling:
+        raise ConfigError(f"the high vehicle must fly at least {_fmt(floor)} m (the low "
+                          f"altitude + [ground_station] separation_m), {above}")
+    if v.high.altitude_m is not None:
+        raise ConfigError(f"[vehicles.high] altitude_m {_fmt(v.high.altitude_m)} is {above}")
+    tangent = math.tan(math.radians(v.high.fov_deg) / 2)
+    best = math.floor(ceiling * tangent / c.world.cell_size_m)
+    while best > 0 and high_altitude(best, c.world.cell_size_m, v.high.fov_deg, alt.low,
+                                     gs.separation_m) > ceiling:
+        best -= 1
+    fits = (f"the largest radius that fits is {best}" if best >= 1
+            else "no radius fits; raise the ceiling, shrink cell_size_m or widen fov_deg")
+    raise ConfigError(f"{radius_from} {c.radius} puts the high vehicle at {_fmt(alt.high)} m, "
+                      f"{above}; {fits}")
 
 
 def _connected(g: GridMap, a: Coord, b: Coord) -> bool:
@@ -287,12 +442,17 @@ def _grid(m: dict[str, Any]) -> GridMap:
             rows = m["rows"]
             if not isinstance(rows, list) or not all(isinstance(r, str) for r in rows):
                 raise ConfigError("[map] rows must be a list of strings")
+            if rows:
+                MAP_SIDE.check(len(rows), "[map] height (the number of rows)")
+                MAP_SIDE.check(len(rows[0]), "[map] width (the length of row 1)")
             grid = GridMap.from_rows(rows)
             for k, actual in (("width", grid.width), ("height", grid.height)):
                 if k in m and m[k] != actual:
                     raise ConfigError(f"[map] {k} is {m[k]} but rows give {actual}")
             return grid
         width, height = _int(m, "width", "[map]"), _int(m, "height", "[map]")
+        for k, side in (("width", width), ("height", height)):
+            MAP_SIDE.check(side, f"[map] {k}")
         obstacles = m.get("obstacles", [])
         if not isinstance(obstacles, list):
             raise ConfigError("[map] obstacles must be a list of tables")

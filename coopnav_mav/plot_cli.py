@@ -8,7 +8,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from coopnav_mav.errors import UserError
 from coopnav_mav.sweep import parse_radii
+
+MAX_PANELS = 16
+"""Most flown-path panels ``--compare`` draws in one picture."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=int,
                    help="planning step drawn in the step panels (default 0)")
     p.add_argument("--out", type=Path,
-                   help="write the picture here (PNG); when neither --out nor --animate "
+                   help="write the picture here (PNG, or the format the suffix names: PDF, "
+                        "SVG, JPEG, ...); when neither --out nor --animate "
                         "is given: <config stem>_r<R>.png in the current folder "
                         "(<stem>_r<R>_s<K>.png with --step, <stem>_r<R1>-<R2>.png "
                         "with --compare R1,R2)")
@@ -34,15 +39,29 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw step pictures (one radius) or flown paths (several radii) of a config."""
-    from coopnav_mav.cli import mission_config
-    from coopnav_mav.plotting import animate, paths_figure, save, step_figure
+    from coopnav_mav.cli import mission_config, output_file
+    from coopnav_mav.plotting import (
+        ANIMATION_FORMATS,
+        animate,
+        figure_file,
+        paths_figure,
+        save,
+        step_figure,
+    )
 
     config = mission_config(args)
-    radii = parse_radii(args.compare) if args.compare else None
+    radii = parse_radii(args.compare, "--compare") if args.compare else None
+    if radii and len(radii) > MAX_PANELS:
+        raise UserError(f"--compare {args.compare} names {len(radii)} radii; one picture "
+                        f"draws at most {MAX_PANELS}")
     out = args.out
     if out is None and args.animate is None:
         out = _default_out(Path(args.config), radii or [config.radius],
                            None if radii else args.step)
+    if out is not None:
+        figure_file(out, "--out")
+    if args.animate is not None:
+        output_file(args.animate, "--animate", ANIMATION_FORMATS)
     if args.animate is not None:
         n = animate(config, args.animate)
         print(f"wrote {args.animate} ({n} frames)")

@@ -17,11 +17,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib import patheffects
 from matplotlib.axes import Axes
+from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from PIL import Image
 
+from coopnav_mav.cli import output_file, writing
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
@@ -37,6 +39,10 @@ PATH_STYLE = {"color": "black", "linewidth": 2.4,
               "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")]}
 TRAJECTORY_COLOUR = "#ffb300"
 CHOSEN_COLOUR = "#ff00d4"
+FIGURE_FORMATS = frozenset(FigureCanvasBase.get_supported_filetypes()) - {"pgf"}
+"""File suffixes a figure can be saved as (pgf would need a LaTeX installation)."""
+ANIMATION_FORMATS = frozenset({"gif", "png", "apng", "webp"})
+"""File suffixes an animation can be saved as (Pillow's multi-frame writers)."""
 POI_STYLE = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
              "markeredgecolor": "black", "linestyle": "none"}
 
@@ -222,8 +228,9 @@ def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
     frames.append(_frame(config, _seen(config, result.path), (), result.path, (),
                          _outcome(result), edge=False))
     out.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(out, save_all=True, append_images=frames[1:], duration=frame_ms, loop=0,
-                   optimize=False)
+    with writing(out):
+        frames[0].save(out, save_all=True, append_images=frames[1:], duration=frame_ms,
+                       loop=0, optimize=False)
     return len(frames)
 
 
@@ -277,10 +284,20 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
     return fig
 
 
+def figure_file(out: str | Path, flag: str) -> Path:
+    """An output file for a figure, checked up front (see ``output_file``): its suffix
+    must name one of ``FIGURE_FORMATS``."""
+    return output_file(out, flag, FIGURE_FORMATS)
+
+
 def save(fig: Figure, out: Path) -> None:
-    """Write a figure as PNG (or the format the suffix names), creating the folder."""
+    """Write a figure in the format its suffix names, creating the folder; a PNG carries
+    no matplotlib version, so equal figures give equal bytes."""
+    fmt = out.suffix.lower().lstrip(".")
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110, metadata={"Software": None})
+    with writing(out):
+        fig.savefig(out, dpi=110, format=fmt,
+                    metadata={"Software": None} if fmt == "png" else None)
 
 
 def _frame(config: MissionConfig, known: np.ndarray, pois: Sequence[Coord],

@@ -22,6 +22,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from coopnav_mav.cli import FLAG_RANGES, check_flag, output_file, writing
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.errors import UserError
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
@@ -68,8 +69,13 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
     return {k: str(v) for k, v in row.items()}
 
 
-def parse_radii(text: str) -> list[int]:
-    """``3:16`` (inclusive), ``3:16:2`` or ``3,5,8`` -> the list of radii."""
+MAX_RADII = 1024
+"""Most radii one ``--radius`` (or ``plot --compare``) may name."""
+
+
+def parse_radii(text: str, flag: str = "--radius") -> list[int]:
+    """``3:16`` (inclusive), ``3:16:2`` or ``3,5,8`` -> the list of radii (each >= 1, at
+    most ``MAX_RADII`` of them); errors name ``flag``."""
     try:
         if ":" in text:
             parts = [int(v) for v in text.split(":")]
@@ -78,14 +84,20 @@ def parse_radii(text: str) -> list[int]:
             lo, hi, step = (*parts, 1) if len(parts) == 2 else parts
             if step < 1 or hi < lo:
                 raise ValueError
+            check_flag("radius", lo, flag)
+            count = (hi - lo) // step + 1
+            if count > MAX_RADII:
+                raise UserError(f"{flag} {text} names {count} radii; at most {MAX_RADII}")
             radii = list(range(lo, hi + 1, step))
         else:
             radii = [int(v) for v in text.split(",")]
     except ValueError:
-        raise UserError(f"radius {text!r} must be LO:HI, LO:HI:STEP or R,R,... with "
+        raise UserError(f"{flag} {text!r} must be LO:HI, LO:HI:STEP or R,R,... with "
                         "integers, LO <= HI") from None
-    if min(radii) < 1:
-        raise UserError(f"radius {text!r} must hold radii >= 1")
+    if len(radii) > MAX_RADII:
+        raise UserError(f"{flag} {text} names {len(radii)} radii; at most {MAX_RADII}")
+    for r in radii:
+        check_flag("radius", r, flag)
     return radii
 
 
@@ -127,14 +139,18 @@ def read_rows(path: Path, columns: Sequence[str]) -> list[dict[str, str]]:
     """Rows of an existing sweep CSV (empty if there is none); its header must match."""
     if not path.exists():
         return []
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        if reader.fieldnames is None:
-            return []
-        if tuple(reader.fieldnames) != tuple(columns):
-            raise UserError(f"{path} has columns {','.join(reader.fieldnames)}, not this "
-                            "sweep's; write to another --out or delete it")
-        return list(reader)
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            if reader.fieldnames is None:
+                return []
+            if tuple(reader.fieldnames) != tuple(columns):
+                raise UserError(f"{path} has columns {','.join(reader.fieldnames)}, not this "
+                                "sweep's; write to another --out or delete it")
+            return list(reader)
+    except (UnicodeDecodeError, csv.Error):
+        raise UserError(f"{path} is not a sweep CSV; write to another --out or delete "
+                        "it") from None
 
 
 def run_sweep(tasks: Sequence[Task], out: Path, jobs: int = 1, scheduler: str | None = None,
@@ -184,7 +200,7 @@ def _execute(tasks: Sequence[Task], jobs: int, scheduler: str | None, timing: bo
         for t in tasks:
             yield run_task(t, timing)
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
             futures = [pool.submit(run_task, t, timing) for t in tasks]
             for fut in as_completed(futures):
                 yield fut.result()
@@ -220,6 +236,10 @@ def _choices(text: str | None, parse: Callable[[str], Any], allowed: Sequence[An
     bad = [v for v in values if allowed is not None and v not in allowed]
     if bad:
         raise UserError(f"{flag} {bad[0]!r} is not one of {', '.join(map(str, allowed))}")
+    dest = flag.removeprefix("--").replace("-", "_")
+    for v in values:
+        if dest in FLAG_RANGES:
+            check_flag(dest, v)
     return values
 
 
@@ -238,13 +258,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="planner(s) (default: each config's)")
     p.add_argument("--max-steps", type=int,
                    help="end a run as step-cap after this many moves (default: each config's)")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=int, default=min(os.cpu_count() or 1,
+                                                    int(FLAG_RANGES["jobs"].high)),
                    help="worker processes (default: one per CPU)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on this dask.distributed scheduler instead of local processes")
     p.add_argument("--out", type=Path, required=True, help="results CSV (resumed if present)")
     p.add_argument("--plot", type=Path, metavar="CURVES.png",
-                   help="also draw time vs radius per environment")
+                   help="also draw time vs radius per environment (PNG, or the format "
+                   "the suffix names)")
     p.add_argument("--timing", action="store_true",
                    help="add wall_ms, ms_per_step (both of the whole simulation) and "
                    "plan_ms_per_step (the planner alone) columns; these vary run to run")
@@ -254,8 +276,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a sweep from the command line and print a one-line summary."""
-    if args.jobs < 1:
-        raise UserError(f"--jobs must be >= 1, not {args.jobs}")
+    output_file(args.out, "--out")
+    if args.plot is not None:
+        from coopnav_mav.plotting import figure_file
+
+        figure_file(args.plot, "--plot")
     tasks = make_tasks(
         expand_configs(args.configs), parse_radii(args.radius),
         _choices(args.planner, str, sorted(PLANNERS), "--planner"),
@@ -263,8 +288,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _choices(args.free_space_threshold, int, None, "--free-space-threshold"),
         args.max_steps)
     t0 = time.perf_counter()
-    rows = run_sweep(tasks, args.out, args.jobs, args.scheduler, args.timing,
-                     progress=not args.quiet and sys.stderr.isatty())
+    with writing(args.out, "--out"):
+        rows = run_sweep(tasks, args.out, args.jobs, args.scheduler, args.timing,
+                         progress=not args.quiet and sys.stderr.isatty())
     wall = time.perf_counter() - t0
     reached = sum(r["reached"] == "True" for r in rows)
     print(f"{len(rows)} runs ({reached} reached the target) in {wall:.1f} s -> {args.out}")

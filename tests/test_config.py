@@ -52,7 +52,7 @@ BAD = [
     (GOOD + "radius = 0\n", "[mission] radius must be an integer >= 1"),
     (GOOD + "free_space_threshold = 0\n", "[mission] free_space_threshold must be an integer >= 1"),
     (GOOD + "graph = 'both'\n", "[mission] graph must be one of known, true-map"),
-    (GOOD + "[weights]\nboundary = -1\n", "[weights] boundary must be a positive number"),
+    (GOOD + "[weights]\nboundary = -1\n", "[weights] boundary must be a finite number > 0 and <= 1000000000, not -1.0"),
     (GOOD.replace("[ { corner = [3, 2], length = 2, height = 2 } ]",
                   "[ { corner = [1, 3], length = 8, height = 1 } ]"),
      "no feasible path from start [1, 1] to target [8, 6]"),

@@ -7,7 +7,7 @@ import dataclasses
 from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
-from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
+from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
 
 
 def register(sub: Any) -> None:
@@ -32,7 +32,7 @@ def register(sub: Any) -> None:
 
 
 def run_config(args: argparse.Namespace) -> MissionConfig:
-    """The config with the ``coopnav run`` flags applied."""
+    """The config with the ``coopnav run`` flags applied, each vehicle below the ceiling."""
     config = mission_config(args)
     v = config.vehicles
     low = dataclasses.replace(v.low, url=args.low or v.low.url,
@@ -44,7 +44,9 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
     gs = config.ground_station
     if args.speedup is not None and low.url is None:
         gs = dataclasses.replace(gs, speedup=args.speedup)
-    return config.replace(vehicles=vehicles, ground_station=gs)
+    config = config.replace(vehicles=vehicles, ground_station=gs)
+    check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
+    return config
 
 
 def _progress(record: dict[str, Any]) -> None:

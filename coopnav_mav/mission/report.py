@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.logs import read_records
 from coopnav_mav.planning import path_time
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 COMPARED = ("reached", "steps", "time", "path")
 """Summary keys the report recomputes from the step records and checks."""
@@ -25,8 +30,14 @@ def load_run(run_dir: str | Path) -> tuple[list[dict[str, Any]], str | None]:
         raise ReportError(f"{run_dir}: no mission.jsonl (not a coopnav run directory)")
     try:
         records, warning = read_records(path)
+    except UnicodeDecodeError:
+        raise ReportError(f"{path}: not UTF-8 text, so not a mission log") from None
     except ValueError as exc:
         raise ReportError(str(exc)) from None
+    except OSError as exc:
+        raise ReportError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if not all(isinstance(r, dict) for r in records):
+        raise ReportError(f"{path}: holds a line that is not a JSON object")
     if not records or records[0].get("type") != "config":
         raise ReportError(f"{path}: does not start with the config record")
     return records, warning
@@ -37,10 +48,26 @@ def _grid(config: dict[str, Any]) -> GridMap:
     return GridMap.from_rows([row.replace("+", ".") for row in config["map"]["rows"]])
 
 
+@contextlib.contextmanager
+def _well_formed(run_dir: str | Path) -> Iterator[None]:
+    """A record lacking a field or holding the wrong kind of value is one sentence."""
+    try:
+        yield
+    except (KeyError, TypeError, IndexError, ValueError) as exc:
+        raise ReportError(f"{Path(run_dir) / 'mission.jsonl'}: a record is malformed "
+                          f"({type(exc).__name__}: {exc}); not a coopnav mission log") from None
+
+
 def build_report(run_dir: str | Path) -> dict[str, Any]:
     """Reached, steps, grid time, flight time, optimal time and ratio, events, path, and
     whether the figures rebuilt from the step records match the run's own summary."""
     records, warning = load_run(run_dir)
+    with _well_formed(run_dir):
+        return _report(run_dir, records, warning)
+
+
+def _report(run_dir: str | Path, records: list[dict[str, Any]], warning: str | None
+            ) -> dict[str, Any]:
     config = records[0]["config"]
     mission = config["mission"]
     steps = [r for r in records if r["type"] == "step"]
@@ -94,15 +121,22 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def plot_report(run_dir: str | Path, out: str | Path) -> None:
-    """Draw the true map, the known map, the last POIs and the flown path (thesis Fig. 6.2)."""
-    import matplotlib
+    """Draw the true map, the known map, the last POIs and the flown path (thesis Fig. 6.2)
+    into ``out`` (any format ``coopnav plot`` writes; a missing folder is created)."""
+    from coopnav_mav.plotting import figure_file, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    out = figure_file(out, "--plot")
+    records, _ = load_run(run_dir)
+    with _well_formed(run_dir):
+        fig = _figure(records)
+    save(fig, out)
+
+
+def _figure(records: list[dict[str, Any]]) -> Figure:
+    from matplotlib.figure import Figure
 
     from coopnav_mav.plotting import draw_mission
 
-    records, _ = load_run(run_dir)
     config = records[0]["config"]
     mission = config["mission"]
     grid = _grid(config)
@@ -112,9 +146,8 @@ def plot_report(run_dir: str | Path, out: str | Path) -> None:
     for cell in [tuple(s["observed"]) for s in steps] + [path[-1]]:
         known.reveal(cell, mission["radius"])
     pois = [tuple(p) for p in steps[-1]["pois"]] if steps else []
-    fig, ax = plt.subplots(figsize=(6, 6))
-    draw_mission(ax, grid, known.mask, pois, path, tuple(mission["target"]),
+    fig = Figure(figsize=(6, 6), layout="constrained")
+    draw_mission(fig.subplots(), grid, known.mask, pois, path, tuple(mission["target"]),
                  start=tuple(mission["start"]), legend=True,
                  title=f"{config['name']}, r = {mission['radius']} (flown)")
-    fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    return fig
