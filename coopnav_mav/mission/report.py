@@ -146,7 +146,7 @@ def _figure(records: list[dict[str, Any]]) -> Figure:
     for cell in [tuple(s["observed"]) for s in steps] + [path[-1]]:
         known.reveal(cell, mission["radius"])
     pois = [tuple(p) for p in steps[-1]["pois"]] if steps else []
-    fig = Figure(figsize=(6, 6), layout="constrained")
+    fig = Figure(figsize=(7.8, 5.6), layout="constrained")
     draw_mission(fig.subplots(), grid, known.mask, pois, path, tuple(mission["target"]),
                  start=tuple(mission["start"]), legend=True,
                  title=f"{config['name']}, r = {mission['radius']} (flown)")

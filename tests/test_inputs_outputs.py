@@ -1,0 +1,172 @@
+"""Output files of plot, sweep and report: any format matplotlib writes, missing folders
+created, and a folder, an unknown suffix or an unwritable path refused in one sentence
+before any work is done."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from coopnav_mav.cli import main
+from coopnav_mav.config import load_config
+from coopnav_mav.logs import MissionLog
+from coopnav_mav.sim import simulate
+
+GOOD = """
+[map]
+width = 8
+height = 6
+obstacles = [ { corner = [3, 2], length = 2, height = 2 } ]
+
+[mission]
+start = [1, 1]
+target = [8, 6]
+"""
+
+MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?xml",
+         "tiff": b"II*\x00", "webp": b"RIFF"}
+
+
+@pytest.fixture
+def cfg(tmp_path: Path) -> Path:
+    path = tmp_path / "m.toml"
+    path.write_text(GOOD)
+    return path
+
+
+def refused(argv: list[str], capsys: pytest.CaptureFixture) -> str:
+    """``coopnav ARGV`` must exit 2 with one ``coopnav: error:`` line; the message."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("coopnav: error: ") and err.count("\n") == 1, err
+    return err.removeprefix("coopnav: error: ").strip()
+
+
+def run_dir(tmp_path: Path, cfg: Path) -> Path:
+    """A run directory as ``coopnav run`` leaves it, from the simulated mission."""
+    config = load_config(cfg)
+    result = simulate(config)
+    d = tmp_path / "run"
+    d.mkdir()
+    log = MissionLog(d / "mission.jsonl")
+    log.write("config", config=config.to_dict())
+    for rec, reached in zip(result.records, result.path[1:], strict=False):
+        log.write("step", **rec.to_json(), observed=rec.to_json()["cell"], reached=list(reached))
+    log.write("summary", status="reached", reached=True, steps=result.steps, time=result.time,
+              path=[list(c) for c in result.path], optimal_time=result.reference.optimal_time,
+              flight_time_s=1.0)
+    log.close()
+    return d
+
+
+@pytest.mark.parametrize("suffix", sorted(MAGIC))
+def test_plot_writes_any_format_matplotlib_writes(tmp_path, cfg, suffix, capsys):
+    out = tmp_path / f"p.{suffix}"
+    assert main(["plot", str(cfg), "--out", str(out)]) == 0
+    assert capsys.readouterr().out == f"wrote {out}\n"
+    assert out.read_bytes().startswith(MAGIC[suffix])
+
+
+def test_png_output_is_the_same_bytes_twice(tmp_path, cfg):
+    for name in ("a.png", "b.png"):
+        assert main(["plot", str(cfg), "--out", str(tmp_path / name)]) == 0
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+
+
+def test_sweep_plot_as_jpeg(tmp_path, cfg):
+    out = tmp_path / "curves.jpg"
+    assert main(["sweep", str(cfg), "--radius", "2,3", "--jobs", "1", "--quiet",
+                 "--out", str(tmp_path / "s.csv"), "--plot", str(out)]) == 0
+    with Image.open(out) as img:
+        assert img.format == "JPEG"
+
+
+def test_report_plot_creates_a_missing_folder_and_writes_any_format(tmp_path, cfg, capsys):
+    d = run_dir(tmp_path, cfg)
+    for name in ("new/deeper/flown.png", "flown.svg"):
+        out = tmp_path / name
+        assert main(["report", str(d), "--plot", str(out), "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["matches_summary"] is True
+        assert out.read_bytes().startswith(MAGIC[out.suffix[1:]])
+
+
+def test_plot_and_animate_create_missing_folders(tmp_path, cfg):
+    out, gif = tmp_path / "a" / "b" / "p.png", tmp_path / "c" / "anim.gif"
+    assert main(["plot", str(cfg), "--out", str(out), "--animate", str(gif)]) == 0
+    assert out.is_file()
+    with Image.open(gif) as img:
+        assert img.format == "GIF" and img.n_frames > 1
+
+
+def _cases(tmp_path: Path, cfg: Path, d: Path) -> list[tuple[list[str], str]]:
+    """Commands with a bad output path and the start of their message."""
+    folder = tmp_path / "folder"
+    a_file = tmp_path / "a_file"
+    csv = ["sweep", str(cfg), "--radius", "3", "--quiet"]
+    return [
+        (["plot", str(cfg), "--out", str(folder)], f"--out {folder} is a folder; name a file"),
+        (["plot", str(cfg), "--out", str(tmp_path / "p.xyz")],
+         f"--out {tmp_path / 'p.xyz'} has suffix .xyz; use one of .avif, .eps"),
+        (["plot", str(cfg), "--out", str(tmp_path / "p")],
+         f"--out {tmp_path / 'p'} has no suffix; use one of"),
+        (["plot", str(cfg), "--out", str(tmp_path / "p.pgf")],
+         f"--out {tmp_path / 'p.pgf'} has suffix .pgf"),
+        (["plot", str(cfg), "--out", str(a_file / "p.png")],
+         f"--out {a_file / 'p.png'} cannot be written ("),
+        (["plot", str(cfg), "--animate", str(tmp_path / "a.jpg")],
+         f"--animate {tmp_path / 'a.jpg'} has suffix .jpg; use one of .apng, .gif, .png, .webp"),
+        (["plot", str(cfg), "--animate", str(folder)], f"--animate {folder} is a folder"),
+        ([*csv, "--out", str(folder)], f"--out {folder} is a folder; name a file"),
+        ([*csv, "--out", str(a_file / "s.csv")], f"--out {a_file / 's.csv'} cannot be written ("),
+        ([*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(tmp_path / "c.doc")],
+         f"--plot {tmp_path / 'c.doc'} has suffix .doc"),
+        ([*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(folder)],
+         f"--plot {folder} is a folder"),
+        (["report", str(d), "--plot", str(folder)], f"--plot {folder} is a folder"),
+        (["report", str(d), "--plot", str(tmp_path / "r.txt")], f"--plot {tmp_path / 'r.txt'} has suffix .txt"),
+        (["report", str(d), "--plot", str(a_file / "r.png")], f"--plot {a_file / 'r.png'} cannot be written ("),
+    ]
+
+
+def test_a_bad_output_path_is_one_sentence_before_any_work(tmp_path, cfg, capsys):
+    d = run_dir(tmp_path, cfg)
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "a_file").write_text("a file, not a folder")
+    before = sorted(tmp_path.rglob("*"))
+    for argv, start in _cases(tmp_path, cfg, d):
+        assert refused(argv, capsys).startswith(start), argv
+        assert sorted(tmp_path.rglob("*")) == before, f"{argv} left files behind"
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_an_error_while_writing_is_one_sentence(tmp_path, cfg, capsys):
+    # opens fine, fails on the first write: the disk-full case
+    full = tmp_path / "full.png"
+    full.symlink_to("/dev/full")
+    assert refused(["plot", str(cfg), "--out", str(full)], capsys) == (
+        f"{full} cannot be written (No space left on device)")
+
+
+def test_sweep_into_a_file_that_is_not_a_csv_is_one_sentence(tmp_path, cfg, capsys):
+    out = tmp_path / "picture.csv"
+    out.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe binary")
+    message = refused(["sweep", str(cfg), "--radius", "3", "--quiet", "--out", str(out)], capsys)
+    assert message == f"{out} is not a sweep CSV; write to another --out or delete it"
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (b'{"type": "config", "config": {"name": "x"}}\n', "a record is malformed (KeyError: 'mission')"),
+    (b'[1, 2]\n{"type": "config"}\n', "holds a line that is not a JSON object"),
+    (b'\xff\xfe{"type": "config"}\n', "not UTF-8 text, so not a mission log"),
+    (b'{"type": "config", "config": {"name": "x", "mission": {"start": 5}}}\n', "a record is malformed"),
+])
+def test_a_mangled_mission_log_is_one_sentence(tmp_path, content, message, capsys):
+    d = tmp_path / "run"
+    d.mkdir()
+    (d / "mission.jsonl").write_bytes(content)
+    assert message in refused(["report", str(d)], capsys)
+    assert message in refused(["report", str(d), "--plot", str(tmp_path / "r.png")], capsys)
+    assert not (tmp_path / "r.png").exists()
