@@ -43,6 +43,7 @@ FLAG_RANGES: dict[str, Range] = {
     "free_space_threshold": RANGES[MissionConfig]["free_space_threshold"],
     "max_steps": RANGES[MissionConfig]["max_steps"],
     "speedup": RANGES[GroundStationConfig]["speedup"],
+    "gcs_sysid": RANGES[GroundStationConfig]["gcs_sysid"],
     "jobs": Range(1, 256, integer=True),
 }
 """Numeric flags (by argparse dest) and the range of the config field each overrides (or,

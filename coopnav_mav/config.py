@@ -388,24 +388,19 @@ def check_url(url: str, where: str) -> None:
         raise ConfigError(f"{where}: {exc}") from None
 
 
-CEILING_TOLERANCE_M = 1e-6
-"""How far above ``max_altitude_m`` an altitude computed from the radius may come out and
-still count as on the ceiling: float rounding (tan 45 deg < 1) puts r = 60 at
-120.00000000000001 m."""
-
-
 def check_ceiling(c: MissionConfig, radius_from: str = "[mission] radius") -> None:
     """Raise ConfigError if a vehicle would fly above ``[ground_station] max_altitude_m``,
     naming the largest radius that fits when the radius (from ``radius_from``, a config
     field or a flag) sets the high altitude. For flights only: the simulator has no
-    ceiling."""
+    ceiling. Compared exactly, as the mission fence compares setpoints: float rounding
+    puts r = 60 of 2 m cells under a 90 degree camera at 120.00000000000001 m."""
     from coopnav_mav.mission.frames import high_altitude
     from coopnav_mav.mission.manager import Altitudes
 
-    ceiling = c.ground_station.max_altitude_m + CEILING_TOLERANCE_M
     v, gs = c.vehicles, c.ground_station
+    ceiling = gs.max_altitude_m
     where = f" of {c.source}" if c.source else ""
-    above = f"above [ground_station] max_altitude_m {_fmt(gs.max_altitude_m)} m{where}"
+    above = f"above [ground_station] max_altitude_m {_fmt(ceiling)} m{where}"
     alt = Altitudes.of(c)
     if alt.low > ceiling:
         raise ConfigError(f"the low vehicle's altitude {_fmt(alt.low)} m ([vehicles.low] "

@@ -10,6 +10,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
+from test_config import GOOD, write
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import (
@@ -26,24 +27,8 @@ from coopnav_mav.config import (
 )
 from coopnav_mav.mavlink.urls import UrlError, normalize_url
 from coopnav_mav.mission.frames import high_altitude
+from coopnav_mav.mission.manager import Altitudes
 from coopnav_mav.planning import Weights
-
-GOOD = """
-[map]
-width = 8
-height = 6
-obstacles = [ { corner = [3, 2], length = 2, height = 2 } ]
-
-[mission]
-start = [1, 1]
-target = [8, 6]
-"""
-
-
-def write(tmp_path: Path, text: str, name: str = "m.toml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
 
 
 def refused(argv: list[str], capsys: pytest.CaptureFixture) -> str:
@@ -229,7 +214,7 @@ def test_a_radius_flag_above_the_ceiling_names_the_flag_and_the_largest_radius(t
                        str(tmp_path / "runs")], capsys)
     assert message == (f"--radius 1000000000 puts the high vehicle at 2000000000 m, above "
                        f"[ground_station] max_altitude_m 120 m of {cfg}; the largest radius "
-                       "that fits is 60")
+                       "that fits is 59")
     assert not (tmp_path / "runs").exists()
 
 
@@ -245,12 +230,15 @@ def test_the_largest_radius_named_is_the_largest_that_fits(tmp_path):
     check_ceiling(config.replace(radius=23))
 
 
-def test_radius_60_fits_120_m_despite_float_rounding(tmp_path):
-    config = load_config(write(tmp_path, GOOD + "radius = 60\n"))
-    assert high_altitude(60, 2.0, 90.0, 2.0, 3.0) > 120  # tan(45 deg) < 1 in floats
-    check_ceiling(config)
-    with pytest.raises(ConfigError, match="radius that fits is 60"):
-        check_ceiling(config.replace(radius=61))
+def test_the_radius_named_fits_exactly_as_the_fence_compares(tmp_path):
+    # 2 m cells, 90 degrees: r = 60 comes out at 120.00000000000001 m (tan 45 deg < 1 in
+    # floats), above a 120 m ceiling compared exactly, so 59 is the largest that fits.
+    config = load_config(write(tmp_path, GOOD + "radius = 61\n"))
+    with pytest.raises(ConfigError, match=r"the largest radius that fits is 59$"):
+        check_ceiling(config)
+    assert Altitudes.of(config.replace(radius=59)).high <= 120 < Altitudes.of(
+        config.replace(radius=60)).high
+    check_ceiling(config.replace(radius=59))
 
 
 @pytest.mark.parametrize(("extra", "message"), [

@@ -9,22 +9,13 @@ from pathlib import Path
 
 import pytest
 from PIL import Image
+from test_config import GOOD, write
+from test_inputs import refused
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
 from coopnav_mav.logs import MissionLog
 from coopnav_mav.sim import simulate
-
-GOOD = """
-[map]
-width = 8
-height = 6
-obstacles = [ { corner = [3, 2], length = 2, height = 2 } ]
-
-[mission]
-start = [1, 1]
-target = [8, 6]
-"""
 
 MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?xml",
          "tiff": b"II*\x00", "webp": b"RIFF"}
@@ -32,17 +23,7 @@ MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?x
 
 @pytest.fixture
 def cfg(tmp_path: Path) -> Path:
-    path = tmp_path / "m.toml"
-    path.write_text(GOOD)
-    return path
-
-
-def refused(argv: list[str], capsys: pytest.CaptureFixture) -> str:
-    """``coopnav ARGV`` must exit 2 with one ``coopnav: error:`` line; the message."""
-    assert main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("coopnav: error: ") and err.count("\n") == 1, err
-    return err.removeprefix("coopnav: error: ").strip()
+    return write(tmp_path, GOOD)
 
 
 def run_dir(tmp_path: Path, cfg: Path) -> Path:

@@ -32,7 +32,7 @@ def register(sub: Any) -> None:
 
 
 def run_config(args: argparse.Namespace) -> MissionConfig:
-    """The config with the ``coopnav run`` flags applied, each vehicle below the ceiling."""
+    """The config with the ``coopnav run`` flags applied."""
     config = mission_config(args)
     v = config.vehicles
     low = dataclasses.replace(v.low, url=args.low or v.low.url,
@@ -44,9 +44,7 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
     gs = config.ground_station
     if args.speedup is not None and low.url is None:
         gs = dataclasses.replace(gs, speedup=args.speedup)
-    config = config.replace(vehicles=vehicles, ground_station=gs)
-    check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
-    return config
+    return config.replace(vehicles=vehicles, ground_station=gs)
 
 
 def _progress(record: dict[str, Any]) -> None:
@@ -63,6 +61,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from coopnav_mav.mission.run import run_mission
 
     config = run_config(args)
+    check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
     speedup = args.speedup if config.vehicles.low.url is not None else None
     summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
                           progress=None if args.json else _progress)
