@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
-from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
+from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
 
 
 def register(sub: Any) -> None:
@@ -72,6 +72,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
 
     config = run_config(args)
+    check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
     speedup = args.speedup if config.vehicles.low.url is not None else None
     try:
         summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
