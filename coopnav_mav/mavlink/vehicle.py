@@ -134,10 +134,18 @@ class LinkedVehicle(Vehicle):
             self.sysid, mavlink.MAV_CMD_DO_SET_MODE, params))
         check(self, f"switch to {mode}", result)
 
-    def prepare_to_arm(self) -> None:
-        """Put the vehicle in its flavour's arming mode if it is not there already."""
-        if heartbeat_mode(self._link, self.sysid, self.flavour) != self.flavour.arming_mode:
-            self.set_mode(self.flavour.arming_mode)
+    def prepare_to_arm(self, timeout_s: float = 5.0) -> None:
+        """Put the vehicle in its flavour's arming mode if it is not there already, and wait
+        (up to ``timeout_s``) until two heartbeats show it: MAVSDK reads the mode from the
+        heartbeat, and arms ArduPilot out of what it last saw (BRAKE after a LAND)."""
+        mode = self.flavour.arming_mode
+        if heartbeat_mode(self._link, self.sysid, self.flavour) == mode:
+            return
+        state = self._link.state(self.sysid)
+        seen = state.heartbeats
+        self.set_mode(mode)
+        self._link.wait_for(lambda: state.heartbeats >= seen + 2 and heartbeat_mode(
+            self._link, self.sysid, self.flavour) == mode, timeout_s)
 
 
 def heartbeat_mode(link: MavlinkLink, sysid: int, flavour: Flavour) -> str:
