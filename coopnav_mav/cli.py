@@ -152,7 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from coopnav_mav import generate, plot_cli, sweep
     from coopnav_mav.mission import cli as mission_cli  # run, report
-    for module in (generate, sweep, plot_cli, mission_cli):
+    from coopnav_mav.view import cli as view_cli  # view
+    for module in (generate, sweep, plot_cli, mission_cli, view_cli):
         module.register(sub)
     return parser
 

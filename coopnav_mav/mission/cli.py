@@ -8,6 +8,7 @@ from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig
+from coopnav_mav.view.cli import add_view_options, live_view
 
 
 def register(sub: Any) -> None:
@@ -22,6 +23,7 @@ def register(sub: Any) -> None:
                    help="simulation speedup (bundled mocks, or the SITL's own speedup)")
     p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("report", help="summarise a flown mission from its run directory")
@@ -62,8 +64,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     config = run_config(args)
     speedup = args.speedup if config.vehicles.low.url is not None else None
-    summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
-                          progress=None if args.json else _progress)
+    with live_view(args) as observers:
+        summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
+                              progress=None if args.json else _progress, observers=observers)
     if args.json:
         print_json(summary)
     else:

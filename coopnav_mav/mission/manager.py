@@ -268,6 +268,7 @@ class MissionManager:
         record = self.log.write(
             "step", **rec.to_json(), observed=list(high_cell), new_cells=new_cells,
             reached=list(reached), plan_ms=round(plan_ms, 3),
+            trajectory=[list(c) for c in rec.trajectory],
             setpoint_latency_ms=round(latency_ms, 3),
             setpoints={v.name: t.to_list() for v, t in targets.items()},
             arrival_s=arrivals)
@@ -300,6 +301,19 @@ class MissionManager:
                     wait_until(lambda v=v: not v.telemetry().armed, 5.0)
         self._log_changes()
         self._landed_time = time.monotonic()
+
+    # -- observers ----------------------------------------------------------------------
+    def vehicle_states(self) -> dict[str, dict[str, Any]]:
+        """Each vehicle's reported state for an observer (the live view), from any thread:
+        mission-frame NED position (None before the frames are aligned), mode, armed, alive."""
+        states = {}
+        for v in self.vehicles:
+            t, frame = v.telemetry(), self.frames.get(v.name)
+            position = (frame.to_mission(t.position).to_list()
+                        if frame is not None and t.position is not None else None)
+            states[v.name] = {"position": position, "mode": t.mode, "armed": t.armed,
+                              "alive": t.alive}
+        return states
 
     # -- the mission ------------------------------------------------------------------
     def run(self) -> dict[str, Any]:

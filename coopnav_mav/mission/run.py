@@ -6,14 +6,14 @@ import contextlib
 import dataclasses
 import datetime as dt
 import signal
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.errors import UserError
-from coopnav_mav.logs import MissionLog, TlogWriter
+from coopnav_mav.logs import MissionLog, MissionObserver, TlogWriter
 from coopnav_mav.mavlink import (
     Autopilot,
     MavlinkLink,
@@ -159,17 +159,21 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
 
 def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 speedup: float | None = None,
-                progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+                progress: Callable[[dict[str, Any]], None] | None = None,
+                observers: Sequence[MissionObserver] = ()) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
     ``speedup`` tells how fast named vehicles run (a SITL's speedup). Raises ``RunError``
-    (both vehicles down first) when the mission fails."""
+    (both vehicles down first) when the mission fails. ``observers`` (a live view) get
+    every log record and the manager's vehicle sampler."""
     low, high = config.vehicles.low, config.vehicles.high
     if (low.url is None) != (high.url is None):
         raise RunError("give a URL for both vehicles or for neither (neither starts the "
                        "bundled mock vehicles)")
     run_dir = run_dir_for(config, log_dir)
     log = MissionLog(run_dir / "mission.jsonl")
+    for observer in observers:
+        log.subscribe(observer.on_record)
     try:
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
             if low.url is None:
@@ -193,6 +197,8 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 raise
             manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
                                      progress=progress)
+            for observer in observers:
+                observer.on_vehicles(manager.vehicle_states)
             try:
                 with signals_handled(manager.interrupt.set):
                     summary = manager.run()
