@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import http.client
+import itertools
 import statistics
 import tempfile
 import threading
@@ -66,7 +67,7 @@ def fly(config: Any, log_dir: Path, view: bool) -> dict[str, list[float]]:
     t = [r["t"] for r in steps]
     return {"plan_ms": [r["plan_ms"] for r in steps],
             "setpoint_latency_ms": [r["setpoint_latency_ms"] for r in steps],
-            "step_period_ms": [(b - a) * 1e3 for a, b in zip(t, t[1:], strict=False)],
+            "step_period_ms": [(b - a) * 1e3 for a, b in itertools.pairwise(t)],
             "steps_per_s": [(len(t) - 1) / (t[-1] - t[0])],
             "page_kib": [page.bytes / 1024] if page is not None else []}
 

@@ -33,6 +33,8 @@ class LiveRun:
     before_reload: dict[str, Any]
     after_reload: dict[str, Any]
     final: dict[str, Any]
+    fetched: list[str]
+    url: str
 
 
 @pytest.fixture(scope="module")
@@ -67,11 +69,13 @@ def live_run(browser: Any, tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
         view.close()
     final = wait_for(browser, lambda s: s["connection"] == "closed",
                      "the end of the stream")
+    fetched = browser.execute_script(
+        "return performance.getEntriesByType('resource').map((e) => e.name)")
     assert reload is not None, "the mission ended before the page could be reloaded"
     run_dir = Path(summary["run_dir"])
     records, warning = read_records(run_dir / "mission.jsonl")
     assert warning is None
-    return LiveRun(run_dir, records, seen, *reload, final)
+    return LiveRun(run_dir, records, seen, *reload, final, fetched, view.url)
 
 
 def _of(records: list[dict[str, Any]], kind: str) -> list[dict[str, Any]]:
@@ -104,6 +108,11 @@ def test_page_shows_both_vehicles_moving(live_run: LiveRun) -> None:
         assert off_centre, f"{name} was only seen at cell centres (not telemetry): {seen}"
     altitudes = {name: max(a for *_, a in live_run.seen[name]) for name in ("low", "high")}
     assert altitudes["high"] > altitudes["low"] > 1.0
+
+
+def test_page_loads_everything_from_the_view_server(live_run: LiveRun) -> None:
+    assert {"main.js", "render.js", "view.css"} <= {u.rsplit("/", 1)[1] for u in live_run.fetched}
+    assert all(u.startswith(live_run.url) for u in live_run.fetched), live_run.fetched
 
 
 def test_page_survives_a_reload_mid_mission(live_run: LiveRun) -> None:

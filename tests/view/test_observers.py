@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import http.client
 import json
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from records import CONFIGS, simulated_records
@@ -84,3 +89,25 @@ def test_coopnav_run_with_a_bad_view_stops_before_anything_flies(tmp_path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
     assert list(tmp_path.iterdir()) == []  # no run directory: nothing was started
+
+
+@pytest.mark.integration
+def test_coopnav_run_view_prints_a_loopback_url_on_stderr_and_serves_it(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "coopnav_mav.cli", "run", str(CONFIGS / "simple_example.toml"),
+         "--log-dir", str(tmp_path), "--speedup", "10", "--json", "--view"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        first = proc.stderr.readline()
+        url = re.fullmatch(r"live view: (http://127\.0\.0\.1:(\d+)/)\n", first)
+        assert url, first
+        conn = http.client.HTTPConnection("127.0.0.1", int(url.group(2)), timeout=30)
+        conn.request("GET", "/")
+        assert conn.getresponse().status == 200
+        out, err = proc.communicate(timeout=240)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == 0, err
+    summary = json.loads(out)  # the URL went to stderr: stdout is the summary alone
+    assert summary["reached"] and (Path(summary["run_dir"]) / "mission.jsonl").is_file()

@@ -95,7 +95,7 @@ function showEvents(atEnd) {
   const shown = page.events.filter((e) => atEnd || e.at_step <= page.index);
   $("events").replaceChildren(...shown.map((e) => {
     const li = document.createElement("li");
-    const detail = e.reason ?? e.mode ?? (e.altitude_m !== undefined ? `${e.altitude_m} m` : "");
+    const detail = e.reason ?? e.mode ?? (e.altitude_m !== undefined ? `${fmt(e.altitude_m, 1)} m` : "");
     li.textContent = `+${(e.t - t0).toFixed(1)} s ${e.event}${e.vehicle ? " " + e.vehicle : ""}${detail ? ": " + detail : ""}`;
     li.dataset.event = e.event;
     if (["abort", "failsafe", "heartbeat_lost", "refused"].includes(e.event)) li.className = "alarm";
@@ -121,7 +121,7 @@ function showResult(atEnd) {
   } else {
     status.textContent = page.summary ? "replaying" : page.frames.length ? "flying" : "starting";
     status.className = "badge";
-    $("result").textContent = page.summary ? "(at the last step)" : "the mission is not over";
+    $("result").textContent = page.summary ? "shown at the last step" : "the mission is not over";
     delete $("result").dataset.status;
   }
 }

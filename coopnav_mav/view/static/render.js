@@ -119,7 +119,7 @@ export function draw(map, frame, path, vehicles) {
     node("circle", {
       class: chosen ? "poi chosen" : "poi", cx: x - 0.5, cy: world.height - y + 0.5,
       r: chosen ? 0.26 : 0.18, "data-x": x, "data-y": y,
-      ...(chosen ? { fill: world.palette.chosen } : {}),
+      ...(chosen ? { style: `fill: ${world.palette.chosen}` } : {}),
     }, map.layers.pois);
   }
   for (const name of ["high", "low"]) drawVehicle(map, name, vehicles[name]);
