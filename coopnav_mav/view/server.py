@@ -123,7 +123,7 @@ class _Handler(BaseHTTPRequestHandler):
     ``/events`` the stream."""
 
     view: ViewServer
-    timeout = 5.0  # an idle connection does not hold a thread (or close()) for long
+    timeout = 5.0  # an idle or stuck connection (a write that blocks) is dropped after this
 
     def do_GET(self) -> None:
         path = self.path.split("?", 1)[0]
@@ -160,7 +160,6 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("Content-Type", "text/event-stream")
         self.send_header("Cache-Control", "no-store")
         self.end_headers()
-        self.connection.settimeout(None)
         with model.lock:
             view.clients += 1
         try:
