@@ -6,6 +6,8 @@
 import { createMap, draw, legend } from "./render.js";
 
 const PLAY_MS = 400;
+const ALARMS = ["abort", "failsafe", "heartbeat_lost", "refused", "not_landed",
+  "telemetry_rejected", "stray_acks"];
 const $ = (id) => document.getElementById(id);
 const page = { world: null, map: null, frames: [], events: [], summary: null, vehicles: null,
   index: -1, follow: true, timer: null };
@@ -98,7 +100,7 @@ function showEvents(atEnd) {
     const detail = e.reason ?? e.mode ?? (e.altitude_m !== undefined ? `${fmt(e.altitude_m, 1)} m` : "");
     li.textContent = `+${(e.t - t0).toFixed(1)} s ${e.event}${e.vehicle ? " " + e.vehicle : ""}${detail ? ": " + detail : ""}`;
     li.dataset.event = e.event;
-    if (["abort", "failsafe", "heartbeat_lost", "refused"].includes(e.event)) li.className = "alarm";
+    if (ALARMS.includes(e.event)) li.className = "alarm";
     return li;
   }));
   $("events").scrollTop = $("events").scrollHeight;
