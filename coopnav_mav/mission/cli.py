@@ -9,6 +9,7 @@ from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
+from coopnav_mav.view.cli import add_view_options, live_view
 
 
 def register(sub: Any) -> None:
@@ -27,6 +28,7 @@ def register(sub: Any) -> None:
     p.add_argument("--allow-other-gcs", action="store_true",
                    help="fly even though another ground station commands the vehicles")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("report", help="summarise a flown mission from its run directory")
@@ -75,8 +77,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
     speedup = args.speedup if config.vehicles.low.url is not None else None
     try:
-        summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
-                              progress=None if args.json else _progress)
+        with live_view(args) as observers:
+            summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
+                                  progress=None if args.json else _progress,
+                                  observers=observers)
     except RunError as exc:
         if args.json and exc.summary is not None:
             print_json(exc.summary)
