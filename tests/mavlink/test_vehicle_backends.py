@@ -112,3 +112,19 @@ def test_link_alive_follows_the_heartbeat(connect, vehicle_on):
     assert wait_until(lambda: not v.telemetry().alive, 4.0)
     fleet.vehicles[0].faults.no_heartbeat = False
     assert wait_until(lambda: v.telemetry().alive, 2.0)
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
+def test_px4_refusing_to_arm_in_offboard_is_temporarily_rejected_on_both_backends(
+        connect, vehicle_on, backend):
+    # PX4 after a landing: disarmed in OFFBOARD with no setpoints streaming. MAVSDK 4 calls
+    # the answer COMMAND_DENIED; the vehicle's own ACK says TEMPORARILY_REJECTED.
+    fleet, link = connect(autopilot="px4", speedup=5.0)
+    v = vehicle_on(link, backend, "px4", 5.0)
+    v.set_mode("OFFBOARD")
+    assert wait_until(lambda: fleet.vehicles[0].mode_name == "OFFBOARD", 5.0)
+    assert v.arm() is CommandResult.TEMPORARILY_REJECTED
+    assert not fleet.vehicles[0].armed
+    arm_when_ready(v, 10.0)  # out of OFFBOARD into HOLD first, then armed
+    assert fleet.vehicles[0].armed and fleet.vehicles[0].mode_name == "LOITER"

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import dom_state, screenshot, wait_for
+from page import dom_state, screenshot, wait_for
 
 from coopnav_mav.config import load_config
 from coopnav_mav.logs import read_records
