@@ -153,7 +153,7 @@ class GroundStationConfig:
     reengage_attempts: int = 3
     fence_margin_m: float = 5.0
     max_altitude_m: float = 120.0
-    max_speed_m_s: float = 20.0
+    max_speed_m_s: float = 15.0
     jump_margin_m: float = 3.0
     telemetry_timeout_s: float = 2.0
     landing_timeout_s: float = 120.0
