@@ -13,6 +13,7 @@ import itertools
 import random
 import tomllib
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from coopnav_mav.config import ConfigError, MissionConfig, parse_config
@@ -69,6 +70,51 @@ def rectangles(rng: random.Random, width: int, height: int, density: float,
 
     return _feasible(lambda: _rects_toml(width, height, draw()),
                      f"random rectangles, {width} x {height}, density {density}")
+
+
+def boxes(rng: random.Random, width: int, height: int, count: tuple[int, int] = (4, 10),
+          sides: tuple[int, int] = (1, 9)) -> str:
+    """Open maps with a few large obstacles: ``count`` non-overlapping rectangles with
+    sides drawn from ``sides``, free to touch each other and the border; start (1, 1) and
+    target (width, height) stay clear; free-space threshold 4."""
+    if width < 2 or height < 2:
+        raise UserError(f"a boxes map must be at least 2 x 2, not {width} x {height}")
+
+    def draw() -> list[Rect]:
+        want, taken, rects = rng.randint(*count), set[Coord](), list[Rect]()
+        for _ in range(1000):
+            if len(rects) == want:
+                break
+            lx, ly = min(rng.randint(*sides), width), min(rng.randint(*sides), height)
+            x, y = rng.randint(1, width - lx + 1), rng.randint(1, height - ly + 1)
+            cells = {(i, j) for i in range(x, x + lx) for j in range(y, y + ly)}
+            if cells & taken or (1, 1) in cells or (width, height) in cells:
+                continue
+            taken |= cells
+            rects.append((x, y, lx, ly))
+        return rects
+
+    return _feasible(lambda: _rects_toml(width, height, draw(), threshold=4),
+                     f"boxes {width} x {height}: {count[0]}-{count[1]} rectangles, sides "
+                     f"{sides[0]}-{sides[1]}")
+
+
+def uniform(rng: random.Random, width: int, height: int, density: tuple[float, float] = (0.1, 0.3)
+            ) -> str:
+    """Scattered obstacles: every cell but start (1, 1) and target (width, height) is an
+    obstacle with probability p, p drawn once per map from ``density``; threshold 4."""
+    if not 0 <= density[0] <= density[1] <= 0.6:
+        raise UserError(f"uniform densities must satisfy 0 <= low <= high <= 0.6, not {density}")
+
+    def draw() -> list[str]:
+        p = rng.uniform(*density)
+        rows = [["#" if rng.random() < p else "." for _ in range(width)] for _ in range(height)]
+        rows[0][0] = rows[-1][-1] = "."  # rows[0] is y = 1 here; reversed below
+        return ["".join(r) for r in reversed(rows)]
+
+    return _feasible(lambda: _rows_toml(draw(), threshold=4),
+                     f"uniform {width} x {height}: each cell an obstacle with probability "
+                     f"{density[0]:g}-{density[1]:g}")
 
 
 def maze(rng: random.Random, width: int, height: int, depth: int, corridor: int = 3) -> str:
@@ -194,25 +240,25 @@ def _parse(text: str) -> MissionConfig | None:
         return None
 
 
-def _rects_toml(width: int, height: int, rects: list[Rect]) -> str:
+def _rects_toml(width: int, height: int, rects: list[Rect], threshold: int = 1) -> str:
     lines = [f"[map]\nwidth = {width}\nheight = {height}\nobstacles = ["]
     lines += [f"  {{ corner = [{x}, {y}], length = {lx}, height = {ly} }}," for x, y, lx, ly
               in rects]
     lines.append("]")
-    return "\n".join(lines) + "\n" + _mission_toml(width, height)
+    return "\n".join(lines) + "\n" + _mission_toml(width, height, threshold)
 
 
-def _rows_toml(rows: list[str]) -> str:
+def _rows_toml(rows: list[str], threshold: int = 1) -> str:
     body = "\n".join(f'  "{r}",' for r in rows)
-    return f"[map]\nrows = [\n{body}\n]\n" + _mission_toml(len(rows[0]), len(rows))
+    return f"[map]\nrows = [\n{body}\n]\n" + _mission_toml(len(rows[0]), len(rows), threshold)
 
 
-def _mission_toml(width: int, height: int) -> str:
+def _mission_toml(width: int, height: int, threshold: int) -> str:
     return (f"\n[mission]\nstart = [1, 1]\ntarget = [{width}, {height}]\nradius = 3\n"
-            "free_space_threshold = 1\ngraph = \"known\"\n")
+            f"free_space_threshold = {threshold}\ngraph = \"known\"\n")
 
 
-KINDS = ("simple", "rects", "maze", "city")
+KINDS = ("simple", "rects", "boxes", "uniform", "maze", "city")
 
 
 def generate(kind: str, seed: int, size: int, **options: float) -> str:
@@ -222,6 +268,10 @@ def generate(kind: str, seed: int, size: int, **options: float) -> str:
         return simple(rng, size)
     if kind == "rects":
         return rectangles(rng, size, size, options.get("density", 0.2))
+    if kind == "boxes":
+        return boxes(rng, size, size)
+    if kind == "uniform":
+        return uniform(rng, size, size)
     if kind == "maze":
         return maze(rng, size, size, int(options.get("depth", 3)),
                     int(options.get("corridor", 3)))
@@ -231,10 +281,94 @@ def generate(kind: str, seed: int, size: int, **options: float) -> str:
     raise UserError(f"unknown map kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 
+THESIS_MAPS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
+SPLITS = ("dev", "held-out")
+
+
+@dataclass(frozen=True)
+class Family:
+    """A family of evaluation maps: development seeds to design on, held-out seeds to
+    report, and the radii a benchmark flies them at."""
+
+    name: str
+    description: str
+    dev: range
+    held_out: range
+    radii: tuple[int, ...] = (3, 5)
+
+    def seeds(self, split: str) -> range:
+        """The seeds of ``split`` (``dev`` or ``held-out``)."""
+        if split not in SPLITS:
+            raise UserError(f"unknown split {split!r}; choose dev or held-out")
+        return self.dev if split == "dev" else self.held_out
+
+
+def _thesis_names() -> list[str]:
+    return sorted(p.stem for p in THESIS_MAPS.glob("*.toml"))
+
+
+FAMILIES = {f.name: f for f in (
+    Family("boxes", "4-10 rectangles, sides 1-9, 16..32 square (issue 13's open maps)",
+           range(0, 24), range(1000, 1024)),
+    Family("uniform", "scattered 1 x 1 obstacles at 10-30 % density, 16..32 square",
+           range(0, 24), range(1000, 1024)),
+    Family("maze", "mazes, 3-cell corridors, dead ends up to 3 maze cells, 16..32",
+           range(0, 12), range(1000, 1012)),
+    Family("city", "city blocks, 2-cell streets, 25 % closed, 16..40",
+           range(0, 12), range(1000, 1012)),
+    Family("thesis", "the thesis's own maps (mission_configs/thesis), even / odd name order",
+           range(0, 17, 2), range(1, 17, 2), radii=(3, 5, 8)),
+)}
+
+
+def family_map(family: str, seed: int) -> tuple[str, str]:
+    """The map of ``seed`` in ``family``: (a file stem, mission TOML text). Sizes cycle
+    with the seed; the thesis family's seed indexes its maps in name order."""
+    _family(family)
+    if family == "thesis":
+        names = _thesis_names()
+        if not 0 <= seed < len(names):
+            raise UserError(f"the thesis family has seeds 0 .. {len(names) - 1}, not {seed}")
+        return names[seed], (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8")
+    sizes = {"boxes": (16, 20, 24, 28, 32), "uniform": (16, 20, 24, 28, 32),
+             "maze": (16, 24, 32), "city": (16, 24, 32, 40)}[family]
+    size = sizes[seed % len(sizes)]
+    return f"{family}_{size}_s{seed:04d}", generate(family, seed, size)
+
+
+def write_family(family: str, split: str, out: Path) -> list[Path]:
+    """Write every map of one split of a family into ``out``; return their paths."""
+    maps = [family_map(family, s) for s in _family(family).seeds(split)]
+    _make_folder(out)
+    paths = []
+    for stem, text in maps:
+        path = out / f"{stem}.toml"
+        path.write_text(text, encoding="utf-8")
+        paths.append(path)
+    return paths
+
+
+def _family(name: str) -> Family:
+    """The family of that name, or one sentence naming the choices."""
+    if name not in FAMILIES:
+        raise UserError(f"unknown family {name!r}; choose one of {', '.join(FAMILIES)}")
+    return FAMILIES[name]
+
+
+def _make_folder(out: Path) -> None:
+    """Create ``out`` (and its parents), or say in one sentence why it cannot be."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"cannot create the folder --out {out}: {exc.strerror}") from None
+
+
 def write_maps(kind: str, seed: int, count: int, size: int, out: Path,
                **options: float) -> list[Path]:
     """Generate maps for seeds seed .. seed + count - 1 into ``out``; return their paths."""
-    out.mkdir(parents=True, exist_ok=True)
+    _make_folder(out)
     paths = []
     for s in range(seed, seed + count):
         path = out / f"{kind}_{size}_s{s:04d}.toml"
@@ -247,9 +381,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``coopnav generate KIND`` to the CLI."""
     p = sub.add_parser("generate", help="write seeded random maps as mission configs")
     kinds = p.add_subparsers(dest="kind", required=True)
-    defaults = {"simple": 10, "rects": 32, "maze": 33, "city": 34}
+    defaults = {"simple": 10, "rects": 32, "boxes": 32, "uniform": 32, "maze": 33, "city": 34}
     for kind, helptext in (("simple", "the thesis's rule: 10 x 10, five 1 x 1 obstacles"),
                            ("rects", "random rectangles at a chosen density"),
+                           ("boxes", "4-10 rectangles with sides 1-9 (open maps)"),
+                           ("uniform", "scattered 1 x 1 obstacles at 10-30 %% density"),
                            ("maze", "a maze with dead ends of chosen depth"),
                            ("city", "a city-block street grid")):
         k = kinds.add_parser(kind, help=helptext)
@@ -272,6 +408,12 @@ def register(sub: argparse._SubParsersAction) -> None:
             k.add_argument("--closed", type=float, default=0.25,
                            help="fraction of street segments built over (default 0.25)")
         k.set_defaults(func=cmd_generate)
+    k = kinds.add_parser("family", help="one split of an evaluation family "
+                         "(development or held-out seeds)")
+    k.add_argument("name", choices=list(FAMILIES), help="the family")
+    k.add_argument("--split", choices=SPLITS, required=True, help="which seeds")
+    k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
+    k.set_defaults(func=cmd_family)
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
@@ -282,4 +424,11 @@ def cmd_generate(args: argparse.Namespace) -> int:
                                              "street", "closed") if hasattr(args, k)}
     paths = write_maps(args.kind, args.seed, args.count, args.size, args.out, **options)
     print(f"wrote {len(paths)} {args.kind} map(s) to {args.out}")
+    return 0
+
+
+def cmd_family(args: argparse.Namespace) -> int:
+    """Write one split of a family and print where it went."""
+    paths = write_family(args.name, args.split, args.out)
+    print(f"wrote {len(paths)} {args.name} {args.split} map(s) to {args.out}")
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import tomllib
 from collections import deque
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import pytest
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
-from coopnav_mav.generate import KINDS, _maze_links, write_maps
+from coopnav_mav.generate import FAMILIES, KINDS, _maze_links, write_family, write_maps
 from coopnav_mav.grid import Cell
 
 
@@ -92,3 +93,43 @@ def test_cli_writes_count_files_and_rejects_bad_input(tmp_path: Path,
                  "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and err.count("\n") == 1
+
+
+def test_boxes_follow_issue_13s_rule(tmp_path: Path) -> None:
+    for path in write_maps("boxes", 0, 12, 24, tmp_path):
+        data = tomllib.loads(path.read_text())
+        rects = data["map"]["obstacles"]
+        assert 4 <= len(rects) <= 10
+        assert all(1 <= r["length"] <= 9 and 1 <= r["height"] <= 9 for r in rects)
+        assert data["mission"]["free_space_threshold"] == 4
+        load_config(path)  # no overlaps, start and target clear, feasible
+
+
+def test_uniform_density_lies_in_its_range(tmp_path: Path) -> None:
+    for path in write_maps("uniform", 0, 8, 32, tmp_path):
+        types = load_config(path).grid.types
+        assert 0.05 <= np.count_nonzero(types == Cell.OBSTACLE) / types.size <= 0.35
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_family_splits_are_disjoint_and_reproducible(tmp_path: Path, family: str) -> None:
+    dev = write_family(family, "dev", tmp_path / "dev")
+    held = write_family(family, "held-out", tmp_path / "held")
+    again = write_family(family, "held-out", tmp_path / "again")
+    assert [p.read_text() for p in held] == [p.read_text() for p in again]
+    texts = {p.read_text() for p in dev}
+    assert len(texts) == len(dev) and not texts & {p.read_text() for p in held}
+    for path in dev[:3] + held[:3]:
+        load_config(path)
+
+
+def test_out_naming_an_existing_file_is_one_sentence(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    target = tmp_path / "taken"
+    target.write_text("keep me")
+    for argv in (["generate", "rects", "--seed", "1", "--out", str(target)],
+                 ["generate", "family", "boxes", "--split", "dev", "--out", str(target)]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err == f"coopnav: error: --out {target} is a file, not a folder\n"
+    assert target.read_text() == "keep me"
