@@ -31,8 +31,8 @@ from planners_suite import p95
 
 ROOT = Path(__file__).resolve().parent.parent
 CAP = 5
-DEFAULT_PLANNERS = ("thesis", "poi-lookahead", "dstar-lite", "scout-poi-lookahead",
-                    "scout-dstar-lite")
+DEFAULT_PLANNERS = ("thesis", "poi-lookahead", "dstar-lite", "optimistic", "scout-thesis",
+                    "scout-dstar-lite", "scout-optimistic")
 FIELDS = ("family", "split", "map", "planner", "radius", "reached", "ratio", "steps", "ms")
 
 

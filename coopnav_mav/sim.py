@@ -1,9 +1,12 @@
 """The grid-only mission loop: config -> result, no network, no clock.
 
-``GridMission`` is the step logic the simulator and the flying ground station share:
-observe (reveal the window the high vehicle sees), plan from the low vehicle's cell,
-advance to the cell the low vehicle reached. Fed the same cells it makes the same
-decisions, so a flown mission and a simulated one visit the same cells.
+``GridMission`` is the step logic the simulator and the flying ground station share, one
+cycle at a time: ``observe(high_cell)`` reveals the window around where the high vehicle
+is; ``plan()`` returns a ``StepRecord`` whose ``next_cell`` is the low vehicle's next cell
+and ``high_next_cell`` the high vehicle's (the same cell unless the planner scouts);
+``advance(low_cell, high_cell)`` records where each vehicle got to (``high_cell``
+omitted: over the low vehicle). Fed the same cells it makes the same decisions, so a
+flown mission and a simulated one visit the same cells.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.planning import Problem, make_planner, path_cost, path_time
 from coopnav_mav.planning.graph import free_space_distances, true_map_graph
+from coopnav_mav.planning.scout import ScoutPlanner
 
 
 @dataclass(frozen=True)
@@ -34,11 +38,18 @@ class StepRecord:
     reason: str = ""
     trajectory: tuple[Coord, ...] = ()
     """The planned path from ``cell`` to ``chosen`` (not in the JSON record)."""
+    high_cell: Coord | None = None
+    """Where the high vehicle was when the step was planned (None: over ``cell``)."""
+    high_next_cell: Coord | None = None
+    """Where the high vehicle goes this cycle (None: over ``next_cell``)."""
 
     def to_json(self) -> dict[str, Any]:
         """The record with lists for coordinates."""
+        high = self.high_cell or self.cell
+        high_next = self.high_next_cell or self.next_cell
         return {"step": self.step, "cell": list(self.cell),
                 "next_cell": list(self.next_cell) if self.next_cell else None,
+                "high_cell": list(high), "high_next_cell": list(high_next) if high_next else None,
                 "pois": [list(p) for p in self.pois],
                 "chosen": list(self.chosen) if self.chosen else None,
                 "chosen_cost": self.chosen_cost, "known_cells": self.known_cells,
@@ -70,6 +81,8 @@ class SimResult:
     records: tuple[StepRecord, ...]
     revisits: int = 0
     back_and_forth: int = 0
+    high_path: tuple[Coord, ...] = ()
+    """The high vehicle's cells, one per cycle (the low vehicle's path unless it scouts)."""
     planning_s: float = field(default=0.0, compare=False)
     """Wall time the planner took over the run (varies run to run, so not compared)."""
 
@@ -95,6 +108,7 @@ class SimResult:
             "status": self.status,
             "revisits": self.revisits,
             "back_and_forth": self.back_and_forth,
+            "high_path": [list(c) for c in self.high_path],
         }
 
 
@@ -110,16 +124,23 @@ def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> R
 
 
 class GridMission:
-    """One mission's state on the grid: the known map, the low vehicle's cell, the path."""
+    """One mission's state on the grid: the known map, both vehicles' cells, the paths.
+
+    A scouting planner's leash is r (``max_lead_cells``): the farthest the high vehicle
+    can be while the low one stays in its window.
+    """
 
     def __init__(self, config: MissionConfig) -> None:
         self.config = config
         self.problem = Problem(config.grid, config.start, config.target,
-                               config.free_space_threshold, config.graph, config.weights)
+                               config.free_space_threshold, config.graph, config.weights,
+                               max_lead_cells=config.radius)
         self.planner = make_planner(config.planner, self.problem)
         self.known = KnownMap(config.grid.width, config.grid.height)
         self.position: Coord = config.start
+        self.high: Coord = config.start
         self.path: list[Coord] = [config.start]
+        self.high_path: list[Coord] = [config.start]
         self.records: list[StepRecord] = []
         self.status = "running"
         self._visited = {config.start}
@@ -148,27 +169,33 @@ class GridMission:
             self.status = "step-cap"
             return None
         t0 = time.perf_counter()
-        d = self.planner.plan(self.known, self.position)
+        if isinstance(self.planner, ScoutPlanner):
+            d = self.planner.plan_pair(self.known, self.position, self.high)
+        else:
+            d = self.planner.plan(self.known, self.position)
         self.planning_s += time.perf_counter() - t0
         rec = StepRecord(step=len(self.records), cell=self.position, next_cell=d.next_cell,
                          pois=d.pois, chosen=d.chosen, chosen_cost=d.chosen_cost,
                          known_cells=self.known.count, revisits=self.revisits,
                          back_and_forth=self.back_and_forth, reason=d.reason,
-                         trajectory=d.trajectory)
+                         trajectory=d.trajectory, high_cell=self.high,
+                         high_next_cell=d.high_cell or d.next_cell)
         self.records.append(rec)
         if d.next_cell is None:
             self.status = "unreachable"
         return rec
 
-    def advance(self, cell: Coord) -> None:
-        """Record that the low vehicle is now at ``cell``, counting oscillation: a revisit
-        enters a cell already visited, a back-and-forth returns to the cell of two moves
-        ago (A-B-A)."""
+    def advance(self, cell: Coord, high_cell: Coord | None = None) -> None:
+        """Record that the low vehicle is now at ``cell`` and the high one at ``high_cell``
+        (None: over the low one), counting oscillation: a revisit enters a cell already
+        visited, a back-and-forth returns to the cell of two moves ago (A-B-A)."""
         self.revisits += cell in self._visited
         self.back_and_forth += len(self.path) >= 2 and self.path[-2] == cell
         self._visited.add(cell)
         self.position = cell
         self.path.append(cell)
+        self.high = high_cell or cell
+        self.high_path.append(self.high)
 
     def result(self) -> SimResult:
         """The outcome so far (final once ``done``)."""
@@ -182,15 +209,17 @@ class GridMission:
             records=tuple(self.records),
             revisits=self.revisits,
             back_and_forth=self.back_and_forth,
+            high_path=tuple(self.high_path),
             planning_s=self.planning_s,
         )
 
 
 def simulate(config: MissionConfig) -> SimResult:
-    """Run a whole mission on the grid, the high vehicle always over the low one."""
+    """Run a whole mission on the grid, each vehicle reaching the cell it was sent to
+    (the high vehicle over the low one unless the planner scouts)."""
     mission = GridMission(config)
     mission.observe(config.start)
     while (rec := mission.plan()) is not None and rec.next_cell is not None:
-        mission.advance(rec.next_cell)
-        mission.observe(rec.next_cell)
+        mission.advance(rec.next_cell, rec.high_next_cell)
+        mission.observe(mission.high)
     return mission.result()

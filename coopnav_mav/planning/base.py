@@ -27,6 +27,9 @@ class Problem:
     free_space_threshold: int = 4
     graph: str = "known"
     weights: Weights = field(default_factory=Weights)
+    max_lead_cells: int = 0
+    """How far (Chebyshev cells) a scouting planner may put the high vehicle from the low
+    one; 0 keeps it over the low vehicle."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,8 @@ class Decision:
     ``next_cell`` is None when no move is possible (``reason`` says why). ``pois`` are the
     points of interest in walk order, ``chosen`` the cell the trajectory leads to,
     ``chosen_cost`` its cost under the planner's cost function, ``trajectory`` the whole
-    planned path from the current cell to ``chosen``.
+    planned path from the current cell to ``chosen``. ``high_cell`` is where a scouting
+    planner sends the high vehicle; None keeps it over ``next_cell``.
     """
 
     next_cell: Coord | None
@@ -45,6 +49,7 @@ class Decision:
     chosen_cost: float | None = None
     trajectory: tuple[Coord, ...] = ()
     reason: str = ""
+    high_cell: Coord | None = None
 
 
 class Planner(Protocol):

@@ -8,15 +8,28 @@ from coopnav_mav.planning.base import Planner, Problem
 from coopnav_mav.planning.dstar_lite import DStarLitePlanner
 from coopnav_mav.planning.frontier import FrontierPlanner
 from coopnav_mav.planning.lookahead import LookaheadPlanner
+from coopnav_mav.planning.optimistic import OptimisticPlanner
 from coopnav_mav.planning.oracle import OraclePlanner
+from coopnav_mav.planning.scout import ScoutPlanner
 from coopnav_mav.planning.thesis import ThesisPlanner
 
-PLANNERS: dict[str, Callable[[Problem], Planner]] = {
+BASE_PLANNERS: dict[str, Callable[[Problem], Planner]] = {
     "thesis": ThesisPlanner,
     "poi-lookahead": LookaheadPlanner,
     "dstar-lite": DStarLitePlanner,
     "frontier": FrontierPlanner,
+    "optimistic": OptimisticPlanner,
     "oracle": OraclePlanner,
+}
+
+
+def _scouting(name: str) -> Callable[[Problem], Planner]:
+    return lambda problem: ScoutPlanner(BASE_PLANNERS[name](problem), problem)
+
+
+PLANNERS: dict[str, Callable[[Problem], Planner]] = {
+    **BASE_PLANNERS,
+    **{f"scout-{name}": _scouting(name) for name in BASE_PLANNERS if name != "oracle"},
 }
 
 

@@ -64,20 +64,26 @@ def lowest_weight(problem: Problem) -> float:
     return min(problem.weights.free, problem.weights.boundary)
 
 
-def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int
-            ) -> int | None:
-    """The neighbour of ``at`` minimising step cost + ``field``, ties to the lowest index;
-    None if every neighbour is impassable or has no finite ``field``."""
+def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int,
+            prefer: np.ndarray | None = None) -> int | None:
+    """The neighbour of ``at`` minimising step cost + ``field``; ties to the least
+    ``prefer`` (if given), then the lowest index; None if every neighbour is impassable or
+    has no finite ``field``."""
     x, y = at % width, at // width
-    best, best_cost = None, math.inf
+    best, best_cost, best_pref = None, math.inf, math.inf
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             nx, ny = x + dx, y + dy
             if (dx or dy) and 0 <= nx < width and 0 <= ny < height:
                 v = ny * width + nx
                 c = (SQRT2 if dx and dy else 1.0) * weight[v] + field[v]
-                if c < math.inf and (best is None or c < best_cost - TIE * max(1.0, best_cost)):
-                    best, best_cost = v, c
+                if c == math.inf:
+                    continue
+                pref = 0.0 if prefer is None else float(prefer[v])
+                tol = TIE * max(1.0, best_cost)
+                if best is None or c < best_cost - tol or (c <= best_cost + tol
+                                                           and pref < best_pref):
+                    best, best_cost, best_pref = v, c, pref
     return best
 
 
