@@ -3,6 +3,7 @@ seeds, per family and radius: mean time / optimal, p95, reach rate.
 
     nice -n 19 python benchmarks/planners_families.py --out runs/families.csv
     python benchmarks/planners_families.py --report runs/families.csv   (tables + figures)
+    nice -n 19 python benchmarks/planners_families.py --convergence   (complex maps)
 
 One process, in-process simulation (no sweep workers). Each run is capped at CAP x the
 optimal number of moves; a capped run counts as not reached and enters the ratio with the
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from coopnav_mav.config import parse_config
+from coopnav_mav.config import load_config, parse_config
 from coopnav_mav.generate import FAMILIES, SPLITS, family_map
 from coopnav_mav.planning import PLANNERS, Problem
 from coopnav_mav.sim import reference, simulate
@@ -119,6 +120,30 @@ def figure(rows: list[dict[str, str]], out: Path) -> None:
     plt.close(fig)
 
 
+def convergence(planners: list[str]) -> str:
+    """Markdown: per complex map and planner, the radius from which every larger radius
+    up to 16 flies the minimum time (the thesis's convergence radius)."""
+    paths = sorted((ROOT / "mission_configs" / "thesis").glob("complex_*.toml"))
+    lines = ["| map | " + " | ".join(planners) + " |", "|---|" + "---|" * len(planners)]
+    sums = dict.fromkeys(planners, 0)
+    for path in paths:
+        base = load_config(path)
+        cols = []
+        for p in planners:
+            converged = 17
+            for r in range(16, 2, -1):
+                res = simulate(base.replace(planner=p, radius=r))
+                if abs(res.time - res.optimal_time) > 1e-9:
+                    break
+                converged = r
+            sums[p] += converged
+            cols.append(str(converged) if converged <= 16 else "> 16")
+        lines.append(f"| {path.stem} | " + " | ".join(cols) + " |")
+    lines.append("| mean | " + " | ".join(f"{sums[p] / len(paths):.1f}" for p in planners)
+                 + " |")
+    return "\n".join(lines)
+
+
 def main() -> int:
     """Fly the families into a CSV, or report a CSV as tables and a figure."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -127,9 +152,14 @@ def main() -> int:
     parser.add_argument("--splits", default=",".join(SPLITS))
     parser.add_argument("--out", type=Path, help="CSV to write the runs to")
     parser.add_argument("--report", type=Path, help="CSV to tabulate instead of flying")
+    parser.add_argument("--convergence", action="store_true",
+                        help="the complex maps' convergence radii instead")
     parser.add_argument("--figure", type=Path,
                         default=ROOT / "docs" / "figures" / "planners_families.png")
     args = parser.parse_args()
+    if args.convergence:
+        print(convergence(args.planners.split(",")))
+        return 0
     if args.report:
         with args.report.open(newline="") as f:
             rows = list(csv.DictReader(f))

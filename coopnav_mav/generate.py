@@ -309,13 +309,13 @@ def _thesis_names() -> list[str]:
 
 FAMILIES = {f.name: f for f in (
     Family("boxes", "4-10 rectangles, sides 1-9, 16..32 square (issue 13's open maps)",
-           range(0, 24), range(1000, 1024)),
+           range(0, 60), range(1000, 1060)),
     Family("uniform", "scattered 1 x 1 obstacles at 10-30 % density, 16..32 square",
-           range(0, 24), range(1000, 1024)),
+           range(0, 60), range(1000, 1060)),
     Family("maze", "mazes, 3-cell corridors, dead ends up to 3 maze cells, 16..32",
-           range(0, 12), range(1000, 1012)),
-    Family("city", "city blocks, 2-cell streets, 25 % closed, 16..40",
-           range(0, 12), range(1000, 1012)),
+           range(0, 30), range(1000, 1030)),
+    Family("city", "city blocks, 2-cell streets, 25 % closed, 24..40",
+           range(0, 30), range(1000, 1030)),
     Family("thesis", "the thesis's own maps (mission_configs/thesis), even / odd name order",
            range(0, 17, 2), range(1, 17, 2), radii=(3, 5, 8)),
 )}
@@ -331,7 +331,7 @@ def family_map(family: str, seed: int) -> tuple[str, str]:
             raise UserError(f"the thesis family has seeds 0 .. {len(names) - 1}, not {seed}")
         return names[seed], (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8")
     sizes = {"boxes": (16, 20, 24, 28, 32), "uniform": (16, 20, 24, 28, 32),
-             "maze": (16, 24, 32), "city": (16, 24, 32, 40)}[family]
+             "maze": (16, 24, 32), "city": (24, 32, 40)}[family]
     size = sizes[seed % len(sizes)]
     return f"{family}_{size}_s{seed:04d}", generate(family, seed, size)
 

@@ -5,10 +5,11 @@ Known cells cost their true weight (known obstacles are impassable); an unknown 
 the cheapest type it can have: lambda_B when 8-adjacent to a known obstacle (every obstacle
 wears a boundary ring, so such a cell is B or O), lambda_F elsewhere. One Dijkstra from
 the target over that map gives every cell's optimistic cost-to-go g, and the vehicle steps
-to the neighbour minimising step cost + g. Ties go to the neighbour nearest the target in
-straight-line distance, then to the lowest node number: in open space this keeps the
-vehicle on the straight line to the target rather than on a wall or the map's border,
-where equal-cost grid paths would otherwise put it.
+to the neighbour minimising step cost + g. Ties go to the move whose direction is
+closest to the straight line to the target (largest cosine), then to the lowest node
+number: in open space this flies the straight line (a Bresenham-like mix of straight and
+diagonal moves) rather than a wall or the map's border, where the lowest-number rule
+puts equal-cost grid paths.
 
 It is what ``poi-lookahead`` becomes when every frontier cell is a candidate (J = d + h
 minimised over all of them is g at the vehicle's cell), without its candidate
@@ -34,9 +35,6 @@ class OptimisticPlanner:
         self.problem = problem
         world = problem.world
         self._target = world.index(problem.target)
-        tx, ty = problem.target
-        xs, ys = np.meshgrid(np.arange(1, world.width + 1), np.arange(1, world.height + 1))
-        self._prefer = np.append(((xs - tx) ** 2 + (ys - ty) ** 2).ravel(), 0).astype(float)
         self._true = passable_weights(problem) if problem.graph == "true-map" else None
         self._weight: np.ndarray | None = None
         self._field = np.empty(0)
@@ -59,7 +57,7 @@ class OptimisticPlanner:
         if not np.isfinite(g[path[0]]):
             return ()
         while path[-1] != self._target:
-            nxt = descend(world.width, world.height, weight, g, path[-1], self._prefer)
+            nxt = descend(world.width, world.height, weight, g, path[-1], self._target)
             if nxt is None:
                 return ()
             path.append(nxt)

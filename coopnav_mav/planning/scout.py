@@ -10,13 +10,14 @@ window (in view, in radio range): a leash of r would let the low vehicle plan a 
 into a cell nobody has seen, which may be an obstacle.
 
 Where to: the cells whose discovery helps the low vehicle most are the ones its plan is
-about to rely on and has not seen, so the high vehicle aims at the cell of the low
-vehicle's planned trajectory furthest along it that is still within the leash of the low
-vehicle's next cell, and takes the king move (or stays) that keeps the leash and brings
-it closest to that aim: least Chebyshev distance, then least squared straight-line
-distance, then the lowest node number. It flies high, so obstacles do not stop it. With
-both vehicles moving one cell per cycle the lead builds where the low vehicle's path
-bends or goes round an obstacle the high vehicle flies over.
+about to rely on and nobody has seen, so the high vehicle aims at the first unknown cell
+of the low vehicle's planned trajectory (when all of it is known, at its cell furthest
+along that is within the leash of the low vehicle's next cell), and takes the king move
+(or stays) that keeps the leash and brings it closest to that aim: least Chebyshev
+distance, then least squared straight-line distance, then the lowest node number. It
+flies high, so obstacles do not stop it. With both vehicles moving one cell per cycle
+the lead builds where the low vehicle's path bends or goes round an obstacle the high
+vehicle flies over.
 
 The low vehicle's decision is the wrapped planner's, from the low vehicle's cell and on
 the map the high vehicle revealed; a scouting planner with the high vehicle over the low
@@ -54,14 +55,17 @@ class ScoutPlanner:
         d = self.base.plan(known, low)
         if d.next_cell is None:
             return d
-        return dataclasses.replace(d, high_cell=self.high_step(high, d))
+        return dataclasses.replace(d, high_cell=self.high_step(high, d, known))
 
-    def aim(self, d: Decision) -> Coord:
-        """The furthest cell of the planned trajectory, from the next cell on, before the
-        first one beyond the leash of the next cell."""
+    def aim(self, d: Decision, known: KnownMap) -> Coord:
+        """The first unknown cell of the planned trajectory; if there is none, its
+        furthest cell from the next cell on before the first beyond the leash."""
         nxt = d.next_cell
         assert nxt is not None
         trajectory = d.trajectory[1:] if d.trajectory else (nxt,)
+        unknown = next((c for c in trajectory if c not in known), None)
+        if unknown is not None:
+            return unknown
         aim = nxt
         for cell in trajectory:
             if chebyshev(cell, nxt) > self.lead:
@@ -69,9 +73,9 @@ class ScoutPlanner:
             aim = cell
         return aim
 
-    def high_step(self, high: Coord, d: Decision) -> Coord:
-        """The high vehicle's king move (or stay) toward ``aim(d)`` within the leash."""
-        nxt, aim, world = d.next_cell, self.aim(d), self.problem.world
+    def high_step(self, high: Coord, d: Decision, known: KnownMap) -> Coord:
+        """The high vehicle's king move (or stay) toward ``aim`` within the leash."""
+        nxt, aim, world = d.next_cell, self.aim(d, known), self.problem.world
         assert nxt is not None
         best: tuple[int, int, int] | None = None
         out = high

@@ -65,11 +65,13 @@ def lowest_weight(problem: Problem) -> float:
 
 
 def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int,
-            prefer: np.ndarray | None = None) -> int | None:
-    """The neighbour of ``at`` minimising step cost + ``field``; ties to the least
-    ``prefer`` (if given), then the lowest index; None if every neighbour is impassable or
-    has no finite ``field``."""
+            toward: int | None = None) -> int | None:
+    """The neighbour of ``at`` minimising step cost + ``field``; ties to the move whose
+    direction is closest to that of the cell ``toward`` (if given; the largest cosine),
+    then to the lowest index; None if every neighbour is impassable or has no finite
+    ``field``."""
     x, y = at % width, at // width
+    tx, ty = (x, y) if toward is None else (toward % width, toward // width)
     best, best_cost, best_pref = None, math.inf, math.inf
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
@@ -79,10 +81,10 @@ def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: 
                 c = (SQRT2 if dx and dy else 1.0) * weight[v] + field[v]
                 if c == math.inf:
                     continue
-                pref = 0.0 if prefer is None else float(prefer[v])
+                pref = -(dx * (tx - x) + dy * (ty - y)) / math.hypot(dx, dy)
                 tol = TIE * max(1.0, best_cost)
                 if best is None or c < best_cost - tol or (c <= best_cost + tol
-                                                           and pref < best_pref):
+                                                           and pref < best_pref - TIE):
                     best, best_cost, best_pref = v, c, pref
     return best
 
