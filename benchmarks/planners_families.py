@@ -34,7 +34,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CAP = 5
 DEFAULT_PLANNERS = ("thesis", "poi-lookahead", "dstar-lite", "optimistic", "scout-thesis",
                     "scout-dstar-lite", "scout-optimistic")
-FIELDS = ("family", "split", "map", "planner", "radius", "reached", "ratio", "steps", "ms")
+FIELDS = ("family", "split", "map", "planner", "radius", "reached", "ratio", "cost_ratio",
+          "steps", "ms")
 
 
 def run(families: list[str], planners: list[str], splits: list[str]) -> list[dict[str, str]]:
@@ -56,6 +57,7 @@ def run(families: list[str], planners: list[str], splits: list[str]) -> list[dic
                         rows.append({"family": name, "split": split, "map": stem,
                                      "planner": planner, "radius": str(radius),
                                      "reached": str(res.reached), "ratio": f"{res.ratio:.6f}",
+                                     "cost_ratio": f"{res.cost / ref.optimal_cost:.6f}",
                                      "steps": str(res.steps),
                                      "ms": f"{1e3 * (time.perf_counter() - t0):.1f}"})
     return rows
@@ -77,8 +79,8 @@ def tables(rows: list[dict[str, str]]) -> str:
         maps = len({r["map"] for rs in cells.values() for r in rs})
         out.append(f"#### {family}, {split} ({maps} maps)\n")
         out.append("| planner | " + " | ".join(f"r = {r}" if r != "all" else "all r"
-                                               for r in radii) + " |")
-        out.append("|---|" + "---|" * len(radii))
+                                               for r in radii) + " | cost, all r |")
+        out.append("|---|" + "---|" * (len(radii) + 1))
         for p in planners:
             cols = []
             for radius in radii:
@@ -90,9 +92,11 @@ def tables(rows: list[dict[str, str]]) -> str:
                 reach = 100 * sum(r["reached"] == "True" for r in rs) / len(rs)
                 cols.append(f"{sum(ratios) / len(ratios):.3f} / {p95(ratios):.3f} / "
                             f"{reach:.0f} %")
-            out.append(f"| {p} | " + " | ".join(cols) + " |")
+            costs = [float(r["cost_ratio"]) for r in cells[(p, "all")]]
+            out.append(f"| {p} | " + " | ".join(cols) + f" | {sum(costs) / len(costs):.3f} |")
         out.append("")
-    return "\n".join(["Each cell: mean time / optimal, p95, reached.\n", *out])
+    return "\n".join(["Each cell: mean time / optimal, p95, reached; last column: mean cost / "
+                      "optimal cost.\n", *out])
 
 
 def figure(rows: list[dict[str, str]], out: Path) -> None:
@@ -115,6 +119,25 @@ def figure(rows: list[dict[str, str]], out: Path) -> None:
         ax.grid(alpha=0.3, axis="y")
     axes[0].set_ylabel("mean time / optimal time")
     axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def scout_figure(out: Path, name: str = "complex_01", radius: int = 5,
+                 planner: str = "optimistic") -> None:
+    """The low and high vehicles' paths on one thesis map, co-located and scouting."""
+    base = load_config(ROOT / "mission_configs" / "thesis" / f"{name}.toml")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5))
+    for ax, p in zip(axes, (planner, f"scout-{planner}"), strict=True):
+        res = simulate(base.replace(planner=p, radius=radius))
+        ax.imshow(base.grid.types, origin="lower", cmap="Greys", vmin=0, vmax=2,
+                  extent=(0.5, base.grid.width + 0.5, 0.5, base.grid.height + 0.5))
+        for path, style, label in ((res.path, "o-", "low vehicle"),
+                                   (res.high_path, "x--", "high vehicle")):
+            ax.plot([c[0] for c in path], [c[1] for c in path], style, label=label, ms=4)
+        ax.set_title(f"{p}, r = {radius}: time / optimal {res.ratio:.3f}")
+        ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -164,6 +187,7 @@ def main() -> int:
         with args.report.open(newline="") as f:
             rows = list(csv.DictReader(f))
         figure(rows, args.figure)
+        scout_figure(args.figure.with_name("planners_scout_complex_01.png"))
     else:
         t0 = time.perf_counter()
         rows = run(args.families.split(","), args.planners.split(","), args.splits.split(","))
