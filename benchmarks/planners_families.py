@@ -22,7 +22,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from coopnav_mav.config import load_config, parse_config
+from coopnav_mav.config import MissionConfig, load_config, parse_config
 from coopnav_mav.generate import FAMILIES, SPLITS, family_map
 from coopnav_mav.planning import PLANNERS, Problem
 from coopnav_mav.sim import reference, simulate
@@ -124,19 +124,20 @@ def figure(rows: list[dict[str, str]], out: Path) -> None:
     plt.close(fig)
 
 
-def scout_figure(out: Path, name: str = "complex_01", radius: int = 5,
-                 planner: str = "optimistic") -> None:
-    """The low and high vehicles' paths on one thesis map, co-located and scouting."""
-    base = load_config(ROOT / "mission_configs" / "thesis" / f"{name}.toml")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 5))
-    for ax, p in zip(axes, (planner, f"scout-{planner}"), strict=True):
+def paths_figure(base: MissionConfig, planners: tuple[str, ...], radius: int, out: Path) -> None:
+    """The low (and, where it scouts, the high) vehicle's path of each planner on one map."""
+    fig, axes = plt.subplots(1, len(planners), figsize=(5 * len(planners), 5))
+    for ax, p in zip(axes, planners, strict=True):
         res = simulate(base.replace(planner=p, radius=radius))
         ax.imshow(base.grid.types, origin="lower", cmap="Greys", vmin=0, vmax=2,
                   extent=(0.5, base.grid.width + 0.5, 0.5, base.grid.height + 0.5))
-        for path, style, label in ((res.path, "o-", "low vehicle"),
-                                   (res.high_path, "x--", "high vehicle")):
-            ax.plot([c[0] for c in path], [c[1] for c in path], style, label=label, ms=4)
-        ax.set_title(f"{p}, r = {radius}: time / optimal {res.ratio:.3f}")
+        ax.plot([c[0] for c in res.path], [c[1] for c in res.path], "o-", ms=3,
+                label="low vehicle")
+        if res.high_path != res.path:
+            ax.plot([c[0] for c in res.high_path], [c[1] for c in res.high_path], "x--", ms=4,
+                    label="high vehicle")
+        ax.set_title(f"{base.name} {p}, r = {radius}: time / optimal {res.ratio:.3f}",
+                     fontsize=9)
         ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -187,7 +188,12 @@ def main() -> int:
         with args.report.open(newline="") as f:
             rows = list(csv.DictReader(f))
         figure(rows, args.figure)
-        scout_figure(args.figure.with_name("planners_scout_complex_01.png"))
+        stem, text = family_map("boxes", 7)
+        paths_figure(parse_config(tomllib.loads(text), name=stem), ("poi-lookahead", "optimistic"),
+                     3, args.figure.with_name("planners_boxes_s0007.png"))
+        paths_figure(load_config(ROOT / "mission_configs" / "thesis" / "complex_01.toml"),
+                     ("optimistic", "scout-optimistic"), 5,
+                     args.figure.with_name("planners_scout_complex_01.png"))
     else:
         t0 = time.perf_counter()
         rows = run(args.families.split(","), args.planners.split(","), args.splits.split(","))
