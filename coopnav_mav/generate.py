@@ -54,19 +54,8 @@ def rectangles(rng: random.Random, width: int, height: int, density: float,
     goal = density * width * height
 
     def draw() -> list[Rect]:
-        taken: set[Coord] = set()
-        rects: list[Rect] = []
-        for _ in range(50 * width * height):
-            if len(taken) >= goal:
-                break
-            lx, ly = rng.randint(1, side), rng.randint(1, side)
-            x, y = rng.randint(1, width - lx + 1), rng.randint(1, height - ly + 1)
-            cells = {(i, j) for i in range(x, x + lx) for j in range(y, y + ly)}
-            if cells & taken or (1, 1) in cells or (width, height) in cells:
-                continue
-            taken |= cells
-            rects.append((x, y, lx, ly))
-        return rects
+        return _place(rng, width, height, (1, side), 50 * width * height,
+                      lambda covered, _: covered >= goal)
 
     return _feasible(lambda: _rects_toml(width, height, draw()),
                      f"random rectangles, {width} x {height}, density {density}")
@@ -81,22 +70,32 @@ def boxes(rng: random.Random, width: int, height: int, count: tuple[int, int] = 
         raise UserError(f"a boxes map must be at least 2 x 2, not {width} x {height}")
 
     def draw() -> list[Rect]:
-        want, taken, rects = rng.randint(*count), set[Coord](), list[Rect]()
-        for _ in range(1000):
-            if len(rects) == want:
-                break
-            lx, ly = min(rng.randint(*sides), width), min(rng.randint(*sides), height)
-            x, y = rng.randint(1, width - lx + 1), rng.randint(1, height - ly + 1)
-            cells = {(i, j) for i in range(x, x + lx) for j in range(y, y + ly)}
-            if cells & taken or (1, 1) in cells or (width, height) in cells:
-                continue
-            taken |= cells
-            rects.append((x, y, lx, ly))
-        return rects
+        want = rng.randint(*count)
+        return _place(rng, width, height, sides, 1000, lambda _, placed: placed == want)
 
     return _feasible(lambda: _rects_toml(width, height, draw(), threshold=4),
                      f"boxes {width} x {height}: {count[0]}-{count[1]} rectangles, sides "
                      f"{sides[0]}-{sides[1]}")
+
+
+def _place(rng: random.Random, width: int, height: int, sides: tuple[int, int], tries: int,
+           enough: Callable[[int, int], bool]) -> list[Rect]:
+    """Rectangles with sides drawn from ``sides`` (clipped to the map) at random places,
+    skipping any that overlaps one already placed or covers start (1, 1) or target
+    (width, height), until ``enough(cells covered, rectangles placed)`` or ``tries``."""
+    taken: set[Coord] = set()
+    rects: list[Rect] = []
+    for _ in range(tries):
+        if enough(len(taken), len(rects)):
+            break
+        lx, ly = min(rng.randint(*sides), width), min(rng.randint(*sides), height)
+        x, y = rng.randint(1, width - lx + 1), rng.randint(1, height - ly + 1)
+        cells = {(i, j) for i in range(x, x + lx) for j in range(y, y + ly)}
+        if cells & taken or (1, 1) in cells or (width, height) in cells:
+            continue
+        taken |= cells
+        rects.append((x, y, lx, ly))
+    return rects
 
 
 def uniform(rng: random.Random, width: int, height: int, density: tuple[float, float] = (0.1, 0.3)

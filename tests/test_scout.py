@@ -30,11 +30,12 @@ def assert_leash(low: list, high: list, lead: int) -> None:
 @pytest.mark.parametrize("planner", SCOUTS)
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(config=missions())
-def test_scouting_reaches_every_reachable_target_within_the_leash(planner, config):
+def test_scouting_keeps_the_leash_on_every_reachable_mission(planner, config):
+    # Termination, a valid walk that never enters an obstacle and reaching every
+    # reachable target: test_planners runs those over PLANNERS, scout-* included.
     config = config.replace(planner=planner)
     result = simulate(config)
-    assert result.status == "reached", (planner, config.grid.to_rows(), result.status)
-    assert_valid_walk(config.grid, config.start, result.path)
+    assert result.reached
     assert all(config.grid.in_bounds(c) for c in result.high_path)
     assert_leash(list(result.path), list(result.high_path), config.radius - 1)
     assert simulate(config) == result  # same input, same result
