@@ -64,20 +64,28 @@ def lowest_weight(problem: Problem) -> float:
     return min(problem.weights.free, problem.weights.boundary)
 
 
-def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int
-            ) -> int | None:
-    """The neighbour of ``at`` minimising step cost + ``field``, ties to the lowest index;
-    None if every neighbour is impassable or has no finite ``field``."""
+def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int,
+            toward: int | None = None) -> int | None:
+    """The neighbour of ``at`` minimising step cost + ``field``; ties to the move whose
+    direction is closest to that of the cell ``toward`` (if given; the largest cosine),
+    then to the lowest index; None if every neighbour is impassable or has no finite
+    ``field``."""
     x, y = at % width, at // width
-    best, best_cost = None, math.inf
+    tx, ty = (x, y) if toward is None else (toward % width, toward // width)
+    best, best_cost, best_pref = None, math.inf, math.inf
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             nx, ny = x + dx, y + dy
             if (dx or dy) and 0 <= nx < width and 0 <= ny < height:
                 v = ny * width + nx
                 c = (SQRT2 if dx and dy else 1.0) * weight[v] + field[v]
-                if c < math.inf and (best is None or c < best_cost - TIE * max(1.0, best_cost)):
-                    best, best_cost = v, c
+                if c == math.inf:
+                    continue
+                pref = -(dx * (tx - x) + dy * (ty - y)) / math.hypot(dx, dy)
+                tol = TIE * max(1.0, best_cost)
+                if best is None or c < best_cost - tol or (c <= best_cost + tol
+                                                           and pref < best_pref - TIE):
+                    best, best_cost, best_pref = v, c, pref
     return best
 
 
