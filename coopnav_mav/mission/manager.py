@@ -264,10 +264,12 @@ class MissionManager:
         g = self.config.grid
         return (min(max(x, 1), g.width), min(max(y, 1), g.height))
 
-    def _targets_for(self, cell: Coord) -> dict[Vehicle, Ned]:
-        """Both vehicles over ``cell``: same north / east, each at its own altitude."""
+    def _targets_for(self, low_cell: Coord, high_cell: Coord) -> dict[Vehicle, Ned]:
+        """Each vehicle over its cell (the same one unless the high vehicle scouts), at its
+        own altitude."""
+        cells = {"low": low_cell, "high": high_cell}
         return {v: self.frames[v.name].to_local(
-                    self.grid_frame.cell_center(cell, self.frames[v.name].altitude_m))
+                    self.grid_frame.cell_center(cells[v.name], self.frames[v.name].altitude_m))
                 for v in self.vehicles}
 
     def _align(self) -> None:
@@ -329,7 +331,7 @@ class MissionManager:
             self.event("takeoff", v, altitude_m=altitude)
             self._fly({v: Ned(here.north, here.east, here.down - altitude)},
                       send=v.flavour.offboard_takeoff)
-        self._fly(self._targets_for(self.config.start))
+        self._fly(self._targets_for(self.config.start, self.config.start))
 
     def _step(self) -> bool:
         """One observe -> plan -> fly -> log cycle; False once the planner stops."""
@@ -340,10 +342,10 @@ class MissionManager:
         plan_ms = (time.perf_counter() - t0) * 1e3
         if rec is None or rec.next_cell is None:
             return False
-        targets = self._targets_for(rec.next_cell)
+        targets = self._targets_for(rec.next_cell, rec.high_next_cell or rec.next_cell)
         arrivals, latency_ms = self._fly(targets)
         reached = self._cell_of(self.low)
-        self.mission.advance(reached)
+        self.mission.advance(reached, self._cell_of(self.high))
         record = self.log.write(
             "step", **rec.to_json(), observed=list(high_cell), new_cells=new_cells,
             reached=list(reached), plan_ms=round(plan_ms, 3),

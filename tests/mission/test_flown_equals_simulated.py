@@ -142,3 +142,15 @@ def test_px4_setpoints_stream_for_over_a_second_of_vehicle_time_before_offboard(
     for vehicle in fleet.vehicles:  # on the vehicle's own clock
         offboard_at = next(t for t, mode in vehicle.mode_history if mode == "OFFBOARD")
         assert offboard_at - vehicle.first_setpoint_s > 1.0
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_scouting_high_vehicle_flies_its_own_plan_as_simulated(fly, autopilot):
+    config = mission("complex_01", 5).replace(planner="scout-thesis")
+    expected = simulate(config).to_json()
+    assert expected["high_path"] != expected["path"]  # it does scout ahead here
+    summary, fleet = fly(config, autopilot)
+    assert summary["path"] == expected["path"]
+    assert summary["high_path"] == expected["high_path"]
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
