@@ -81,6 +81,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--home", type=_home, help="LAT,LON,ALT of vehicle 1 (others spaced east)")
     p.add_argument("--spacing", type=float, default=5.0, help="metres between vehicle homes")
     p.add_argument(
+        "--accel", type=float, metavar="A", help="acceleration limit, m/s^2 (default: first order)"
+    )
+    p.add_argument(
+        "--position-noise",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="hover wander of about M metres around a held position (period ~10 s)",
+    )
+    p.add_argument("--seed", type=int, help="seeds the loss and wander random generators")
+    p.add_argument(
         "--out",
         type=_endpoint,
         action="append",
@@ -163,6 +174,9 @@ def _fleet(args: argparse.Namespace) -> Fleet:
         spacing_m=args.spacing,
         faults=faults,
         params=dict(args.param),
+        accel_m_s2=args.accel,
+        position_noise_m=args.position_noise,
+        seed=args.seed,
     )
     if len(outs) == 1:
         return Fleet(link=outs[0].kind, host=outs[0].host, base_port=outs[0].port, **common)

@@ -1,8 +1,10 @@
-"""First-order integrator dynamics in local NED and the flat-earth map between NED and WGS84."""
+"""Integrator dynamics in local NED (first order, or with an acceleration limit), hover wander,
+and the flat-earth map between NED and WGS84."""
 
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import dataclass
 
 Vec3 = tuple[float, float, float]
@@ -39,11 +41,13 @@ class Home:
 
 @dataclass(frozen=True)
 class SpeedLimits:
-    """Saturation of the commanded velocity, m/s: horizontal, climb and descent."""
+    """Saturation of the commanded velocity, m/s: horizontal, climb and descent; and the
+    acceleration limit, m/s^2 (None: the velocity follows the command at once)."""
 
     horizontal: float
     up: float
     down: float
+    accel: float | None = None
 
     def saturate(self, vel: Vec3) -> Vec3:
         """Velocity scaled into the horizontal disc and clipped vertically."""
@@ -53,8 +57,53 @@ class SpeedLimits:
         return vn * scale, ve * scale, min(max(vd, -self.up), self.down)
 
     def toward(self, pos: Vec3, target: Vec3, dt: float) -> Vec3:
-        """Saturated velocity that brings `pos` to `target`, landing on it without overshoot."""
-        return self.saturate(tuple((t - p) / dt for p, t in zip(pos, target, strict=True)))
+        """Saturated velocity that brings `pos` to `target`, landing on it without overshoot;
+        with an acceleration limit, no faster than it can still brake to stop there."""
+        error = tuple(t - p for p, t in zip(pos, target, strict=True))
+        if self.accel is not None:
+            distance = math.sqrt(sum(c * c for c in error))
+            if distance > 0:
+                # The speed from which braking at `accel` in steps of dt stops at the target.
+                a = self.accel
+                brake = math.sqrt((a * dt / 2) ** 2 + 2 * a * distance) - a * dt / 2
+                speed = min(brake, distance / dt)
+                return self.saturate(tuple(c / distance * speed for c in error))
+        return self.saturate(tuple(c / dt for c in error))
+
+    def accelerate(self, current: Vec3, wanted: Vec3, dt: float) -> Vec3:
+        """The velocity after one step from `current` toward `wanted` under the acceleration
+        limit (a change of at most accel * dt); `wanted` itself without a limit."""
+        if self.accel is None:
+            return wanted
+        change = tuple(w - c for c, w in zip(current, wanted, strict=True))
+        size = math.sqrt(sum(c * c for c in change))
+        most = self.accel * dt
+        if size <= most:
+            return wanted
+        return add(current, tuple(c * most / size for c in change))
+
+
+class Wander:
+    """Hover wander: a smooth horizontal offset of at most `amplitude` metres, each axis a sine
+    of period 8-12 s (simulated) and random phase drawn from `rng` (deterministic per seed)."""
+
+    def __init__(self, amplitude: float, rng: random.Random) -> None:
+        """Draw the periods and phases now; amplitude 0 is no wander."""
+        self.amplitude = amplitude
+        self._axes = [(rng.uniform(8.0, 12.0), rng.uniform(0.0, 2 * math.pi)) for _ in range(2)]
+
+    def offset(self, t: float) -> Vec3:
+        """The offset (north, east, 0) at simulated time `t`."""
+        if self.amplitude == 0:
+            return (0.0, 0.0, 0.0)
+        each = self.amplitude / math.sqrt(2)
+        n, e = (each * math.sin(2 * math.pi * t / period + phase) for period, phase in self._axes)
+        return n, e, 0.0
+
+
+def add(a: Vec3, b: Vec3) -> Vec3:
+    """The sum of two vectors."""
+    return a[0] + b[0], a[1] + b[1], a[2] + b[2]
 
 
 def integrate(pos: Vec3, vel: Vec3, dt: float) -> Vec3:

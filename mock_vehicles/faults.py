@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Generic, TypeVar
 
-from mock_vehicles.dynamics import Vec3
+from mock_vehicles.dynamics import Vec3, add
 
 T = TypeVar("T")
 
@@ -80,8 +80,7 @@ class Faults:
 
     def reported(self, pos: Vec3) -> Vec3:
         """A local NED position as the telemetry reports it: moved by `position_offset`."""
-        n, e, d = self.position_offset
-        return pos[0] + n, pos[1] + e, pos[2] + d
+        return add(pos, self.position_offset)
 
     def stray_ack_due(self, now: float) -> int | None:
         """The MAV_CMD of the unsolicited ACK to send now, if `stray_acks` wants one."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 import selectors
 import socket
@@ -76,12 +77,15 @@ class Fleet:
         endpoints: Sequence[str] | None = None,
         physics_hz: float = 50.0,
         seed: int | None = None,
+        accel_m_s2: float | None = None,
+        position_noise_m: float = 0.0,
     ) -> None:
         """Configure the fleet; nothing is bound or started until `start()`.
 
         Vehicle i's home is `spacing_m` * i east of `home` (default: the autopilot's SITL
         home), and its LOCAL_NED origin is its own home. `endpoints` ("udpout:HOST:PORT", one
-        per vehicle) overrides `link`, `host` and `base_port`.
+        per vehicle) overrides `link`, `host` and `base_port`. `accel_m_s2` limits the
+        acceleration (None: first order); `position_noise_m` is the hover wander amplitude.
         """
         if count < 1 or count > 250:
             raise ValueError("count must be between 1 and 250 vehicles.")
@@ -89,6 +93,10 @@ class Fleet:
             raise ValueError("speedup must be a positive number.")
         if not physics_hz > 0:
             raise ValueError("physics_hz must be a positive number.")
+        if accel_m_s2 is not None and not 0 < accel_m_s2 < math.inf:
+            raise ValueError("accel_m_s2 must be a positive number of m/s^2 (or None).")
+        if not 0 <= position_noise_m < math.inf:
+            raise ValueError("position_noise_m must be a non-negative number of metres.")
         kind = personality(autopilot)
         if endpoints is not None:
             specs = [EndpointSpec.parse(text) for text in endpoints]
@@ -119,6 +127,8 @@ class Fleet:
                     takeoff_alt=takeoff_alt,
                     params=dict(params or {}),
                     seed=None if seed is None else seed + i,
+                    accel_m_s2=accel_m_s2,
+                    position_noise_m=position_noise_m,
                 ),
                 per_vehicle[i],
             )

@@ -34,6 +34,7 @@ HEALTHY_SENSORS = (
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # What an autopilot without a position estimate does not send.
+STATUSTEXT_CHARS = 50
 # `Faults.garbage_global`: 150 deg latitude, 200 deg longitude, both out of range (degE7).
 GARBAGE_LAT_LON_E7 = (1_500_000_000, 2_000_000_000)
 POSITION_MESSAGES = frozenset(
@@ -142,6 +143,21 @@ def _autopilot_version(v: MockVehicle) -> mavlink.MAVLink_message:
     return v.mav.autopilot_version_encode(
         v.personality.capabilities, 0x010E00FF, 0, 0, 0, zeros, zeros, zeros, 0, 0, v.sysid
     )
+
+
+def statustexts(
+    mav: mavlink.MAVLink, severity: int, text: str, chunk_id: int
+) -> list[mavlink.MAVLink_message]:
+    """STATUSTEXT for `text`; longer than one message's 50 characters, chunks sharing the
+    non-zero `chunk_id`, the last one shorter than 50 (MAVLink 2, as PX4 sends them)."""
+    raw = text.encode()
+    if len(raw) <= STATUSTEXT_CHARS:
+        return [mav.statustext_encode(severity, raw)]
+    starts = range(0, len(raw) + 1, STATUSTEXT_CHARS)
+    return [
+        mav.statustext_encode(severity, raw[start : start + STATUSTEXT_CHARS], chunk_id, seq)
+        for seq, start in enumerate(starts)
+    ]
 
 
 def _wrap_pi(angle: float) -> float:

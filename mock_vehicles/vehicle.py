@@ -11,38 +11,27 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, integrate, rotate_by_yaw
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
-from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, POSITION_MESSAGES, StreamSchedule
+from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint, from_global_int, from_local_ned
+from mock_vehicles.telemetry import (
+    BUILDERS,
+    DATA_STREAMS,
+    POSITION_MESSAGES,
+    StreamSchedule,
+    statustexts,
+)
 
 COMPONENT_ID = 1
 ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
 RETRY_WINDOW_S = 1.5  # wall seconds in which a repeated command can be a retry
-ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
-ABSURD_M_S = 1.0e3
 LANDED_EPS_M = 1e-6
 REACHED_M = 1e-3
 # How young the newest setpoint must be to count as a live stream where the autopilot has no
 # offboard-loss parameter (ArduPilot); PX4 uses COM_OF_LOSS_T.
 DEFAULT_SIGNAL_TIMEOUT_S = 1.0
-STATUSTEXT_CHARS = 50
-
-MAV_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
-MAV_FRAME_LOCAL_OFFSET_NED = mavlink.MAV_FRAME_LOCAL_OFFSET_NED
-MAV_FRAME_BODY_NED = mavlink.MAV_FRAME_BODY_NED
-MAV_FRAME_BODY_OFFSET_NED = mavlink.MAV_FRAME_BODY_OFFSET_NED
-POS_IGNORE = 0x7
-VEL_IGNORE = 0x38
-YAW_IGNORE = 0x400
-RELATIVE_ALT_FRAMES = {
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-}
-AMSL_FRAMES = {mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT}
 
 COUNTER_NAMES = (
     "received",
@@ -73,16 +62,8 @@ class VehicleConfig:
     takeoff_alt: float | None = None
     params: dict[str, float] = field(default_factory=dict)
     seed: int | None = None
-
-
-@dataclass(frozen=True)
-class Setpoint:
-    """A target held by OFFBOARD/GUIDED: a local NED position or a NED velocity, and a yaw."""
-
-    kind: str  # "position" or "velocity"
-    vector: Vec3
-    yaw: float | None
-    time: float
+    accel_m_s2: float | None = None  # None: first order, velocity changes at once
+    position_noise_m: float = 0.0  # hover wander amplitude around a held position
 
 
 @dataclass(frozen=True)
@@ -126,6 +107,8 @@ class MockVehicle:
         self.faults.silent_commands = set(self.faults.silent_commands)
         self.faults._clock = lambda: self._now
         self._rng = random.Random(config.seed)
+        seed = None if config.seed is None else f"wander-{config.seed}"
+        self._wander = Wander(config.position_noise_m, random.Random(seed))
         self._send: Sender = lambda _buf, _exclude: None
         self._inbox: DelayLine[tuple[mavlink.MAVLink_message, object]] = DelayLine()
         self._outbox: DelayLine[tuple[bytes, object]] = DelayLine()
@@ -404,16 +387,9 @@ class MockVehicle:
         return refusal.result
 
     def _statustext(self, severity: int, text: str) -> None:
-        """STATUSTEXT; longer than one message's 50 characters it goes out in chunks sharing
-        a non-zero id, the last one shorter than 50 (MAVLink 2, as PX4 sends them)."""
-        raw = text.encode()
-        if len(raw) <= STATUSTEXT_CHARS:
-            self._emit(self.mav.statustext_encode(severity, raw))
-            return
         self._statustext_id = self._statustext_id % 0xFFFF + 1
-        for seq, start in enumerate(range(0, len(raw) + 1, STATUSTEXT_CHARS)):
-            chunk = raw[start : start + STATUSTEXT_CHARS]
-            self._emit(self.mav.statustext_encode(severity, chunk, self._statustext_id, seq))
+        for msg in statustexts(self.mav, severity, text, self._statustext_id):
+            self._emit(msg)
 
     def _on_set_mode(self, msg: Any) -> None:
         ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
@@ -424,61 +400,21 @@ class MockVehicle:
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
-        mask, frame = msg.type_mask, msg.coordinate_frame
-        if frame not in (
-            MAV_FRAME_LOCAL_NED,
-            MAV_FRAME_LOCAL_OFFSET_NED,
-            MAV_FRAME_BODY_NED,
-            MAV_FRAME_BODY_OFFSET_NED,
-        ):
-            self._counters["rejected_setpoints"] += 1
-            return
-        body = frame in (MAV_FRAME_BODY_NED, MAV_FRAME_BODY_OFFSET_NED)
-        offset = frame in (MAV_FRAME_LOCAL_OFFSET_NED, MAV_FRAME_BODY_OFFSET_NED)
-        if mask & POS_IGNORE == 0:
-            x, y = (msg.x, msg.y)
-            if frame == MAV_FRAME_BODY_OFFSET_NED:
-                x, y = rotate_by_yaw(x, y, self._yaw)
-            base = self._pos if offset else (0.0, 0.0, 0.0)
-            self._accept_setpoint(
-                "position", (base[0] + x, base[1] + y, base[2] + msg.z), mask, msg.yaw
-            )
-        elif mask & VEL_IGNORE == 0:
-            vn, ve = rotate_by_yaw(msg.vx, msg.vy, self._yaw) if body else (msg.vx, msg.vy)
-            self._accept_setpoint("velocity", (vn, ve, msg.vz), mask, msg.yaw)
-        else:
-            self._counters["rejected_setpoints"] += 1
+        self._accept_setpoint(from_local_ned(msg, self._pos, self._yaw, self._now))
 
     def _on_set_position_target_global_int(self, msg: Any) -> None:
-        if msg.type_mask & POS_IGNORE:
-            self._counters["rejected_setpoints"] += 1
-            return
-        if msg.coordinate_frame in RELATIVE_ALT_FRAMES:
-            alt = self.home.alt + msg.alt
-        elif msg.coordinate_frame in AMSL_FRAMES:
-            alt = msg.alt
-        else:
-            self._counters["rejected_setpoints"] += 1
-            return
-        target = self.home.to_local(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
-        self._accept_setpoint("position", target, msg.type_mask, msg.yaw)
+        self._accept_setpoint(from_global_int(msg, self.home, self._now))
 
-    def _accept_setpoint(self, kind: str, vector: Vec3, mask: int, yaw: float) -> None:
-        limit = ABSURD_M if kind == "position" else ABSURD_M_S
-        use_yaw = not mask & YAW_IGNORE
-        if not all(math.isfinite(c) and abs(c) < limit for c in vector) or (
-            use_yaw and not math.isfinite(yaw)
-        ):
+    def _accept_setpoint(self, setpoint: Setpoint | None) -> None:
+        if setpoint is None:
             self._counters["rejected_setpoints"] += 1
             return
-        if kind == "position" and vector[2] > 0:
-            vector = (vector[0], vector[1], 0.0)
         p = self.personality
         tracked_anywhere = p.mode(p.setpoint_mode).needs_setpoints
         if self._mode.behaviour is not Behaviour.SETPOINT and not tracked_anywhere:
             self._counters["ignored_setpoints"] += 1
             return
-        self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
+        self._setpoint = setpoint
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
 
@@ -566,9 +502,8 @@ class MockVehicle:
             self._takeoff_alt = altitude
             self._choose_mode(p.mode(p.takeoff_mode))
         else:
-            self._setpoint = Setpoint(
-                "position", (self._pos[0], self._pos[1], -altitude), None, self._now
-            )
+            above = (self._pos[0], self._pos[1], -altitude)
+            self._setpoint = Setpoint(above, None, None, self._now)
             self._guided_takeoff = self._setpoint
         return mavlink.MAV_RESULT_ACCEPTED
 
@@ -674,7 +609,8 @@ class MockVehicle:
 
     def _limits(self) -> SpeedLimits:
         get = self.params.get
-        return SpeedLimits(get("speed_h"), get("speed_up"), get("speed_down"))
+        accel = self.config.accel_m_s2
+        return SpeedLimits(get("speed_h"), get("speed_up"), get("speed_down"), accel)
 
     def _fly(self, dt: float) -> None:
         limits = self._limits()
@@ -683,6 +619,9 @@ class MockVehicle:
             vel = (0.0, 0.0, limits.down if not self.landed else 0.0)
         elif self.landed and not (lift and vel[2] < 0):
             vel = (0.0, 0.0, 0.0)
+        if not (self.landed and vel == (0.0, 0.0, 0.0)):  # the ground stops it at once
+            vn, ve, vd = self._vel
+            vel = limits.accelerate((vn, ve, min(vd, 0.0) if self.landed else vd), vel, dt)
         was_airborne = not self.landed
         self._pos = integrate(self._pos, vel, dt)
         self._vel = vel
@@ -725,19 +664,19 @@ class MockVehicle:
                 return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
         sp = self._setpoint if behaviour is Behaviour.SETPOINT else None
+        wander = self._wander.offset(self._now)
         if sp is None:
-            return limits.toward(pos, self._hold, dt), False
+            return limits.toward(pos, add(self._hold, wander), dt), False
         takeoff = self._guided_takeoff
         lift = self.personality.setpoints_lift_off or takeoff is not None or not self.landed
         # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
-        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.vector[2]):
+        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.position[2]):
             self._guided_takeoff = None
-        if sp.kind == "position":
-            return limits.toward(pos, sp.vector, dt), lift
         timeout = self.personality.velocity_timeout_s
-        if timeout is not None and self._now - sp.time > timeout:
+        if sp.position is None and timeout is not None and self._now - sp.time > timeout:
             return (0.0, 0.0, 0.0), lift
-        return limits.saturate(sp.vector), lift
+        gains = (self.params.get("position_gain_h"), self.params.get("position_gain_v"))
+        return sp.velocity_command(pos, limits, dt, gains, wander), lift
 
     def _descend(self, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
         vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)

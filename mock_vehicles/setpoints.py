@@ -1,0 +1,121 @@
+"""Offboard / GUIDED targets: decoding SET_POSITION_TARGET_* and the velocity a target asks for."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, add, rotate_by_yaw
+
+ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
+ABSURD_M_S = 1.0e3
+# type_mask bits (POSITION_TARGET_TYPEMASK): set = field ignored.
+POS_IGNORE = (
+    mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE
+)
+VEL_IGNORE = (
+    mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+)
+YAW_IGNORE = mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+LOCAL_FRAMES = {
+    mavlink.MAV_FRAME_LOCAL_NED,
+    mavlink.MAV_FRAME_LOCAL_OFFSET_NED,
+    mavlink.MAV_FRAME_BODY_NED,
+    mavlink.MAV_FRAME_BODY_OFFSET_NED,
+}
+BODY_FRAMES = {mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
+OFFSET_FRAMES = {mavlink.MAV_FRAME_LOCAL_OFFSET_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
+RELATIVE_ALT_FRAMES = {
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+}
+AMSL_FRAMES = {mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT}
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A target held by OFFBOARD/GUIDED: a local NED position, a NED velocity, or both (the
+    velocity then is feed-forward), a yaw, and its arrival time (simulated s)."""
+
+    position: Vec3 | None
+    velocity: Vec3 | None
+    yaw: float | None
+    time: float
+
+    def velocity_command(
+        self, pos: Vec3, limits: SpeedLimits, dt: float, gains: tuple[float, float], wander: Vec3
+    ) -> Vec3:
+        """The velocity this target asks for at `pos`: to the position (moved by `wander`)
+        without overshoot, the velocity, or the feed-forward plus a proportional pull
+        (`gains` horizontal, vertical, 1/s) to the position; saturated by `limits`."""
+        if self.position is None:
+            assert self.velocity is not None
+            return limits.saturate(self.velocity)
+        target = add(self.position, wander)
+        if self.velocity is None:
+            return limits.toward(pos, target, dt)
+        gain = (gains[0], gains[0], gains[1])
+        return limits.saturate(
+            tuple(
+                v + k * (t - p) for v, k, t, p in zip(self.velocity, gain, target, pos, strict=True)
+            )
+        )
+
+
+def from_local_ned(msg: Any, pos: Vec3, yaw: float, now: float) -> Setpoint | None:
+    """The target a SET_POSITION_TARGET_LOCAL_NED sets for a vehicle at `pos` heading `yaw`,
+    or None if the frame, the mask or a value is unusable."""
+    mask, frame = msg.type_mask, msg.coordinate_frame
+    if frame not in LOCAL_FRAMES:
+        return None
+    position = velocity = None
+    if mask & POS_IGNORE == 0:
+        x, y = msg.x, msg.y
+        if frame == mavlink.MAV_FRAME_BODY_OFFSET_NED:
+            x, y = rotate_by_yaw(x, y, yaw)
+        base = pos if frame in OFFSET_FRAMES else (0.0, 0.0, 0.0)
+        position = (base[0] + x, base[1] + y, base[2] + msg.z)
+    if mask & VEL_IGNORE == 0:
+        vn, ve = rotate_by_yaw(msg.vx, msg.vy, yaw) if frame in BODY_FRAMES else (msg.vx, msg.vy)
+        velocity = (vn, ve, msg.vz)
+    return _checked(position, velocity, mask, msg.yaw, now)
+
+
+def from_global_int(msg: Any, home: Home, now: float) -> Setpoint | None:
+    """The target a SET_POSITION_TARGET_GLOBAL_INT sets (position only), or None."""
+    if msg.type_mask & POS_IGNORE:
+        return None
+    if msg.coordinate_frame in RELATIVE_ALT_FRAMES:
+        alt = home.alt + msg.alt
+    elif msg.coordinate_frame in AMSL_FRAMES:
+        alt = msg.alt
+    else:
+        return None
+    position = home.to_local(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
+    return _checked(position, None, msg.type_mask, msg.yaw, now)
+
+
+def _checked(
+    position: Vec3 | None, velocity: Vec3 | None, mask: int, yaw: float, now: float
+) -> Setpoint | None:
+    """A Setpoint of finite, sane values (a position below ground is put on it), else None."""
+    use_yaw = not mask & YAW_IGNORE
+    if position is None and velocity is None:
+        return None
+    for vector, limit in ((position, ABSURD_M), (velocity, ABSURD_M_S)):
+        if vector is not None and not all(math.isfinite(c) and abs(c) < limit for c in vector):
+            return None
+    if use_yaw and not math.isfinite(yaw):
+        return None
+    if position is not None and position[2] > 0:
+        position = (position[0], position[1], 0.0)
+    return Setpoint(position, velocity, yaw if use_yaw else None, now)
