@@ -12,26 +12,19 @@ from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, add, rotate_by_yaw
 
 ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
 ABSURD_M_S = 1.0e3
-# type_mask bits (POSITION_TARGET_TYPEMASK): set = field ignored.
-POS_IGNORE = (
-    mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
-    | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
-    | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE
-)
-VEL_IGNORE = (
-    mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
-    | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
-    | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE
-)
-YAW_IGNORE = mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-LOCAL_FRAMES = {
-    mavlink.MAV_FRAME_LOCAL_NED,
-    mavlink.MAV_FRAME_LOCAL_OFFSET_NED,
-    mavlink.MAV_FRAME_BODY_NED,
-    mavlink.MAV_FRAME_BODY_OFFSET_NED,
-}
+
+
+def _ignore_bits(*fields: str) -> int:
+    """type_mask bits (POSITION_TARGET_TYPEMASK) that mark `fields` ignored."""
+    return sum(getattr(mavlink, f"POSITION_TARGET_TYPEMASK_{name}_IGNORE") for name in fields)
+
+
+POS_IGNORE = _ignore_bits("X", "Y", "Z")
+VEL_IGNORE = _ignore_bits("VX", "VY", "VZ")
+YAW_IGNORE = _ignore_bits("YAW")
 BODY_FRAMES = {mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
 OFFSET_FRAMES = {mavlink.MAV_FRAME_LOCAL_OFFSET_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
+LOCAL_FRAMES = {mavlink.MAV_FRAME_LOCAL_NED} | BODY_FRAMES | OFFSET_FRAMES
 RELATIVE_ALT_FRAMES = {
     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,

@@ -29,6 +29,22 @@ def make_fleet() -> Iterator[Callable[..., Fleet]]:
         fleet.stop()
 
 
+@pytest.fixture
+def one_vehicle(
+    make_fleet: Callable[..., Fleet], gcs_factory: Callable[..., Gcs]
+) -> Callable[..., tuple[Fleet, Any, Gcs]]:
+    """Factory: one started vehicle (`make_fleet(1, **kwargs)`) and a ground station that has
+    seen its heartbeat: `(fleet, vehicle, gcs)`."""
+
+    def make(**kwargs: Any) -> tuple[Fleet, Any, Gcs]:
+        fleet = make_fleet(1, **kwargs)
+        gcs = gcs_factory(fleet.client_urls[0])
+        gcs.heartbeat(1)
+        return fleet, fleet.vehicles[0], gcs
+
+    return make
+
+
 @pytest.fixture(autouse=True)
 def no_leaked_fleet_threads() -> Iterator[None]:
     """Fail a test that leaves a fleet thread running."""

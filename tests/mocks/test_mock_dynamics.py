@@ -126,17 +126,21 @@ def _guided_at(gcs, vehicle, altitude: float) -> None:
     assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, altitude) == ACCEPTED
-    wait_until(lambda: near(vehicle.position_ned, (0, 0, -altitude), 1e-6) and
-               vehicle.velocity_ned == (0, 0, 0), 20)
+    wait_until(
+        lambda: (
+            near(vehicle.position_ned, (0, 0, -altitude), 1e-6)
+            and vehicle.velocity_ned == (0, 0, 0)
+        ),
+        20,
+    )
 
 
 @pytest.mark.integration
 @pytest.mark.timeout(60)
-def test_accel_limit_over_mavlink(make_fleet, gcs_factory):
-    fleet = make_fleet(1, autopilot="ardupilot", speedup=10.0, max_speed_h=5.0, accel_m_s2=2.5)
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_accel_limit_over_mavlink(one_vehicle):
+    fleet, vehicle, gcs = one_vehicle(
+        autopilot="ardupilot", speedup=10.0, max_speed_h=5.0, accel_m_s2=2.5
+    )
     _guided_at(gcs, vehicle, 5.0)
     gcs.drain()
     rest = gcs.recv("LOCAL_POSITION_NED", 1)
@@ -158,11 +162,8 @@ def test_accel_limit_over_mavlink(make_fleet, gcs_factory):
 
 @pytest.mark.integration
 @pytest.mark.timeout(60)
-def test_hover_wander_over_mavlink(make_fleet, gcs_factory):
-    fleet = make_fleet(1, autopilot="px4", speedup=10.0, position_noise_m=0.5, seed=3)
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_hover_wander_over_mavlink(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0, position_noise_m=0.5, seed=3)
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7) == ACCEPTED
     wait_until(lambda: vehicle.mode_name == "LOITER", 10)
@@ -178,11 +179,8 @@ def test_hover_wander_over_mavlink(make_fleet, gcs_factory):
 @pytest.mark.integration
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("mask", [0x0DC0, 0x09C0])  # ArduPilot's, PX4-style (yaw used)
-def test_position_velocity_setpoint_over_mavlink(make_fleet, gcs_factory, mask):
-    fleet = make_fleet(1, autopilot="ardupilot", speedup=10.0, max_speed_h=20.0)
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_position_velocity_setpoint_over_mavlink(one_vehicle, mask):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0, max_speed_h=20.0)
     _guided_at(gcs, vehicle, 5.0)
     gcs.mav.set_position_target_local_ned_send(
         0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, mask, 0, 10, -5, 0, 1, 0, 0, 0, 0, 0, 0

@@ -46,12 +46,9 @@ def idle(vehicle, seconds: float) -> None:
     wait_until(lambda: vehicle.sim_time >= since + seconds, 10)
 
 
-def test_px4_offboard_entry_and_arming_rules(make_fleet, gcs_factory):
+def test_px4_offboard_entry_and_arming_rules(one_vehicle):
     # Speedup 2: COM_OF_LOSS_T (1 s simulated) is 0.5 s of wall time for this client.
-    fleet = make_fleet(1, autopilot="px4", speedup=2.0)
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=2.0)
     point = (0.0, 0.0, -3.0)
 
     assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED  # disarmed: no setpoint needed
@@ -79,14 +76,9 @@ def _touchdown_s(gcs) -> float:
 
 
 @pytest.mark.parametrize("landing", ["NAV_LAND", "setpoint"])
-def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(
-    make_fleet, gcs_factory, landing
-):
+def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(one_vehicle, landing):
     params = {"MPC_LAND_SPEED": 3.0, "COM_OF_LOSS_T": 5.0}
-    fleet = make_fleet(1, autopilot="px4", speedup=5.0, params=params)
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+    fleet, vehicle, gcs = one_vehicle(autopilot="px4", speedup=5.0, params=params)
     interval = (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 20_000)
     assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, *interval) == ACCEPTED
     assert gcs.command(1, ARM, 1) == ACCEPTED
@@ -123,12 +115,9 @@ def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(
     ("autopilot", "param"), [("px4", "COM_DISARM_PRFLT"), ("ardupilot", "DISARM_DELAY")]
 )
 def test_armed_on_the_ground_without_take_off_disarms_after_the_delay(
-    make_fleet, gcs_factory, autopilot, param
+    one_vehicle, autopilot, param
 ):
-    fleet = make_fleet(1, autopilot=autopilot, speedup=10.0, params={param: 3})
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+    fleet, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=10.0, params={param: 3})
     if autopilot == "ardupilot":
         assert gcs.set_mode(1, autopilot, "GUIDED") == ACCEPTED
     mode = vehicle.mode_name
@@ -143,21 +132,15 @@ def test_armed_on_the_ground_without_take_off_disarms_after_the_delay(
 @pytest.mark.parametrize(
     ("autopilot", "param"), [("px4", "COM_DISARM_PRFLT"), ("ardupilot", "DISARM_DELAY")]
 )
-def test_a_zero_disarm_delay_disables_the_auto_disarm(make_fleet, gcs_factory, autopilot, param):
-    fleet = make_fleet(1, autopilot=autopilot, speedup=25.0, params={param: 0})
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_a_zero_disarm_delay_disables_the_auto_disarm(one_vehicle, autopilot, param):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=25.0, params={param: 0})
     assert gcs.command(1, ARM, 1) == ACCEPTED
     idle(vehicle, 12.0)  # longer than either default
     assert vehicle.armed and vehicle.landed
 
 
-def test_ardupilot_disarms_on_touchdown_and_stays_in_land(make_fleet, gcs_factory):
-    fleet = make_fleet(1, autopilot="ardupilot", speedup=10.0, params={"LAND_SPEED": 300})
-    vehicle = fleet.vehicles[0]
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_ardupilot_disarms_on_touchdown_and_stays_in_land(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0, params={"LAND_SPEED": 300})
     interval = (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 20_000)
     assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, *interval) == ACCEPTED
     assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
@@ -172,10 +155,8 @@ def test_ardupilot_disarms_on_touchdown_and_stays_in_land(make_fleet, gcs_factor
 
 
 @pytest.mark.parametrize(("autopilot", "acks"), [("px4", 2), ("ardupilot", 1)])
-def test_do_set_mode_ack_count(make_fleet, gcs_factory, autopilot, acks):
-    fleet = make_fleet(1, autopilot=autopilot, speedup=10.0)
-    gcs = gcs_factory(fleet.client_urls[0])
-    gcs.heartbeat(1)
+def test_do_set_mode_ack_count(one_vehicle, autopilot, acks):
+    _, _, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
     params = (FLAG, *PX4_MODES["POSCTL"]) if autopilot == "px4" else (FLAG, 16, 0)  # POSHOLD
     gcs.mav.command_long_send(1, 1, SET_MODE, 0, *params, 0, 0, 0, 0)
     results: list[int] = []
