@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -183,29 +183,50 @@ def _fleet(args: argparse.Namespace) -> Fleet:
     return Fleet(endpoints=[f"{o.kind}:{o.host}:{o.port}" for o in outs], **common)
 
 
+class _Stop(Exception):
+    """A stop signal arrived (SIGINT or SIGTERM)."""
+
+
+def _raise_stop(signum: int, _frame: object) -> None:
+    raise _Stop(signal.Signals(signum).name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the fleet until Ctrl-C: 0 on a clean stop, 2 on bad arguments, 1 on a taken port
-    or an internal failure."""
+    """Run the fleet until SIGINT (Ctrl-C) or SIGTERM: 0 on a clean stop, 2 on bad arguments,
+    1 on a taken port or an internal failure."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         fleet = _fleet(args)
     except ValueError as exc:
         parser.error(str(exc))
+    # Installed explicitly: a background job of a non-interactive shell starts with SIGINT
+    # ignored, and SIGTERM would end the process without stopping the fleet.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _raise_stop)
     try:
         fleet.start()
+    except _Stop:
+        fleet.stop()
+        return 0
     except OSError as exc:
         print(f"coopnav-mock: cannot open a vehicle link: {exc.strerror or exc}.", file=sys.stderr)
         return 1
     print(
-        f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g}; Ctrl-C stops."
+        f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g};"
+        " Ctrl-C or SIGTERM stops."
     )
     for vehicle, url, mavsdk_url in zip(
         fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
     ):
         print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
-    with contextlib.suppress(KeyboardInterrupt):
+    try:
         fleet.wait()
+    except _Stop as stop:
+        print(f"coopnav-mock: {stop}: stopping the vehicles.", flush=True)
+    finally:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)  # the stop below is not interrupted again
     try:
         fleet.stop()
     except RuntimeError as exc:
@@ -214,6 +235,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    print("coopnav-mock: stopped.", flush=True)
     return 0
 
 

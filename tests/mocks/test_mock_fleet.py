@@ -189,3 +189,33 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
             proc.wait(5)
         proc.stdout.close()
         proc.stderr.close()
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_cli_stops_cleanly_on_a_signal_even_started_with_sigint_ignored(signum):
+    # A background job of a non-interactive shell inherits SIGINT ignored.
+    port = free_udp_port_block(1)
+    args = ["--count", "1", "--out", f"udpout:127.0.0.1:{port}"]
+    proc = subprocess.Popen(
+        [str(CLI), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
+    try:
+        assert "pymavlink" in [proc.stdout.readline() for _ in range(2)][1]
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=10)
+        assert proc.returncode == 0, err
+        name = signal.Signals(signum).name
+        assert out.splitlines() == [
+            f"coopnav-mock: {name}: stopping the vehicles.",
+            "coopnav-mock: stopped.",
+        ]
+        assert err == ""
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=5)
