@@ -205,22 +205,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _raise_stop)
     try:
-        fleet.start()
-    except _Stop:
-        fleet.stop()
-        return 0
-    except OSError as exc:
-        print(f"coopnav-mock: cannot open a vehicle link: {exc.strerror or exc}.", file=sys.stderr)
-        return 1
-    print(
-        f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g};"
-        " Ctrl-C or SIGTERM stops."
-    )
-    for vehicle, url, mavsdk_url in zip(
-        fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
-    ):
-        print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
-    try:
+        try:
+            fleet.start()
+        except OSError as exc:
+            reason = exc.strerror or exc
+            print(f"coopnav-mock: cannot open a vehicle link: {reason}.", file=sys.stderr)
+            return 1
+        print(
+            f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g};"
+            " Ctrl-C or SIGTERM stops."
+        )
+        for vehicle, url, mavsdk_url in zip(
+            fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
+        ):
+            print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
         fleet.wait()
     except _Stop as stop:
         print(f"coopnav-mock: {stop}: stopping the vehicles.", flush=True)
