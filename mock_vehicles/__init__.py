@@ -4,12 +4,12 @@ from mock_vehicles.dynamics import Home, SpeedLimits
 from mock_vehicles.faults import Faults
 from mock_vehicles.fleet import Fleet, endpoint_specs, free_port_block, free_udp_port_block
 from mock_vehicles.links import EndpointSpec
+from mock_vehicles.param_tables import ParamSpec
 from mock_vehicles.personality import (
     ARDUPILOT,
     PX4,
     Behaviour,
     Mode,
-    ParamSpec,
     Personality,
     personality,
 )

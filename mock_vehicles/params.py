@@ -7,7 +7,7 @@ import struct
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.personality import ParamSpec
+from mock_vehicles.param_tables import ParamSpec
 
 
 class ParamTable:
@@ -71,10 +71,8 @@ class ParamTable:
         """PARAM_VALUE for parameter `index`."""
         spec = self._specs[index]
         value = self._values[spec.name]
-        if spec.is_int:
-            ptype = mavlink.MAV_PARAM_TYPE_INT32
-            if self._bytewise:
-                value = struct.unpack("<f", struct.pack("<i", int(value)))[0]
-        else:
-            ptype = mavlink.MAV_PARAM_TYPE_REAL32
-        return mav.param_value_encode(spec.name.encode(), value, ptype, len(self._specs), index)
+        if spec.is_int and self._bytewise:
+            value = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        return mav.param_value_encode(
+            spec.name.encode(), value, spec.param_type, len(self._specs), index
+        )

@@ -8,6 +8,7 @@ from enum import Enum
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home
+from mock_vehicles.param_tables import ARDUPILOT_PARAMS, PX4_PARAMS, ParamSpec
 
 
 class Behaviour(Enum):
@@ -29,19 +30,6 @@ class Mode:
     behaviour: Behaviour
     arming: bool
     needs_setpoints: bool = False
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One parameter: native name, default, the SI role it feeds, unit scale, accepted range."""
-
-    name: str
-    default: float
-    role: str | None = None
-    scale: float = 1.0
-    is_int: bool = False
-    low: float = 0.0
-    high: float = 1e6
 
 
 @dataclass(frozen=True)
@@ -72,7 +60,6 @@ class Personality:
     takeoff_alt_amsl: bool
     takeoff_in_air: bool
     setpoints_lift_off: bool
-    velocity_timeout_s: float | None
     param_bytewise: bool
     acks_set_mode: bool
     set_mode_acks: int  # COMMAND_ACKs sent for one accepted DO_SET_MODE (PX4 sends two)
@@ -82,6 +69,7 @@ class Personality:
     disarm_landed_role: str | None  # delay parameter: on the ground after a flight
     disarm_preflight_role: str | None  # delay parameter: armed on the ground, never flown
     returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
+    unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -152,7 +140,6 @@ PX4 = Personality(
     takeoff_alt_amsl=True,
     takeoff_in_air=True,
     setpoints_lift_off=True,
-    velocity_timeout_s=None,
     param_bytewise=True,
     acks_set_mode=False,
     set_mode_acks=2,  # measured on PX4 SITL: two ACCEPTED 1-9 ms apart
@@ -167,23 +154,9 @@ PX4 = Personality(
     disarm_landed_role="disarm_landed_s",
     disarm_preflight_role="disarm_preflight_s",
     returns_to_user_mode=True,
+    unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     default_home=Home(47.397742, 8.545594, 488.0),
-    params=(
-        ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
-        ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h", low=0.01),
-        ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up", low=0.01),
-        ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down", low=0.01),
-        ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed", low=0.01),
-        ParamSpec("MPC_XY_P", 0.95, "position_gain_h", low=0.01, high=2.0),
-        ParamSpec("MPC_Z_P", 1.0, "position_gain_v", low=0.01, high=1.5),
-        ParamSpec("RTL_RETURN_ALT", 60.0, "rtl_alt"),
-        ParamSpec("COM_OF_LOSS_T", 1.0, "offboard_loss_timeout"),
-        ParamSpec("COM_OBL_RC_ACT", 0, "offboard_loss_action", is_int=True, high=5),
-        ParamSpec("COM_FAIL_ACT_T", 5.0, "failsafe_delay"),
-        ParamSpec("COM_DISARM_LAND", 2.0, "disarm_landed_s", low=-1.0, high=20.0),
-        ParamSpec("COM_DISARM_PRFLT", 10.0, "disarm_preflight_s", low=-1.0, high=1e6),
-        ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True, low=1, high=255),
-    ),
+    params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
     gcs_failsafe_actions={},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
@@ -216,7 +189,6 @@ ARDUPILOT = Personality(
     takeoff_alt_amsl=False,
     takeoff_in_air=False,
     setpoints_lift_off=False,
-    velocity_timeout_s=3.0,
     param_bytewise=False,
     acks_set_mode=True,
     set_mode_acks=1,
@@ -231,22 +203,9 @@ ARDUPILOT = Personality(
     disarm_landed_role="disarm_delay_s",
     disarm_preflight_role="disarm_delay_s",
     returns_to_user_mode=False,
+    unknown_param_set_text=None,  # ArduPilot ignores it
     default_home=Home(-35.363261, 149.165230, 584.0),
-    params=(
-        ParamSpec("PILOT_TKOFF_ALT", 250.0, "takeoff_alt", 0.01),
-        ParamSpec("WPNAV_SPEED", 1000.0, "speed_h", 0.01, low=1),
-        ParamSpec("WPNAV_SPEED_UP", 250.0, "speed_up", 0.01, low=1),
-        ParamSpec("WPNAV_SPEED_DN", 150.0, "speed_down", 0.01, low=1),
-        ParamSpec("LAND_SPEED", 50.0, "land_speed", 0.01, low=1),
-        ParamSpec("PSC_POSXY_P", 1.0, "position_gain_h", low=0.5, high=2.0),
-        ParamSpec("PSC_POSZ_P", 1.0, "position_gain_v", low=1.0, high=3.0),
-        ParamSpec("RTL_ALT", 1500.0, "rtl_alt", 0.01),
-        ParamSpec("FS_GCS_ENABLE", 1, "gcs_action", is_int=True, high=7),
-        ParamSpec("FS_GCS_TIMEOUT", 5.0, "gcs_timeout"),
-        ParamSpec("DISARM_DELAY", 10, "disarm_delay_s", is_int=True, high=127),
-        ParamSpec("SYSID_THISMAV", 1, "sysid", is_int=True, low=1, high=255),
-        ParamSpec("SYSID_MYGCS", 255, "gcs_sysid", is_int=True, low=1, high=255),
-    ),
+    params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,

@@ -434,6 +434,9 @@ class MockVehicle:
         index = self.params.index_of(name)
         if index is None:
             self._counters["unknown_params"] += 1
+            text = self.personality.unknown_param_set_text
+            if text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_INFO, text.format(name=name))
             return
         self.params.set_native(name, self.params.decode_set(name, msg.param_value, msg.param_type))
         self._emit(self.params.value_message(self.mav, index))
@@ -672,8 +675,8 @@ class MockVehicle:
         # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
         if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.position[2]):
             self._guided_takeoff = None
-        timeout = self.personality.velocity_timeout_s
-        if sp.position is None and timeout is not None and self._now - sp.time > timeout:
+        timeout = self._param_or("velocity_timeout_s", math.inf)  # ArduPilot GUID_TIMEOUT
+        if sp.position is None and self._now - sp.time > timeout:
             return (0.0, 0.0, 0.0), lift
         gains = (self.params.get("position_gain_h"), self.params.get("position_gain_v"))
         return sp.velocity_command(pos, limits, dt, gains, wander), lift

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import pytest
 from mockgcs import GCS_SYSID, jitter_tolerant, near, wait_until
@@ -349,3 +350,80 @@ def test_command_int_and_set_mode(make_fleet, gcs_factory):
         "COMMAND_ACK", 1, where=lambda m: m.command == mavlink.MAVLINK_MSG_ID_SET_MODE
     )
     assert ack.result == mavlink.MAV_RESULT_FAILED
+
+
+def _all_params(gcs) -> dict[str, object]:
+    """Every PARAM_VALUE a PARAM_REQUEST_LIST brings, by name."""
+    gcs.mav.param_request_list_send(1, 1)
+    first = gcs.recv("PARAM_VALUE", 1)
+    names = {first.param_id: first}
+    while len(names) < first.param_count:
+        m = gcs.recv("PARAM_VALUE", 1)
+        names[m.param_id] = m
+    return names
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_realistic_parameter_table(one_vehicle, autopilot):
+    _, _, gcs = one_vehicle(autopilot=autopilot, speedup=SPEEDUP)
+    params = _all_params(gcs)
+    assert len(params) >= 50
+    types = {name: m.param_type for name, m in params.items()}
+    if autopilot == "ardupilot":  # as ArduCopter SITL declares them (mavlink-facts.md)
+        assert types["RTL_ALT"] == mavlink.MAV_PARAM_TYPE_INT32
+        assert types["LAND_SPEED"] == mavlink.MAV_PARAM_TYPE_INT16
+        assert types["DISARM_DELAY"] == types["FENCE_ENABLE"] == mavlink.MAV_PARAM_TYPE_INT8
+        for name in ("WPNAV_SPEED", "WPNAV_ACCEL", "FS_GCS_TIMEOUT"):
+            assert types[name] == mavlink.MAV_PARAM_TYPE_REAL32
+        assert (params["RTL_ALT"].param_value, params["WPNAV_ACCEL"].param_value) == (1500, 250)
+        assert "ARMING_CHECK" not in params and "RTL_ALT_M" not in params
+    else:  # PX4 declares only INT32 and FLOAT, and sends integers bytewise
+        assert set(types.values()) == {mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32}
+        sys_id = params["MAV_SYS_ID"]
+        assert sys_id.param_type == mavlink.MAV_PARAM_TYPE_INT32
+        assert struct.unpack("<i", struct.pack("<f", sys_id.param_value))[0] == 1
+        assert params["MIS_TAKEOFF_ALT"].param_value == pytest.approx(2.5)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_unknown_parameters_are_answered_as_the_firmware_does(one_vehicle, autopilot):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=SPEEDUP)
+    gcs.mav.param_request_read_send(1, 1, b"RTL_ALT_M", -1)  # MAVSDK 4.1 asks for it first
+    gcs.mav.param_set_send(1, 1, b"NO_SUCH_PARAM", 1.0, mavlink.MAV_PARAM_TYPE_REAL32)
+    seen = []
+    for _ in range(10):  # 1 s of vehicle time
+        gcs.recv("ATTITUDE", 1)
+        seen += [m for m in [gcs.conn.messages.get("PARAM_VALUE")] if m is not None]
+    assert not seen  # neither autopilot answers an unknown name with a PARAM_VALUE
+    assert vehicle.counters["unknown_params"] == 2
+    text = gcs.conn.messages.get("STATUSTEXT")
+    if autopilot == "px4":
+        assert (text.severity, text.text) == (
+            mavlink.MAV_SEVERITY_INFO,
+            "[pm] unknown param: NO_SUCH_PARAM",
+        )
+    else:
+        assert text is None
+
+
+def _bytewise(value: int) -> float:
+    """An integer as PX4 carries it in PARAM_VALUE / PARAM_SET: its bytes read as a float."""
+    return struct.unpack("<f", struct.pack("<i", value))[0]
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "name", "wire", "ptype"),
+    [
+        ("px4", "NAV_DLL_ACT", _bytewise(2), mavlink.MAV_PARAM_TYPE_INT32),
+        ("ardupilot", "DISARM_DELAY", 2.0, mavlink.MAV_PARAM_TYPE_INT8),  # C cast
+    ],
+)
+def test_integer_parameters_in_each_autopilots_encoding(one_vehicle, autopilot, name, wire, ptype):
+    _, _, gcs = one_vehicle(autopilot=autopilot, speedup=SPEEDUP)
+    gcs.mav.param_set_send(1, 1, name.encode(), wire, ptype)
+    echoed = gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == name)
+    assert (echoed.param_value, echoed.param_type) == (pytest.approx(wire), ptype)
+    gcs.mav.param_request_read_send(1, 1, name.encode(), -1)
+    assert gcs.recv("PARAM_VALUE", 1, where=lambda m: m.param_id == name).param_value == (
+        pytest.approx(wire)
+    )
