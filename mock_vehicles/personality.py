@@ -70,6 +70,8 @@ class Personality:
     disarm_preflight_role: str | None  # delay parameter: armed on the ground, never flown
     returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
     unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
+    reposition_mode: str  # the mode DO_REPOSITION flies in (its CHANGE_MODE flag selects it)
+    manual_modes: frozenset[str]  # modes in which MANUAL_CONTROL sticks move the vehicle
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -155,6 +157,8 @@ PX4 = Personality(
     disarm_preflight_role="disarm_preflight_s",
     returns_to_user_mode=True,
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
+    reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
+    manual_modes=frozenset({"POSCTL"}),
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -204,6 +208,8 @@ ARDUPILOT = Personality(
     disarm_preflight_role="disarm_delay_s",
     returns_to_user_mode=False,
     unknown_param_set_text=None,  # ArduPilot ignores it
+    reposition_mode="GUIDED",
+    manual_modes=frozenset({"LOITER"}),
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},

@@ -230,6 +230,10 @@ class StreamSchedule:
         else:
             self.set_rate(msg_id, 1e6 / interval_us if interval_us > 0 else 0.0, now)
 
+    def interval_s(self, msg_id: int) -> float | None:
+        """Seconds between two `msg_id` sent unasked, or None if it is not streamed."""
+        return self._interval.get(msg_id)
+
     def due(self, now: float) -> Iterator[int]:
         """Message ids to send at `now`; each is rescheduled one interval on, without bursts."""
         for msg_id, when in self._due.items():

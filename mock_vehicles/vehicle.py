@@ -13,6 +13,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
+from mock_vehicles.navigation import (
+    MANUAL_TIMEOUT_S,
+    SPEED_TYPES,
+    manual_velocity,
+    reposition_target,
+    requested_speed,
+)
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
 from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint, from_global_int, from_local_ned
@@ -134,6 +141,8 @@ class MockVehicle:
         self._flown = False  # whether it left the ground since arming
         self._ground_since: float | None = None  # armed on the ground since (simulated s)
         self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
+        self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
+        self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
         self._statustext_id = 0
         self.first_setpoint_s: float | None = None
         """Simulated time of the first setpoint taken (None before one)."""
@@ -370,7 +379,7 @@ class MockVehicle:
         if cmd.command == mavlink.MAV_CMD_DO_SET_MODE and result == mavlink.MAV_RESULT_ACCEPTED:
             self._repeat_acks.extend([ack] * (self.personality.set_mode_acks - 1))
         if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
-            self._emit(BUILDERS[_REPLY_AFTER_ACK[cmd.command](cmd)](self))
+            self._emit(_REPLY_AFTER_ACK[cmd.command](self, cmd))
 
     def _ack(self, msg: Any, command: int, result: int) -> mavlink.MAVLink_message:
         """Send a COMMAND_ACK addressed to the sender of `msg`; the ACK."""
@@ -417,6 +426,10 @@ class MockVehicle:
         self._setpoint = setpoint
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
+
+    def _on_manual_control(self, msg: Any) -> None:
+        if msg.target in (0, self.sysid):
+            self._manual = (self._now, msg)
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):
@@ -528,6 +541,46 @@ class MockVehicle:
             return mavlink.MAV_RESULT_ACCEPTED
         return self._refuse("mode_change")
 
+    def _cmd_reposition(self, cmd: Command) -> int:
+        """Goto: fly to the point in the personality's reposition mode (PX4 Hold, ArduPilot
+        GUIDED); without the CHANGE_MODE flag only if already in it."""
+        mode = self.personality.mode(self.personality.reposition_mode)
+        target = reposition_target(cmd.params, cmd.frame, self.home, self._pos)
+        change = _as_int(cmd.params[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+        if target is None or (not change and self._mode != mode):
+            return mavlink.MAV_RESULT_DENIED
+        if self._mode != mode and not self._request_mode(mode):
+            return self._refuse("mode_change")
+        speed = requested_speed(cmd.params[0])
+        if speed is not None:
+            self._speed_overrides["speed_h"] = speed
+        if mode.behaviour is Behaviour.SETPOINT:
+            self._accept_setpoint(Setpoint(target, None, None, self._now))
+        elif self._armed:  # PX4's navigator takes a reposition only armed
+            self._hold = target
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_change_speed(self, cmd: Command) -> int:
+        role = SPEED_TYPES.get(_as_int(cmd.params[0], -1))
+        if role is None:
+            return mavlink.MAV_RESULT_DENIED
+        speed = requested_speed(cmd.params[1])
+        if speed is None:
+            self._speed_overrides.pop(role, None)
+        else:
+            self._speed_overrides[role] = speed
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_get_message_interval(self, cmd: Command) -> int:
+        ok = 0 <= _as_int(cmd.params[0], -1) < 2**24
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    def _message_interval(self, msg_id: int) -> mavlink.MAVLink_message:
+        """MESSAGE_INTERVAL: microseconds between two, -1 if not streamed, 0 if unavailable."""
+        interval = self._streams.interval_s(msg_id) if msg_id in BUILDERS else 0.0
+        us = -1 if interval is None else round(interval * 1e6)
+        return self.mav.message_interval_encode(msg_id, us)
+
     def _cmd_set_message_interval(self, cmd: Command) -> int:
         msg_id = _as_int(cmd.params[0], -1)
         if msg_id not in BUILDERS or not math.isfinite(cmd.params[1]):
@@ -574,6 +627,7 @@ class MockVehicle:
             self.faults.entering(mode.name)
         self._mode = mode
         self._hold = self._pos
+        self._speed_overrides.clear()
         self._failsafe_action = None
         self._guided_takeoff = None
         if mode.behaviour is Behaviour.RTL:
@@ -612,8 +666,11 @@ class MockVehicle:
 
     def _limits(self) -> SpeedLimits:
         get = self.params.get
-        accel = self.config.accel_m_s2
-        return SpeedLimits(get("speed_h"), get("speed_up"), get("speed_down"), accel)
+        h, up, down = (
+            min(get(role), self._speed_overrides.get(role, math.inf))
+            for role in ("speed_h", "speed_up", "speed_down")
+        )
+        return SpeedLimits(h, up, down, self.config.accel_m_s2)
 
     def _fly(self, dt: float) -> None:
         limits = self._limits()
@@ -666,6 +723,10 @@ class MockVehicle:
             if -pos[2] < self._rtl_alt - REACHED_M:
                 return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
+        manual = self._manual_velocity(limits)
+        if manual is not None:
+            self._hold = pos  # centred sticks hold where the vehicle is
+            return manual, True
         sp = self._setpoint if behaviour is Behaviour.SETPOINT else None
         wander = self._wander.offset(self._now)
         if sp is None:
@@ -680,6 +741,16 @@ class MockVehicle:
             return (0.0, 0.0, 0.0), lift
         gains = (self.params.get("position_gain_h"), self.params.get("position_gain_v"))
         return sp.velocity_command(pos, limits, dt, gains, wander), lift
+
+    def _manual_velocity(self, limits: SpeedLimits) -> Vec3 | None:
+        """Velocity from fresh stick input in a stick mode (PX4 POSCTL, ArduPilot LOITER)."""
+        if self._manual is None or self._mode.name not in self.personality.manual_modes:
+            return None
+        since, msg = self._manual
+        if self._now - since > MANUAL_TIMEOUT_S:
+            return None
+        speed = self.params.get("manual_speed_h")  # MPC_VEL_MANUAL / LOIT_SPEED
+        return manual_velocity(msg, self._yaw, speed, limits.up, limits.down)
 
     def _descend(self, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
         vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)
@@ -703,6 +774,7 @@ _MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
     "SET_MODE": MockVehicle._on_set_mode,
     "SET_POSITION_TARGET_LOCAL_NED": MockVehicle._on_set_position_target_local_ned,
     "SET_POSITION_TARGET_GLOBAL_INT": MockVehicle._on_set_position_target_global_int,
+    "MANUAL_CONTROL": MockVehicle._on_manual_control,
     "PARAM_REQUEST_LIST": MockVehicle._on_param_request_list,
     "PARAM_REQUEST_READ": MockVehicle._on_param_request_read,
     "PARAM_SET": MockVehicle._on_param_set,
@@ -721,12 +793,16 @@ _COMMAND_HANDLERS: dict[int, Callable[[MockVehicle, Command], int]] = {
     mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: MockVehicle._cmd_set_message_interval,
     mavlink.MAV_CMD_REQUEST_MESSAGE: MockVehicle._cmd_request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: MockVehicle._cmd_request_autopilot_capabilities,
+    mavlink.MAV_CMD_DO_REPOSITION: MockVehicle._cmd_reposition,
+    mavlink.MAV_CMD_DO_CHANGE_SPEED: MockVehicle._cmd_change_speed,
+    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: MockVehicle._cmd_get_message_interval,
 }
 
 # Commands that are answered by a message after their ACK: which message, given the command.
-_REPLY_AFTER_ACK: dict[int, Callable[[Command], int]] = {
-    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda cmd: int(cmd.params[0]),
-    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda _cmd: (
+_REPLY_AFTER_ACK: dict[int, Callable[[MockVehicle, Command], mavlink.MAVLink_message]] = {
+    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda v, cmd: BUILDERS[int(cmd.params[0])](v),
+    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda v, _cmd: BUILDERS[
         mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-    ),
+    ](v),
+    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: lambda v, cmd: v._message_interval(int(cmd.params[0])),
 }

@@ -1,0 +1,157 @@
+"""Goto (DO_REPOSITION), DO_CHANGE_SPEED, GET_MESSAGE_INTERVAL and stick input (MANUAL_CONTROL)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from mockgcs import near, wait_until
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+REPOSITION = mavlink.MAV_CMD_DO_REPOSITION
+CHANGE_MODE = mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+
+
+def _airborne(gcs, vehicle, autopilot: str, altitude: float = 5.0) -> None:
+    """Armed and hovering `altitude` m above home (PX4 in LOITER, ArduPilot in GUIDED)."""
+    if autopilot == "ardupilot":
+        assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    amsl = vehicle.home.alt if autopilot == "px4" else 0.0  # PX4 reads param7 as AMSL
+    takeoff = (mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, altitude + amsl)
+    assert gcs.command(1, *takeoff) == ACCEPTED
+    hovering = ("LOITER" if autopilot == "px4" else "GUIDED", (0.0, 0.0, 0.0))
+    wait_until(
+        lambda: (vehicle.mode_name, vehicle.velocity_ned) == hovering
+        and near(vehicle.position_ned, (0, 0, -altitude), 1e-6),
+        20,
+    )
+
+
+def _goto(
+    gcs,
+    vehicle,
+    north: float,
+    east: float,
+    up: float,
+    speed: float = -1.0,
+    flags: int = CHANGE_MODE,
+) -> int:
+    """DO_REPOSITION as COMMAND_INT in GLOBAL_INT (AMSL), as MAVSDK's goto_location sends it."""
+    lat, lon, alt = vehicle.home.to_global((north, east, -up))
+    gcs.mav.command_int_send(
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_INT,
+        REPOSITION,
+        0,
+        0,
+        speed,
+        flags,
+        0,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        alt,
+    )
+    return gcs.recv("COMMAND_ACK", 1, where=gcs.acks(REPOSITION)).result
+
+
+def test_px4_goto_flies_there_in_hold_at_the_asked_speed(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0)
+    assert _goto(gcs, vehicle, 5, 0, 5) == ACCEPTED  # disarmed: Hold, no point taken
+    assert vehicle.mode_name == "LOITER" and vehicle.position_ned == (0, 0, 0)
+    _airborne(gcs, vehicle, "px4")
+    assert _goto(gcs, vehicle, 20.0, -10.0, 8.0, speed=2.0) == ACCEPTED
+    moving = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: math.hypot(m.vx, m.vy) > 0)
+    assert math.hypot(moving.vx, moving.vy) == pytest.approx(2.0)
+    wait_until(lambda: near(vehicle.position_ned, (20, -10, -8), 0.02), 30)  # degE7: ~1 cm
+    assert vehicle.mode_name == "LOITER"
+
+
+def test_ardupilot_goto_switches_to_guided_only_when_asked(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0)
+    _airborne(gcs, vehicle, "ardupilot")
+    assert gcs.set_mode(1, "ardupilot", "LOITER") == ACCEPTED
+    assert _goto(gcs, vehicle, 6.0, 6.0, 5.0, flags=0) == DENIED  # not in GUIDED, no flag
+    assert _goto(gcs, vehicle, 6.0, 6.0, 5.0) == ACCEPTED
+    assert vehicle.mode_name == "GUIDED"
+    wait_until(lambda: near(vehicle.position_ned, (6, 6, -5), 0.02), 20)
+    gcs.mav.command_int_send(  # 95 deg north: no such latitude
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_INT,
+        REPOSITION,
+        0,
+        0,
+        -1,
+        CHANGE_MODE,
+        0,
+        math.nan,
+        950_000_000,
+        0,
+        600.0,
+    )
+    assert gcs.recv("COMMAND_ACK", 1, where=gcs.acks(REPOSITION)).result == DENIED
+
+
+def test_change_speed_until_the_next_mode_change(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0)
+    _airborne(gcs, vehicle, "ardupilot")
+    assert gcs.command(1, mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, 3.0, -1) == ACCEPTED
+    gcs.setpoint(1, 30.0, 0.0, -5.0)
+    moving = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: m.vx > 0)
+    assert moving.vx == pytest.approx(3.0)
+    assert gcs.command(1, mavlink.MAV_CMD_DO_CHANGE_SPEED, 9, 3.0) == DENIED  # no such type
+    assert gcs.command(1, mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, -1) == ACCEPTED  # the default
+    fast = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: m.vx > 3.5)
+    assert fast.vx == pytest.approx(10.0)  # WPNAV_SPEED
+
+
+def test_get_message_interval(one_vehicle):
+    _, _, gcs = one_vehicle(autopilot="px4", speedup=10.0)
+    local = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+
+    def interval(msg_id: int) -> int:
+        assert gcs.command(1, mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, msg_id) == ACCEPTED
+        return gcs.recv("MESSAGE_INTERVAL", 1, where=lambda m: m.message_id == msg_id).interval_us
+
+    assert interval(local) == 100_000  # 10 Hz
+    assert gcs.command(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, local, -1) == ACCEPTED
+    assert interval(local) == -1  # not streamed
+    assert interval(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == -1  # only on request
+    assert interval(9999) == 0  # not available
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "stick_mode", "speed"), [("px4", "POSCTL", 10.0), ("ardupilot", "LOITER", 12.5)]
+)
+def test_manual_control_moves_the_vehicle_in_its_stick_mode(
+    one_vehicle, autopilot, stick_mode, speed
+):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=5.0)
+    _airborne(gcs, vehicle, autopilot)
+    if autopilot == "px4":
+        gcs.mav.manual_control_send(1, 500, 0, 500, 0, 0)  # LOITER: sticks do nothing
+        gcs.recv("ATTITUDE", 1)
+        assert vehicle.velocity_ned == (0.0, 0.0, 0.0)
+    assert gcs.set_mode(1, autopilot, stick_mode) == ACCEPTED
+
+    def sticks(x: int, y: int, z: int) -> object:
+        gcs.mav.manual_control_send(1, x, y, z, 0, 0)
+        return gcs.recv("LOCAL_POSITION_NED", 1)
+
+    wait_until(lambda: sticks(500, -1000, 500).vx > 0, 5)
+    m = sticks(500, -1000, 500)  # half forward (north at heading 0), full left (west)
+    assert (m.vx, m.vy, m.vz) == pytest.approx((speed / 2, -speed, 0.0), abs=1e-4)
+    m = sticks(0, 0, 1000)  # full throttle: climb
+    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, -vehicle.params.get("speed_up")))
+    wait_until(lambda: vehicle.velocity_ned == (0.0, 0.0, 0.0), 5)  # sticks stopped: it holds
+    held, since = vehicle.position_ned, vehicle.sim_time
+    wait_until(lambda: vehicle.sim_time > since + 1.0, 5)
+    assert vehicle.position_ned == held
