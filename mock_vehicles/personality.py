@@ -71,6 +71,10 @@ class Personality:
     returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
     unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
     reposition_mode: str  # the mode DO_REPOSITION flies in (its CHANGE_MODE flag selects it)
+    flight_sw_version: int  # AUTOPILOT_VERSION: major << 24 | minor << 16 | patch << 8 | type
+    battery_cells: int
+    low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
+    low_battery_text: str  # STATUSTEXT (warning) when the battery turns low; {volts}, {mah}
     manual_modes: frozenset[str]  # modes in which MANUAL_CONTROL sticks move the vehicle
     default_home: Home
     params: tuple[ParamSpec, ...]
@@ -158,6 +162,10 @@ PX4 = Personality(
     returns_to_user_mode=True,
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
+    flight_sw_version=0x010F00FF,  # v1.15.0, FIRMWARE_VERSION_TYPE_OFFICIAL
+    battery_cells=3,
+    low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
+    low_battery_text="Low battery level! Return advised",
     manual_modes=frozenset({"POSCTL"}),
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
@@ -209,6 +217,10 @@ ARDUPILOT = Personality(
     returns_to_user_mode=False,
     unknown_param_set_text=None,  # ArduPilot ignores it
     reposition_mode="GUIDED",
+    flight_sw_version=0x040507FF,  # Copter 4.5.7, official
+    battery_cells=3,
+    low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT
+    low_battery_text="Battery 1 is low {volts:.2f}V used {mah:.0f} mAh",
     manual_modes=frozenset({"LOITER"}),
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,

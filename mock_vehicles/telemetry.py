@@ -35,6 +35,8 @@ HEALTHY_SENSORS = (
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # What an autopilot without a position estimate does not send.
 STATUSTEXT_CHARS = 50
+UINT16_MAX = 2**16 - 1  # BATTERY_STATUS: no such cell
+INT16_MAX = 2**15 - 1  # BATTERY_STATUS: temperature unknown
 # `Faults.garbage_global`: 150 deg latitude, 200 deg longitude, both out of range (degE7).
 GARBAGE_LAT_LON_E7 = (1_500_000_000, 2_000_000_000)
 POSITION_MESSAGES = frozenset(
@@ -63,7 +65,40 @@ def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
 def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
     s = HEALTHY_SENSORS
     health = s if v.position_known else s & ~NO_POSITION_UNHEALTHY
-    return v.mav.sys_status_encode(s, s, health, 200, 16200, 500, 90, 0, 0, 0, 0, 0, 0)
+    b = v.battery
+    return v.mav.sys_status_encode(
+        s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),
+        _percent(b.remaining), 0, 0, 0, 0, 0, 0,
+    )
+
+
+def _battery_status(v: MockVehicle) -> mavlink.MAVLink_message:
+    b = v.battery
+    cell_mv = int(b.voltage() / b.cells * 1000)
+    cells = [cell_mv] * b.cells + [UINT16_MAX] * (10 - b.cells)
+    return v.mav.battery_status_encode(
+        0,
+        mavlink.MAV_BATTERY_FUNCTION_ALL,
+        mavlink.MAV_BATTERY_TYPE_LIPO,
+        INT16_MAX,  # temperature unknown
+        cells,
+        int(b.current_a(v.armed) * 100),
+        int(b.consumed_mah),
+        -1,  # energy consumed unknown
+        _percent(b.remaining),
+    )
+
+
+def _vfr_hud(v: MockVehicle) -> mavlink.MAVLink_message:
+    vn, ve, vd = v.velocity_ned
+    speed = math.hypot(vn, ve)
+    heading = round(math.degrees(v.yaw)) % 360
+    throttle = 50 if v.armed and not v.landed else 0  # hover throttle, percent
+    return v.mav.vfr_hud_encode(speed, speed, heading, throttle, v.global_position[2], -vd)
+
+
+def _percent(fraction: float) -> int:
+    return round(fraction * 100)
 
 
 def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
@@ -140,8 +175,9 @@ def _extended_sys_state(v: MockVehicle) -> mavlink.MAVLink_message:
 
 def _autopilot_version(v: MockVehicle) -> mavlink.MAVLink_message:
     zeros = (0,) * 8
+    p = v.personality
     return v.mav.autopilot_version_encode(
-        v.personality.capabilities, 0x010E00FF, 0, 0, 0, zeros, zeros, zeros, 0, 0, v.sysid
+        p.capabilities, p.flight_sw_version, 0, 0, 0, zeros, zeros, zeros, 0, 0, v.sysid
     )
 
 
@@ -174,6 +210,8 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,
 }
 
 # Rates in Hz of simulated time; messages absent here are sent only on request.
@@ -186,6 +224,8 @@ DEFAULT_RATES: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 4.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduPilot files these messages.
@@ -194,12 +234,14 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
         mavlink.MAVLINK_MSG_ID_SYS_STATUS,
         mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
         mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+        mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
     ),
     mavlink.MAV_DATA_STREAM_POSITION: (
         mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
         mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
     ),
     mavlink.MAV_DATA_STREAM_EXTRA1: (mavlink.MAVLINK_MSG_ID_ATTITUDE,),
+    mavlink.MAV_DATA_STREAM_EXTRA2: (mavlink.MAVLINK_MSG_ID_VFR_HUD,),
 }
 DATA_STREAMS[mavlink.MAV_DATA_STREAM_ALL] = tuple(m for ms in DATA_STREAMS.values() for m in ms)
 

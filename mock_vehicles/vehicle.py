@@ -11,6 +11,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.battery import Battery
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.navigation import (
@@ -143,6 +144,9 @@ class MockVehicle:
         self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
         self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
         self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
+        self.battery = Battery(self.personality.battery_cells)
+        """The battery (charge, voltage, current); drains while armed."""
+        self._battery_low = False
         self._statustext_id = 0
         self.first_setpoint_s: float | None = None
         """Simulated time of the first setpoint taken (None before one)."""
@@ -267,6 +271,7 @@ class MockVehicle:
         self._now, self._wall = now, wall
         for msg, origin in self._inbox.pop_due(now):
             self._handle(msg, origin)
+        self._battery_step(dt)
         self._check_failsafes()
         self._fly(dt)
         self._check_ground_disarm()
@@ -663,6 +668,30 @@ class MockVehicle:
                     self._disarm()
                 else:
                     self._set_mode(p.mode(action))
+
+    def _battery_step(self, dt: float) -> None:
+        """Drain the battery; once it turns low, warn and take the low-battery action
+        (PX4 COM_LOW_BAT_ACT at BAT_LOW_THR, ArduPilot BATT_FS_LOW_ACT at BATT_LOW_VOLT)."""
+        p, b = self.personality, self.battery
+        if self.params.has_role("battery_drain_s"):  # PX4 SITL's simulated battery
+            drain = 1 / self.params.get("battery_drain_s")
+            floor = self.params.get("battery_floor_pct") / 100
+        else:
+            drain = b.current_a(True) / 3.6 / self.params.get("battery_capacity_mah")
+            floor = 0.0
+        b.step(dt, self._armed, drain, floor)
+        if self.params.has_role("battery_low_fraction"):
+            low = b.remaining <= self.params.get("battery_low_fraction")
+        else:
+            low = b.voltage() <= self.params.get("battery_low_v")
+        if not low or self._battery_low:
+            return
+        self._battery_low = True
+        text = p.low_battery_text.format(volts=b.voltage(), mah=b.consumed_mah)
+        self._statustext(mavlink.MAV_SEVERITY_WARNING, text)
+        action = p.low_battery_actions.get(int(self.params.get("battery_action")))
+        if action and self._armed and not self.landed:
+            self._set_mode(p.mode(action))
 
     def _limits(self) -> SpeedLimits:
         get = self.params.get
