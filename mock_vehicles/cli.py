@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -80,6 +80,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second")
     p.add_argument("--home", type=_home, help="LAT,LON,ALT of vehicle 1 (others spaced east)")
     p.add_argument("--spacing", type=float, default=5.0, help="metres between vehicle homes")
+    p.add_argument(
+        "--accel", type=float, metavar="A", help="acceleration limit, m/s^2 (default: first order)"
+    )
+    p.add_argument(
+        "--position-noise",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="hover wander of about M metres around a held position (period ~10 s)",
+    )
+    p.add_argument("--seed", type=int, help="seeds the loss and wander random generators")
     p.add_argument(
         "--out",
         type=_endpoint,
@@ -163,35 +174,57 @@ def _fleet(args: argparse.Namespace) -> Fleet:
         spacing_m=args.spacing,
         faults=faults,
         params=dict(args.param),
+        accel_m_s2=args.accel,
+        position_noise_m=args.position_noise,
+        seed=args.seed,
     )
     if len(outs) == 1:
         return Fleet(link=outs[0].kind, host=outs[0].host, base_port=outs[0].port, **common)
     return Fleet(endpoints=[f"{o.kind}:{o.host}:{o.port}" for o in outs], **common)
 
 
+class _Stop(Exception):
+    """A stop signal arrived (SIGINT or SIGTERM)."""
+
+
+def _raise_stop(signum: int, _frame: object) -> None:
+    raise _Stop(signal.Signals(signum).name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the fleet until Ctrl-C: 0 on a clean stop, 2 on bad arguments, 1 on a taken port
-    or an internal failure."""
+    """Run the fleet until SIGINT (Ctrl-C) or SIGTERM: 0 on a clean stop, 2 on bad arguments,
+    1 on a taken port or an internal failure."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         fleet = _fleet(args)
     except ValueError as exc:
         parser.error(str(exc))
+    # Installed explicitly: a background job of a non-interactive shell starts with SIGINT
+    # ignored, and SIGTERM would end the process without stopping the fleet.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _raise_stop)
     try:
-        fleet.start()
-    except OSError as exc:
-        print(f"coopnav-mock: cannot open a vehicle link: {exc.strerror or exc}.", file=sys.stderr)
-        return 1
-    print(
-        f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g}; Ctrl-C stops."
-    )
-    for vehicle, url, mavsdk_url in zip(
-        fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
-    ):
-        print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
-    with contextlib.suppress(KeyboardInterrupt):
+        try:
+            fleet.start()
+        except OSError as exc:
+            reason = exc.strerror or exc
+            print(f"coopnav-mock: cannot open a vehicle link: {reason}.", file=sys.stderr)
+            return 1
+        print(
+            f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g};"
+            " Ctrl-C or SIGTERM stops."
+        )
+        for vehicle, url, mavsdk_url in zip(
+            fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
+        ):
+            print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
         fleet.wait()
+    except _Stop as stop:
+        print(f"coopnav-mock: {stop}: stopping the vehicles.", flush=True)
+    finally:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)  # the stop below is not interrupted again
     try:
         fleet.stop()
     except RuntimeError as exc:
@@ -200,6 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    print("coopnav-mock: stopped.", flush=True)
     return 0
 
 

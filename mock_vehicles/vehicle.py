@@ -11,38 +11,35 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, integrate, rotate_by_yaw
+from mock_vehicles.battery import Battery
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
+from mock_vehicles.navigation import (
+    MANUAL_TIMEOUT_S,
+    SPEED_TYPES,
+    manual_velocity,
+    reposition_target,
+    requested_speed,
+)
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
-from mock_vehicles.telemetry import BUILDERS, DATA_STREAMS, POSITION_MESSAGES, StreamSchedule
+from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint, from_global_int, from_local_ned
+from mock_vehicles.telemetry import (
+    BUILDERS,
+    DATA_STREAMS,
+    POSITION_MESSAGES,
+    StreamSchedule,
+    statustexts,
+)
 
 COMPONENT_ID = 1
 ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
 RETRY_WINDOW_S = 1.5  # wall seconds in which a repeated command can be a retry
-ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
-ABSURD_M_S = 1.0e3
 LANDED_EPS_M = 1e-6
 REACHED_M = 1e-3
 # How young the newest setpoint must be to count as a live stream where the autopilot has no
 # offboard-loss parameter (ArduPilot); PX4 uses COM_OF_LOSS_T.
 DEFAULT_SIGNAL_TIMEOUT_S = 1.0
-STATUSTEXT_CHARS = 50
-
-MAV_FRAME_LOCAL_NED = mavlink.MAV_FRAME_LOCAL_NED
-MAV_FRAME_LOCAL_OFFSET_NED = mavlink.MAV_FRAME_LOCAL_OFFSET_NED
-MAV_FRAME_BODY_NED = mavlink.MAV_FRAME_BODY_NED
-MAV_FRAME_BODY_OFFSET_NED = mavlink.MAV_FRAME_BODY_OFFSET_NED
-POS_IGNORE = 0x7
-VEL_IGNORE = 0x38
-YAW_IGNORE = 0x400
-RELATIVE_ALT_FRAMES = {
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-}
-AMSL_FRAMES = {mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT}
 
 COUNTER_NAMES = (
     "received",
@@ -73,16 +70,8 @@ class VehicleConfig:
     takeoff_alt: float | None = None
     params: dict[str, float] = field(default_factory=dict)
     seed: int | None = None
-
-
-@dataclass(frozen=True)
-class Setpoint:
-    """A target held by OFFBOARD/GUIDED: a local NED position or a NED velocity, and a yaw."""
-
-    kind: str  # "position" or "velocity"
-    vector: Vec3
-    yaw: float | None
-    time: float
+    accel_m_s2: float | None = None  # None: first order, velocity changes at once
+    position_noise_m: float = 0.0  # hover wander amplitude around a held position
 
 
 @dataclass(frozen=True)
@@ -126,6 +115,8 @@ class MockVehicle:
         self.faults.silent_commands = set(self.faults.silent_commands)
         self.faults._clock = lambda: self._now
         self._rng = random.Random(config.seed)
+        seed = None if config.seed is None else f"wander-{config.seed}"
+        self._wander = Wander(config.position_noise_m, random.Random(seed))
         self._send: Sender = lambda _buf, _exclude: None
         self._inbox: DelayLine[tuple[mavlink.MAVLink_message, object]] = DelayLine()
         self._outbox: DelayLine[tuple[bytes, object]] = DelayLine()
@@ -151,6 +142,11 @@ class MockVehicle:
         self._flown = False  # whether it left the ground since arming
         self._ground_since: float | None = None  # armed on the ground since (simulated s)
         self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
+        self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
+        self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
+        self.battery = Battery(self.personality.battery_cells)
+        """The battery (charge, voltage, current); drains while armed."""
+        self._battery_low = False
         self._statustext_id = 0
         self.first_setpoint_s: float | None = None
         """Simulated time of the first setpoint taken (None before one)."""
@@ -275,6 +271,7 @@ class MockVehicle:
         self._now, self._wall = now, wall
         for msg, origin in self._inbox.pop_due(now):
             self._handle(msg, origin)
+        self._battery_step(dt)
         self._check_failsafes()
         self._fly(dt)
         self._check_ground_disarm()
@@ -387,7 +384,7 @@ class MockVehicle:
         if cmd.command == mavlink.MAV_CMD_DO_SET_MODE and result == mavlink.MAV_RESULT_ACCEPTED:
             self._repeat_acks.extend([ack] * (self.personality.set_mode_acks - 1))
         if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
-            self._emit(BUILDERS[_REPLY_AFTER_ACK[cmd.command](cmd)](self))
+            self._emit(_REPLY_AFTER_ACK[cmd.command](self, cmd))
 
     def _ack(self, msg: Any, command: int, result: int) -> mavlink.MAVLink_message:
         """Send a COMMAND_ACK addressed to the sender of `msg`; the ACK."""
@@ -404,16 +401,9 @@ class MockVehicle:
         return refusal.result
 
     def _statustext(self, severity: int, text: str) -> None:
-        """STATUSTEXT; longer than one message's 50 characters it goes out in chunks sharing
-        a non-zero id, the last one shorter than 50 (MAVLink 2, as PX4 sends them)."""
-        raw = text.encode()
-        if len(raw) <= STATUSTEXT_CHARS:
-            self._emit(self.mav.statustext_encode(severity, raw))
-            return
         self._statustext_id = self._statustext_id % 0xFFFF + 1
-        for seq, start in enumerate(range(0, len(raw) + 1, STATUSTEXT_CHARS)):
-            chunk = raw[start : start + STATUSTEXT_CHARS]
-            self._emit(self.mav.statustext_encode(severity, chunk, self._statustext_id, seq))
+        for msg in statustexts(self.mav, severity, text, self._statustext_id):
+            self._emit(msg)
 
     def _on_set_mode(self, msg: Any) -> None:
         ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
@@ -424,63 +414,27 @@ class MockVehicle:
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
-        mask, frame = msg.type_mask, msg.coordinate_frame
-        if frame not in (
-            MAV_FRAME_LOCAL_NED,
-            MAV_FRAME_LOCAL_OFFSET_NED,
-            MAV_FRAME_BODY_NED,
-            MAV_FRAME_BODY_OFFSET_NED,
-        ):
-            self._counters["rejected_setpoints"] += 1
-            return
-        body = frame in (MAV_FRAME_BODY_NED, MAV_FRAME_BODY_OFFSET_NED)
-        offset = frame in (MAV_FRAME_LOCAL_OFFSET_NED, MAV_FRAME_BODY_OFFSET_NED)
-        if mask & POS_IGNORE == 0:
-            x, y = (msg.x, msg.y)
-            if frame == MAV_FRAME_BODY_OFFSET_NED:
-                x, y = rotate_by_yaw(x, y, self._yaw)
-            base = self._pos if offset else (0.0, 0.0, 0.0)
-            self._accept_setpoint(
-                "position", (base[0] + x, base[1] + y, base[2] + msg.z), mask, msg.yaw
-            )
-        elif mask & VEL_IGNORE == 0:
-            vn, ve = rotate_by_yaw(msg.vx, msg.vy, self._yaw) if body else (msg.vx, msg.vy)
-            self._accept_setpoint("velocity", (vn, ve, msg.vz), mask, msg.yaw)
-        else:
-            self._counters["rejected_setpoints"] += 1
+        self._accept_setpoint(from_local_ned(msg, self._pos, self._yaw, self._now))
 
     def _on_set_position_target_global_int(self, msg: Any) -> None:
-        if msg.type_mask & POS_IGNORE:
-            self._counters["rejected_setpoints"] += 1
-            return
-        if msg.coordinate_frame in RELATIVE_ALT_FRAMES:
-            alt = self.home.alt + msg.alt
-        elif msg.coordinate_frame in AMSL_FRAMES:
-            alt = msg.alt
-        else:
-            self._counters["rejected_setpoints"] += 1
-            return
-        target = self.home.to_local(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
-        self._accept_setpoint("position", target, msg.type_mask, msg.yaw)
+        self._accept_setpoint(from_global_int(msg, self.home, self._now))
 
-    def _accept_setpoint(self, kind: str, vector: Vec3, mask: int, yaw: float) -> None:
-        limit = ABSURD_M if kind == "position" else ABSURD_M_S
-        use_yaw = not mask & YAW_IGNORE
-        if not all(math.isfinite(c) and abs(c) < limit for c in vector) or (
-            use_yaw and not math.isfinite(yaw)
-        ):
+    def _accept_setpoint(self, setpoint: Setpoint | None) -> None:
+        if setpoint is None:
             self._counters["rejected_setpoints"] += 1
             return
-        if kind == "position" and vector[2] > 0:
-            vector = (vector[0], vector[1], 0.0)
         p = self.personality
         tracked_anywhere = p.mode(p.setpoint_mode).needs_setpoints
         if self._mode.behaviour is not Behaviour.SETPOINT and not tracked_anywhere:
             self._counters["ignored_setpoints"] += 1
             return
-        self._setpoint = Setpoint(kind, vector, yaw if use_yaw else None, self._now)
+        self._setpoint = setpoint
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
+
+    def _on_manual_control(self, msg: Any) -> None:
+        if msg.target in (0, self.sysid):
+            self._manual = (self._now, msg)
 
     def _on_param_request_list(self, _msg: Any) -> None:
         for index in range(len(self.params)):
@@ -498,6 +452,9 @@ class MockVehicle:
         index = self.params.index_of(name)
         if index is None:
             self._counters["unknown_params"] += 1
+            text = self.personality.unknown_param_set_text
+            if text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_INFO, text.format(name=name))
             return
         self.params.set_native(name, self.params.decode_set(name, msg.param_value, msg.param_type))
         self._emit(self.params.value_message(self.mav, index))
@@ -566,9 +523,8 @@ class MockVehicle:
             self._takeoff_alt = altitude
             self._choose_mode(p.mode(p.takeoff_mode))
         else:
-            self._setpoint = Setpoint(
-                "position", (self._pos[0], self._pos[1], -altitude), None, self._now
-            )
+            above = (self._pos[0], self._pos[1], -altitude)
+            self._setpoint = Setpoint(above, None, None, self._now)
             self._guided_takeoff = self._setpoint
         return mavlink.MAV_RESULT_ACCEPTED
 
@@ -589,6 +545,46 @@ class MockVehicle:
         if self._request_mode(self.personality.mode_for_custom(custom)):
             return mavlink.MAV_RESULT_ACCEPTED
         return self._refuse("mode_change")
+
+    def _cmd_reposition(self, cmd: Command) -> int:
+        """Goto: fly to the point in the personality's reposition mode (PX4 Hold, ArduPilot
+        GUIDED); without the CHANGE_MODE flag only if already in it."""
+        mode = self.personality.mode(self.personality.reposition_mode)
+        target = reposition_target(cmd.params, cmd.frame, self.home, self._pos)
+        change = _as_int(cmd.params[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+        if target is None or (not change and self._mode != mode):
+            return mavlink.MAV_RESULT_DENIED
+        if self._mode != mode and not self._request_mode(mode):
+            return self._refuse("mode_change")
+        speed = requested_speed(cmd.params[0])
+        if speed is not None:
+            self._speed_overrides["speed_h"] = speed
+        if mode.behaviour is Behaviour.SETPOINT:
+            self._accept_setpoint(Setpoint(target, None, None, self._now))
+        elif self._armed:  # PX4's navigator takes a reposition only armed
+            self._hold = target
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_change_speed(self, cmd: Command) -> int:
+        role = SPEED_TYPES.get(_as_int(cmd.params[0], -1))
+        if role is None:
+            return mavlink.MAV_RESULT_DENIED
+        speed = requested_speed(cmd.params[1])
+        if speed is None:
+            self._speed_overrides.pop(role, None)
+        else:
+            self._speed_overrides[role] = speed
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_get_message_interval(self, cmd: Command) -> int:
+        ok = 0 <= _as_int(cmd.params[0], -1) < 2**24
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    def _message_interval(self, msg_id: int) -> mavlink.MAVLink_message:
+        """MESSAGE_INTERVAL: microseconds between two, -1 if not streamed, 0 if unavailable."""
+        interval = self._streams.interval_s(msg_id) if msg_id in BUILDERS else 0.0
+        us = -1 if interval is None else round(interval * 1e6)
+        return self.mav.message_interval_encode(msg_id, us)
 
     def _cmd_set_message_interval(self, cmd: Command) -> int:
         msg_id = _as_int(cmd.params[0], -1)
@@ -636,6 +632,7 @@ class MockVehicle:
             self.faults.entering(mode.name)
         self._mode = mode
         self._hold = self._pos
+        self._speed_overrides.clear()
         self._failsafe_action = None
         self._guided_takeoff = None
         if mode.behaviour is Behaviour.RTL:
@@ -672,9 +669,37 @@ class MockVehicle:
                 else:
                     self._set_mode(p.mode(action))
 
+    def _battery_step(self, dt: float) -> None:
+        """Drain the battery; once it turns low, warn and take the low-battery action
+        (PX4 COM_LOW_BAT_ACT at BAT_LOW_THR, ArduPilot BATT_FS_LOW_ACT at BATT_LOW_VOLT)."""
+        p, b = self.personality, self.battery
+        if self.params.has_role("battery_drain_s"):  # PX4 SITL's simulated battery
+            drain = 1 / self.params.get("battery_drain_s")
+            floor = self.params.get("battery_floor_pct") / 100
+        else:
+            drain = b.current_a(True) / 3.6 / self.params.get("battery_capacity_mah")
+            floor = 0.0
+        b.step(dt, self._armed, drain, floor)
+        if self.params.has_role("battery_low_fraction"):
+            low = b.remaining <= self.params.get("battery_low_fraction")
+        else:
+            low = b.voltage() <= self.params.get("battery_low_v")
+        if not low or self._battery_low:
+            return
+        self._battery_low = True
+        text = p.low_battery_text.format(volts=b.voltage(), mah=b.consumed_mah)
+        self._statustext(mavlink.MAV_SEVERITY_WARNING, text)
+        action = p.low_battery_actions.get(int(self.params.get("battery_action")))
+        if action and self._armed and not self.landed:
+            self._set_mode(p.mode(action))
+
     def _limits(self) -> SpeedLimits:
         get = self.params.get
-        return SpeedLimits(get("speed_h"), get("speed_up"), get("speed_down"))
+        h, up, down = (
+            min(get(role), self._speed_overrides.get(role, math.inf))
+            for role in ("speed_h", "speed_up", "speed_down")
+        )
+        return SpeedLimits(h, up, down, self.config.accel_m_s2)
 
     def _fly(self, dt: float) -> None:
         limits = self._limits()
@@ -683,6 +708,9 @@ class MockVehicle:
             vel = (0.0, 0.0, limits.down if not self.landed else 0.0)
         elif self.landed and not (lift and vel[2] < 0):
             vel = (0.0, 0.0, 0.0)
+        if not (self.landed and vel == (0.0, 0.0, 0.0)):  # the ground stops it at once
+            vn, ve, vd = self._vel
+            vel = limits.accelerate((vn, ve, min(vd, 0.0) if self.landed else vd), vel, dt)
         was_airborne = not self.landed
         self._pos = integrate(self._pos, vel, dt)
         self._vel = vel
@@ -724,20 +752,34 @@ class MockVehicle:
             if -pos[2] < self._rtl_alt - REACHED_M:
                 return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
+        manual = self._manual_velocity(limits)
+        if manual is not None:
+            self._hold = pos  # centred sticks hold where the vehicle is
+            return manual, True
         sp = self._setpoint if behaviour is Behaviour.SETPOINT else None
+        wander = self._wander.offset(self._now)
         if sp is None:
-            return limits.toward(pos, self._hold, dt), False
+            return limits.toward(pos, add(self._hold, wander), dt), False
         takeoff = self._guided_takeoff
         lift = self.personality.setpoints_lift_off or takeoff is not None or not self.landed
         # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
-        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.vector[2]):
+        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.position[2]):
             self._guided_takeoff = None
-        if sp.kind == "position":
-            return limits.toward(pos, sp.vector, dt), lift
-        timeout = self.personality.velocity_timeout_s
-        if timeout is not None and self._now - sp.time > timeout:
+        timeout = self._param_or("velocity_timeout_s", math.inf)  # ArduPilot GUID_TIMEOUT
+        if sp.position is None and self._now - sp.time > timeout:
             return (0.0, 0.0, 0.0), lift
-        return limits.saturate(sp.vector), lift
+        gains = (self.params.get("position_gain_h"), self.params.get("position_gain_v"))
+        return sp.velocity_command(pos, limits, dt, gains, wander), lift
+
+    def _manual_velocity(self, limits: SpeedLimits) -> Vec3 | None:
+        """Velocity from fresh stick input in a stick mode (PX4 POSCTL, ArduPilot LOITER)."""
+        if self._manual is None or self._mode.name not in self.personality.manual_modes:
+            return None
+        since, msg = self._manual
+        if self._now - since > MANUAL_TIMEOUT_S:
+            return None
+        speed = self.params.get("manual_speed_h")  # MPC_VEL_MANUAL / LOIT_SPEED
+        return manual_velocity(msg, self._yaw, speed, limits.up, limits.down)
 
     def _descend(self, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
         vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)
@@ -761,6 +803,7 @@ _MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
     "SET_MODE": MockVehicle._on_set_mode,
     "SET_POSITION_TARGET_LOCAL_NED": MockVehicle._on_set_position_target_local_ned,
     "SET_POSITION_TARGET_GLOBAL_INT": MockVehicle._on_set_position_target_global_int,
+    "MANUAL_CONTROL": MockVehicle._on_manual_control,
     "PARAM_REQUEST_LIST": MockVehicle._on_param_request_list,
     "PARAM_REQUEST_READ": MockVehicle._on_param_request_read,
     "PARAM_SET": MockVehicle._on_param_set,
@@ -779,12 +822,16 @@ _COMMAND_HANDLERS: dict[int, Callable[[MockVehicle, Command], int]] = {
     mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: MockVehicle._cmd_set_message_interval,
     mavlink.MAV_CMD_REQUEST_MESSAGE: MockVehicle._cmd_request_message,
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: MockVehicle._cmd_request_autopilot_capabilities,
+    mavlink.MAV_CMD_DO_REPOSITION: MockVehicle._cmd_reposition,
+    mavlink.MAV_CMD_DO_CHANGE_SPEED: MockVehicle._cmd_change_speed,
+    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: MockVehicle._cmd_get_message_interval,
 }
 
 # Commands that are answered by a message after their ACK: which message, given the command.
-_REPLY_AFTER_ACK: dict[int, Callable[[Command], int]] = {
-    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda cmd: int(cmd.params[0]),
-    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda _cmd: (
+_REPLY_AFTER_ACK: dict[int, Callable[[MockVehicle, Command], mavlink.MAVLink_message]] = {
+    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda v, cmd: BUILDERS[int(cmd.params[0])](v),
+    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda v, _cmd: BUILDERS[
         mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-    ),
+    ](v),
+    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: lambda v, cmd: v._message_interval(int(cmd.params[0])),
 }
