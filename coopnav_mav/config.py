@@ -138,13 +138,21 @@ class GroundStationConfig:
     as a lost link. ``landing_timeout_s`` bounds the wait for each vehicle to be on the
     ground and disarmed. ``gcs_sysid`` is our own MAVLink system id; ``allow_other_gcs``
     lets another ground station command the vehicles (else an error before take-off).
+
+    Motion: with ``pass_through`` a step ends once both vehicles are within
+    ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
+    setpoints carry the cruise velocity along the planned trajectory, so the vehicles fly
+    through the cells; without it each step stops within ``acceptance_radius_m`` (default:
+    what the autopilot holds, ``Flavour.hold_tolerance_m``) of the cell's centre.
     """
 
     heartbeat_timeout_s: float = 10.0
     link_loss_timeout_s: float = 2.0
     link_grace_s: float = 5.0
     abort_action: str = "land"
-    acceptance_radius_m: float = 0.3
+    acceptance_radius_m: float | None = None
+    capture_distance_m: float | None = None
+    pass_through: bool = True
     step_timeout_s: float = 30.0
     preflight_timeout_s: float = 60.0
     separation_m: float = 3.0
@@ -248,8 +256,10 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
                          "step_timeout_s", "preflight_timeout_s", "telemetry_timeout_s",
                          "landing_timeout_s"), SECONDS),
-        **dict.fromkeys(("acceptance_radius_m", "separation_m", "fence_margin_m",
-                         "max_altitude_m", "jump_margin_m"), METRES),
+        **dict.fromkeys(("separation_m", "fence_margin_m", "max_altitude_m",
+                         "jump_margin_m"), METRES),
+        **dict.fromkeys(("acceptance_radius_m", "capture_distance_m"),
+                        dataclasses.replace(METRES, optional=True)),
         "speedup": Range(0, 1000, low_open=True),
         "max_speed_m_s": SPEED,
         "reengage_attempts": Range(0, 100, integer=True),
@@ -497,10 +507,8 @@ def _section(cls: type, d: dict[str, Any], where: str) -> Any:
         elif isinstance(default, bool):
             if not isinstance(v, bool):
                 raise ConfigError(f"{where} {k} must be true or false, not {v!r}")
-        elif isinstance(default, float) or k in ("altitude_m", "accel_m_s2"):
-            v = _number(d, k, where)
-        elif isinstance(default, int) or k == "sysid":
-            v = _int(d, k, where)
+        elif isinstance(rule := RANGES[cls].get(k), Range):
+            v = _int(d, k, where) if rule.integer else _number(d, k, where)
         elif not isinstance(v, str):
             raise ConfigError(f"{where} {k} must be a string, not {v!r}")
         values[k] = v

@@ -37,6 +37,11 @@ class Flavour:
     """The mode that follows SET_POSITION_TARGET_LOCAL_NED: OFFBOARD or GUIDED."""
     position_type_mask: int
     """SET_POSITION_TARGET_LOCAL_NED type_mask that uses position only (plus yaw)."""
+    position_velocity_type_mask: int
+    """The type_mask that uses position and velocity (feed-forward), as documented."""
+    hold_tolerance_m: float
+    """How far from a position setpoint the vehicle may hover (PX4 SIH wanders 0.3-0.9 m):
+    an arrival tolerance it can always meet."""
     offboard_takeoff: bool
     """PX4 climbs on the streamed setpoint in OFFBOARD; ArduPilot needs NAV_TAKEOFF."""
     setpoint_lead_in_s: float
@@ -85,6 +90,8 @@ PX4 = Flavour(
            "HOLD": _px4(4, 3), "MISSION": _px4(4, 4), "RTL": _px4(4, 5), "LAND": _px4(4, 6)},
     setpoint_mode="OFFBOARD",
     position_type_mask=0x09F8,
+    position_velocity_type_mask=0x09C0,
+    hold_tolerance_m=1.0,
     offboard_takeoff=True,
     setpoint_lead_in_s=1.5,
     arming_mode="HOLD",
@@ -96,6 +103,8 @@ ARDUPILOT = Flavour(
            "LAND": 9, "POSHOLD": 16, "BRAKE": 17, "SMART_RTL": 21},
     setpoint_mode="GUIDED",
     position_type_mask=0x0DF8,
+    position_velocity_type_mask=0x0DC0,
+    hold_tolerance_m=0.5,
     offboard_takeoff=False,
     setpoint_lead_in_s=0.0,
     arming_mode="GUIDED",

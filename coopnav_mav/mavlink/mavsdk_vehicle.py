@@ -14,7 +14,13 @@ from typing import Any
 from mavsdk import ComponentType, Configuration, ConnectionResult, LogLevel, Mavsdk
 from mavsdk import log_subscribe as mavsdk_log_subscribe
 from mavsdk.plugins.action import Action, ActionError, ActionResult
-from mavsdk.plugins.offboard import Offboard, OffboardError, OffboardResult, PositionNedYaw
+from mavsdk.plugins.offboard import (
+    Offboard,
+    OffboardError,
+    OffboardResult,
+    PositionNedYaw,
+    VelocityNedYaw,
+)
 from mavsdk.plugins.telemetry import LandedState as MavsdkLanded
 from mavsdk.plugins.telemetry import Telemetry as MavsdkTelemetry
 from mavsdk.plugins.telemetry import TelemetryError
@@ -187,12 +193,17 @@ class MavsdkVehicle(LinkedVehicle):
               retry_rejected(lambda: self._call(mavlink.MAV_CMD_DO_SET_MODE,
                                                 self._offboard.start)))
 
-    def set_target(self, target: Ned) -> None:
-        """Offboard.set_position_ned(target): MAVSDK streams it at 20 Hz (wall clock)."""
+    def set_target(self, target: Ned, velocity: Ned | None = None) -> None:
+        """Offboard.set_position_ned(target), or set_position_velocity_ned with the
+        feed-forward ``velocity``: MAVSDK streams it at 20 Hz (wall clock)."""
         with self._lock:
             self._target = target
-        self._offboard.set_position_ned(PositionNedYaw(target.north, target.east,
-                                                       target.down, 0.0))
+        position = PositionNedYaw(target.north, target.east, target.down, 0.0)
+        if velocity is None:
+            self._offboard.set_position_ned(position)
+        else:
+            self._offboard.set_position_velocity_ned(
+                position, VelocityNedYaw(velocity.north, velocity.east, velocity.down, 0.0))
         if not self.flavour.offboard_takeoff and not self._offboard.is_active():
             self.resume()
 

@@ -82,6 +82,7 @@ class PymavlinkVehicle(LinkedVehicle):
         self._cmd = {"timeout_s": command_timeout_s, "retries": command_retries}
         self._lock = threading.Lock()
         self._target: Ned | None = None
+        self._velocity: Ned | None = None
         self._streaming_since = 0.0
         self._boot = time.monotonic()
         request_telemetry(link, sysid, flavour, time_scale)
@@ -130,24 +131,28 @@ class PymavlinkVehicle(LinkedVehicle):
         time.sleep(max(0.0, streaming_since + self._lead_in - time.monotonic()))
         self.set_mode(self.flavour.setpoint_mode)
 
-    def set_target(self, target: Ned) -> None:
-        """Stream ``target`` as SET_POSITION_TARGET_LOCAL_NED from now on (sent at once)."""
+    def set_target(self, target: Ned, velocity: Ned | None = None) -> None:
+        """Stream ``target`` (with ``velocity`` as feed-forward, if given) as
+        SET_POSITION_TARGET_LOCAL_NED from now on (sent at once)."""
         with self._lock:
             if self._target is None:
                 self._streaming_since = time.monotonic()
-            self._target = target
+            self._target, self._velocity = target, velocity
         self._link.stream(self.sysid, self._setpoint)
         self._link.send(self._setpoint())
 
     def _setpoint(self) -> Message | None:
         with self._lock:
-            t = self._target
+            t, v = self._target, self._velocity
         if t is None:
             return None
+        mask = (self.flavour.position_type_mask if v is None
+                else self.flavour.position_velocity_type_mask)
+        v = v or Ned(0.0, 0.0, 0.0)
         return self._link.encoder().set_position_target_local_ned_encode(
             int((time.monotonic() - self._boot) * 1000) & 0xFFFFFFFF, self.sysid, 1,
-            mavlink.MAV_FRAME_LOCAL_NED, self.flavour.position_type_mask,
-            t.north, t.east, t.down, 0, 0, 0, 0, 0, 0, 0, 0)
+            mavlink.MAV_FRAME_LOCAL_NED, mask, t.north, t.east, t.down,
+            v.north, v.east, v.down, 0, 0, 0, 0, 0)
 
     def _stop_stream(self) -> None:
         with self._lock:

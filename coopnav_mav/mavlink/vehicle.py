@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from coopnav_mav.mavlink.flavour import Flavour
@@ -41,6 +43,8 @@ class Vehicle(Protocol):
     url: str
     sysid: int
     flavour: Flavour
+    time_scale: float
+    """How much faster than real time the vehicle runs (a SITL or mock speedup)."""
 
     def telemetry(self) -> Telemetry:
         """What the vehicle reported last."""
@@ -61,8 +65,9 @@ class Vehicle(Protocol):
         """Climb straight up to ``altitude_m`` above the current position (returns once
         commanded; wait for arrival with :func:`fly_to`)."""
 
-    def set_target(self, target: Ned) -> None:
-        """Fly to ``target``: stream it as the position setpoint from now on."""
+    def set_target(self, target: Ned, velocity: Ned | None = None) -> None:
+        """Fly to ``target``: stream it as the position setpoint from now on, with
+        ``velocity`` (m/s, NED) as feed-forward if given (the vehicle flies through)."""
 
     def resume(self) -> None:
         """Re-enter the setpoint mode (OFFBOARD / GUIDED) after a failsafe left it."""
@@ -101,6 +106,7 @@ class LinkedVehicle(Vehicle):
         self._link = link
         self._loss = link_loss_timeout_s
         self._stale = telemetry_timeout_s
+        self.time_scale = time_scale
         self._lead_in = flavour.setpoint_lead_in_s / time_scale
 
     def _liveness(self) -> dict[str, Any]:
@@ -214,43 +220,74 @@ def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5,
         backoff_s = min(backoff_s * 2, 5.0)
 
 
-def arrived(vehicle: Vehicle, target: Ned, radius_m: float) -> bool:
-    """Whether the vehicle reports a position within ``radius_m`` of ``target``."""
-    position = vehicle.telemetry().position
-    return position is not None and position.distance(target) <= radius_m
+@dataclass(frozen=True)
+class Arrival:
+    """When (seconds after the wait began) and where a vehicle was first seen within reach
+    of its target; ``passed`` if it was seen beyond it along its heading instead."""
+
+    seconds: float
+    position: Ned
+    passed: bool = False
 
 
-def send_targets(targets: Mapping[Vehicle, Ned]) -> None:
-    """Start streaming each vehicle's target setpoint (the first one goes out at once)."""
+def arrived(vehicle: Vehicle, target: Ned, radius_m: float, horizontal: bool = False,
+            heading: Ned | None = None) -> Arrival | None:
+    """Where the vehicle is if it lies within ``radius_m`` of ``target`` (only north / east
+    counted when ``horizontal``) or, flying along ``heading``, has passed it with at most
+    ``radius_m`` to the side; else None (``seconds`` is left 0 for the caller)."""
+    p = vehicle.telemetry().position
+    if p is None:
+        return None
+    reach = Ned(p.north, p.east, target.down) if horizontal else p
+    if reach.distance(target) <= radius_m:
+        return Arrival(0.0, p)
+    if heading is None or not (speed := math.hypot(heading.north, heading.east)):
+        return None
+    dn, de = p.north - target.north, p.east - target.east
+    ahead = (dn * heading.north + de * heading.east) / speed
+    aside = abs(dn * heading.east - de * heading.north) / speed
+    return Arrival(0.0, p, passed=True) if ahead >= 0 and aside <= radius_m else None
+
+
+def send_targets(targets: Mapping[Vehicle, Ned],
+                 velocities: Mapping[Vehicle, Ned] | None = None) -> None:
+    """Start streaming each vehicle's target setpoint, with its feed-forward velocity if
+    given (the first one goes out at once)."""
     for vehicle, target in targets.items():
-        vehicle.set_target(target)
+        vehicle.set_target(target, (velocities or {}).get(vehicle))
 
 
 def wait_arrival(targets: Mapping[Vehicle, Ned], radius_m: float, timeout_s: float,
-                 on_poll: Callable[[], None] | None = None) -> dict[str, float]:
-    """Wait until every vehicle reports its target within ``radius_m``; the arrival time of
-    each (seconds from the call, by vehicle name). ``on_poll`` runs on every poll and may
-    raise to interrupt; a timeout raises ``VehicleError``."""
+                 on_poll: Callable[[], None] | None = None, horizontal: bool = False,
+                 headings: Mapping[Vehicle, Ned] | None = None) -> dict[str, Arrival]:
+    """Wait until every vehicle was seen within ``radius_m`` of its target (horizontally
+    only if ``horizontal``), or past it along its ``headings`` entry; when and where each
+    was first seen so, by vehicle name. ``on_poll`` runs on every poll and may raise to
+    interrupt; a timeout raises ``VehicleError``."""
     start = time.monotonic()
-    times: dict[str, float] = {}
-    while len(times) < len(targets):
+    seen: dict[str, Arrival] = {}
+    while len(seen) < len(targets):
         if on_poll is not None:
             on_poll()
         for vehicle, target in targets.items():
-            if vehicle.name not in times and arrived(vehicle, target, radius_m):
-                times[vehicle.name] = round(time.monotonic() - start, 4)
-        if len(times) < len(targets) and time.monotonic() - start > timeout_s:
-            late = [describe(v) for v in targets if v.name not in times]
+            if vehicle.name in seen:
+                continue
+            at = arrived(vehicle, target, radius_m, horizontal, (headings or {}).get(vehicle))
+            if at is not None:
+                seen[vehicle.name] = Arrival(round(time.monotonic() - start, 4), at.position,
+                                             at.passed)
+        if len(seen) < len(targets) and time.monotonic() - start > timeout_s:
+            late = [describe(v) for v in targets if v.name not in seen]
             raise VehicleError(f"{' and '.join(late)} did not reach its setpoint within "
                                f"{timeout_s:g} s")
         time.sleep(0.002)
-    return times
+    return seen
 
 
 def goto(vehicle: Vehicle, target: Ned, radius_m: float, timeout_s: float) -> float:
     """Stream ``target`` until the vehicle is within ``radius_m``; seconds it took."""
     send_targets({vehicle: target})
-    return wait_arrival({vehicle: target}, radius_m, timeout_s)[vehicle.name]
+    return wait_arrival({vehicle: target}, radius_m, timeout_s)[vehicle.name].seconds
 
 
 def is_down(t: Telemetry) -> bool:

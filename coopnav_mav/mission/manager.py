@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -13,6 +14,7 @@ from coopnav_mav.grid import Coord
 from coopnav_mav.logs import MissionLog
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError
 from coopnav_mav.mavlink.vehicle import (
+    Arrival,
     Vehicle,
     arm_when_ready,
     describe,
@@ -28,12 +30,15 @@ from coopnav_mav.mission.frames import (
     high_altitude,
 )
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
-from coopnav_mav.sim import GridMission
+from coopnav_mav.sim import GridMission, StepRecord
 
 REPORT_PERIOD_S = 1.0
 """Wall seconds between two ``telemetry_rejected`` / ``stray_acks`` events of one vehicle."""
 MODE_SETTLE_HEARTBEATS = 2
 """Heartbeats after a mode command before the heartbeat's mode counts as the vehicle's."""
+CAPTURE_CELLS = 0.4
+"""Default capture distance of a pass-through step, in cells: well inside the next cell
+(whose nearest centre it is), so the vehicle is seen there before it starts braking."""
 
 
 class MissionAborted(VehicleError):
@@ -95,6 +100,7 @@ class MissionManager:
         self.interrupt = threading.Event()
         """Set (by a signal handler, say) to abort the mission at the next safe point."""
         self._targets: dict[Vehicle, Ned] = {}
+        self._velocities: dict[Vehicle, Ned] | None = None
         self._seen: dict[str, Telemetry] = {}
         self._airborne = False
         self._reengaged: dict[str, int] = {}
@@ -104,6 +110,13 @@ class MissionManager:
         """Vehicle name -> (time, rejected, stray ACKs) of its last link event."""
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
+        self._marks: dict[str, float] = {"start": time.monotonic()}
+        """Wall (monotonic) times at which the mission's phases began or ended."""
+        self._high_cell: Coord | None = None
+        """The cell the high vehicle was captured over in the last step."""
+        self.acceptance_m = self.gs.acceptance_radius_m or max(
+            v.flavour.hold_tolerance_m for v in self.vehicles)
+        self.capture_m = self.gs.capture_distance_m or CAPTURE_CELLS * config.world.cell_size_m
         self._outcome: dict[str, dict[str, Any]] = {}
 
     # -- events -----------------------------------------------------------------------
@@ -234,23 +247,39 @@ class MissionManager:
                                f"failsafe, mode {t.mode}) after the link loss")
         if self._airborne and t.mode != lost.flavour.setpoint_mode:
             self._reengage(lost, t.mode)
-        send_targets(self._targets)
+        send_targets(self._targets, self._velocities)
 
     # -- flying -----------------------------------------------------------------------
-    def _fly(self, targets: dict[Vehicle, Ned], send: bool = True
-             ) -> tuple[dict[str, float], float]:
-        """Stream the targets (unless ``send`` is False) and wait for every arrival; the
-        arrival times and the milliseconds it took to put the setpoints on the wire."""
+    def _fly(self, targets: dict[Vehicle, Ned], velocities: dict[Vehicle, Ned] | None = None,
+             send: bool = True, passing: bool = False) -> tuple[dict[str, Arrival], float]:
+        """Stream the targets (unless ``send`` is False), with feed-forward ``velocities``,
+        and wait for every arrival: within the capture distance horizontally when
+        ``passing`` through, else within the acceptance radius. When and where each
+        vehicle arrived, and the milliseconds it took to put the setpoints on the wire."""
         t0 = time.perf_counter()
-        self._targets = targets
+        self._targets, self._velocities = targets, velocities
         if send:
-            send_targets(targets)
+            send_targets(targets, velocities)
             for v in targets:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
-        arrivals = wait_arrival(targets, self.gs.acceptance_radius_m, self.gs.step_timeout_s,
-                                self._watch)
+        radius = self.capture_m if passing else self.acceptance_m
+        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s, self._watch,
+                                horizontal=passing, headings=velocities)
         return arrivals, latency_ms
+
+    def _feed_forward(self, rec: StepRecord) -> dict[Vehicle, Ned] | None:
+        """Cruise velocity along the planned trajectory beyond the next cell, for each
+        vehicle heading there (none at the trajectory's end: the vehicle stops)."""
+        path = rec.trajectory
+        if not self.gs.pass_through or len(path) < 3 or path[1] != rec.next_cell:
+            return None
+        (x0, y0), (x1, y1) = path[1], path[2]
+        norm = math.hypot(x1 - x0, y1 - y0)
+        speed = self.config.world.speed_m_s / norm
+        v = Ned((y1 - y0) * speed, (x1 - x0) * speed, 0.0)
+        heading = (rec.high_next_cell or rec.next_cell) == rec.next_cell
+        return {self.low: v, **({self.high: v} if heading else {})}
 
     def _position(self, v: Vehicle) -> Ned:
         position = v.telemetry().position
@@ -258,9 +287,11 @@ class MissionManager:
             raise VehicleError(f"{describe(v)} sends no LOCAL_POSITION_NED")
         return position
 
-    def _cell_of(self, v: Vehicle) -> Coord:
-        """The cell under the vehicle's reported position, clamped to the map."""
-        x, y = self.grid_frame.nearest_cell(self.frames[v.name].to_mission(self._position(v)))
+    def _cell_of(self, v: Vehicle, position: Ned | None = None) -> Coord:
+        """The cell under the vehicle's reported position (or ``position`` of its frame),
+        clamped to the map."""
+        local = position or self._position(v)
+        x, y = self.grid_frame.nearest_cell(self.frames[v.name].to_mission(local))
         g = self.config.grid
         return (min(max(x, 1), g.width), min(max(y, 1), g.height))
 
@@ -315,9 +346,11 @@ class MissionManager:
             self.event("position_ok", v)
 
     def _take_off(self) -> None:
-        """Arm and take off the high vehicle, then the low one; both go over the start cell."""
+        """Arm and take off the high vehicle, then, once it is safely above the low one's
+        altitude (plus the separation), the low one; both go over the start cell."""
         self._preflight()
         self._align()
+        self._marks["preflight"] = time.monotonic()
         for v in self.vehicles:
             arm_when_ready(v, self.gs.preflight_timeout_s,
                            on_poll=self._watch if self._airborne else self._poll)
@@ -329,23 +362,45 @@ class MissionManager:
             v.takeoff(altitude)
             self._engage(v)
             self.event("takeoff", v, altitude_m=altitude)
-            self._fly({v: Ned(here.north, here.east, here.down - altitude)},
-                      send=v.flavour.offboard_takeoff)
+            clear = (altitude if v is self.low
+                     else min(altitude, self.altitudes.low + self.gs.separation_m))
+            self._climb(v, here.down - clear)
         self._fly(self._targets_for(self.config.start, self.config.start))
+        self._marks["takeoff"] = time.monotonic()
+
+    def _climb(self, v: Vehicle, down: float) -> None:
+        """Wait, watching both vehicles, until ``v`` climbed to ``down`` of its local frame
+        (within the acceptance radius)."""
+        def high_enough() -> bool:
+            p = v.telemetry().position
+            return p is not None and p.down <= down + self.acceptance_m
+        if not wait_until(high_enough, self.gs.step_timeout_s, 0.002, on_poll=self._watch):
+            raise VehicleError(f"{describe(v)} did not climb to its altitude within "
+                               f"{self.gs.step_timeout_s:g} s")
 
     def _step(self) -> bool:
-        """One observe -> plan -> fly -> log cycle; False once the planner stops."""
-        high_cell = self._cell_of(self.high)
+        """One observe -> plan -> fly -> log cycle; False once the planner stops. The cells
+        each vehicle is said to have reached are those of the positions it was captured at,
+        so a vehicle flying on through does not change what the planner is told."""
+        high_cell = self._high_cell or self._cell_of(self.high)
         new_cells = self.sensor.observe(self.mission, high_cell)
         t0 = time.perf_counter()
         rec = self.mission.plan()
         plan_ms = (time.perf_counter() - t0) * 1e3
         if rec is None or rec.next_cell is None:
             return False
+        self._marks.setdefault("steps_start", time.monotonic())
         targets = self._targets_for(rec.next_cell, rec.high_next_cell or rec.next_cell)
-        arrivals, latency_ms = self._fly(targets)
-        reached = self._cell_of(self.low)
-        self.mission.advance(reached, self._cell_of(self.high))
+        at, latency_ms = self._fly(targets, self._feed_forward(rec),
+                                   passing=self.gs.pass_through)
+        arrivals = {name: a.seconds for name, a in at.items()}
+        # a vehicle seen past its cell's centre along its heading flew through that cell
+        reached, self._high_cell = (
+            cell if at[v.name].passed else self._cell_of(v, at[v.name].position)
+            for v, cell in ((self.low, rec.next_cell),
+                            (self.high, rec.high_next_cell or rec.next_cell)))
+        self.mission.advance(reached, self._high_cell)
+        self._marks["steps"] = time.monotonic()
         record = self.log.write(
             "step", **rec.to_json(), observed=list(high_cell), new_cells=new_cells,
             reached=list(reached), plan_ms=round(plan_ms, 3),
@@ -402,7 +457,9 @@ class MissionManager:
                     self._command(v, actions[n % 2])
             return not waiting
 
+        self._marks.setdefault("landing_start", time.monotonic())
         wait_until(settle, self.gs.landing_timeout_s, 0.01)
+        self._marks["landing"] = time.monotonic()
         for v in self.vehicles:
             t = v.telemetry()
             if v.name not in self._outcome:
@@ -458,6 +515,16 @@ class MissionManager:
             raise MissionAborted(reason or "a vehicle did not land", summary)
         return summary
 
+    def phases(self) -> dict[str, float]:
+        """Seconds of vehicle time each phase took (``preflight_s``, ``takeoff_s``,
+        ``steps_s``, ``landing_s``); a phase that never ran is 0."""
+        m, scale = self._marks, self.low.time_scale
+        spans = {"preflight": ("start", "preflight"), "takeoff": ("preflight", "takeoff"),
+                 "steps": ("steps_start", "steps"), "landing": ("landing_start", "landing")}
+        return {f"{name}_s": round((m[end] - m[begin]) * scale, 3)
+                if begin in m and end in m else 0.0
+                for name, (begin, end) in spans.items()}
+
     @property
     def all_down(self) -> bool:
         """Whether both vehicles were seen on the ground and disarmed at the end."""
@@ -469,7 +536,9 @@ class MissionManager:
         out = self.mission.result().to_json()
         flight = (self._landed_time - self._takeoff_time
                   if self._takeoff_time and self._landed_time else 0.0)
-        out.update(flight_time_s=round(flight, 3), events=self.events,
+        out.update(flight_time_s=round(flight, 3), phases=self.phases(),
+                   path_length_m=round(out["time"] * self.config.world.cell_size_m, 3),
+                   events=self.events,
                    altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
                    vehicles={v.name: self._outcome.get(v.name, {"state": "unknown"})
                              for v in self.vehicles})

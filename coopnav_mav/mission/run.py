@@ -102,12 +102,14 @@ def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
 @contextlib.contextmanager
 def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
     """Start two mock vehicles (low = sysid 1, high = sysid 2) cruising at ``[world]
-    speed_m_s``; their client URLs."""
+    speed_m_s``, with its ``accel_m_s2`` and ``position_noise_m``; their client URLs."""
     from mock_vehicles import Fleet, free_udp_port_block
 
     autopilot, speedup = config.vehicles.autopilot, config.ground_station.speedup
-    with Fleet(count=2, autopilot=autopilot, speedup=speedup, home=config.world.home,
-               base_port=free_udp_port_block(2), max_speed_h=config.world.speed_m_s,
+    world = config.world
+    with Fleet(count=2, autopilot=autopilot, speedup=speedup, home=world.home,
+               base_port=free_udp_port_block(2), max_speed_h=world.speed_m_s,
+               accel_m_s2=world.accel_m_s2, position_noise_m=world.position_noise_m,
                params=mock_params(autopilot, speedup)) as fleet:
         yield list(fleet.client_urls)
 
