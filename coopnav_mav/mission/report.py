@@ -87,6 +87,10 @@ def _report(run_dir: str | Path, records: list[dict[str, Any]], warning: str | N
     }
     if summary is not None and "abort_reason" in summary:
         report["abort_reason"] = summary["abort_reason"]
+    if summary is not None and "phases" in summary:
+        report["phases"] = summary["phases"]
+        report["path_length_m"] = report["time"] * config["world"]["cell_size_m"]
+        report["ideal_steps_s"] = report["path_length_m"] / config["world"]["speed_m_s"]
     opt = report["optimal_time"]
     report["ratio"] = report["time"] / opt if opt and report["reached"] else None
     if summary is None:
@@ -109,6 +113,12 @@ def format_report(report: dict[str, Any]) -> str:
         + (f"; flight time {report['flight_time_s']:.1f} s"
            if report["flight_time_s"] is not None else ""),
     ]
+    if "phases" in report:
+        p, ideal = report["phases"], report["ideal_steps_s"]
+        against = f" ({p['steps_s'] / ideal:.2f} x ideal {ideal:.1f} s)" if ideal else ""
+        lines.append(f"vehicle time: pre-flight {p['preflight_s']:.1f} s, take-off "
+                     f"{p['takeoff_s']:.1f} s, steps {p['steps_s']:.1f} s{against}, landing "
+                     f"{p['landing_s']:.1f} s; path {report['path_length_m']:.1f} m")
     if "abort_reason" in report:
         lines.append(f"aborted: {report['abort_reason']}")
     notable = [e for e in report["events"] if e["event"] not in ("frames", "mode")]
