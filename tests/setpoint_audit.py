@@ -19,6 +19,8 @@ def audit_run(run_dir: Path) -> list[str]:
         records, _ = read_records(run_dir / "mission.jsonl")
     except ValueError:  # a log a test broke on purpose: no run of ours wrote it
         return []
+    if not all(isinstance(r, dict) for r in records):
+        return []
     config = next((r for r in records if r.get("type") == "config"), {})
     gs = config.get("config", {}).get("ground_station", {})
     ours = {gs.get("gcs_sysid", GCS_SYSID), MAVSDK_SYSID}

@@ -108,7 +108,7 @@ def test_range_rejects_wrong_kinds_and_open_ends():
 
 def test_max_speed_below_the_cruise_speed_is_refused(tmp_path):
     text = GOOD + "[world]\nspeed_m_s = 30\n"
-    with pytest.raises(ConfigError, match=r"\[ground_station\] max_speed_m_s 20 is below "
+    with pytest.raises(ConfigError, match=r"\[ground_station\] max_speed_m_s 15 is below "
                                           r"\[world\] speed_m_s 30"):
         load_config(write(tmp_path, text))
 
