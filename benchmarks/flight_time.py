@@ -3,8 +3,9 @@
 Flies the ten complex thesis maps at r = 5 and 8 with the bundled mocks made realistic
 (acceleration limit, hover wander), once as the ground station flew before pass-through
 steps (``pass_through = false`` and the old 0.3 m ``acceptance_radius_m``: each step stops
-at the cell's centre) and once with pass-through steps (the default), and prints, per run and in the mean, ``steps_s / (path_length_m / speed_m_s)``:
-the time the steps took in vehicle seconds over the ideal at cruise speed. Goal <= 1.3.
+at the cell's centre) and once with pass-through steps (the default), and prints, per run
+and in the mean, ``steps_s / (path_length_m / speed_m_s)``: the time the steps took in
+vehicle seconds over the ideal at cruise speed. Goal <= 1.3.
 
     python benchmarks/flight_time.py                      # 40 missions, a few minutes
     python benchmarks/flight_time.py --maps 3 --radii 5   # a quick look

@@ -45,7 +45,8 @@ class Flavour:
     offboard_takeoff: bool
     """PX4 climbs on the streamed setpoint in OFFBOARD; ArduPilot needs NAV_TAKEOFF."""
     setpoint_lead_in_s: float
-    """How long setpoints stream before the switch into ``setpoint_mode``."""
+    """How long setpoints stream before the switch into ``setpoint_mode``: PX4's docs ask
+    for a stream above 2 Hz (measured SITL takes one setpoint); 0.5 s at 20 Hz is ten."""
     arming_mode: str
     """The mode a vehicle is put in before arming: one that arms without a setpoint stream
     (PX4 returns to OFFBOARD after a landing and refuses to arm there until setpoints
@@ -93,7 +94,7 @@ PX4 = Flavour(
     position_velocity_type_mask=0x09C0,
     hold_tolerance_m=1.0,
     offboard_takeoff=True,
-    setpoint_lead_in_s=1.5,
+    setpoint_lead_in_s=0.5,
     arming_mode="HOLD",
 )
 

@@ -11,6 +11,7 @@ from flying import mission
 
 from coopnav_mav.cli import main
 from coopnav_mav.logs import read_records, read_tlog
+from coopnav_mav.mavlink.flavour import PX4
 from coopnav_mav.mission.report import build_report
 from coopnav_mav.sim import simulate
 
@@ -137,11 +138,11 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
-def test_px4_setpoints_stream_for_over_a_second_of_vehicle_time_before_offboard(fly, backend):
+def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly, backend):
     _, fleet = fly(mission("simple_example", 3), "px4", backend, 5.0)
     for vehicle in fleet.vehicles:  # on the vehicle's own clock
         offboard_at = next(t for t, mode in vehicle.mode_history if mode == "OFFBOARD")
-        assert offboard_at - vehicle.first_setpoint_s > 1.0
+        assert offboard_at - vehicle.first_setpoint_s >= 0.9 * PX4.setpoint_lead_in_s
 
 
 @pytest.mark.timeout(120)
