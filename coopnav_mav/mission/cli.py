@@ -89,9 +89,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
+        ideal = summary["path_length_m"] / config.world.speed_m_s
+        steps_s = summary["phases"]["steps_s"]
+        versus = f" ({steps_s / ideal:.2f} x ideal)" if ideal else ""
         print(f"{config.name}: {summary['status']} in {summary['steps']} steps, grid time "
               f"{summary['time']:.2f} (minimum {summary['optimal_time']:.2f}), flight "
-              f"{summary['flight_time_s']:.1f} s; logs in {summary['run_dir']}")
+              f"{summary['flight_time_s']:.1f} s, steps {steps_s:.1f} s of vehicle time"
+              f"{versus}; logs in {summary['run_dir']}")
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
 
 
