@@ -12,18 +12,21 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.battery import Battery
+from mock_vehicles.commands import (
+    COMMAND_HANDLERS,
+    REPLY_AFTER_ACK,
+    Command,
+    CommandHandlers,
+)
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.navigation import (
     MANUAL_TIMEOUT_S,
-    SPEED_TYPES,
     manual_velocity,
-    reposition_target,
-    requested_speed,
 )
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
-from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint, from_global_int, from_local_ned
+from mock_vehicles.setpoints import Setpoint, from_global_int, from_local_ned
 from mock_vehicles.telemetry import (
     BUILDERS,
     DATA_STREAMS,
@@ -33,7 +36,6 @@ from mock_vehicles.telemetry import (
 )
 
 COMPONENT_ID = 1
-ARM_FORCE_MAGIC = (2989.0, 21196.0)  # ArduPilot and PX4 "force" values of ARM_DISARM param2
 RETRY_WINDOW_S = 1.5  # wall seconds in which a repeated command can be a retry
 LANDED_EPS_M = 1e-6
 REACHED_M = 1e-3
@@ -74,19 +76,10 @@ class VehicleConfig:
     position_noise_m: float = 0.0  # hover wander amplitude around a held position
 
 
-@dataclass(frozen=True)
-class Command:
-    """A COMMAND_LONG or COMMAND_INT reduced to what the handlers need."""
-
-    command: int
-    params: tuple[float, ...]
-    frame: int | None
-
-
 Sender = Callable[[bytes, object], None]  # a frame, and the peer not to send it to (or None)
 
 
-class MockVehicle:
+class MockVehicle(CommandHandlers):
     """A PX4- or ArduPilot-like multirotor driven by a Fleet; public properties are snapshots."""
 
     def __init__(self, config: VehicleConfig, faults: Faults | None = None) -> None:
@@ -373,7 +366,7 @@ class MockVehicle:
         if cmd.command in self.faults.deny_commands:
             result = mavlink.MAV_RESULT_DENIED
         else:
-            handler = _COMMAND_HANDLERS.get(cmd.command)
+            handler = COMMAND_HANDLERS.get(cmd.command)
             result = handler(self, cmd) if handler else mavlink.MAV_RESULT_UNSUPPORTED
         if result == mavlink.MAV_RESULT_UNSUPPORTED:
             self._counters["unsupported"] += 1
@@ -383,8 +376,8 @@ class MockVehicle:
         ack = self._ack(msg, cmd.command, result)
         if cmd.command == mavlink.MAV_CMD_DO_SET_MODE and result == mavlink.MAV_RESULT_ACCEPTED:
             self._repeat_acks.extend([ack] * (self.personality.set_mode_acks - 1))
-        if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in _REPLY_AFTER_ACK:
-            self._emit(_REPLY_AFTER_ACK[cmd.command](self, cmd))
+        if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in REPLY_AFTER_ACK:
+            self._emit(REPLY_AFTER_ACK[cmd.command](self, cmd))
 
     def _ack(self, msg: Any, command: int, result: int) -> mavlink.MAVLink_message:
         """Send a COMMAND_ACK addressed to the sender of `msg`; the ACK."""
@@ -480,126 +473,6 @@ class MockVehicle:
     def _mission_ack(self, msg: Any, result: int) -> None:
         source = (msg.get_srcSystem(), msg.get_srcComponent())
         self._emit(self.mav.mission_ack_encode(*source, result, msg.mission_type))
-
-    # ---- commands: each returns a MAV_RESULT ----
-
-    def _cmd_arm_disarm(self, cmd: Command) -> int:
-        arm, force = cmd.params[0] >= 0.5, cmd.params[1] in ARM_FORCE_MAGIC
-        if arm == self._armed:
-            return mavlink.MAV_RESULT_ACCEPTED
-        if arm:
-            mode = self._mode
-            if not force and not mode.arming:
-                return self._refuse("arm_in_mode")
-            if not force and mode.needs_setpoints and not self.setpoints_streaming:
-                return self._refuse("arm_without_setpoints")
-            if not force and not self.position_known:  # a pre-arm check, as the autopilot answers
-                return self._refuse("arm_without_position")
-            self._armed, self._flown, self._ground_since = True, False, None
-            self._arming_history.append((self._now, True))
-            self._hold = self._pos
-        else:
-            if not self.landed and not force:
-                return mavlink.MAV_RESULT_DENIED
-            self._disarm()
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_takeoff(self, cmd: Command) -> int:
-        p = self.personality
-        required = p.takeoff_requires_mode
-        if not self._armed or (required and self._mode.name != required):
-            return mavlink.MAV_RESULT_DENIED
-        if not self.landed and not p.takeoff_in_air:
-            return mavlink.MAV_RESULT_FAILED
-        altitude = cmd.params[6]
-        amsl = cmd.frame in AMSL_FRAMES if cmd.frame is not None else p.takeoff_alt_amsl
-        if math.isfinite(altitude) and amsl:
-            altitude -= self.home.alt
-        if not math.isfinite(altitude) or altitude <= 0:
-            altitude = self.params.get("takeoff_alt")
-        if altitude > ABSURD_M:
-            return mavlink.MAV_RESULT_DENIED
-        if p.takeoff_mode is not None:
-            self._takeoff_alt = altitude
-            self._choose_mode(p.mode(p.takeoff_mode))
-        else:
-            above = (self._pos[0], self._pos[1], -altitude)
-            self._setpoint = Setpoint(above, None, None, self._now)
-            self._guided_takeoff = self._setpoint
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_land(self, _cmd: Command) -> int:
-        self._choose_mode(self.personality.mode("LAND"))
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_rtl(self, _cmd: Command) -> int:
-        self._choose_mode(self.personality.mode("RTL"))
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_do_set_mode(self, cmd: Command) -> int:
-        if not _as_int(cmd.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-            return mavlink.MAV_RESULT_DENIED
-        custom = self.personality.custom_from_command(
-            _as_int(cmd.params[1]), _as_int(cmd.params[2])
-        )
-        if self._request_mode(self.personality.mode_for_custom(custom)):
-            return mavlink.MAV_RESULT_ACCEPTED
-        return self._refuse("mode_change")
-
-    def _cmd_reposition(self, cmd: Command) -> int:
-        """Goto: fly to the point in the personality's reposition mode (PX4 Hold, ArduPilot
-        GUIDED); without the CHANGE_MODE flag only if already in it."""
-        mode = self.personality.mode(self.personality.reposition_mode)
-        target = reposition_target(cmd.params, cmd.frame, self.home, self._pos)
-        change = _as_int(cmd.params[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
-        if target is None or (not change and self._mode != mode):
-            return mavlink.MAV_RESULT_DENIED
-        if self._mode != mode and not self._request_mode(mode):
-            return self._refuse("mode_change")
-        speed = requested_speed(cmd.params[0])
-        if speed is not None:
-            self._speed_overrides["speed_h"] = speed
-        if mode.behaviour is Behaviour.SETPOINT:
-            self._accept_setpoint(Setpoint(target, None, None, self._now))
-        elif self._armed:  # PX4's navigator takes a reposition only armed
-            self._hold = target
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_change_speed(self, cmd: Command) -> int:
-        role = SPEED_TYPES.get(_as_int(cmd.params[0], -1))
-        if role is None:
-            return mavlink.MAV_RESULT_DENIED
-        speed = requested_speed(cmd.params[1])
-        if speed is None:
-            self._speed_overrides.pop(role, None)
-        else:
-            self._speed_overrides[role] = speed
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_get_message_interval(self, cmd: Command) -> int:
-        ok = 0 <= _as_int(cmd.params[0], -1) < 2**24
-        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
-
-    def _message_interval(self, msg_id: int) -> mavlink.MAVLink_message:
-        """MESSAGE_INTERVAL: microseconds between two, -1 if not streamed, 0 if unavailable."""
-        interval = self._streams.interval_s(msg_id) if msg_id in BUILDERS else 0.0
-        us = -1 if interval is None else round(interval * 1e6)
-        return self.mav.message_interval_encode(msg_id, us)
-
-    def _cmd_set_message_interval(self, cmd: Command) -> int:
-        msg_id = _as_int(cmd.params[0], -1)
-        if msg_id not in BUILDERS or not math.isfinite(cmd.params[1]):
-            return mavlink.MAV_RESULT_DENIED
-        self._streams.set_interval_us(msg_id, cmd.params[1], self._now)
-        return mavlink.MAV_RESULT_ACCEPTED
-
-    def _cmd_request_message(self, cmd: Command) -> int:
-        msg_id = _as_int(cmd.params[0], -1)
-        ok = msg_id in BUILDERS and not self._withheld(msg_id)
-        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
-
-    def _cmd_request_autopilot_capabilities(self, _cmd: Command) -> int:
-        return mavlink.MAV_RESULT_ACCEPTED
 
     # ---- modes, failsafes, motion ----
 
@@ -786,11 +659,6 @@ class MockVehicle:
         return vn, ve, self.params.get("land_speed")
 
 
-def _as_int(value: float, default: int = 0) -> int:
-    """An integer command parameter; NaN (MAVLink's "unset") and absurd values give `default`."""
-    return int(value) if math.isfinite(value) and abs(value) < 2**32 else default
-
-
 def _param_name(raw: bytes | str) -> str:
     text = raw.decode("ascii", "replace") if isinstance(raw, bytes) else raw
     return text.split("\x00", 1)[0]
@@ -811,27 +679,4 @@ _MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
     "MISSION_REQUEST_LIST": MockVehicle._on_mission_request_list,
     "MISSION_CLEAR_ALL": MockVehicle._on_mission_clear_all,
     "MISSION_COUNT": MockVehicle._on_mission_count,
-}
-
-_COMMAND_HANDLERS: dict[int, Callable[[MockVehicle, Command], int]] = {
-    mavlink.MAV_CMD_COMPONENT_ARM_DISARM: MockVehicle._cmd_arm_disarm,
-    mavlink.MAV_CMD_NAV_TAKEOFF: MockVehicle._cmd_takeoff,
-    mavlink.MAV_CMD_NAV_LAND: MockVehicle._cmd_land,
-    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: MockVehicle._cmd_rtl,
-    mavlink.MAV_CMD_DO_SET_MODE: MockVehicle._cmd_do_set_mode,
-    mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: MockVehicle._cmd_set_message_interval,
-    mavlink.MAV_CMD_REQUEST_MESSAGE: MockVehicle._cmd_request_message,
-    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: MockVehicle._cmd_request_autopilot_capabilities,
-    mavlink.MAV_CMD_DO_REPOSITION: MockVehicle._cmd_reposition,
-    mavlink.MAV_CMD_DO_CHANGE_SPEED: MockVehicle._cmd_change_speed,
-    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: MockVehicle._cmd_get_message_interval,
-}
-
-# Commands that are answered by a message after their ACK: which message, given the command.
-_REPLY_AFTER_ACK: dict[int, Callable[[MockVehicle, Command], mavlink.MAVLink_message]] = {
-    mavlink.MAV_CMD_REQUEST_MESSAGE: lambda v, cmd: BUILDERS[int(cmd.params[0])](v),
-    mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: lambda v, _cmd: BUILDERS[
-        mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-    ](v),
-    mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: lambda v, cmd: v._message_interval(int(cmd.params[0])),
 }
