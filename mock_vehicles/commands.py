@@ -9,6 +9,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.mission import MissionProtocol
 from mock_vehicles.navigation import SPEED_TYPES, reposition_target, requested_speed
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint
@@ -166,6 +167,8 @@ COMMAND_HANDLERS: dict[int, Callable[[Any, Command], int]] = {
     mavlink.MAV_CMD_DO_REPOSITION: CommandHandlers._cmd_reposition,
     mavlink.MAV_CMD_DO_CHANGE_SPEED: CommandHandlers._cmd_change_speed,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: CommandHandlers._cmd_get_message_interval,
+    mavlink.MAV_CMD_MISSION_START: MissionProtocol._cmd_mission_start,
+    mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: MissionProtocol._cmd_set_mission_current,
 }
 
 # Commands that are answered by a message after their ACK: which message, given the command.

@@ -19,6 +19,7 @@ class Behaviour(Enum):
     LAND = "land"
     RTL = "rtl"
     SETPOINT = "setpoint"
+    MISSION = "mission"
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,9 @@ class Personality:
     low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
     low_battery_text: str  # STATUSTEXT (warning) when the battery turns low; {volts}, {mah}
     manual_modes: frozenset[str]  # modes in which MANUAL_CONTROL sticks move the vehicle
+    mission_mode: str  # the mode that flies the stored mission
+    mission_home_item: bool  # ArduPilot: mission item 0 is home, flown from item 1
+    mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -112,6 +116,8 @@ def _px4_mode(main: int, sub: int = 0) -> int:
 
 _CAPS_COMMON = (
     mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
@@ -132,6 +138,7 @@ PX4 = Personality(
         Mode("POSCTL", _px4_mode(3), B.HOLD, True),
         Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True),
         Mode("LOITER", _px4_mode(4, 3), B.HOLD, True),
+        Mode("MISSION", _px4_mode(4, 4), B.MISSION, True),
         Mode("RTL", _px4_mode(4, 5), B.RTL, False),
         Mode("LAND", _px4_mode(4, 6), B.LAND, False),
         Mode("ACRO", _px4_mode(5), B.HOLD, True),
@@ -167,6 +174,9 @@ PX4 = Personality(
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
     low_battery_text="Low battery level! Return advised",
     manual_modes=frozenset({"POSCTL"}),
+    mission_mode="MISSION",
+    mission_home_item=False,
+    mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -181,7 +191,7 @@ ARDUPILOT = Personality(
         Mode("STABILIZE", 0, B.HOLD, True),
         Mode("ACRO", 1, B.HOLD, True),
         Mode("ALT_HOLD", 2, B.HOLD, True),
-        Mode("AUTO", 3, B.HOLD, False),
+        Mode("AUTO", 3, B.MISSION, False),  # arming needs AUTO_OPTIONS bit 0
         Mode("GUIDED", 4, B.SETPOINT, True),
         Mode("LOITER", 5, B.HOLD, True),
         Mode("RTL", 6, B.RTL, False),
@@ -211,7 +221,8 @@ ARDUPILOT = Personality(
         "mode_change": Refusal(_FAILED),
     },
     mode_checks_disarmed=True,
-    disarm_on_touchdown=frozenset({Behaviour.LAND, Behaviour.RTL}),  # ModeLand: landed -> disarm
+    # ModeLand and an AUTO land disarm when they detect the landing
+    disarm_on_touchdown=frozenset({Behaviour.LAND, Behaviour.RTL, Behaviour.MISSION}),
     disarm_landed_role="disarm_delay_s",
     disarm_preflight_role="disarm_delay_s",
     returns_to_user_mode=False,
@@ -222,6 +233,9 @@ ARDUPILOT = Personality(
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT
     low_battery_text="Battery 1 is low {volts:.2f}V used {mah:.0f} mAh",
     manual_modes=frozenset({"LOITER"}),
+    mission_mode="AUTO",
+    mission_home_item=True,
+    mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},

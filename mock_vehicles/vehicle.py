@@ -20,6 +20,7 @@ from mock_vehicles.commands import (
 )
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
 from mock_vehicles.faults import DelayLine, Faults, dropped
+from mock_vehicles.mission import MISSION, MissionProtocol
 from mock_vehicles.navigation import (
     MANUAL_TIMEOUT_S,
     manual_velocity,
@@ -79,7 +80,7 @@ class VehicleConfig:
 Sender = Callable[[bytes, object], None]  # a frame, and the peer not to send it to (or None)
 
 
-class MockVehicle(CommandHandlers):
+class MockVehicle(CommandHandlers, MissionProtocol):
     """A PX4- or ArduPilot-like multirotor driven by a Fleet; public properties are snapshots."""
 
     def __init__(self, config: VehicleConfig, faults: Faults | None = None) -> None:
@@ -137,6 +138,7 @@ class MockVehicle(CommandHandlers):
         self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
         self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
         self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
+        self._mission_init()
         self.battery = Battery(self.personality.battery_cells)
         """The battery (charge, voltage, current); drains while armed."""
         self._battery_low = False
@@ -457,23 +459,6 @@ class MockVehicle(CommandHandlers):
         for msg_id in DATA_STREAMS.get(msg.req_stream_id, ()):
             self._streams.set_rate(msg_id, hz, self._now)
 
-    def _on_mission_request_list(self, msg: Any) -> None:
-        self._emit(
-            self.mav.mission_count_encode(
-                msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type
-            )
-        )
-
-    def _on_mission_clear_all(self, msg: Any) -> None:
-        self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
-
-    def _on_mission_count(self, msg: Any) -> None:
-        self._mission_ack(msg, mavlink.MAV_MISSION_UNSUPPORTED)  # no mission upload
-
-    def _mission_ack(self, msg: Any, result: int) -> None:
-        source = (msg.get_srcSystem(), msg.get_srcComponent())
-        self._emit(self.mav.mission_ack_encode(*source, result, msg.mission_type))
-
     # ---- modes, failsafes, motion ----
 
     def _request_mode(self, mode: Mode | None) -> bool:
@@ -483,6 +468,11 @@ class MockVehicle(CommandHandlers):
         checked = self._armed or self.personality.mode_checks_disarmed
         if checked and mode.needs_setpoints and not self.setpoints_streaming:
             return False
+        if mode.behaviour is Behaviour.MISSION and mode != self._mode:
+            if checked and not self.has_mission():
+                return False
+            if self._run.seq >= len(self._stored(MISSION)):  # finished: fly it again
+                self._set_current(self._first_seq())
         self._choose_mode(mode)
         return True
 
@@ -625,6 +615,8 @@ class MockVehicle(CommandHandlers):
             if -pos[2] < self._rtl_alt - REACHED_M:
                 return limits.toward(pos, (pos[0], pos[1], -self._rtl_alt), dt), False
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
+        if behaviour is Behaviour.MISSION:
+            return self._mission_velocity(limits, dt)
         manual = self._manual_velocity(limits)
         if manual is not None:
             self._hold = pos  # centred sticks hold where the vehicle is
@@ -677,6 +669,11 @@ _MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
     "PARAM_SET": MockVehicle._on_param_set,
     "REQUEST_DATA_STREAM": MockVehicle._on_request_data_stream,
     "MISSION_REQUEST_LIST": MockVehicle._on_mission_request_list,
+    "MISSION_REQUEST_INT": MockVehicle._on_mission_request,
+    "MISSION_REQUEST": MockVehicle._on_mission_request,
     "MISSION_CLEAR_ALL": MockVehicle._on_mission_clear_all,
     "MISSION_COUNT": MockVehicle._on_mission_count,
+    "MISSION_ITEM_INT": MockVehicle._on_mission_item,
+    "MISSION_ITEM": MockVehicle._on_mission_item,
+    "MISSION_SET_CURRENT": MockVehicle._on_mission_set_current,
 }

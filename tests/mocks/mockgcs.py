@@ -43,6 +43,13 @@ class Gcs:
         self.sysid = sysid
         self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190)
         self.mav: mavlink.MAVLink = self.conn.mav
+        # pymavlink's connection encodes MAVLink 1 (no extension fields such as mission_type);
+        # messages that need them are packed here as MAVLink 2 (see `send2`).
+        self.mav2 = mavlink.MAVLink(None, sysid, 190)
+
+    def send2(self, msg: Any) -> None:
+        """Send a message built with `self.mav2` (`..._encode`) as a MAVLink 2 frame."""
+        self.conn.write(msg.pack(self.mav2))
 
     def close(self) -> None:
         """Close the socket."""
@@ -142,8 +149,15 @@ class Gcs:
         return m.x, m.y, m.z
 
 
-PX4_MODES = {"POSCTL": (3, 0), "LOITER": (4, 3), "OFFBOARD": (6, 0), "LAND": (4, 6), "RTL": (4, 5)}
-ARDUPILOT_MODES = {"STABILIZE": 0, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
+PX4_MODES = {
+    "POSCTL": (3, 0),
+    "LOITER": (4, 3),
+    "MISSION": (4, 4),
+    "OFFBOARD": (6, 0),
+    "LAND": (4, 6),
+    "RTL": (4, 5),
+}
+ARDUPILOT_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
 
 
 def near(a: tuple[float, ...], b: tuple[float, ...], tol: float = 0.05) -> bool:

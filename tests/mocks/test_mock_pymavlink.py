@@ -280,7 +280,7 @@ def test_requested_messages_and_rates(make_fleet, gcs_factory):
 
     gcs.mav.mission_request_list_send(1, 1)
     count = gcs.recv("MISSION_COUNT", 1)
-    assert (count.count, count.target_system) == (0, GCS_SYSID)
+    assert (count.count, count.target_system) == (1, GCS_SYSID)  # ArduPilot: home, item 0
     sys_status = gcs.recv("SYS_STATUS", 1)
     for bit in (mavlink.MAV_SYS_STATUS_SENSOR_GPS, mavlink.MAV_SYS_STATUS_PREARM_CHECK):
         assert sys_status.onboard_control_sensors_health & bit

@@ -1,0 +1,285 @@
+"""The mission protocol (upload, download, clear, set current for mission, fence and rally) and
+the execution of a mission in AUTO (ArduPilot) / Mission (PX4)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
+from mock_vehicles.navigation import SPEED_TYPES, requested_speed
+from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
+
+MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+MISSION_TYPES = (MISSION, mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY)
+MAX_ITEMS = 500
+TAKEOFF_REACHED_M = 0.05
+NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
+NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
+NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME
+NAV_LAND = mavlink.MAV_CMD_NAV_LAND
+NAV_RTL = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
+POINT_ITEMS = (NAV_WAYPOINT, NAV_LOITER_TIME)
+
+
+@dataclass(frozen=True)
+class Item:
+    """One mission item as MISSION_ITEM_INT carries it (x, y in degE7)."""
+
+    frame: int
+    command: int
+    autocontinue: int
+    params: tuple[float, float, float, float]
+    x: int
+    y: int
+    z: float
+
+    @classmethod
+    def from_message(cls, msg: Any) -> Item:
+        """From a MISSION_ITEM_INT or a (float, degrees) MISSION_ITEM."""
+        scale = 1 if msg.get_type() == "MISSION_ITEM_INT" else 1e7
+        return cls(
+            msg.frame,
+            msg.command,
+            msg.autocontinue,
+            (msg.param1, msg.param2, msg.param3, msg.param4),
+            round(msg.x * scale),
+            round(msg.y * scale),
+            msg.z,
+        )
+
+    def message(self, mav: mavlink.MAVLink, to: tuple[int, int], seq: int, kind: int,
+                as_int: bool, current: bool) -> mavlink.MAVLink_message:
+        """MISSION_ITEM_INT (or MISSION_ITEM) for download as item `seq` of list `kind`."""
+        encode = mav.mission_item_int_encode if as_int else mav.mission_item_encode
+        x, y = (self.x, self.y) if as_int else (self.x / 1e7, self.y / 1e7)
+        return encode(*to, seq, self.frame, self.command, int(current), self.autocontinue,
+                      *self.params, x, y, self.z, kind)
+
+    def local(self, home: Home, pos: Vec3) -> Vec3:
+        """The item's point in local NED; lat/lon 0 (unset) is the current horizontal
+        position, an unknown frame or a NaN altitude the current altitude."""
+        lat, lon, alt = home.to_global(pos)
+        if self.x or self.y:
+            lat, lon = self.x / 1e7, self.y / 1e7
+        if math.isfinite(self.z) and self.frame in RELATIVE_ALT_FRAMES:
+            alt = home.alt + self.z
+        elif math.isfinite(self.z) and self.frame in AMSL_FRAMES:
+            alt = self.z
+        n, e, d = home.to_local(lat, lon, alt)
+        return n, e, min(d, 0.0)
+
+
+@dataclass
+class Upload:
+    """A transfer in progress from a ground station: its list, count and the items so far."""
+
+    source: tuple[int, int]
+    kind: int
+    count: int
+    items: list[Item] = field(default_factory=list)
+
+
+@dataclass
+class Run:
+    """Progress through the mission: the current item and when its hold ends."""
+
+    seq: int
+    reached_at: float | None = None
+
+
+class MissionProtocol:
+    """Mission microservice and AUTO / Mission execution of MockVehicle (a mixin)."""
+
+    def _mission_init(self: Any) -> None:
+        self._lists: dict[int, list[Item]] = {kind: [] for kind in MISSION_TYPES}
+        self._upload: Upload | None = None
+        self._run = Run(self._first_seq())
+
+    def _first_seq(self: Any) -> int:
+        return 1 if self.personality.mission_home_item else 0
+
+    def _stored(self: Any, kind: int) -> list[Item]:
+        """The list `kind` as it is downloaded (ArduPilot's mission has home as item 0)."""
+        items = self._lists[kind]
+        if kind == MISSION and self.personality.mission_home_item:
+            home = Item(mavlink.MAV_FRAME_GLOBAL, NAV_WAYPOINT, 1, (0, 0, 0, 0),
+                        round(self.home.lat * 1e7), round(self.home.lon * 1e7), self.home.alt)
+            return [home, *items[1:]] if items else [home]
+        return items
+
+    def _to(self: Any, msg: Any) -> tuple[int, int]:
+        return msg.get_srcSystem(), msg.get_srcComponent()
+
+    def _mission_ack(self: Any, msg: Any, result: int, kind: int | None = None) -> None:
+        kind = msg.mission_type if kind is None else kind
+        self._emit(self.mav.mission_ack_encode(*self._to(msg), result, kind))
+
+    def _on_mission_count(self: Any, msg: Any) -> None:
+        if msg.mission_type not in MISSION_TYPES or msg.count > MAX_ITEMS:
+            no = mavlink.MAV_MISSION_NO_SPACE if msg.count > MAX_ITEMS else None
+            self._mission_ack(msg, no or mavlink.MAV_MISSION_UNSUPPORTED)
+            return
+        if msg.count == 0:
+            self._store(msg.mission_type, [])
+            self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
+            return
+        self._upload = Upload(self._to(msg), msg.mission_type, msg.count)
+        self._request_item(0)
+
+    def _request_item(self: Any, seq: int) -> None:
+        up = self._upload
+        self._emit(self.mav.mission_request_int_encode(*up.source, seq, up.kind))
+
+    def _on_mission_item(self: Any, msg: Any) -> None:
+        up = self._upload
+        if up is None or msg.mission_type != up.kind or self._to(msg) != up.source:
+            return
+        if msg.seq != len(up.items):  # a repeat or a gap: ask for the one expected
+            self._request_item(len(up.items))
+            return
+        up.items.append(Item.from_message(msg))
+        if len(up.items) < up.count:
+            self._request_item(len(up.items))
+            return
+        self._upload = None
+        self._store(up.kind, up.items)
+        self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
+
+    def _store(self: Any, kind: int, items: list[Item]) -> None:
+        self._lists[kind] = list(items)
+        if kind == MISSION:
+            self._run = Run(self._first_seq())
+            self._send_mission_current()
+
+    def _on_mission_request_list(self: Any, msg: Any) -> None:
+        kind = msg.mission_type
+        count = len(self._stored(kind)) if kind in MISSION_TYPES else 0
+        self._emit(self.mav.mission_count_encode(*self._to(msg), count, kind))
+
+    def _on_mission_request(self: Any, msg: Any) -> None:
+        items = self._stored(msg.mission_type) if msg.mission_type in MISSION_TYPES else []
+        if not 0 <= msg.seq < len(items):
+            self._mission_ack(msg, mavlink.MAV_MISSION_INVALID_SEQUENCE)
+            return
+        as_int = msg.get_type() == "MISSION_REQUEST_INT"
+        current = msg.mission_type == MISSION and msg.seq == self._run.seq
+        self._emit(items[msg.seq].message(self.mav, self._to(msg), msg.seq, msg.mission_type,
+                                          as_int, current))
+
+    def _on_mission_clear_all(self: Any, msg: Any) -> None:
+        kinds = MISSION_TYPES if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL else (
+            (msg.mission_type,) if msg.mission_type in MISSION_TYPES else ()
+        )
+        for kind in kinds:
+            self._store(kind, [])
+        ok = mavlink.MAV_MISSION_ACCEPTED if kinds else mavlink.MAV_MISSION_UNSUPPORTED
+        self._mission_ack(msg, ok)
+
+    def _on_mission_set_current(self: Any, msg: Any) -> None:
+        if self._set_current(msg.seq):
+            return
+        self._mission_ack(msg, mavlink.MAV_MISSION_INVALID_SEQUENCE, MISSION)
+
+    def _set_current(self: Any, seq: int) -> bool:
+        if not self._first_seq() <= seq < len(self._stored(MISSION)):
+            return False
+        self._run = Run(seq)
+        self._send_mission_current()
+        return True
+
+    def _send_mission_current(self: Any) -> None:
+        total = len(self._stored(MISSION))
+        self._emit(self.mav.mission_current_encode(min(self._run.seq, max(total - 1, 0)), total))
+
+    def _cmd_mission_start(self: Any, cmd: Any) -> int:
+        first = int(cmd.params[0]) if math.isfinite(cmd.params[0]) else 0
+        if first and not self._set_current(first):
+            return mavlink.MAV_RESULT_DENIED
+        mode = self.personality.mode(self.personality.mission_mode)
+        return mavlink.MAV_RESULT_ACCEPTED if self._request_mode(mode) else self._refuse(
+            "mode_change"
+        )
+
+    def _cmd_set_mission_current(self: Any, cmd: Any) -> int:
+        ok = math.isfinite(cmd.params[0]) and self._set_current(int(cmd.params[0]))
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    def has_mission(self: Any) -> bool:
+        """Whether a mission with at least one item to fly is stored."""
+        return len(self._stored(MISSION)) > self._first_seq()
+
+    # ---- execution ----
+
+    def _mission_velocity(self: Any, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
+        """Velocity the current mission item asks for, and whether it may lift off; advances
+        through reached items (ITEM_REACHED, MISSION_CURRENT) and ends the mission."""
+        items = self._stored(MISSION)
+        pos, run = self._pos, self._run
+        while run.seq < len(items):
+            item = items[run.seq]
+            if item.command == DO_CHANGE_SPEED:
+                role = SPEED_TYPES.get(int(item.params[0]), "speed_h")
+                speed = requested_speed(item.params[1])
+                if speed is None:
+                    self._speed_overrides.pop(role, None)
+                else:
+                    self._speed_overrides[role] = speed
+            elif item.command == NAV_RTL:
+                self._advance(run)
+                self._set_mode(self.personality.mode("RTL"))
+                return (0.0, 0.0, 0.0), False
+            elif item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS):
+                result = self._fly_item(item, limits, dt)
+                if result is not None:
+                    return result
+            self._advance(run)
+        end = self.personality.mission_end_mode
+        if end is not None and self._mode.name != end:
+            self._set_mode(self.personality.mode(end))
+        return limits.toward(pos, self._hold, dt), False
+
+    def _fly_item(self: Any, item: Item, limits: SpeedLimits, dt: float) -> (
+        tuple[Vec3, bool] | None
+    ):
+        """Velocity toward a navigation item, or None once it is done."""
+        pos, run = self._pos, self._run
+        target = item.local(self.home, pos)
+        if item.command == NAV_TAKEOFF:
+            if not self._armed:
+                return (0.0, 0.0, 0.0), False
+            target = (pos[0], pos[1], target[2])
+            done = abs(pos[2] - target[2]) < TAKEOFF_REACHED_M
+            return None if done else (limits.toward(pos, target, dt), True)
+        if item.command == NAV_LAND:
+            if self.landed:
+                return None
+            if math.hypot(target[0] - pos[0], target[1] - pos[1]) > 1e-3:
+                return limits.toward(pos, (target[0], target[1], pos[2]), dt), False
+            return self._descend(target, limits, dt), False
+        radius = item.params[1] if item.command == NAV_WAYPOINT and item.params[1] > 0 else (
+            self.params.get("waypoint_radius")
+        )
+        if run.reached_at is None and math.dist(pos, target) <= radius:
+            run.reached_at = self._now
+            self._emit(self.mav.mission_item_reached_encode(run.seq))
+        hold = item.params[0] if math.isfinite(item.params[0]) else 0.0
+        if run.reached_at is not None and self._now - run.reached_at >= max(hold, 0.0):
+            return None
+        return limits.toward(pos, target, dt), False
+
+    def _advance(self: Any, run: Run) -> None:
+        items = self._stored(MISSION)
+        item = items[run.seq]
+        if item.command in (NAV_TAKEOFF, NAV_LAND) or (
+            item.command in POINT_ITEMS and run.reached_at is None
+        ):
+            self._emit(self.mav.mission_item_reached_encode(run.seq))
+        run.seq += 1
+        run.reached_at = None
+        self._hold = self._pos
+        self._send_mission_current()

@@ -1,0 +1,169 @@
+"""The mission protocol (mission, fence, rally) and flying a mission in PX4 Mission / ArduPilot
+AUTO, with pymavlink as a ground station uploads and downloads."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from mockgcs import near, wait_until
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
+
+
+def _item(
+    vehicle,
+    command: int,
+    ned: tuple[float, float, float] | None = None,
+    params: tuple[float, float, float, float] = (0, 0, 0, 0),
+) -> tuple:
+    """(frame, command, params, x, y, z) of an item at local NED `ned` (None: no position)."""
+    if ned is None:
+        return (REL, command, params, 0, 0, 0.0)
+    lat, lon, _ = vehicle.home.to_global(ned)
+    return (REL, command, params, round(lat * 1e7), round(lon * 1e7), -ned[2])
+
+
+def upload(gcs, items: list[tuple], kind: int = 0, as_int: bool = True) -> int:
+    """MISSION_COUNT, answer each MISSION_REQUEST_INT; the MISSION_ACK result."""
+    gcs.send2(gcs.mav2.mission_count_encode(1, 1, len(items), kind))
+    while True:
+        msg = gcs.recv(["MISSION_REQUEST_INT", "MISSION_ACK"], 1)
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type
+        frame, command, params, x, y, z = items[msg.seq]
+        if as_int:
+            gcs.send2(
+                gcs.mav2.mission_item_int_encode(
+                    1, 1, msg.seq, frame, command, 0, 1, *params, x, y, z, kind
+                )
+            )
+        else:  # as MAVProxy and QGC WPL files do: degrees as floats
+            gcs.send2(
+                gcs.mav2.mission_item_encode(
+                    1, 1, msg.seq, frame, command, 0, 1, *params, x / 1e7, y / 1e7, z, kind
+                )
+            )
+
+
+def download(gcs, kind: int = 0) -> list:
+    """MISSION_REQUEST_LIST, then each item by MISSION_REQUEST_INT; the items."""
+    gcs.send2(gcs.mav2.mission_request_list_encode(1, 1, kind))
+    count = gcs.recv("MISSION_COUNT", 1, where=lambda m: m.mission_type == kind).count
+    items = []
+    for seq in range(count):
+        gcs.send2(gcs.mav2.mission_request_int_encode(1, 1, seq, kind))
+        items.append(gcs.recv("MISSION_ITEM_INT", 1, where=lambda m, s=seq: m.seq == s))
+    gcs.send2(gcs.mav2.mission_ack_encode(1, 1, mavlink.MAV_MISSION_ACCEPTED, kind))
+    return items
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_upload_download_clear_for_mission_fence_and_rally(one_vehicle, autopilot):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
+    home_item = autopilot == "ardupilot"  # ArduPilot's mission starts with home
+    mission = [_item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (0, 0, 0))] if home_item else []
+    mission += [
+        _item(vehicle, mavlink.MAV_CMD_NAV_TAKEOFF, (0, 0, -5)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (30, 20, -8), (2.0, 1.5, 0, math.nan)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_LAND, (30, 20, 0)),
+    ]
+    assert upload(gcs, mission) == mavlink.MAV_MISSION_ACCEPTED
+    back = download(gcs)
+    assert [(m.command, m.x, m.y, m.z) for m in back][home_item:] == [
+        (c, x, y, z) for _, c, _, x, y, z in mission
+    ][home_item:]
+    assert back[1 + home_item].param1 == 2.0 and math.isnan(back[1 + home_item].param4)
+    if home_item:
+        assert (back[0].x, back[0].z) == (round(vehicle.home.lat * 1e7), vehicle.home.alt)
+    fence = [
+        (
+            REL,
+            mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+            (100, 0, 0, 0),
+            *_item(vehicle, 0, (0, 0, 0))[3:],
+        )
+    ]
+    rally = [_item(vehicle, mavlink.MAV_CMD_NAV_RALLY_POINT, (10, 10, -10))]
+    assert upload(gcs, fence, FENCE, as_int=False) == mavlink.MAV_MISSION_ACCEPTED
+    assert upload(gcs, rally, RALLY) == mavlink.MAV_MISSION_ACCEPTED
+    assert download(gcs, FENCE)[0].param1 == 100
+    assert download(gcs, RALLY)[0].command == mavlink.MAV_CMD_NAV_RALLY_POINT
+    gcs.send2(gcs.mav2.mission_count_encode(1, 1, 1000, 0))  # more than it holds
+    assert gcs.recv("MISSION_ACK", 1).type == mavlink.MAV_MISSION_NO_SPACE
+    gcs.send2(gcs.mav2.mission_clear_all_encode(1, 1, mavlink.MAV_MISSION_TYPE_ALL))
+    assert gcs.recv("MISSION_ACK", 1).type == mavlink.MAV_MISSION_ACCEPTED
+    assert [len(download(gcs, k)) for k in (0, FENCE, RALLY)] == [int(home_item), 0, 0]
+
+
+def test_px4_flies_a_mission(one_vehicle):
+    params = {"MPC_LAND_SPEED": 3.0, "NAV_ACC_RAD": 0.5}
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0, params=params)
+    mission = [
+        _item(vehicle, mavlink.MAV_CMD_NAV_TAKEOFF, (0, 0, -5)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (20, 0, -5), (1.0, 0, 0, math.nan)),
+        _item(vehicle, mavlink.MAV_CMD_DO_CHANGE_SPEED, None, (1, 2.0, -1, 0)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_LOITER_TIME, (20, 10, -6), (2.0, 0, 0, 0)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_LAND, (20, 10, 0)),
+    ]
+    assert upload(gcs, mission) == mavlink.MAV_MISSION_ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_MISSION_START, 0, 0) == ACCEPTED
+    assert vehicle.mode_name == "MISSION"
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    reached, slow_leg = [], []
+
+    def watch() -> bool:
+        msg = gcs.recv(["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED"], 1)
+        if msg.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(msg.seq)
+        elif len(reached) == 2 and math.hypot(msg.vx, msg.vy) > 0:
+            slow_leg.append(math.hypot(msg.vx, msg.vy))
+        return len(reached) == 4
+
+    wait_until(watch, 30)
+    assert reached == [0, 1, 3, 4]  # DO_CHANGE_SPEED is no place to reach
+    assert max(slow_leg) == pytest.approx(2.0)
+    wait_until(lambda: not vehicle.armed, 10)  # COM_DISARM_LAND after touchdown
+    assert near(vehicle.position_ned, (20, 10, 0), 0.02)
+    assert "LOITER" in [m for _, m in vehicle.mode_history][-2:]  # Hold once the mission ended
+
+
+def test_ardupilot_flies_a_mission_uploaded_as_mission_items(one_vehicle):
+    params = {"LAND_SPEED": 300, "WPNAV_RADIUS": 50}
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0, params=params)
+    mission = [
+        _item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (0, 0, 0)),  # home
+        _item(vehicle, mavlink.MAV_CMD_NAV_TAKEOFF, (0, 0, -6)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (-15, 12, -6)),
+        _item(vehicle, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH),
+    ]
+    assert gcs.set_mode(1, "ardupilot", "AUTO") == mavlink.MAV_RESULT_FAILED  # no mission
+    assert upload(gcs, mission, as_int=False) == mavlink.MAV_MISSION_ACCEPTED
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    assert gcs.set_mode(1, "ardupilot", "AUTO") == ACCEPTED
+    current = gcs.recv("MISSION_CURRENT", 1, where=lambda m: m.seq == 2, timeout=20)
+    assert current.total == 4
+    gcs.recv("MISSION_ITEM_REACHED", 1, where=lambda m: m.seq == 2, timeout=20)
+    wait_until(lambda: vehicle.mode_name == "RTL", 20)
+    wait_until(lambda: vehicle.landed and not vehicle.armed, 30)
+    assert near(vehicle.position_ned, (0, 0, 0), 0.02)
+    assert [m for _, m in vehicle.mode_history] == ["STABILIZE", "GUIDED", "AUTO", "RTL"]
+
+
+def test_set_current(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0)
+    items = [_item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (n, 0, -5)) for n in (5, 10, 15)]
+    assert upload(gcs, items) == mavlink.MAV_MISSION_ACCEPTED
+    gcs.mav.mission_set_current_send(1, 1, 2)
+    assert gcs.recv("MISSION_CURRENT", 1, where=lambda m: m.seq == 2).total == 3
+    assert gcs.command(1, mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 7) == mavlink.MAV_RESULT_DENIED
+    gcs.mav.mission_request_int_send(1, 1, 1, 0)
+    assert gcs.recv("MISSION_ITEM_INT", 1).current == 1
