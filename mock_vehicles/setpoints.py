@@ -97,6 +97,40 @@ def from_global_int(msg: Any, home: Home, now: float) -> Setpoint | None:
     return _checked(position, None, msg.type_mask, msg.yaw, now)
 
 
+G = 9.81
+TILT_RESPONSE_S = 1.0  # attitude targets: a tilt asks for the speed it gives in this long
+HOVER_THRUST = 0.5
+THRUST_CLIMB_M_S = 3.0  # attitude targets: full thrust asks for this climb (then saturated)
+ATTITUDE_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
+THROTTLE_IGNORE = mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE
+
+
+def from_attitude_target(msg: Any, now: float) -> Setpoint | None:
+    """A SET_ATTITUDE_TARGET approximated as a velocity target (the mock has no attitude
+    dynamics): roll / pitch ask for `g tan(tilt) * 1 s` to the side / forward, turned by the
+    target's yaw; thrust above / below 0.5 (hover) a climb / descent of up to 3 m/s; body rates
+    are ignored. None if the quaternion is not a rotation."""
+    roll = pitch = 0.0
+    yaw = None
+    if not msg.type_mask & ATTITUDE_IGNORE:
+        w, x, y, z = msg.q
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        if not (math.isfinite(norm) and 0.9 < norm < 1.1):
+            return None
+        w, x, y, z = (c / norm for c in (w, x, y, z))
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    thrust = HOVER_THRUST if msg.type_mask & THROTTLE_IGNORE else msg.thrust
+    if not math.isfinite(thrust):
+        return None
+    forward = -math.tan(max(-1.4, min(1.4, pitch))) * G * TILT_RESPONSE_S
+    right = math.tan(max(-1.4, min(1.4, roll))) * G * TILT_RESPONSE_S
+    vn, ve = rotate_by_yaw(forward, right, yaw or 0.0)
+    climb = (thrust - HOVER_THRUST) / HOVER_THRUST * THRUST_CLIMB_M_S
+    return Setpoint(None, (vn, ve, -climb), yaw, now)
+
+
 def _checked(
     position: Vec3 | None, velocity: Vec3 | None, mask: int, yaw: float, now: float
 ) -> Setpoint | None:

@@ -30,6 +30,9 @@ HEALTHY_SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
     | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 )
+# Healthy though neither present nor enabled: no fence is breached. ArduPilot sets the bit so
+# whenever its fence has not failed; MAVProxy reads a clear bit as "fence breach".
+HEALTHY_ONLY = mavlink.MAV_SYS_STATUS_GEOFENCE
 # Reported present and enabled but unhealthy while there is no position estimate: MAVSDK reads
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
@@ -64,7 +67,7 @@ def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
 
 def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
     s = HEALTHY_SENSORS
-    health = s if v.position_known else s & ~NO_POSITION_UNHEALTHY
+    health = (s if v.position_known else s & ~NO_POSITION_UNHEALTHY) | HEALTHY_ONLY
     b = v.battery
     return v.mav.sys_status_encode(
         s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),

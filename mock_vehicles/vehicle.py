@@ -27,7 +27,12 @@ from mock_vehicles.navigation import (
 )
 from mock_vehicles.params import ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
-from mock_vehicles.setpoints import Setpoint, from_global_int, from_local_ned
+from mock_vehicles.setpoints import (
+    Setpoint,
+    from_attitude_target,
+    from_global_int,
+    from_local_ned,
+)
 from mock_vehicles.telemetry import (
     BUILDERS,
     DATA_STREAMS,
@@ -411,6 +416,9 @@ class MockVehicle(CommandHandlers, MissionProtocol):
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
         self._accept_setpoint(from_local_ned(msg, self._pos, self._yaw, self._now))
 
+    def _on_set_attitude_target(self, msg: Any) -> None:
+        self._accept_setpoint(from_attitude_target(msg, self._now))
+
     def _on_set_position_target_global_int(self, msg: Any) -> None:
         self._accept_setpoint(from_global_int(msg, self.home, self._now))
 
@@ -663,6 +671,7 @@ _MESSAGE_HANDLERS: dict[str, Callable[[MockVehicle, Any], None]] = {
     "SET_MODE": MockVehicle._on_set_mode,
     "SET_POSITION_TARGET_LOCAL_NED": MockVehicle._on_set_position_target_local_ned,
     "SET_POSITION_TARGET_GLOBAL_INT": MockVehicle._on_set_position_target_global_int,
+    "SET_ATTITUDE_TARGET": MockVehicle._on_set_attitude_target,
     "MANUAL_CONTROL": MockVehicle._on_manual_control,
     "PARAM_REQUEST_LIST": MockVehicle._on_param_request_list,
     "PARAM_REQUEST_READ": MockVehicle._on_param_request_read,

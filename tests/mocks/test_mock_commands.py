@@ -27,8 +27,10 @@ def _airborne(gcs, vehicle, autopilot: str, altitude: float = 5.0) -> None:
     assert gcs.command(1, *takeoff) == ACCEPTED
     hovering = ("LOITER" if autopilot == "px4" else "GUIDED", (0.0, 0.0, 0.0))
     wait_until(
-        lambda: (vehicle.mode_name, vehicle.velocity_ned) == hovering
-        and near(vehicle.position_ned, (0, 0, -altitude), 1e-6),
+        lambda: (
+            (vehicle.mode_name, vehicle.velocity_ned) == hovering
+            and near(vehicle.position_ned, (0, 0, -altitude), 1e-6)
+        ),
         20,
     )
 
@@ -155,3 +157,32 @@ def test_manual_control_moves_the_vehicle_in_its_stick_mode(
     held, since = vehicle.position_ned, vehicle.sim_time
     wait_until(lambda: vehicle.sim_time > since + 1.0, 5)
     assert vehicle.position_ned == held
+
+
+def _quaternion(pitch: float, yaw: float) -> list[float]:
+    """[w, x, y, z] of a zero-roll attitude (radians)."""
+    cp, sp, cy, sy = math.cos(pitch / 2), math.sin(pitch / 2), math.cos(yaw / 2), math.sin(yaw / 2)
+    return [cp * cy, -sp * sy, sp * cy, cp * sy]
+
+
+def test_attitude_targets_fly_offboard_as_velocity_approximations(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=5.0, params={"COM_OF_LOSS_T": 5.0})
+    _airborne(gcs, vehicle, "px4")
+
+    def attitude(pitch_deg: float, yaw_deg: float, thrust: float) -> None:
+        q = _quaternion(math.radians(pitch_deg), math.radians(yaw_deg))
+        gcs.mav.set_attitude_target_send(0, 1, 1, 0x07, q, 0, 0, 0, thrust)  # rates ignored
+
+    attitude(0, 0, 0.5)  # level at hover thrust: an offboard signal that holds
+    assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED
+    gcs.recv("ATTITUDE", 1)
+    assert vehicle.velocity_ned == pytest.approx((0, 0, 0), abs=1e-9)
+    attitude(-10, 90, 0.75)  # nose down 10 deg facing east, more thrust
+    m = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: m.vy > 0)
+    assert (m.vx, m.vy, m.vz) == pytest.approx(
+        (0, 9.81 * math.tan(math.radians(10)), -1.5), abs=1e-3
+    )
+    assert vehicle.yaw == pytest.approx(math.pi / 2)
+    before = vehicle.counters["rejected_setpoints"]
+    gcs.mav.set_attitude_target_send(0, 1, 1, 0x07, [0, 0, 0, 0], 0, 0, 0, 0.5)  # no rotation
+    wait_until(lambda: vehicle.counters["rejected_setpoints"] == before + 1, 5)

@@ -284,6 +284,9 @@ def test_requested_messages_and_rates(make_fleet, gcs_factory):
     sys_status = gcs.recv("SYS_STATUS", 1)
     for bit in (mavlink.MAV_SYS_STATUS_SENSOR_GPS, mavlink.MAV_SYS_STATUS_PREARM_CHECK):
         assert sys_status.onboard_control_sensors_health & bit
+    fence = mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, not breached: MAVProxy says nothing
+    assert sys_status.onboard_control_sensors_health & fence
+    assert not sys_status.onboard_control_sensors_present & fence
 
 
 def test_denied_commands_fault(make_fleet, gcs_factory):
