@@ -205,6 +205,18 @@ class MissionProtocol:
             "mode_change"
         )
 
+    def _mission_startable(self: Any) -> bool:
+        """Whether the mission can start now: ArduPilot refuses AUTO armed on the ground
+        unless the next item is a take-off (ModeAuto: "Auto: Missing Takeoff Cmd")."""
+        text = self.personality.mission_needs_takeoff
+        items, seq = self._stored(MISSION), self._run.seq
+        if text is None or not (self._armed and self.landed):
+            return True
+        if seq < len(items) and items[seq].command == NAV_TAKEOFF:
+            return True
+        self._statustext(mavlink.MAV_SEVERITY_CRITICAL, text)
+        return False
+
     def _cmd_set_mission_current(self: Any, cmd: Any) -> int:
         ok = math.isfinite(cmd.params[0]) and self._set_current(int(cmd.params[0]))
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
@@ -261,6 +273,7 @@ class MissionProtocol:
             if math.hypot(target[0] - pos[0], target[1] - pos[1]) > 1e-3:
                 return limits.toward(pos, (target[0], target[1], pos[2]), dt), False
             return self._descend(target, limits, dt), False
+        lift = self.personality.mission_needs_takeoff is None  # PX4 takes off by itself
         radius = item.params[1] if item.command == NAV_WAYPOINT and item.params[1] > 0 else (
             self.params.get("waypoint_radius")
         )
@@ -270,14 +283,15 @@ class MissionProtocol:
         hold = item.params[0] if math.isfinite(item.params[0]) else 0.0
         if run.reached_at is not None and self._now - run.reached_at >= max(hold, 0.0):
             return None
-        return limits.toward(pos, target, dt), False
+        return limits.toward(pos, target, dt), lift
 
     def _advance(self: Any, run: Run) -> None:
         items = self._stored(MISSION)
         item = items[run.seq]
-        if item.command in (NAV_TAKEOFF, NAV_LAND) or (
+        navigation = item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS)
+        if (item.command in (NAV_TAKEOFF, NAV_LAND) or (
             item.command in POINT_ITEMS and run.reached_at is None
-        ):
+        )) or (not navigation and self.personality.mission_reports_do_items):
             self._emit(self.mav.mission_item_reached_encode(run.seq))
         run.seq += 1
         run.reached_at = None

@@ -80,6 +80,8 @@ class Personality:
     mission_mode: str  # the mode that flies the stored mission
     mission_home_item: bool  # ArduPilot: mission item 0 is home, flown from item 1
     mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
+    mission_needs_takeoff: str | None  # refusal text: armed on the ground, next item no take-off
+    mission_reports_do_items: bool  # MISSION_ITEM_REACHED for DO_ items too (PX4 navigator)
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -177,6 +179,8 @@ PX4 = Personality(
     mission_mode="MISSION",
     mission_home_item=False,
     mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
+    mission_needs_takeoff=None,  # PX4 takes off to the first item's altitude by itself
+    mission_reports_do_items=True,
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -236,6 +240,8 @@ ARDUPILOT = Personality(
     mission_mode="AUTO",
     mission_home_item=True,
     mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
+    mission_needs_takeoff="Auto: Missing Takeoff Cmd",
+    mission_reports_do_items=False,
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},

@@ -481,6 +481,8 @@ class MockVehicle(CommandHandlers, MissionProtocol):
                 return False
             if self._run.seq >= len(self._stored(MISSION)):  # finished: fly it again
                 self._set_current(self._first_seq())
+            if not self._mission_startable():
+                return False
         self._choose_mode(mode)
         return True
 

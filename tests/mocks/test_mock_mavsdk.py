@@ -12,9 +12,12 @@ from typing import Any
 import pytest
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.mission import MissionAsync
+from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 from mavsdk.asyncio.plugins.offboard import OffboardAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.plugins.action import ActionError, ActionResult
+from mavsdk.plugins.mission import MissionItem, MissionPlan
 from mavsdk.plugins.offboard import PositionNedYaw
 from mavsdk.plugins.telemetry import FlightMode, LandedState
 from mockgcs import near
@@ -222,3 +225,81 @@ def test_two_vehicles_one_mavsdk(make_fleet):
     for v in fleet.vehicles:
         assert near(v.position_ned, (*targets[v.sysid][:2], 0.0))
         assert [m for _, m in v.mode_history] == ["LOITER", "OFFBOARD", "LAND", "OFFBOARD"]
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_goto_location_over_mavsdk(make_fleet, autopilot):
+    # As MAVSDK's goto example: arm, take off, goto_location (DO_REPOSITION), then land.
+    fleet = make_fleet(1, autopilot=autopilot, speedup=5.0, max_speed_h=5.0)
+    vehicle = fleet.vehicles[0]
+    target_ned = (15.0, -10.0, -6.0)
+    lat, lon, alt = vehicle.home.to_global(target_ned)
+
+    async def fly() -> None:
+        async with first_vehicle(fleet) as system:
+            action = ActionAsync(system)
+            await action.arm()
+            await action.takeoff()
+            await until(lambda: vehicle.position_ned[2] < -1.5, 10)
+            await action.goto_location(lat, lon, alt, 0.0)
+            await until(lambda: near(vehicle.position_ned, target_ned, 0.05), 20)
+            await action.land()
+            await until(lambda: not vehicle.armed, 30)
+
+    asyncio.run(fly())
+    assert near(vehicle.position_ned, (*target_ned[:2], 0.0), 0.05)
+    goto_mode = "LOITER" if autopilot == "px4" else "GUIDED"
+    assert goto_mode in [m for _, m in vehicle.mode_history]
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_mission_upload_and_fly_over_mavsdk(make_fleet, autopilot):
+    # As MAVSDK's mission example: upload a plan, arm, start, follow the progress to the end.
+    params = {"px4": {"MPC_LAND_SPEED": 3.0}, "ardupilot": {"LAND_SPEED": 300}}[autopilot]
+    fleet = make_fleet(1, autopilot=autopilot, speedup=5.0, max_speed_h=5.0, params=params)
+    vehicle = fleet.vehicles[0]
+    points = [(10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]
+    # MAVSDK 4.1 sends ArduPilot no home item, and ArduPilot (like the mock) takes item 0 as
+    # home: lead with a placeholder at home. A speed adds a DO_CHANGE_SPEED after each item,
+    # which ArduPilot never reports reached, so MAVSDK would never see the end: none there.
+    speed = 5.0 if autopilot == "px4" else math.nan
+    if autopilot == "ardupilot":
+        points.insert(0, (0.0, 0.0))
+    items = []
+    for north, east in points:
+        lat, lon, _ = vehicle.home.to_global((north, east, 0.0))
+        items.append(
+            MissionItem(lat, lon, 5.0, speed, True, math.nan, math.nan,
+                        MissionItem.CameraAction.NONE, math.nan, math.nan, 1.0, math.nan,
+                        math.nan, MissionItem.VehicleAction.NONE)
+        )
+
+    async def fly() -> None:
+        async with first_vehicle(fleet) as system:
+            mission, action = MissionAsync(system), ActionAsync(system)
+            await mission.upload_mission(MissionPlan(items))
+            if autopilot == "px4":
+                back = await mission.download_mission()
+                assert len(back.mission_items) == len(points)
+                assert back.mission_items[1].latitude_deg == pytest.approx(items[1].latitude_deg)
+            else:  # MAVSDK 4.1's Mission plugin rejects ArduPilot's home item (frame GLOBAL)
+                raw = await MissionRawAsync(system).download_mission()
+                home, *rest = raw
+                assert (home.seq, home.frame, home.x) == (0, 0, round(vehicle.home.lat * 1e7))
+                assert [i.x for i in rest] == [round(i.latitude_deg * 1e7) for i in items[1:]]
+            await action.arm()
+            if autopilot == "ardupilot":  # AUTO needs a take-off item on the ground: GUIDED
+                await action.takeoff()
+                await until(lambda: vehicle.position_ned[2] < -1.5, 10)
+            await mission.start_mission()
+            progress = await first(
+                mission.subscribe_mission_progress(), lambda p: p.current == p.total, 60
+            )
+            assert progress.total == len(points)
+            assert await mission.is_mission_finished()
+            await action.land()
+            await until(lambda: not vehicle.armed, 30)
+
+    asyncio.run(fly())
+    assert near(vehicle.position_ned, (0.0, 10.0, 0.0), 1.0)  # within the acceptance radius
+    assert ("MISSION" if autopilot == "px4" else "AUTO") in [m for _, m in vehicle.mode_history]

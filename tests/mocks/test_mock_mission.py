@@ -122,12 +122,12 @@ def test_px4_flies_a_mission(one_vehicle):
         msg = gcs.recv(["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED"], 1)
         if msg.get_type() == "MISSION_ITEM_REACHED":
             reached.append(msg.seq)
-        elif len(reached) == 2 and math.hypot(msg.vx, msg.vy) > 0:
+        elif len(reached) == 3 and math.hypot(msg.vx, msg.vy) > 0:  # after the speed change
             slow_leg.append(math.hypot(msg.vx, msg.vy))
-        return len(reached) == 4
+        return len(reached) == 5
 
     wait_until(watch, 30)
-    assert reached == [0, 1, 3, 4]  # DO_CHANGE_SPEED is no place to reach
+    assert reached == [0, 1, 2, 3, 4]  # PX4 reports its DO_ items reached too
     assert max(slow_leg) == pytest.approx(2.0)
     wait_until(lambda: not vehicle.armed, 10)  # COM_DISARM_LAND after touchdown
     assert near(vehicle.position_ned, (20, 10, 0), 0.02)

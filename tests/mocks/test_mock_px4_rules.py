@@ -94,11 +94,11 @@ def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(one_vehicle, l
     else:  # in OFFBOARD onto the ground: PX4's land detector disarms in any mode
         gcs.setpoint(1, *air[:2], 0.0)
         touchdown = _touchdown_s(gcs)
-    assert vehicle.armed  # no instant disarm on touchdown
     wait_until(lambda: not vehicle.armed, 10)
     disarmed_at, armed = vehicle.arming_history[-1]
     assert not armed
-    assert disarmed_at - touchdown == pytest.approx(2.0, abs=1.5 * fleet.dt)  # COM_DISARM_LAND
+    # COM_DISARM_LAND after the touchdown, not at once (read from the vehicle clock: no race)
+    assert disarmed_at - touchdown == pytest.approx(2.0, abs=1.5 * fleet.dt)
     hb = gcs.recv("HEARTBEAT", 1, where=lambda m: not m.base_mode & 128)
     assert hb.custom_mode == OFFBOARD_CUSTOM_MODE  # the last mode the user chose
     expected = ["OFFBOARD", "LAND", "OFFBOARD"] if landing == "NAV_LAND" else ["OFFBOARD"]
