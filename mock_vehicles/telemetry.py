@@ -38,6 +38,7 @@ HEALTHY_ONLY = mavlink.MAV_SYS_STATUS_GEOFENCE
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # What an autopilot without a position estimate does not send.
 STATUSTEXT_CHARS = 50
+SCHEDULE_EPS_S = 1e-9
 UINT16_MAX = 2**16 - 1  # BATTERY_STATUS: no such cell
 INT16_MAX = 2**15 - 1  # BATTERY_STATUS: temperature unknown
 # `Faults.garbage_global`: 150 deg latitude, 200 deg longitude, both out of range (degE7).
@@ -282,7 +283,7 @@ class StreamSchedule:
     def due(self, now: float) -> Iterator[int]:
         """Message ids to send at `now`; each is rescheduled one interval on, without bursts."""
         for msg_id, when in self._due.items():
-            if when <= now:
+            if when <= now + SCHEDULE_EPS_S:  # float sums of intervals must not skip a step
                 interval = self._interval[msg_id]
                 nxt = when + interval
                 self._due[msg_id] = nxt if nxt > now else now + interval

@@ -150,7 +150,7 @@ def test_ardupilot_disarms_on_touchdown_and_stays_in_land(one_vehicle):
     assert gcs.command(1, mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
     touchdown = _touchdown_s(gcs)
     wait_until(lambda: not vehicle.armed, 10)
-    assert vehicle.arming_history[-1][0] == pytest.approx(touchdown, abs=1e-6)
+    assert vehicle.arming_history[-1][0] == pytest.approx(touchdown, abs=1e-6)  # same step
     assert vehicle.mode_name == "LAND"
 
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
 from mockgcs import wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from mock_vehicles.telemetry import StreamSchedule
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 
@@ -72,3 +75,18 @@ def test_battery_drains_while_armed_into_the_low_battery_failsafe(
     assert status.battery_remaining <= low + 1 and status.voltage_battery < 12600
     drained = gcs.recv("BATTERY_STATUS", 1)
     assert drained.current_consumed > 0 and drained.current_battery == 1000  # 10 A armed
+
+
+@pytest.mark.parametrize("hz", [50.0, 25.0, 10.0])
+def test_stream_schedule_never_skips_a_step(hz):
+    # 5000 steps of 20 ms: float sums of intervals once made a 50 Hz stream miss steps.
+    schedule = StreamSchedule()
+    schedule.set_rate(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, hz, 0.0)
+    sent = [
+        k
+        for k in range(1, 5001)
+        if mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED in list(schedule.due(k * 0.02))
+    ]
+    every = round(50 / hz)  # steps between two
+    assert all(b - a == every for a, b in itertools.pairwise(sent[1:]))  # after the first
+    assert sent[-1] > 5000 - every
