@@ -10,11 +10,13 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
+from mock_vehicles.fence import Limits, breached
 from mock_vehicles.navigation import SPEED_TYPES, requested_speed
 from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
-MISSION_TYPES = (MISSION, mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY)
+FENCE = mavlink.MAV_MISSION_TYPE_FENCE
+MISSION_TYPES = (MISSION, FENCE, mavlink.MAV_MISSION_TYPE_RALLY)
 MAX_ITEMS = 500
 TAKEOFF_REACHED_M = 0.05
 NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
@@ -99,6 +101,7 @@ class MissionProtocol:
         self._lists: dict[int, list[Item]] = {kind: [] for kind in MISSION_TYPES}
         self._upload: Upload | None = None
         self._run = Run(self._first_seq())
+        self.fence_breached = False
 
     def _first_seq(self: Any) -> int:
         return 1 if self.personality.mission_home_item else 0
@@ -220,6 +223,34 @@ class MissionProtocol:
     def _cmd_set_mission_current(self: Any, cmd: Any) -> int:
         ok = math.isfinite(cmd.params[0]) and self._set_current(int(cmd.params[0]))
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    def fence(self: Any) -> tuple[Limits, bool] | None:
+        """The fence in force: its limits and whether its zones count; None if it is off."""
+        p, get = self.personality, self.params.get
+        if self.params.has_role("fence_enable") and get("fence_enable") < 1:
+            return None
+        bits = p.fence_type_bits
+        kind = int(get("fence_type")) if bits is not None else 0
+
+        def limit(role: str, bit: str) -> float | None:
+            on = kind & bits[bit] if bits is not None else get(role) > 0
+            return get(role) if on else None
+
+        limits = Limits(limit("fence_alt_max", "alt"), limit("fence_radius", "circle"))
+        zones = bool(self._lists[FENCE]) and (bits is None or bool(kind & bits["zones"]))
+        if limits == Limits() and not zones:
+            return None
+        return limits, zones
+
+    def _check_fence(self: Any) -> None:
+        """A breach while armed and airborne selects the fence action's mode, once per breach."""
+        fence = self.fence()
+        out = fence is not None and breached(self._pos, self.home, self._lists[FENCE], *fence)
+        if out and not self.fence_breached and self._armed and not self.landed:
+            action = self.personality.fence_actions.get(int(self.params.get("fence_action")))
+            if action is not None and self._mode.name != action:
+                self._set_mode(self.personality.mode(action))
+        self.fence_breached = out
 
     def has_mission(self: Any) -> bool:
         """Whether a mission with at least one item to fly is stored."""

@@ -82,6 +82,9 @@ class Personality:
     mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
     mission_needs_takeoff: str | None  # refusal text: armed on the ground, next item no take-off
     mission_reports_do_items: bool  # MISSION_ITEM_REACHED for DO_ items too (PX4 navigator)
+    fence_type_bits: dict[str, int] | None  # which fence_type bits enable "alt", "circle",
+    # "zones"; None: each limit is on when its parameter is positive, the zones always
+    fence_actions: dict[int, str]  # fence_action parameter value -> the mode a breach selects
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -181,6 +184,8 @@ PX4 = Personality(
     mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
     mission_needs_takeoff=None,  # PX4 takes off to the first item's altitude by itself
     mission_reports_do_items=True,
+    fence_type_bits=None,  # GF_MAX_HOR_DIST / GF_MAX_VER_DIST 0 = off; fence items always
+    fence_actions={2: "LOITER", 3: "RTL", 5: "LAND"},  # GF_ACTION: 0 none, 1 warn, 4 terminate
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -242,6 +247,8 @@ ARDUPILOT = Personality(
     mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
     mission_needs_takeoff="Auto: Missing Takeoff Cmd",
     mission_reports_do_items=False,
+    fence_type_bits={"alt": 1, "circle": 2, "zones": 4},  # FENCE_TYPE, with FENCE_ENABLE
+    fence_actions={1: "RTL", 2: "LAND", 3: "RTL", 4: "BRAKE", 5: "RTL"},  # FENCE_ACTION
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},

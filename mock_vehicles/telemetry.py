@@ -30,9 +30,9 @@ HEALTHY_SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
     | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 )
-# Healthy though neither present nor enabled: no fence is breached. ArduPilot sets the bit so
-# whenever its fence has not failed; MAVProxy reads a clear bit as "fence breach".
-HEALTHY_ONLY = mavlink.MAV_SYS_STATUS_GEOFENCE
+# Present and enabled while a fence is in force; healthy unless breached (ArduPilot sets the
+# health bit whenever its fence has not failed; MAVProxy reads a clear bit as "fence breach").
+GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 # Reported present and enabled but unhealthy while there is no position estimate: MAVSDK reads
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
@@ -67,8 +67,9 @@ def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
 
 
 def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
-    s = HEALTHY_SENSORS
-    health = (s if v.position_known else s & ~NO_POSITION_UNHEALTHY) | HEALTHY_ONLY
+    s = HEALTHY_SENSORS | (GEOFENCE if v.fence() is not None else 0)
+    health = s if v.position_known else s & ~NO_POSITION_UNHEALTHY
+    health = health & ~GEOFENCE if v.fence_breached else health | GEOFENCE
     b = v.battery
     return v.mav.sys_status_encode(
         s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),

@@ -274,6 +274,7 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._battery_step(dt)
         self._check_failsafes()
         self._fly(dt)
+        self._check_fence()
         self._check_ground_disarm()
         for msg in self._repeat_acks:
             self._emit(msg)

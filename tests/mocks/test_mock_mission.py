@@ -9,12 +9,17 @@ import pytest
 from mockgcs import near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles import Home
+from mock_vehicles.fence import Limits, breached
+from mock_vehicles.mission import Item
+
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 FENCE, RALLY = mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY
+POLYGON_IN = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
 
 
 def _item(
@@ -167,3 +172,60 @@ def test_set_current(one_vehicle):
     assert gcs.command(1, mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 7) == mavlink.MAV_RESULT_DENIED
     gcs.mav.mission_request_int_send(1, 1, 1, 0)
     assert gcs.recv("MISSION_ITEM_INT", 1).current == 1
+
+
+def test_fence_geometry():
+    home = Home(47.0, 8.0, 400.0)
+
+    def vertex(command: int, n: float, e: float, count: int = 0) -> Item:
+        lat, lon, _ = home.to_global((n, e, 0.0))
+        return Item(REL, command, 1, (count, 0, 0, 0), round(lat * 1e7), round(lon * 1e7), 0.0)
+
+    square = [vertex(POLYGON_IN, n, e, 4) for n, e in ((-10, -10), (-10, 10), (10, 10), (10, -10))]
+    hole = [vertex(mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION, 5, 5, 2)]  # radius 2 m
+    fence = [*square, *hole]
+    for pos, out in [
+        ((0, 0, -5), False),
+        ((11, 0, -5), True),
+        ((5, 5, -5), True),
+        ((5, 7.5, -5), False),
+        ((-9.9, 9.9, 0), False),
+    ]:
+        assert breached(pos, home, fence, Limits(), True) is out, pos
+    assert not breached((50, 0, -5), home, fence, Limits(), False)  # zones off
+    assert breached((0, 0, -31), home, [], Limits(max_alt=30.0), True)
+    assert breached((30, 40, -1), home, [], Limits(max_distance=49.0), True)
+    assert not breached((30, 40, -1), home, [], Limits(max_distance=51.0), True)
+
+
+def test_ardupilot_inclusion_circle_breach_lands(one_vehicle):
+    params = {"FENCE_ENABLE": 1, "FENCE_TYPE": 4, "FENCE_ACTION": 2}
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0, params=params)
+    center = _item(vehicle, 0, (0, 0, 0))
+    circle = [(REL, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, (15, 0, 0, 0), *center[3:])]
+    assert upload(gcs, circle, FENCE) == mavlink.MAV_MISSION_ACCEPTED
+    fenced = gcs.recv("SYS_STATUS", 1)
+    geofence = mavlink.MAV_SYS_STATUS_GEOFENCE
+    assert fenced.onboard_control_sensors_present & fenced.onboard_control_sensors_health & geofence
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
+    wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-5.0), 10)
+    gcs.setpoint(1, 30.0, 0.0, -5.0)
+    wait_until(lambda: vehicle.mode_name == "LAND", 10)  # FENCE_ACTION 2
+    assert vehicle.position_ned[0] == pytest.approx(15.0, abs=0.25)  # one step past the edge
+    breach = gcs.recv(
+        "SYS_STATUS", 1, where=lambda m: not m.onboard_control_sensors_health & geofence
+    )
+    assert breach.onboard_control_sensors_enabled & geofence
+
+
+def test_px4_altitude_limit_breach_returns(one_vehicle):
+    params = {"GF_MAX_VER_DIST": 8.0, "GF_ACTION": 3, "COM_OF_LOSS_T": 5.0}
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0, params=params)
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7) == ACCEPTED
+    wait_until(lambda: vehicle.mode_name == "LOITER", 10)
+    assert gcs.enter_offboard(1, (0, 0, -12)) == ACCEPTED
+    wait_until(lambda: vehicle.mode_name == "RTL", 10)  # GF_ACTION 3 above 8 m
+    assert [m for _, m in vehicle.mode_history][-2:] == ["OFFBOARD", "RTL"]
