@@ -30,11 +30,15 @@ HEALTHY_SENSORS = (
     | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
     | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 )
+# Present and enabled while a fence is in force; healthy unless breached (ArduPilot sets the
+# health bit whenever its fence has not failed; MAVProxy reads a clear bit as "fence breach").
+GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 # Reported present and enabled but unhealthy while there is no position estimate: MAVSDK reads
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
 # What an autopilot without a position estimate does not send.
 STATUSTEXT_CHARS = 50
+SCHEDULE_EPS_S = 1e-9
 UINT16_MAX = 2**16 - 1  # BATTERY_STATUS: no such cell
 INT16_MAX = 2**15 - 1  # BATTERY_STATUS: temperature unknown
 # `Faults.garbage_global`: 150 deg latitude, 200 deg longitude, both out of range (degE7).
@@ -63,8 +67,9 @@ def _heartbeat(v: MockVehicle) -> mavlink.MAVLink_message:
 
 
 def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
-    s = HEALTHY_SENSORS
+    s = HEALTHY_SENSORS | (GEOFENCE if v.fence() is not None else 0)
     health = s if v.position_known else s & ~NO_POSITION_UNHEALTHY
+    health = health & ~GEOFENCE if v.fence_breached else health | GEOFENCE
     b = v.battery
     return v.mav.sys_status_encode(
         s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),
@@ -279,7 +284,7 @@ class StreamSchedule:
     def due(self, now: float) -> Iterator[int]:
         """Message ids to send at `now`; each is rescheduled one interval on, without bursts."""
         for msg_id, when in self._due.items():
-            if when <= now:
+            if when <= now + SCHEDULE_EPS_S:  # float sums of intervals must not skip a step
                 interval = self._interval[msg_id]
                 nxt = when + interval
                 self._due[msg_id] = nxt if nxt > now else now + interval

@@ -94,11 +94,11 @@ def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(one_vehicle, l
     else:  # in OFFBOARD onto the ground: PX4's land detector disarms in any mode
         gcs.setpoint(1, *air[:2], 0.0)
         touchdown = _touchdown_s(gcs)
-    assert vehicle.armed  # no instant disarm on touchdown
     wait_until(lambda: not vehicle.armed, 10)
     disarmed_at, armed = vehicle.arming_history[-1]
     assert not armed
-    assert disarmed_at - touchdown == pytest.approx(2.0, abs=1.5 * fleet.dt)  # COM_DISARM_LAND
+    # COM_DISARM_LAND after the touchdown, not at once (read from the vehicle clock: no race)
+    assert disarmed_at - touchdown == pytest.approx(2.0, abs=1.5 * fleet.dt)
     hb = gcs.recv("HEARTBEAT", 1, where=lambda m: not m.base_mode & 128)
     assert hb.custom_mode == OFFBOARD_CUSTOM_MODE  # the last mode the user chose
     expected = ["OFFBOARD", "LAND", "OFFBOARD"] if landing == "NAV_LAND" else ["OFFBOARD"]
@@ -150,7 +150,7 @@ def test_ardupilot_disarms_on_touchdown_and_stays_in_land(one_vehicle):
     assert gcs.command(1, mavlink.MAV_CMD_NAV_LAND) == ACCEPTED
     touchdown = _touchdown_s(gcs)
     wait_until(lambda: not vehicle.armed, 10)
-    assert vehicle.arming_history[-1][0] == pytest.approx(touchdown, abs=1e-6)
+    assert vehicle.arming_history[-1][0] == pytest.approx(touchdown, abs=1e-6)  # same step
     assert vehicle.mode_name == "LAND"
 
 
