@@ -40,10 +40,11 @@ def command_with_texts(gcs, sysid: int, command: int, *params: float) -> tuple[i
     return result, ["".join(text for _, text in sorted(parts)) for parts in chunks.values()]
 
 
-def idle(vehicle, seconds: float) -> None:
-    """Let `seconds` of simulated time pass from now (after everything already sent)."""
+def idle(gcs, vehicle, seconds: float) -> None:
+    """Let `seconds` of simulated time pass from now (after everything already sent), reading
+    what arrives meanwhile: a socket left full drops the answer to the next command."""
     since = vehicle.sim_time
-    wait_until(lambda: vehicle.sim_time >= since + seconds, 10)
+    wait_until(lambda: gcs.drain() or vehicle.sim_time >= since + seconds, 10)
 
 
 def test_px4_offboard_entry_and_arming_rules(one_vehicle):
@@ -52,7 +53,7 @@ def test_px4_offboard_entry_and_arming_rules(one_vehicle):
     point = (0.0, 0.0, -3.0)
 
     assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED  # disarmed: no setpoint needed
-    idle(vehicle, 1.5)  # > COM_OF_LOSS_T: no offboard-loss failsafe while disarmed
+    idle(gcs, vehicle, 1.5)  # > COM_OF_LOSS_T: no offboard-loss failsafe while disarmed
     assert vehicle.mode_name == "OFFBOARD" and not vehicle.setpoints_streaming
     assert command_with_texts(gcs, 1, ARM, 1) == (REJECTED, [HEALTH_TEXT])
     assert not vehicle.armed
@@ -62,7 +63,7 @@ def test_px4_offboard_entry_and_arming_rules(one_vehicle):
     wait_until(lambda: gcs.setpoint(1, *point) or near(vehicle.position_ned, point), 10)
 
     assert gcs.set_mode(1, "px4", "LOITER") == ACCEPTED
-    idle(vehicle, 1.5)
+    idle(gcs, vehicle, 1.5)
     assert gcs.set_mode(1, "px4", "OFFBOARD") == REJECTED  # armed, newest setpoint too old
     assert vehicle.mode_name == "LOITER"
     gcs.setpoint(1, *point)
@@ -105,7 +106,7 @@ def test_px4_disarms_after_touchdown_and_returns_to_the_user_mode(one_vehicle, l
     assert [m for _, m in vehicle.mode_history][-len(expected) :] == expected
 
     # A second mission: arming in OFFBOARD waits for the setpoints, as on real PX4.
-    idle(vehicle, 5.5)  # > COM_OF_LOSS_T since the last setpoint
+    idle(gcs, vehicle, 5.5)  # > COM_OF_LOSS_T since the last setpoint
     assert command_with_texts(gcs, 1, ARM, 1) == (REJECTED, [HEALTH_TEXT])
     gcs.setpoint(1, *air)
     assert command_with_texts(gcs, 1, ARM, 1) == (ACCEPTED, [])
@@ -135,7 +136,7 @@ def test_armed_on_the_ground_without_take_off_disarms_after_the_delay(
 def test_a_zero_disarm_delay_disables_the_auto_disarm(one_vehicle, autopilot, param):
     _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=25.0, params={param: 0})
     assert gcs.command(1, ARM, 1) == ACCEPTED
-    idle(vehicle, 12.0)  # longer than either default
+    idle(gcs, vehicle, 12.0)  # longer than either default
     assert vehicle.armed and vehicle.landed
 
 
