@@ -145,6 +145,9 @@ def test_ardupilot_over_mavsdk(make_fleet):
             telemetry, action = TelemetryAsync(system), ActionAsync(system)
             # STABILIZE is reported as MAVSDK's STABILIZED; GUIDED as OFFBOARD.
             assert await first(telemetry.subscribe_flight_mode(), bool, 5) == FlightMode.STABILIZED
+            # takeoff_and_land reads it: RTL_ALT_M gets no answer (as from ArduPilot SITL), then
+            # RTL_ALT comes as the INT32 centimetres ArduCopter declares.
+            assert await action.get_return_to_launch_altitude() == pytest.approx(15.0)
             await action.arm()
             await action.takeoff()  # MAVSDK switches to GUIDED, then NAV_TAKEOFF p7 = 2 m
             await until(lambda: vehicle.position_ned[2] == pytest.approx(-2.0), 10)
