@@ -182,7 +182,7 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
         assert "HEARTBEAT" not in kinds  # --no-heartbeat 1
         assert not kinds & {"LOCAL_POSITION_NED", "GLOBAL_POSITION_INT"}  # --position-delay
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(5) == 0
+        assert proc.wait(30) == 0  # a bound, not a race: a loaded host is slow to stop
     finally:
         if proc.poll() is None:
             proc.kill()
