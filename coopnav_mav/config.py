@@ -138,6 +138,9 @@ class GroundStationConfig:
     as a lost link. ``landing_timeout_s`` bounds the wait for each vehicle to be on the
     ground and disarmed. ``gcs_sysid`` is our own MAVLink system id; ``allow_other_gcs``
     lets another ground station command the vehicles (else an error before take-off).
+    ``signing_key`` names a MAVLink 2 signing key file (docs/signing.md): every frame we send
+    is signed, and with ``require_signed`` frames from the vehicles without a valid signature
+    are dropped.
 
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
@@ -167,6 +170,8 @@ class GroundStationConfig:
     landing_timeout_s: float = 120.0
     gcs_sysid: int = 255
     allow_other_gcs: bool = False
+    signing_key: str = ""
+    require_signed: bool = True
 
 
 @dataclass(frozen=True)

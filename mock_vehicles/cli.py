@@ -10,7 +10,8 @@ from collections.abc import Sequence
 
 from mock_vehicles.faults import Faults
 from mock_vehicles.fleet import Fleet
-from mock_vehicles.links import EndpointSpec
+from mock_vehicles.links import LOOPBACK_NOTE, EndpointSpec
+from mock_vehicles.signing import read_key_file
 
 
 class _Parser(argparse.ArgumentParser):
@@ -141,6 +142,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="MODE,S",
         help="a blackout of S simulated s each time the vehicle enters MODE (e.g. OFFBOARD,50)",
     )
+    p.add_argument(
+        "--signing-key",
+        type=read_key_file,
+        metavar="FILE",
+        help="MAVLink 2 signing key (64 hex digits, or a passphrase hashed with SHA-256)",
+    )
     return p
 
 
@@ -177,6 +184,7 @@ def _fleet(args: argparse.Namespace) -> Fleet:
         accel_m_s2=args.accel,
         position_noise_m=args.position_noise,
         seed=args.seed,
+        signing_key=args.signing_key,
     )
     if len(outs) == 1:
         return Fleet(link=outs[0].kind, host=outs[0].host, base_port=outs[0].port, **common)
@@ -219,6 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
         ):
             print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
+        print(LOOPBACK_NOTE + (" Signing on." if args.signing_key else ""), flush=True)
         fleet.wait()
     except _Stop as stop:
         print(f"coopnav-mock: {stop}: stopping the vehicles.", flush=True)

@@ -15,6 +15,7 @@ from mock_vehicles.dynamics import Home
 from mock_vehicles.faults import Faults
 from mock_vehicles.links import Endpoint, EndpointSpec, open_endpoint
 from mock_vehicles.personality import personality
+from mock_vehicles.signing import MockSigning
 from mock_vehicles.vehicle import MockVehicle, VehicleConfig
 
 DEFAULT_BASE_PORTS = {"udpout": 14540, "udpin": 14550, "tcp": 5760}
@@ -79,6 +80,7 @@ class Fleet:
         seed: int | None = None,
         accel_m_s2: float | None = None,
         position_noise_m: float = 0.0,
+        signing_key: bytes | None = None,
     ) -> None:
         """Configure the fleet; nothing is bound or started until `start()`.
 
@@ -86,6 +88,7 @@ class Fleet:
         home), and its LOCAL_NED origin is its own home. `endpoints` ("udpout:HOST:PORT", one
         per vehicle) overrides `link`, `host` and `base_port`. `accel_m_s2` limits the
         acceleration (None: first order); `position_noise_m` is the hover wander amplitude.
+        `signing_key` (32 bytes) keys every vehicle (see `mock_vehicles.signing`).
         """
         if count < 1 or count > 250:
             raise ValueError("count must be between 1 and 250 vehicles.")
@@ -134,6 +137,8 @@ class Fleet:
             )
             for i in range(count)
         ]
+        self.signing = [MockSigning(v.mav, v.sysid, signing_key) for v in self.vehicles]
+        """Each vehicle's signing state; its key lasts the fleet's lifetime."""
         self._endpoints: list[Endpoint] = []
         self._selector: selectors.BaseSelector | None = None
         self._thread: threading.Thread | None = None
@@ -167,8 +172,9 @@ class Fleet:
             return self
         selector = selectors.DefaultSelector()
         try:
-            for vehicle, spec in zip(self.vehicles, self.specs, strict=True):
-                endpoint = open_endpoint(spec, vehicle.sysid, vehicle.receive)
+            for vehicle, spec, signing in zip(self.vehicles, self.specs, self.signing,
+                                              strict=True):
+                endpoint = open_endpoint(spec, vehicle.sysid, vehicle.receive, signing)
                 self._endpoints.append(endpoint)
                 endpoint.register(selector)
                 vehicle.attach(endpoint.send)

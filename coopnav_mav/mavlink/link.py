@@ -7,6 +7,7 @@ pymavlink's ``mavutil`` stays inside this module. One link may carry several veh
 from __future__ import annotations
 
 import contextlib
+import select
 import socket
 import threading
 import time
@@ -19,6 +20,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
+from coopnav_mav.mavlink.signing import Signing, is_signed
 from coopnav_mav.mavlink.types import CommandResult
 from coopnav_mav.mavlink.urls import normalize_url
 
@@ -79,6 +81,13 @@ class SystemState:
     blocked: int = 0
     blocked_reason: str | None = None
     """Setpoints to this vehicle the fence kept from leaving, and why the last one was."""
+    signs: bool = False
+    """Whether its last heartbeat came signed."""
+    unsigned: int = 0
+    badly_signed: int = 0
+    signing_reason: str | None = None
+    """Frames from it without a signature, with a bad, replayed or stale one (dropped when
+    signatures are required), and what was wrong with the last of them."""
 
     def heartbeat_age(self) -> float:
         """Seconds since the last heartbeat (infinite if none yet)."""
@@ -110,13 +119,24 @@ class MavlinkLink:
     ``time_scale`` is how much faster than real time the vehicles run (a SITL or mock
     speedup): heartbeat and stream rates are scaled by it, so the vehicles see the same
     rates in their own time (the stream is capped at 1 / MIN_STREAM_PERIOD_S).
+
+    With ``signing`` every frame leaving is signed (MAVSDK's too, in ``send_raw``) and
+    every frame arriving is checked; a ``udpin`` link sends only to the addresses its
+    vehicles' heartbeats (signed ones, when signatures are required) came from.
     """
 
     def __init__(self, url: str, *, heartbeat: bool = True, stream_hz: float = 20.0,
                  time_scale: float = 1.0, gcs_sysid: int = GCS_SYSID,
-                 plausibility: Plausibility | None = None) -> None:
+                 plausibility: Plausibility | None = None,
+                 signing: Signing | None = None) -> None:
         self.url = url
         self.device = normalize_url(url)
+        self.signing = signing
+        self._udpin = self.device.startswith("udpin:")
+        self._addresses: dict[int, tuple[str, int]] = {}
+        self._pinned: set[int] = set()
+        """Systems whose address came with a verified signature: unsigned frames cannot
+        move it."""
         self.gcs_sysid = gcs_sysid
         self.own_sysids = {gcs_sysid}
         """Ground-station system ids that are us (MAVSDK's own id joins when it flies)."""
@@ -244,6 +264,24 @@ class MavlinkLink:
         with self._cond:
             return seen()
 
+    def signing_problem(self, sysid: int) -> str | None:
+        """Why signing keeps us from flying ``sysid``, as the end of a sentence (None: it
+        does not): it signs and we do not, so it would drop every command of ours."""
+        if self.signing is None and self.state(sysid).signs:
+            return ("signs its MAVLink messages, so it would drop our unsigned commands; give "
+                    "its key with --signing-key FILE or [ground_station] signing_key")
+        return None
+
+    def dropped_note(self) -> str:
+        """`` (N frames without a valid signature were dropped: why)``, or ``""``."""
+        with self._cond:
+            states = [s for s in self._states.values() if s.signing_reason is not None]
+        dropped = sum(s.unsigned + s.badly_signed for s in states)
+        if self.signing is None or not self.signing.require_signed or not dropped:
+            return ""
+        return (f" ({dropped} frames without a valid signature were dropped, the last with "
+                f"{states[-1].signing_reason}; is the vehicle keyed with our key?)")
+
     # -- sending ----------------------------------------------------------------------
     def _blocked(self, msg: Message) -> bool:
         """Whether the fence keeps ``msg`` from leaving (counted on its target's state)."""
@@ -265,29 +303,44 @@ class MavlinkLink:
         its target system (all, if broadcast). Whether it was sent."""
         if self._conn is None or self._blocked(msg):
             return False
+        target = getattr(msg, "target_system", 0)
         with self._send_lock:
-            self._conn.mav.send(msg)
-            frame = msg.get_msgbuf()
-        self._tap(getattr(msg, "target_system", 0), frame)
+            mav = self._conn.mav
+            frame = self._write(msg.pack(mav), target)
+            mav.seq = (mav.seq + 1) % 256
+        self._tap(target, frame)
         return True
 
     def send_raw(self, data: bytes) -> None:
-        """Send the bytes another MAVLink stack produced (MAVSDK), less any setpoint frame
-        the fence blocks; tap each frame for its target."""
+        """Send the frames another MAVLink stack produced (MAVSDK), less any setpoint frame
+        the fence blocks, signed when the link signs; tap each frame for its target."""
         if self._conn is None:
             return
         with self._send_lock:
             frames = self._parser.parse_buffer(data) or []
-        sent = []
         for msg in frames:
-            if self._blocked(msg):
-                data = data.replace(bytes(msg.get_msgbuf()), b"", 1)
-            else:
-                sent.append(msg)
-        with self._send_lock:
-            self._conn.write(data)
-        for msg in sent:
-            self._tap(getattr(msg, "target_system", 0), msg.get_msgbuf())
+            if msg.get_type() == "BAD_DATA" or self._blocked(msg):
+                continue
+            target = getattr(msg, "target_system", 0)
+            with self._send_lock:
+                frame = self._write(bytes(msg.get_msgbuf()), target)
+            self._tap(target, frame)
+
+    def _write(self, frame: bytes, target: int) -> bytes:
+        """Sign (if the link signs) and send one frame towards system ``target`` (0: all);
+        the frame as sent. Called with the send lock held."""
+        if self.signing is not None:
+            frame = self.signing.sign(frame)
+        if not self._udpin:
+            self._conn.write(frame)
+            return frame
+        with self._cond:
+            known = self._addresses.get(target)
+            addresses = {known} if known else set() if target else set(self._addresses.values())
+        for address in addresses:
+            with contextlib.suppress(OSError):
+                self._conn.port.sendto(frame, address)
+        return frame
 
     def command_long(self, sysid: int, command: int, params: list[float], *,
                      timeout_s: float = 0.5, retries: int = 5, compid: int = 1) -> CommandResult:
@@ -349,6 +402,9 @@ class MavlinkLink:
             tap.write_frame(frame)
 
     def _read_loop(self) -> None:
+        if self._udpin:
+            self._read_datagrams()
+            return
         while not self._stop.is_set():
             try:
                 msg = self._conn.recv_match(blocking=True, timeout=0.05)
@@ -359,21 +415,51 @@ class MavlinkLink:
                 continue
             self._on_message(msg)
 
-    def _on_message(self, msg: Message) -> None:
+    def _read_datagrams(self) -> None:
+        """The ``udpin`` reader: each frame with the address its datagram came from (which
+        pymavlink does not tell), so replies go to vehicles only."""
+        port, parser = self._conn.port, self._conn.mav
+        while not self._stop.is_set():
+            if not select.select([port], [], [], 0.05)[0]:
+                continue
+            try:
+                data, address = port.recvfrom(65535)
+            except OSError:
+                continue
+            for msg in parser.parse_buffer(data) or []:
+                if msg.get_type() != "BAD_DATA":
+                    self._on_message(msg, address)
+
+    def _on_message(self, msg: Message, address: tuple[str, int] | None = None) -> None:
         sysid = msg.get_srcSystem()
         if sysid in self.own_sysids:
             return
-        frame = msg.get_msgbuf()
+        frame = bytes(msg.get_msgbuf())
         kind = msg.get_type()
         now = time.monotonic()
+        verdict = self.signing.check(frame) if self.signing is not None else None
         with self._cond:
             state = self._states.setdefault(sysid, SystemState(sysid))
+            if verdict is not None and verdict.reason is not None:
+                if verdict.signed:
+                    state.badly_signed += 1
+                else:
+                    state.unsigned += 1
+                state.signing_reason = verdict.reason
+                if not verdict.ok:
+                    return
             believed = self.guard.admit(sysid, msg, now)
             if believed:
                 state.messages[kind] = msg
                 if kind == "LOCAL_POSITION_NED":
                     state.last_position_at = now
             if kind == "HEARTBEAT" and _is_vehicle_heartbeat(msg):
+                state.signs = is_signed(frame)
+                trusted = verdict is not None and verdict.reason is None
+                if address is not None and (trusted or sysid not in self._pinned):
+                    self._addresses[sysid] = address  # a verified address is never unpinned
+                    if trusted:
+                        self._pinned.add(sysid)
                 state.heartbeat = msg
                 state.autopilot_id = msg.autopilot
                 state.last_heartbeat = now

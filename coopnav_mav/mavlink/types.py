@@ -114,7 +114,8 @@ class Telemetry:
 @dataclass(frozen=True)
 class LinkReport:
     """What the link saw around one vehicle that no telemetry field says: samples the guard
-    dropped, setpoints the fence kept back, ACKs nobody waited for, other ground stations."""
+    dropped, setpoints the fence kept back, ACKs nobody waited for, other ground stations,
+    frames without a valid signature."""
 
     rejected: int
     rejection: str | None
@@ -122,6 +123,11 @@ class LinkReport:
     blocked_reason: str | None
     stray_acks: int
     other_gcs: frozenset[int]
+    unsigned: int = 0
+    badly_signed: int = 0
+    signing_reason: str | None = None
+    """Frames from the vehicle without a valid signature (dropped when signatures are
+    required): unsigned ones, ones with a bad, replayed or stale signature, the last why."""
 
 
 class VehicleError(RuntimeError):

@@ -127,7 +127,8 @@ class LinkedVehicle(Vehicle):
         state, guard = self._link.state(self.sysid), self._link.guard.state(self.sysid)
         return LinkReport(guard.rejected, guard.last_reason, state.blocked,
                           state.blocked_reason, state.stray_acks,
-                          frozenset(state.other_gcs | self._link.other_gcs_heartbeats))
+                          frozenset(state.other_gcs | self._link.other_gcs_heartbeats),
+                          state.unsigned, state.badly_signed, state.signing_reason)
 
     def set_fence(self, fence: Fence) -> None:
         """Let setpoints leave only inside ``fence`` (this vehicle's local frame)."""

@@ -27,6 +27,8 @@ def register(sub: Any) -> None:
                    help="our MAVLink system id (default 255)")
     p.add_argument("--allow-other-gcs", action="store_true",
                    help="fly even though another ground station commands the vehicles")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="sign MAVLink with this key file (docs/signing.md)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
@@ -55,6 +57,8 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
         gs = dataclasses.replace(gs, gcs_sysid=args.gcs_sysid)
     if args.allow_other_gcs:
         gs = dataclasses.replace(gs, allow_other_gcs=True)
+    if args.signing_key is not None:
+        gs = dataclasses.replace(gs, signing_key=args.signing_key)
     return config.replace(vehicles=vehicles, ground_station=gs)
 
 

@@ -24,6 +24,7 @@ from coopnav_mav.mavlink import (
     make_vehicle,
 )
 from coopnav_mav.mavlink.guard import Plausibility
+from coopnav_mav.mavlink.signing import Signing, SigningKeyError, read_key
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
 
 ROLES = ("low", "high")
@@ -110,7 +111,8 @@ def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
     with Fleet(count=2, autopilot=autopilot, speedup=speedup, home=world.home,
                base_port=free_udp_port_block(2), max_speed_h=world.speed_m_s,
                accel_m_s2=world.accel_m_s2, position_noise_m=world.position_noise_m,
-               params=mock_params(autopilot, speedup)) as fleet:
+               params=mock_params(autopilot, speedup),
+               signing_key=signing_key(config)) as fleet:
         yield list(fleet.client_urls)
 
 
@@ -135,12 +137,22 @@ def _raise_interrupt() -> None:
     raise KeyboardInterrupt
 
 
+def signing_key(config: MissionConfig) -> bytes | None:
+    """The ``[ground_station] signing_key`` file's key (None: no signing)."""
+    path = config.ground_station.signing_key
+    try:
+        return read_key(path) if path else None
+    except SigningKeyError as exc:
+        raise RunError(str(exc)) from None
+
+
 def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
             stack: contextlib.ExitStack) -> dict[str, Vehicle]:
     """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
     each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
     sharing a URL otherwise take its remaining system ids in order (low first)."""
     gs = config.ground_station
+    key = signing_key(config)
     links: dict[str, MavlinkLink] = {}
     for role in ROLES:
         e = endpoints[role]
@@ -149,7 +161,8 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
                 link = MavlinkLink(e.url, heartbeat=e.backend == "pymavlink",
                                    time_scale=e.time_scale, gcs_sysid=gs.gcs_sysid,
                                    plausibility=Plausibility(gs.max_speed_m_s,
-                                                             gs.jump_margin_m))
+                                                             gs.jump_margin_m),
+                                   signing=Signing(key, gs.require_signed) if key else None)
             except UrlError as exc:
                 raise RunError(f"[vehicles.{role}] url: {exc}") from None
             try:
@@ -170,7 +183,9 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
             if sysid is None or sysid not in seen:
                 which = f" (sysid {fixed[role]})" if role in fixed else ""
                 raise RunError(f"no heartbeat from the {role} vehicle{which} at {url} within "
-                               f"{gs.heartbeat_timeout_s:g} s")
+                               f"{gs.heartbeat_timeout_s:g} s{link.dropped_note()}")
+            if problem := link.signing_problem(sysid):
+                raise RunError(f"the {role} vehicle at {url} {problem}")
             taken[role] = sysid
     vehicles: dict[str, Vehicle] = {}
     for role in ROLES:
