@@ -20,7 +20,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
-from coopnav_mav.mavlink.signing import Signing, is_signed
+from coopnav_mav.mavlink.signing import STX_V2, Signing, is_signed
 from coopnav_mav.mavlink.types import CommandResult
 from coopnav_mav.mavlink.urls import normalize_url
 
@@ -169,6 +169,8 @@ class MavlinkLink:
         self._conn = mavutil.mavlink_connection(
             self.device, source_system=self.gcs_sysid, source_component=GCS_COMPID,
             autoreconnect=True)
+        if self.signing is not None:  # MAVLink 2 from the first frame: only it is signed
+            self._conn.auto_mavlink_version(bytes([STX_V2]))
         for target in (self._read_loop, self._tick_loop):
             thread = threading.Thread(target=target, name=f"mavlink-{target.__name__}",
                                       daemon=True)
@@ -418,16 +420,19 @@ class MavlinkLink:
     def _read_datagrams(self) -> None:
         """The ``udpin`` reader: each frame with the address its datagram came from (which
         pymavlink does not tell), so replies go to vehicles only."""
-        port, parser = self._conn.port, self._conn.mav
+        conn = self._conn
         while not self._stop.is_set():
-            if not select.select([port], [], [], 0.05)[0]:
+            if not select.select([conn.port], [], [], 0.05)[0]:
                 continue
             try:
-                data, address = port.recvfrom(65535)
+                data, address = conn.port.recvfrom(65535)
             except OSError:
                 continue
-            for msg in parser.parse_buffer(data) or []:
+            if conn.first_byte:
+                conn.auto_mavlink_version(data)  # as mavutil's own reader does
+            for msg in conn.mav.parse_buffer(data) or []:
                 if msg.get_type() != "BAD_DATA":
+                    conn.post_message(msg)
                     self._on_message(msg, address)
 
     def _on_message(self, msg: Message, address: tuple[str, int] | None = None) -> None:

@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+from pymavlink.dialects.v20 import all as mavlink2  # every dialect: mavutil's default
 
 EPOCH_2015 = 1420070400
 """Unix seconds of 2015-01-01 00:00 UTC, the origin of signing timestamps."""

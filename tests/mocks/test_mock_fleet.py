@@ -38,7 +38,7 @@ def test_one_thread_prompt_idempotent_stop(make_fleet):
 
 def test_default_ports_and_urls():
     assert Fleet(count=2).client_urls == ["udpin:127.0.0.1:14540", "udpin:127.0.0.1:14541"]
-    assert Fleet(count=2).mavsdk_urls == ["udpin://0.0.0.0:14540", "udpin://0.0.0.0:14541"]
+    assert Fleet(count=2).mavsdk_urls == ["udpin://127.0.0.1:14540", "udpin://127.0.0.1:14541"]
     assert Fleet(count=2, link="udpin").client_urls[1] == "udpout:127.0.0.1:14551"
     tcp = Fleet(count=3, link="tcp")
     assert tcp.client_urls[2] == "tcp:127.0.0.1:5780"
