@@ -51,7 +51,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
         link.open()
     except OSError as exc:
         raise UserError(f"cannot open {args.url}: {exc.strerror or exc}") from None
-    with link:
+    try:
         heard = link.wait_vehicles(max(1, len(args.sysid)), args.timeout, args.sysid)
         sysids = args.sysid or heard
         missing = sorted(set(sysids) - set(heard)) or ([] if sysids else ["any"])
@@ -69,4 +69,6 @@ def cmd_setup(args: argparse.Namespace) -> int:
                                 f"the new key within {args.timeout:g} s; is this a link it "
                                 "trusts, or does it need --current-key?")
             print(f"sysid {sysid} at {args.url}: signing key set; its heartbeats verify with it")
+    finally:
+        link.close()
     return 0
