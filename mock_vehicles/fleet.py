@@ -137,7 +137,9 @@ class Fleet:
             )
             for i in range(count)
         ]
-        self.signing = [MockSigning(v.mav, v.sysid, signing_key) for v in self.vehicles]
+        self.signing = [
+            MockSigning(v.mav, v.sysid, signing_key, lambda v=v: v.armed) for v in self.vehicles
+        ]
         """Each vehicle's signing state; its key lasts the fleet's lifetime."""
         self._endpoints: list[Endpoint] = []
         self._selector: selectors.BaseSelector | None = None

@@ -3,8 +3,8 @@
 A keyed vehicle signs everything it sends, and its links drop unsigned frames (but the
 radio's, ``ALLOWED_UNSIGNED``), frames with a bad signature and replays (a timestamp not
 newer than the last one of its link id, system and component). SETUP_SIGNING for the
-vehicle sets, replaces or (an all-zero key) clears the key for the mock's lifetime; once
-keyed, only a SETUP_SIGNING signed with the current key is taken.
+vehicle sets, replaces or (an all-zero key) clears the key for the mock's lifetime, unless
+the vehicle is armed; once keyed, only a SETUP_SIGNING signed with the current key is taken.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import argparse
 import hashlib
 import time
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -72,9 +73,12 @@ class VerifyingParser(mavlink.MAVLink):
 class MockSigning:
     """The signing state of one vehicle, shared by its encoder and every decoder of its link."""
 
-    def __init__(self, mav: mavlink.MAVLink, sysid: int, key: bytes | None = None) -> None:
-        """Sign `mav`'s output once a key is set (now, if `key` is given)."""
+    def __init__(self, mav: mavlink.MAVLink, sysid: int, key: bytes | None = None,
+                 armed: Callable[[], bool] = lambda: False) -> None:
+        """Sign `mav`'s output once a key is set (now, if `key` is given); `armed` tells
+        whether the vehicle is armed (no new key then, as on ArduPilot)."""
         self.sysid = sysid
+        self._armed = armed
         self.state = mav.signing
         self.rejected: Counter[str] = Counter()
         """Frames refused, by reason: "unsigned", "bad signature", "replay", "stale"."""
@@ -114,7 +118,8 @@ class MockSigning:
         rest = []
         for msg in messages:
             if msg.get_type() == "SETUP_SIGNING" and msg.target_system == self.sysid:
-                self.set_key(bytes(msg.secret_key), msg.initial_timestamp)
+                if not self._armed():
+                    self.set_key(bytes(msg.secret_key), msg.initial_timestamp)
             else:
                 rest.append(msg)
         return rest

@@ -45,7 +45,7 @@ def normalize_url(url: str) -> str:
         return text
     raise UrlError(
         f"connection URL {url!r} is not understood; use udpin:HOST:PORT, udpout:HOST:PORT, "
-        "tcp:HOST:PORT, a serial device, or a MAVSDK URL such as udpin://0.0.0.0:14540"
+        "tcp:HOST:PORT, a serial device, or a MAVSDK URL such as udpin://127.0.0.1:14540"
     )
 
 

@@ -148,10 +148,15 @@ def test_setup_signing_keys_a_vehicle_for_its_lifetime_and_only_the_owner_rekeys
     wait_until(lambda: signing.rejected["unsigned"] >= 1, 5.0)
     assert signing.key == KEY
     arm(owner)
+    owner.mav.setup_signing_send(1, 1, list(OTHER), wall_timestamp())  # armed: not now
+    assert owner.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE) == (
+        mavlink.MAV_RESULT_ACCEPTED)  # handled after the SETUP_SIGNING, in the same order
+    assert signing.key == KEY
     owner.mav.setup_signing_send(1, 1, [0] * 32, 0)  # the owner turns signing off
     wait_until(lambda: signing.key is None, 5.0)
-    force_disarm_send(attacker)
-    wait_until(lambda: not vehicle.armed, 5.0)
+    attacker.mav.command_long_send(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, FORCE,
+                                   0, 0, 0, 0, 0)
+    wait_until(lambda: vehicle.armed, 5.0)
 
 
 def test_coopnav_mock_refuses_an_unusable_key_file_in_one_sentence(tmp_path, capsys):
