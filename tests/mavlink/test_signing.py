@@ -15,7 +15,8 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from coopnav_mav.mavlink import MavlinkLink
+from coopnav_mav.mavlink import PX4, MavlinkLink
+from coopnav_mav.mavlink.pymavlink_vehicle import PymavlinkVehicle
 from coopnav_mav.mavlink.signing import (
     EPOCH_2015,
     Signing,
@@ -166,6 +167,8 @@ def test_unsigned_vehicle_frames_are_counted_and_dropped_when_required(opened, r
     assert link.wait_for(lambda: link.state(1).unsigned >= 20, 5.0)
     assert (link.state(1).heartbeat is not None) is not require
     assert ("frames without a valid signature were dropped" in link.dropped_note()) is require
+    report = PymavlinkVehicle("low", link, 1, PX4, time_scale=fleet.speedup).link_report()
+    assert report.unsigned >= 20 and report.signing_reason == "unsigned"
 
 
 def _attacker(port: int) -> socket.socket:
