@@ -20,7 +20,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,16 +39,14 @@ def with_urls(config: MissionConfig, urls: list[str]) -> MissionConfig:
     return config.replace(vehicles=dataclasses.replace(v, low=low, high=high))
 
 
-def fly_external(config: MissionConfig, speedup: float, log_dir: Path,
-                 mock_args: Sequence[str] = ()) -> dict[str, Any]:
-    """Fly against mocks in another process (``mock_args`` added to their command line);
-    wall time, CPU, latencies."""
+def fly_external(config: MissionConfig, speedup: float, log_dir: Path) -> dict[str, Any]:
+    """Fly against mocks in another process; wall time, CPU, latencies."""
     port = free_udp_port_block(2)
     mocks = subprocess.Popen(
         [sys.executable, "-m", "mock_vehicles.cli", "--count", "2", "--speedup", str(speedup),
          "--out", f"udpout:127.0.0.1:{port}", "--param",
          f"MPC_XY_VEL_MAX={config.world.speed_m_s}",
-         *(f"--param={k}={v}" for k, v in mock_params("px4", speedup).items()), *mock_args],
+         *(f"--param={k}={v}" for k, v in mock_params("px4", speedup).items())],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         cpu0, wall0 = time.process_time(), time.perf_counter()

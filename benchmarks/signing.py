@@ -6,28 +6,67 @@ one outgoing frame and checking one incoming frame cost.
     python benchmarks/signing.py                       # complex_01, 3 rounds, speedup 50
     python benchmarks/signing.py --config simple_example --rounds 4 --speedup 10
 
-The PX4 mocks run in their own process (``benchmarks/mission.py``'s ``fly_external``, keyed
-with ``--signing-key`` in the signed rounds), so the CPU time is the ground station's alone.
+The PX4 mocks run in their own process (``coopnav-mock``, keyed with ``--signing-key`` in the
+signed rounds), so the CPU time is the ground station's alone.
 Rounds alternate (off, on, off, ...) so drift on a shared machine hits both.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
-from mission import fly_external  # benchmarks/mission.py
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from coopnav_mav.config import load_config
+from coopnav_mav.config import MissionConfig, load_config
+from coopnav_mav.logs import read_records
 from coopnav_mav.mavlink.signing import Signing, passphrase_key
+from coopnav_mav.mission.run import mock_params, run_mission
+from mock_vehicles import free_udp_port_block
 
 CONFIGS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 PASSPHRASE = "benchmark passphrase"
+
+
+@contextlib.contextmanager
+def mock_process(speedup: float, key_file: Path | None) -> Iterator[list[str]]:
+    """Two PX4 mocks in a ``coopnav-mock`` process (keyed with ``key_file``); their URLs."""
+    port = free_udp_port_block(2)
+    args = [f"--param={k}={v}" for k, v in mock_params("px4", speedup).items()]
+    if key_file is not None:
+        args += ["--signing-key", str(key_file)]
+    with subprocess.Popen([sys.executable, "-m", "mock_vehicles.cli", "--speedup", str(speedup),
+                           "--out", f"udpout:127.0.0.1:{port}", *args],
+                          stdout=subprocess.DEVNULL) as mock:
+        try:
+            yield [f"udpin:127.0.0.1:{port + i}" for i in range(2)]
+        finally:
+            mock.terminate()
+
+
+def fly(config: MissionConfig, speedup: float, log_dir: Path, key_file: Path | None
+        ) -> dict[str, list[float]]:
+    """One mission, signed if ``key_file``: step latencies, CPU per vehicle, wall time."""
+    v = config.vehicles
+    gs = dataclasses.replace(config.ground_station, signing_key=str(key_file or ""))
+    with mock_process(speedup, key_file) as (low, high):
+        config = config.replace(ground_station=gs, vehicles=dataclasses.replace(
+            v, low=dataclasses.replace(v.low, url=low), high=dataclasses.replace(v.high, url=high)))
+        cpu, wall = time.process_time(), time.perf_counter()
+        summary = run_mission(config, log_dir=log_dir, speedup=speedup)
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
+    return {"setpoint_latency_ms": [r["setpoint_latency_ms"] for r in records
+                                    if r["type"] == "step"],
+            "cpu_percent_per_vehicle": [100 * cpu / wall / 2], "mission_wall_s": [wall]}
 
 
 def frame_costs_us(n: int = 20000) -> tuple[float, float]:
@@ -49,25 +88,19 @@ def frame_costs_us(n: int = 20000) -> tuple[float, float]:
 def main() -> int:
     """Fly the rounds and print the comparison."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="complex_01")
+    parser.add_argument("--config", default="complex_01", help="a bundled thesis config")
+    parser.add_argument("--speedup", type=float, default=50.0, help="the mocks' speedup")
     parser.add_argument("--rounds", type=int, default=3, help="missions per side")
-    parser.add_argument("--speedup", type=float, default=50.0)
     args = parser.parse_args()
-    config = load_config(CONFIGS / f"{args.config}.toml")
     figures: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
     with tempfile.TemporaryDirectory() as d:
         key_file = Path(d) / "bench.key"
         key_file.write_text(PASSPHRASE + "\n")
-        for i in range(2 * args.rounds):
-            signed = bool(i % 2)
-            gs = dataclasses.replace(config.ground_station,
-                                     signing_key=str(key_file) if signed else "")
-            run = fly_external(config.replace(ground_station=gs), args.speedup, Path(d),
-                               ["--signing-key", str(key_file)] if signed else [])
-            side = figures[signed]
-            side.setdefault("setpoint_latency_ms", []).extend(run["latency_ms"])
-            side.setdefault("cpu_percent_per_vehicle", []).append(100 * run["cpu_per_vehicle"])
-            side.setdefault("mission_wall_s", []).append(run["wall_s"])
+        config = load_config(CONFIGS / f"{args.config}.toml")
+        for signed in [False, True] * args.rounds:
+            run = fly(config, args.speedup, Path(d), key_file if signed else None)
+            for k, values in run.items():
+                figures[signed].setdefault(k, []).extend(values)
     print(f"{args.config}, PX4 mocks at speedup {args.speedup:g}, {args.rounds} missions each")
     for signed in (False, True):
         print("signed (key on both sides)" if signed else "unsigned")

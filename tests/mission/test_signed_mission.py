@@ -12,6 +12,7 @@ from flying import CONFIGS, mission, with_urls
 from pymavlink import mavutil
 
 from coopnav_mav.cli import main
+from coopnav_mav.config import ConfigError, load_config
 from coopnav_mav.mavlink.signing import is_signed
 from coopnav_mav.mission.run import EXIT_ERROR, RunError, run_mission
 
@@ -105,3 +106,24 @@ def test_signing_setup_over_a_keyed_link_needs_the_current_key(fleet_factory, ke
     assert fleet.signing[0].key == KEY
     assert main([*args, "--current-key", str(key_file)]) == 0
     assert fleet.signing[0].key == hashlib.sha256(b"a fresh passphrase").digest()
+
+
+def test_an_unreadable_key_file_is_one_sentence_before_anything_flies(tmp_path, capsys):
+    missing = tmp_path / "nope.key"
+    status = main(["run", str(CONFIGS / "simple_example.toml"), "--signing-key", str(missing),
+                   "--log-dir", str(tmp_path)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == EXIT_ERROR and len(err) == 1
+    assert f"signing key {missing} cannot be read" in err[0]
+
+
+def test_the_config_takes_a_key_file_and_require_signed(tmp_path):
+    text = (CONFIGS / "simple_example.toml").read_text()
+    good = tmp_path / "good.toml"
+    good.write_text(text + '\n[ground_station]\nsigning_key = "fleet.key"\nrequire_signed = false\n')
+    gs = load_config(good).ground_station
+    assert (gs.signing_key, gs.require_signed) == ("fleet.key", False)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text + '\n[ground_station]\nrequire_signed = "yes"\n')
+    with pytest.raises(ConfigError, match="require_signed must be true or false"):
+        load_config(bad)

@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import free_udp_port_block
 from mock_vehicles.cli import main as mock_main
-from mock_vehicles.links import MAX_PEERS
+from mock_vehicles.links import MAX_PEERS, EndpointSpec, UdpEndpoint
 from mock_vehicles.signing import wall_timestamp
 
 KEY = hashlib.sha256(b"owner's passphrase").digest()
@@ -167,3 +167,12 @@ def test_coopnav_mock_refuses_an_unusable_key_file_in_one_sentence(tmp_path, cap
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "is empty" in err and "Traceback" not in err
+
+
+def test_a_udpout_vehicle_binds_loopback_for_a_local_ground_station():
+    port = free_udp_port_block(1)
+    endpoint = UdpEndpoint(EndpointSpec("udpout", "127.0.0.1", port), 1, lambda _m, _o: None)
+    try:
+        assert endpoint.sock.getsockname()[0] == "127.0.0.1"
+    finally:
+        endpoint.close()
