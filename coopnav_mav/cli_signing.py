@@ -1,8 +1,8 @@
 """``coopnav signing setup URL --key FILE``: give vehicles a MAVLink 2 signing key.
 
-As MAVProxy's ``signing setup`` and QGroundControl do, SETUP_SIGNING goes over a link the
-user trusts (a cable, loopback to a SITL); then the vehicles' heartbeats must verify with
-the new key, or the command fails.
+As MAVProxy's ``signing setup`` and QGroundControl do, SETUP_SIGNING goes once over a link
+the user trusts (a cable, loopback to a SITL); then the vehicles' heartbeats must verify
+with the new key, or the command fails (run it again: SETUP_SIGNING has no answer).
 """
 
 from __future__ import annotations
@@ -25,11 +25,18 @@ def register(sub: Any) -> None:
     s.add_argument("--key", required=True, metavar="FILE", help="the new key file")
     s.add_argument("--current-key", metavar="FILE",
                    help="the key the vehicles have now (to replace it)")
-    s.add_argument("--sysid", type=int, action="append", default=[],
+    s.add_argument("--sysid", type=_sysid, action="append", default=[],
                    help="only this vehicle (repeatable; default: every vehicle heard)")
     s.add_argument("--timeout", type=float, default=5.0, metavar="S",
                    help="seconds to wait for heartbeats (default 5)")
     s.set_defaults(func=cmd_setup)
+
+
+def _sysid(text: str) -> int:
+    """A MAVLink system id, 1..255."""
+    if not (text.isdigit() and 1 <= int(text) <= 255):
+        raise argparse.ArgumentTypeError(f"expected a system id 1..255, not {text!r}")
+    return int(text)
 
 
 def _key(path: str, flag: str) -> bytes:
@@ -54,10 +61,11 @@ def cmd_setup(args: argparse.Namespace) -> int:
     try:
         heard = link.wait_vehicles(max(1, len(args.sysid)), args.timeout, args.sysid)
         sysids = args.sysid or heard
-        missing = sorted(set(sysids) - set(heard)) or ([] if sysids else ["any"])
-        if missing:
-            raise UserError(f"no vehicle heartbeat (sysid {', '.join(map(str, missing))}) at "
-                            f"{args.url} within {args.timeout:g} s{link.dropped_note()}")
+        missing = sorted(set(sysids) - set(heard))
+        if missing or not sysids:
+            which = f" from sysid {', '.join(map(str, missing))}" if missing else ""
+            raise UserError(f"no vehicle heartbeat{which} at {args.url} within "
+                            f"{args.timeout:g} s{link.dropped_note()}")
         for sysid in sysids:
             link.send(link.encoder().setup_signing_encode(sysid, 1, key, now_timestamp()))
         link.signing = Signing(key)
