@@ -25,6 +25,8 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.logs import read_records
+from coopnav_mav.mavlink import Autopilot, flavour_of
+from coopnav_mav.mission.manager import step_reach_m
 from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import free_udp_port_block
 
@@ -59,8 +61,8 @@ def fly_external(config: MissionConfig, speedup: float, log_dir: Path) -> dict[s
         mocks.wait(timeout=10)
     records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
     steps = [r for r in records if r["type"] == "step"]
-    # the time the vehicles need to come within the acceptance radius, at cruise speed
-    accept = config.ground_station.acceptance_radius_m
+    # the time the vehicles need to come within reach of the next cell, at cruise speed
+    accept = step_reach_m(config, (flavour_of(Autopilot.PX4),))
     ideal = [(config.world.cell_size_m * (math.sqrt(2) if r["cell"][0] != r["reached"][0]
               and r["cell"][1] != r["reached"][1] else 1) - accept)
              / config.world.speed_m_s / speedup for r in steps]

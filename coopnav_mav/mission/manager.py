@@ -12,6 +12,7 @@ from typing import Any
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import MissionLog
+from coopnav_mav.mavlink.flavour import Flavour
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError
 from coopnav_mav.mavlink.vehicle import (
     Arrival,
@@ -39,6 +40,23 @@ MODE_SETTLE_HEARTBEATS = 2
 CAPTURE_CELLS = 0.4
 """Default capture distance of a pass-through step, in cells: well inside the next cell
 (whose nearest centre it is), so the vehicle is seen there before it starts braking."""
+
+
+def step_reach_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
+    """How close to its next cell's centre a vehicle must come for a step to end: the
+    capture distance for pass-through steps, else the acceptance radius (by default what
+    the autopilots hold)."""
+    gs = config.ground_station
+    if gs.pass_through:
+        return gs.capture_distance_m or CAPTURE_CELLS * config.world.cell_size_m
+    return acceptance_m(config, flavours)
+
+
+def acceptance_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
+    """Where a vehicle counts as having stopped at a setpoint: ``acceptance_radius_m``, or
+    the largest hold tolerance of the autopilots flying."""
+    return config.ground_station.acceptance_radius_m or max(f.hold_tolerance_m
+                                                            for f in flavours)
 
 
 class MissionAborted(VehicleError):
@@ -106,17 +124,17 @@ class MissionManager:
         self._reengaged: dict[str, int] = {}
         self._engaged: dict[str, int] = {}
         """Vehicle name -> heartbeat count when it was put in the setpoint mode."""
-        self._reported: dict[str, tuple[float, int, int]] = {}
-        """Vehicle name -> (time, rejected, stray ACKs) of its last link event."""
+        self._reported: dict[str, tuple[float, dict[str, int]]] = {}
+        """Vehicle name -> time of its last link event and the counts it reported."""
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
         self._marks: dict[str, float] = {"start": time.monotonic()}
         """Wall (monotonic) times at which the mission's phases began or ended."""
         self._high_cell: Coord | None = None
         """The cell the high vehicle was captured over in the last step."""
-        self.acceptance_m = self.gs.acceptance_radius_m or max(
-            v.flavour.hold_tolerance_m for v in self.vehicles)
-        self.capture_m = self.gs.capture_distance_m or CAPTURE_CELLS * config.world.cell_size_m
+        flavours = tuple(v.flavour for v in self.vehicles)
+        self.acceptance_m = acceptance_m(config, flavours)
+        self.step_reach_m = step_reach_m(config, flavours)
         self._outcome: dict[str, dict[str, Any]] = {}
 
     # -- events -----------------------------------------------------------------------
@@ -154,18 +172,21 @@ class MissionManager:
         return looked
 
     def _report_link(self, v: Vehicle) -> None:
-        """Log samples the guard dropped and stray ACKs, at most once a ``REPORT_PERIOD_S``."""
+        """Log samples the guard dropped, stray ACKs and frames without a valid signature,
+        each as the count since the last such event, at most once a ``REPORT_PERIOD_S``."""
         r = v.link_report()
-        at, rejected, strays = self._reported.get(v.name, (0.0, 0, 0))
+        counts = {"telemetry_rejected": (r.rejected, r.rejection),
+                  "stray_acks": (r.stray_acks, None),
+                  "signature_rejected": (r.unsigned + r.badly_signed, r.signing_reason)}
+        at, before = self._reported.get(v.name, (0.0, dict.fromkeys(counts, 0)))
         now = time.monotonic()
-        if (r.rejected, r.stray_acks) == (rejected, strays) or now - at < REPORT_PERIOD_S:
+        if all(counts[k][0] == before[k] for k in counts) or now - at < REPORT_PERIOD_S:
             return
-        self._reported[v.name] = (now, r.rejected, r.stray_acks)
-        if r.rejected > rejected:
-            self.event("telemetry_rejected", v, count=r.rejected - rejected, total=r.rejected,
-                       reason=r.rejection)
-        if r.stray_acks > strays:
-            self.event("stray_acks", v, count=r.stray_acks - strays, total=r.stray_acks)
+        self._reported[v.name] = (now, {k: total for k, (total, _) in counts.items()})
+        for name, (total, reason) in counts.items():
+            if total > before[name]:
+                extra = {"reason": reason} if reason is not None else {}
+                self.event(name, v, count=total - before[name], total=total, **extra)
 
     def _check_link(self, v: Vehicle) -> None:
         """Raise if a setpoint to ``v`` was kept back by the fence, or another ground station
@@ -263,7 +284,7 @@ class MissionManager:
             for v in targets:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
-        radius = self.capture_m if passing else self.acceptance_m
+        radius = self.step_reach_m if passing else self.acceptance_m
         arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s, self._watch,
                                 horizontal=passing, headings=velocities)
         return arrivals, latency_ms

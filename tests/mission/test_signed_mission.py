@@ -127,3 +127,14 @@ def test_the_config_takes_a_key_file_and_require_signed(tmp_path):
     bad.write_text(text + '\n[ground_station]\nrequire_signed = "yes"\n')
     with pytest.raises(ConfigError, match="require_signed must be true or false"):
         load_config(bad)
+
+
+@pytest.mark.timeout(90)
+def test_unsigned_vehicles_flown_with_signatures_optional_are_logged(fly, key_file):
+    # our frames are signed, the unkeyed mocks' are not: believed, and said so in the log
+    config = mission("simple_example", 3, signing_key=str(key_file), require_signed=False)
+    summary, fleet = fly(config)
+    assert summary["reached"]
+    warned = [e for e in summary["events"] if e["event"] == "signature_rejected"]
+    assert {e["vehicle"] for e in warned} == {"low", "high"}
+    assert all(e["count"] > 0 and e["reason"] for e in warned)
