@@ -92,6 +92,7 @@ class VehicleConfig:
     ``url`` None means the bundled mock vehicle; ``altitude_m`` None means the default
     (low: 2 m; high: the altitude whose camera sees the window of half-width r); ``sysid``
     None means the vehicle's system id is found on its URL (low takes the lower one).
+    ``max_lead_cells`` (high only) is a scouting planner's leash in cells; None means r - 1.
     """
 
     url: str | None = None
@@ -99,6 +100,7 @@ class VehicleConfig:
     altitude_m: float | None = None
     fov_deg: float = 90.0
     sysid: int | None = None
+    max_lead_cells: int | None = None
 
 
 @dataclass(frozen=True)
@@ -243,6 +245,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "altitude_m": dataclasses.replace(METRES, optional=True),
         "fov_deg": Range(0, 180, low_open=True, high_open=True),
         "sysid": dataclasses.replace(SYSID, optional=True),
+        "max_lead_cells": Range(0, math.inf, integer=True, optional=True),
     },
     WorldConfig: {
         "cell_size_m": Range(0, 1000, low_open=True),
@@ -362,6 +365,13 @@ def _validate(c: MissionConfig) -> None:
     low, high = c.vehicles.low, c.vehicles.high
     if low.sysid is not None and low.sysid == high.sysid and low.url == high.url:
         raise ConfigError(f"[vehicles] low and high share the url and sysid {low.sysid}")
+    if low.max_lead_cells is not None:
+        raise ConfigError("[vehicles.low] max_lead_cells is the high vehicle's leash; set it "
+                          "in [vehicles.high]")
+    if high.max_lead_cells is not None and high.max_lead_cells > c.radius - 1:
+        raise ConfigError(f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
+                          f"most [mission] radius - 1 = {c.radius - 1}, so that the low vehicle "
+                          "and every cell it may step into stay in the high vehicle's window")
     if not _connected(g, c.start, c.target):
         raise ConfigError(f"no feasible path from start {list(c.start)} to target "
                           f"{list(c.target)} through free or boundary cells of the map")

@@ -126,16 +126,18 @@ def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> R
 class GridMission:
     """One mission's state on the grid: the known map, both vehicles' cells, the paths.
 
-    A scouting planner's leash (``max_lead_cells``) is r - 1: the farthest the high
-    vehicle can be while the low vehicle and all eight cells it may step into stay in its
-    window, so the low vehicle never plans a move into a cell nobody has seen.
+    A scouting planner's leash is ``[vehicles.high] max_lead_cells``, by default (and at
+    most) r - 1: the farthest the high vehicle can be while the low vehicle and all eight
+    cells it may step into stay in its window, so the low vehicle never plans a move into a
+    cell nobody has seen.
     """
 
     def __init__(self, config: MissionConfig) -> None:
         self.config = config
+        lead = config.vehicles.high.max_lead_cells
         self.problem = Problem(config.grid, config.start, config.target,
                                config.free_space_threshold, config.graph, config.weights,
-                               max_lead_cells=config.radius - 1)
+                               max_lead_cells=config.radius - 1 if lead is None else lead)
         self.planner = make_planner(config.planner, self.problem)
         self.known = KnownMap(config.grid.width, config.grid.height)
         self.position: Coord = config.start

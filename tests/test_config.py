@@ -57,6 +57,14 @@ BAD = [
                   "[ { corner = [1, 3], length = 8, height = 1 } ]"),
      "no feasible path from start [1, 1] to target [8, 6]"),
     ("[map\nwidth = 3", "not valid TOML"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = 3\n",
+     "[vehicles.high] max_lead_cells 3 must be at most [mission] radius - 1 = 2"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = -1\n",
+     "[vehicles.high] max_lead_cells must be an integer >= 0, not -1"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = 1.5\n",
+     "[vehicles.high] max_lead_cells must be an integer, not 1.5"),
+    (GOOD + "[vehicles.low]\nmax_lead_cells = 1\n",
+     "[vehicles.low] max_lead_cells is the high vehicle's leash"),
 ]
 
 

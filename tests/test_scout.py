@@ -6,6 +6,7 @@ import itertools
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from strategies import missions, sealed_targets
 from test_planners import THESIS, assert_valid_walk
 
@@ -39,6 +40,23 @@ def test_scouting_keeps_the_leash_on_every_reachable_mission(planner, config):
     assert all(config.grid.in_bounds(c) for c in result.high_path)
     assert_leash(list(result.path), list(result.high_path), config.radius - 1)
     assert simulate(config) == result  # same input, same result
+
+
+@pytest.mark.parametrize("planner", ["scout-thesis", "scout-optimistic"])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(config=missions(), data=st.data())
+def test_the_configured_leash_holds_and_a_leash_of_0_is_the_co_located_planner(
+        planner, config, data):
+    lead = data.draw(st.integers(0, config.radius - 1))
+    high = dataclasses.replace(config.vehicles.high, max_lead_cells=lead)
+    config = config.replace(planner=planner,
+                            vehicles=dataclasses.replace(config.vehicles, high=high))
+    result = simulate(config)
+    assert result.reached
+    assert_leash(list(result.path), list(result.high_path), lead)
+    if lead == 0:
+        assert result.high_path == result.path
+        assert result.path == simulate(config.replace(planner=planner[6:])).path
 
 
 @pytest.mark.parametrize("planner", SCOUTS)

@@ -4,10 +4,11 @@ In the thesis the high vehicle hovers over the low one, so the known map grows o
 around the low vehicle. A scouting planner wraps a low-vehicle planner (``scout-NAME``
 for every planner NAME but the oracle) and also moves the high vehicle, one cell per
 cycle like the low one, within a leash: after the move the two are at most
-``Problem.max_lead_cells`` cells apart (Chebyshev). The simulator's leash is r - 1, so
-the low vehicle and every cell it may step into next stay inside the high vehicle's
-window (in view, in radio range): a leash of r would let the low vehicle plan a step
-into a cell nobody has seen, which may be an obstacle.
+``Problem.max_lead_cells`` cells apart (Chebyshev). The simulator's leash is
+``[vehicles.high] max_lead_cells``, by default and at most r - 1, so the low vehicle and
+every cell it may step into next stay inside the high vehicle's window (in view, in radio
+range): a leash of r would let the low vehicle plan a step into a cell nobody has seen,
+which may be an obstacle.
 
 Where to: the cells whose discovery helps the low vehicle most are the ones its plan is
 about to rely on and nobody has seen, so the high vehicle aims at the first unknown cell
