@@ -1,5 +1,5 @@
 """optimistic: the cheapest trip through any frontier cell, the straight-line tie rule,
-and the open-map case that made poi-lookahead wander (issue 13)."""
+and the open-map case that made poi-lookahead wander (issue 13); density's learned prices."""
 
 import math
 import tomllib
@@ -15,6 +15,7 @@ from coopnav_mav.grid import Cell
 from coopnav_mav.planning import Problem, make_planner
 from coopnav_mav.planning.edges import frontier
 from coopnav_mav.planning.lookahead import ring_weights
+from coopnav_mav.planning.optimistic import DensityPlanner
 from coopnav_mav.planning.support import cost_to_go, passable_weights, weighted_graph
 from coopnav_mav.sim import simulate
 
@@ -73,3 +74,35 @@ def test_issue_13s_open_map_is_not_crossed_twice():
     assert runs["poi-lookahead"].back_and_forth >= 2
     assert runs["optimistic"].back_and_forth == 0 and runs["optimistic"].revisits == 0
     assert runs["optimistic"].time < runs["poi-lookahead"].time / 2
+
+
+@settings(max_examples=150, deadline=None)
+@given(knowledge())
+def test_density_prices_the_unknown_at_the_learned_share_of_non_free_cells(case):
+    grid, known = case
+    problem = Problem(grid, (1, 1), (grid.width, grid.height))
+    ring = ring_weights(problem, known.mask)
+    density = DensityPlanner(problem).assumed_weights(known)
+    seen = known.mask.ravel()
+    non_free = np.count_nonzero(seen & (grid.flat != Cell.FREE))
+    share = non_free / np.count_nonzero(seen)
+    expected = 10.0 if share == 1 else min(10.0, 1 / (1 - share))
+    raised = ~seen & (ring[:-1] == 1.0)
+    assert np.array_equal(density[:-1][~raised], ring[:-1][~raised])  # known cells, ring
+    assert np.allclose(density[:-1][raised], expected)
+    assert density[-1] == ring[-1]
+    if non_free == 0:
+        assert np.array_equal(density, ring)  # nothing learned yet: optimistic's map
+
+
+def test_density_goes_through_scattered_obstacles_optimistic_goes_round():
+    # uniform dev seed 3 (development seeds only) at r = 3: the optimistic map prices
+    # every unseen cell at lambda_F, so each newly seen obstacle ring sends it round;
+    # density expects the unseen to look like the seen and takes the ring cells.
+    _, text = family_map("uniform", 3)
+    config = parse_config(tomllib.loads(text)).replace(radius=3)
+    optimistic, density = (simulate(config.replace(planner=p))
+                           for p in ("optimistic", "density"))
+    assert density.reached and optimistic.reached
+    assert density.time < optimistic.time - 1 and density.cost < optimistic.cost
+    assert simulate(config.replace(planner="density")) == density

@@ -15,7 +15,8 @@ from coopnav_mav.planning import PLANNERS, Decision, Problem, make_planner, path
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
-NEW = ("poi-lookahead", "dstar-lite", "frontier", "oracle")
+NEW = ("poi-lookahead", "dstar-lite", "frontier", "optimistic", "density", "scout-density",
+       "oracle")
 
 
 def assert_valid_walk(grid: GridMap, start: Coord, path: Sequence[Coord]) -> None:

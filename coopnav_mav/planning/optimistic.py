@@ -14,6 +14,12 @@ puts equal-cost grid paths.
 It is what ``poi-lookahead`` becomes when every frontier cell is a candidate (J = d + h
 minimised over all of them is g at the vehicle's cell), without its candidate
 restriction, which is what made ``poi-lookahead`` wander (docs/planners.md).
+
+``density`` is the same descent on an expected rather than a best-case map: an unknown cell
+that the ring does not already price at lambda_B costs lambda_F / (1 - p), at most
+lambda_B, where p is the share of known cells that are not free (boundary or obstacle):
+the expected number of cells entered per cell of progress if each is non-free with
+probability p, learned from the map seen so far. p = 0 is ``optimistic``.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ import itertools
 
 import numpy as np
 
-from coopnav_mav.grid import Coord, KnownMap
+from coopnav_mav.grid import Cell, Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
 from coopnav_mav.planning.lookahead import ring_weights
 from coopnav_mav.planning.support import cost_to_go, descend, passable_weights, weighted_graph
@@ -39,11 +45,14 @@ class OptimisticPlanner:
         self._weight: np.ndarray | None = None
         self._field = np.empty(0)
 
+    def assumed_weights(self, known: KnownMap) -> np.ndarray:
+        """Each cell's assumed multiplier (flat, N + 1 long): the ring-priced optimistic map."""
+        return ring_weights(self.problem, known.mask)
+
     def field(self, known: KnownMap) -> tuple[np.ndarray, np.ndarray]:
-        """The assumed weights and the optimistic cost-to-go (flat, N + 1 long), recomputed
+        """The assumed weights and the cost-to-go over them (flat, N + 1 long), recomputed
         only when the assumed weights changed."""
-        weight = self._true if self._true is not None else ring_weights(self.problem,
-                                                                         known.mask)
+        weight = self._true if self._true is not None else self.assumed_weights(known)
         if self._weight is None or not np.array_equal(weight, self._weight):
             self._weight = weight
             self._field = cost_to_go(weighted_graph(self.problem, weight), self._target)
@@ -73,3 +82,26 @@ class OptimisticPlanner:
                       path[-1])
         _, g = self.field(known)
         return Decision(path[1], (), chosen, float(g[self.problem.world.index(at)]), path)
+
+
+class DensityPlanner(OptimisticPlanner):
+    """``optimistic`` with unknown free-looking cells at the learned expected weight."""
+
+    def assumed_weights(self, known: KnownMap) -> np.ndarray:
+        """The ring-priced map with each unknown cell still at lambda_F raised to
+        lambda_F / (1 - p), at most lambda_B (module docstring)."""
+        weight = ring_weights(self.problem, known.mask)
+        lam = self.problem.weights
+        mask = known.mask
+        seen = int(mask.sum())
+        non_free = int((mask & (self.problem.world.types != Cell.FREE)).sum())
+        cap = max(lam.free, lam.boundary)
+        if seen == 0:
+            expected = lam.free
+        elif non_free == seen:
+            expected = cap
+        else:
+            expected = min(cap, lam.free * seen / (seen - non_free))
+        on_map = weight[:-1]
+        on_map[(~mask).ravel() & (on_map == lam.free)] = expected
+        return weight
