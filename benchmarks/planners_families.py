@@ -32,8 +32,8 @@ from planners_suite import p95
 
 ROOT = Path(__file__).resolve().parent.parent
 CAP = 5
-DEFAULT_PLANNERS = ("thesis", "poi-lookahead", "dstar-lite", "optimistic", "density",
-                    "scout-thesis", "scout-dstar-lite", "scout-optimistic", "scout-density")
+DEFAULT_PLANNERS = ("thesis", "poi-lookahead", "dstar-lite", "optimistic", "learned",
+                    "scout-thesis", "scout-dstar-lite", "scout-optimistic", "scout-learned")
 FIELDS = ("family", "split", "map", "planner", "radius", "reached", "ratio", "cost_ratio",
           "steps", "ms")
 

@@ -1,5 +1,5 @@
 """optimistic: the cheapest trip through any frontier cell, the straight-line tie rule,
-and the open-map case that made poi-lookahead wander (issue 13); density's learned prices."""
+and the open-map case that made poi-lookahead wander (issue 13); learned's expected prices."""
 
 import math
 import tomllib
@@ -15,7 +15,7 @@ from coopnav_mav.grid import Cell
 from coopnav_mav.planning import Problem, make_planner
 from coopnav_mav.planning.edges import frontier
 from coopnav_mav.planning.lookahead import ring_weights
-from coopnav_mav.planning.optimistic import DensityPlanner
+from coopnav_mav.planning.optimistic import LearnedPlanner, stop_share
 from coopnav_mav.planning.support import cost_to_go, passable_weights, weighted_graph
 from coopnav_mav.sim import simulate
 
@@ -76,33 +76,44 @@ def test_issue_13s_open_map_is_not_crossed_twice():
     assert runs["optimistic"].time < runs["poi-lookahead"].time / 2
 
 
+
+def test_the_stop_share_counts_straight_free_runs_and_where_they_end():
+    # A row F F F B and a column F F O: along the row one run stops (at B) and F F F
+    # goes on both ways (two); the column's run stops once (read toward O; the other way
+    # it leaves the map, which is not a known cell). Nothing else is a run of two free cells.
+    free = np.array([[1, 1, 1, 0], [1, 0, 0, 0], [0, 0, 0, 0]], dtype=bool)
+    non_free = np.array([[0, 0, 0, 1], [0, 0, 0, 0], [1, 0, 0, 0]], dtype=bool)
+    assert stop_share(free, non_free) == pytest.approx(2 / 4)
+    assert stop_share(free, np.zeros_like(free)) == 0.0
+    assert stop_share(np.zeros_like(free), non_free) == 0.0
+
+
 @settings(max_examples=150, deadline=None)
 @given(knowledge())
-def test_density_prices_the_unknown_at_the_learned_share_of_non_free_cells(case):
+def test_learned_raises_only_the_unknown_cells_optimistic_prices_at_lambda_f(case):
     grid, known = case
     problem = Problem(grid, (1, 1), (grid.width, grid.height))
     ring = ring_weights(problem, known.mask)
-    density = DensityPlanner(problem).assumed_weights(known)
-    seen = known.mask.ravel()
-    non_free = np.count_nonzero(seen & (grid.flat != Cell.FREE))
-    share = non_free / np.count_nonzero(seen)
-    expected = 10.0 if share == 1 else min(10.0, 1 / (1 - share))
-    raised = ~seen & (ring[:-1] == 1.0)
-    assert np.array_equal(density[:-1][~raised], ring[:-1][~raised])  # known cells, ring
-    assert np.allclose(density[:-1][raised], expected)
-    assert density[-1] == ring[-1]
-    if non_free == 0:
-        assert np.array_equal(density, ring)  # nothing learned yet: optimistic's map
+    learned = LearnedPlanner(problem).assumed_weights(known)
+    mask, types = known.mask, grid.types
+    q = stop_share(mask & (types == Cell.FREE), mask & (types != Cell.FREE))
+    assert 0 <= q <= 1
+    raised = ~mask.ravel() & (ring[:-1] == 1.0)
+    assert np.array_equal(learned[:-1][~raised], ring[:-1][~raised])  # known cells, ring
+    assert np.allclose(learned[:-1][raised], 10.0 if q == 1 else min(10.0, 1 / (1 - q)))
+    assert learned[-1] == ring[-1]
+    assert np.all(learned[:-1][raised] <= 10.0)  # never dearer than a boundary cell
 
 
-def test_density_goes_through_scattered_obstacles_optimistic_goes_round():
-    # uniform dev seed 3 (development seeds only) at r = 3: the optimistic map prices
-    # every unseen cell at lambda_F, so each newly seen obstacle ring sends it round;
-    # density expects the unseen to look like the seen and takes the ring cells.
-    _, text = family_map("uniform", 3)
+def test_learned_goes_through_scattered_obstacles_where_optimistic_goes_round():
+    # uniform dev seed 15 (16 x 16, development seeds only) at r = 3: the optimistic map
+    # prices every unseen cell at lambda_F, so each newly seen obstacle ring sends it
+    # round into unseen space that turns out the same; learned expects what it has seen.
+    _, text = family_map("uniform", 15)
     config = parse_config(tomllib.loads(text)).replace(radius=3)
-    optimistic, density = (simulate(config.replace(planner=p))
-                           for p in ("optimistic", "density"))
-    assert density.reached and optimistic.reached
-    assert density.time < optimistic.time - 1 and density.cost < optimistic.cost
-    assert simulate(config.replace(planner="density")) == density
+    optimistic, learned = (simulate(config.replace(planner=p)) for p in ("optimistic", "learned"))
+    assert learned.reached and optimistic.reached
+    assert learned.time == pytest.approx(learned.optimal_time)
+    assert optimistic.time > 1.5 * optimistic.optimal_time
+    assert learned.cost < optimistic.cost
+    assert simulate(config.replace(planner="learned")) == learned

@@ -15,7 +15,7 @@ from coopnav_mav.planning import PLANNERS, Decision, Problem, make_planner, path
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
-NEW = ("poi-lookahead", "dstar-lite", "frontier", "optimistic", "density", "scout-density",
+NEW = ("poi-lookahead", "dstar-lite", "frontier", "optimistic", "learned", "scout-learned",
        "oracle")
 
 

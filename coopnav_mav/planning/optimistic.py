@@ -15,11 +15,12 @@ It is what ``poi-lookahead`` becomes when every frontier cell is a candidate (J 
 minimised over all of them is g at the vehicle's cell), without its candidate
 restriction, which is what made ``poi-lookahead`` wander (docs/planners.md).
 
-``density`` is the same descent on an expected rather than a best-case map: an unknown cell
-that the ring does not already price at lambda_B costs lambda_F / (1 - p), at most
-lambda_B, where p is the share of known cells that are not free (boundary or obstacle):
-the expected number of cells entered per cell of progress if each is non-free with
-probability p, learned from the map seen so far. p = 0 is ``optimistic``.
+``learned`` is the same descent on an expected rather than a best-case map: an unknown
+cell that the ring does not already price at lambda_B costs lambda_F / (1 - q), at most
+lambda_B, where q is learned from the known map: among straight runs of two known free
+cells (along x or y, either way) whose next cell is known, the share where that next cell
+is not free. 1 / (1 - q) is the expected number of cells entered per cell of progress if
+each cell ahead stops the run with probability q. With no run seen, q = 0: ``optimistic``.
 """
 
 from __future__ import annotations
@@ -84,24 +85,30 @@ class OptimisticPlanner:
         return Decision(path[1], (), chosen, float(g[self.problem.world.index(at)]), path)
 
 
-class DensityPlanner(OptimisticPlanner):
+
+def stop_share(free: np.ndarray, non_free: np.ndarray) -> float:
+    """Among known straight runs of two free cells (rows and columns, both ways) followed by a
+    known cell, the share where that cell is not free; 0 when there is no such run."""
+    stops = goes = 0
+    for f, n in ((free, non_free), (free.T, non_free.T)):
+        pair_fwd, pair_back = f[:, :-2] & f[:, 1:-1], f[:, 1:-1] & f[:, 2:]
+        stops += int(np.count_nonzero(pair_fwd & n[:, 2:]))
+        stops += int(np.count_nonzero(pair_back & n[:, :-2]))
+        goes += 2 * int(np.count_nonzero(pair_fwd & f[:, 2:]))
+    return stops / (stops + goes) if stops + goes else 0.0
+
+
+class LearnedPlanner(OptimisticPlanner):
     """``optimistic`` with unknown free-looking cells at the learned expected weight."""
 
     def assumed_weights(self, known: KnownMap) -> np.ndarray:
         """The ring-priced map with each unknown cell still at lambda_F raised to
-        lambda_F / (1 - p), at most lambda_B (module docstring)."""
+        lambda_F / (1 - q), at most lambda_B (module docstring)."""
         weight = ring_weights(self.problem, known.mask)
-        lam = self.problem.weights
-        mask = known.mask
-        seen = int(mask.sum())
-        non_free = int((mask & (self.problem.world.types != Cell.FREE)).sum())
+        lam, mask, types = self.problem.weights, known.mask, self.problem.world.types
+        q = stop_share(mask & (types == Cell.FREE), mask & (types != Cell.FREE))
         cap = max(lam.free, lam.boundary)
-        if seen == 0:
-            expected = lam.free
-        elif non_free == seen:
-            expected = cap
-        else:
-            expected = min(cap, lam.free * seen / (seen - non_free))
+        expected = cap if q == 1 else min(cap, lam.free / (1 - q))
         on_map = weight[:-1]
         on_map[(~mask).ravel() & (on_map == lam.free)] = expected
         return weight

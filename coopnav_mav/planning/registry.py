@@ -8,7 +8,7 @@ from coopnav_mav.planning.base import Planner, Problem
 from coopnav_mav.planning.dstar_lite import DStarLitePlanner
 from coopnav_mav.planning.frontier import FrontierPlanner
 from coopnav_mav.planning.lookahead import LookaheadPlanner
-from coopnav_mav.planning.optimistic import DensityPlanner, OptimisticPlanner
+from coopnav_mav.planning.optimistic import LearnedPlanner, OptimisticPlanner
 from coopnav_mav.planning.oracle import OraclePlanner
 from coopnav_mav.planning.scout import ScoutPlanner
 from coopnav_mav.planning.thesis import ThesisPlanner
@@ -19,7 +19,7 @@ BASE_PLANNERS: dict[str, Callable[[Problem], Planner]] = {
     "dstar-lite": DStarLitePlanner,
     "frontier": FrontierPlanner,
     "optimistic": OptimisticPlanner,
-    "density": DensityPlanner,
+    "learned": LearnedPlanner,
     "oracle": OraclePlanner,
 }
 
