@@ -188,9 +188,11 @@ def main() -> int:
         with args.report.open(newline="") as f:
             rows = list(csv.DictReader(f))
         figure(rows, args.figure)
-        stem, text = family_map("boxes", 7)
-        paths_figure(parse_config(tomllib.loads(text), name=stem), ("poi-lookahead", "optimistic"),
-                     3, args.figure.with_name("planners_boxes_s0007.png"))
+        for family, seed, pair in (("boxes", 7, ("poi-lookahead", "optimistic")),
+                                   ("uniform", 15, ("optimistic", "learned"))):
+            stem, text = family_map(family, seed)
+            paths_figure(parse_config(tomllib.loads(text), name=stem), pair, 3,
+                         args.figure.with_name(f"planners_{family}_s{seed:04d}.png"))
         paths_figure(load_config(ROOT / "mission_configs" / "thesis" / "complex_01.toml"),
                      ("optimistic", "scout-optimistic"), 5,
                      args.figure.with_name("planners_scout_complex_01.png"))
