@@ -85,7 +85,6 @@ class OptimisticPlanner:
         return Decision(path[1], (), chosen, float(g[self.problem.world.index(at)]), path)
 
 
-
 def stop_share(free: np.ndarray, non_free: np.ndarray) -> float:
     """Among known straight runs of two free cells (rows and columns, both ways) followed by a
     known cell, the share where that cell is not free; 0 when there is no such run."""
