@@ -138,3 +138,4 @@ def test_unsigned_vehicles_flown_with_signatures_optional_are_logged(fly, key_fi
     warned = [e for e in summary["events"] if e["event"] == "signature_rejected"]
     assert {e["vehicle"] for e in warned} == {"low", "high"}
     assert all(e["count"] > 0 and e["reason"] for e in warned)
+    assert all(v.landed and not v.armed for v in fleet.vehicles)
