@@ -25,6 +25,7 @@ from coopnav_mav.planning.graph import free_space_distances
 AUTOPILOTS = ("px4", "ardupilot")
 BACKENDS = ("pymavlink", "mavsdk")
 ABORT_ACTIONS = ("land", "rtl")
+END_ACTIONS = ("land", "rtl")
 DEFAULT_HOME = (36.9990, -122.0600, 0.0)
 MAX_MAP_SIDE = 1024
 """Longest map side in cells: a 1024 x 1024 map (the largest benchmarked) takes about
@@ -124,6 +125,16 @@ class WorldConfig:
 
 
 @dataclass(frozen=True)
+class GeoReference:
+    """Where the map lies on the earth (``[map] origin``, ``heading_deg``): the south-west
+    corner of cell (1, 1) at ``origin`` (WGS-84 latitude, longitude), the grid's +y axis
+    (its rows, upward) at azimuth ``heading_deg`` clockwise from true north."""
+
+    origin: tuple[float, float]
+    heading_deg: float = 0.0
+
+
+@dataclass(frozen=True)
 class GroundStationConfig:
     """Timeouts and policies of the flying ground station (``[ground_station]``).
 
@@ -187,6 +198,11 @@ class MissionConfig:
     vehicles: VehiclesConfig = field(default_factory=VehiclesConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
     ground_station: GroundStationConfig = field(default_factory=GroundStationConfig)
+    geo: GeoReference | None = None
+    """None: the map lies where the low vehicle stands (its start cell under it)."""
+    end_action: str = "land"
+    """What both vehicles do once the mission ends: ``land`` where they are (over the
+    target) or ``rtl`` (each autopilot's return to launch)."""
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -208,11 +224,13 @@ class MissionConfig:
             "name": self.name,
             "source": str(self.source) if self.source else None,
             "map": {"width": self.grid.width, "height": self.grid.height,
-                    "rows": self.grid.to_rows()},
+                    "rows": self.grid.to_rows(),
+                    **({"origin": list(self.geo.origin), "heading_deg": self.geo.heading_deg}
+                       if self.geo is not None else {})},
             "mission": {"start": list(self.start), "target": list(self.target),
                         "radius": self.radius, "free_space_threshold": self.free_space_threshold,
                         "graph": self.graph, "planner": self.planner,
-                        "max_steps": self.step_cap},
+                        "max_steps": self.step_cap, "end_action": self.end_action},
             "weights": dataclasses.asdict(self.weights),
             "vehicles": dataclasses.asdict(self.vehicles),
             "world": dataclasses.asdict(self.world),
@@ -251,6 +269,12 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
                  Range(-500, 10000, label="altitude")),
         "accel_m_s2": Range(0, 100, low_open=True, optional=True),
         "position_noise_m": Range(0, 100),
+    },
+    GeoReference: {
+        "origin": (Range(-89, 89, label="latitude",
+                         note=" (a grid at a pole has no north)"),
+                   Range(-180, 180, label="longitude")),
+        "heading_deg": Range(-360, 360),
     },
     GroundStationConfig: {
         **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
@@ -300,10 +324,10 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
     _keys(data, "", {"map", "mission", "weights", "vehicles", "world", "ground_station",
                      "description"})
     m = _table(data, "map")
-    _keys(m, "[map]", {"width", "height", "obstacles", "rows"})
+    _keys(m, "[map]", {"width", "height", "obstacles", "rows", "origin", "heading_deg"})
     mission = _table(data, "mission")
     _keys(mission, "[mission]", {"start", "target", "radius", "free_space_threshold", "graph",
-                                 "planner", "max_steps"})
+                                 "planner", "max_steps", "end_action"})
     grid = _grid(m)
     w = _table(data, "weights", required=False)
     _keys(w, "[weights]", {"free", "boundary", "obstacle"})
@@ -330,7 +354,25 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
         world=_section(WorldConfig, _table(data, "world", False), "[world]"),
         ground_station=_section(GroundStationConfig, _table(data, "ground_station", False),
                                 "[ground_station]"),
+        geo=_geo(m),
+        end_action=_str(mission, "end_action", "[mission]", "land"),
     )
+
+
+def _geo(m: dict[str, Any]) -> GeoReference | None:
+    """``[map] origin`` and ``heading_deg`` (None without an origin; a heading needs one)."""
+    placed = {k: m[k] for k in ("origin", "heading_deg") if k in m}
+    if not placed:
+        return None
+    if "origin" not in placed:
+        raise ConfigError("[map] heading_deg needs [map] origin = [lat, lon] (the south-west "
+                          "corner of cell (1, 1))")
+    origin = placed["origin"]
+    if not (isinstance(origin, list) and len(origin) == 2
+            and all(type(v) in (int, float) for v in origin)):
+        raise ConfigError(f"[map] origin must be [lat, lon] (two numbers), not {origin!r}")
+    heading = _number(placed, "heading_deg", "[map]") if "heading_deg" in placed else 0.0
+    return GeoReference((float(origin[0]), float(origin[1])), heading)
 
 
 def _validate(c: MissionConfig) -> None:
@@ -355,6 +397,7 @@ def _validate(c: MissionConfig) -> None:
             check_url(v.url, f"[vehicles.{which}] url")
     gs = c.ground_station
     _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
+    _choice(c.end_action, END_ACTIONS, "[mission] end_action")
     if gs.max_speed_m_s < c.world.speed_m_s:
         raise ConfigError(f"[ground_station] max_speed_m_s {gs.max_speed_m_s:g} is below "
                           f"[world] speed_m_s {c.world.speed_m_s:g}: telemetry at cruise speed "
@@ -371,7 +414,8 @@ def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
     """Each config table with the name it has in a TOML file."""
     return [("[mission]", c), ("[weights]", c.weights), ("[vehicles.low]", c.vehicles.low),
             ("[vehicles.high]", c.vehicles.high), ("[world]", c.world),
-            ("[ground_station]", c.ground_station)]
+            ("[ground_station]", c.ground_station)] + (
+                [("[map]", c.geo)] if c.geo is not None else [])
 
 
 def _check_ranges(where: str, section: Any) -> None:

@@ -5,16 +5,23 @@ north = (y - y_start) * cell_size, east = (x - x_start) * cell_size. The low veh
 stands on the start cell at take-off, so the mission origin is its take-off point. Each
 vehicle's LOCAL_NED origin is its own home / EKF origin; the high vehicle's frame is
 shifted onto the mission frame by the geodetic difference of the two origins.
+
+On a geo-referenced map (``coopnav_mav.mission.geo``) the start cell's centre is a fixed
+point on the earth instead, the grid's offsets from it are turned by the map's heading,
+and each vehicle's origin is placed against it; ground level is where the low vehicle
+stands, wherever that is.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from coopnav_mav.grid import Coord
 from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
+from coopnav_mav.mission.geo import GeoGrid, rotate, unrotate
 
 DEFAULT_LOW_ALTITUDE_M = 2.0
 FENCE_FLOOR_M = 1.0
@@ -52,39 +59,82 @@ class VehicleFrame:
 
 @dataclass(frozen=True)
 class MissionFrame:
-    """Cells <-> mission NED for one grid: start cell and cell size."""
+    """Cells <-> mission NED for one grid: start cell, cell size and, for a geo-referenced
+    map, where the grid lies on the earth (``geo``; its heading turns the grid's axes away
+    from north / east). The mission frame's axes are true north and east either way."""
 
     start: Coord
     cell_size_m: float
+    geo: GeoGrid | None = None
+
+    @property
+    def heading_deg(self) -> float:
+        """The azimuth of the grid's +y axis (0 without a geo-reference)."""
+        return self.geo.heading_deg if self.geo is not None else 0.0
+
+    def offset(self, cell: Coord) -> tuple[float, float]:
+        """North / east of ``cell``'s centre from the start cell's."""
+        s, (x0, y0) = self.cell_size_m, self.start
+        return rotate((cell[0] - x0) * s, (cell[1] - y0) * s, self.heading_deg)
 
     def cell_center(self, cell: Coord, altitude_m: float) -> Ned:
         """The mission-frame point above the centre of ``cell`` at ``altitude_m``."""
-        return Ned((cell[1] - self.start[1]) * self.cell_size_m,
-                   (cell[0] - self.start[0]) * self.cell_size_m, -altitude_m)
+        north, east = self.offset(cell)
+        return Ned(north, east, -altitude_m)
 
-    def fence(self, width: int, height: int, margin_m: float, ceiling_m: float) -> Fence:
-        """The mission volume in the mission frame: the map's cells (1..width, 1..height)
-        plus ``margin_m`` around, from :data:`FENCE_FLOOR_M` below ground up to
-        ``ceiling_m``."""
+    def velocity(self, a: Coord, b: Coord, speed_m_s: float) -> Ned:
+        """``speed_m_s`` horizontally from ``a``'s centre toward ``b``'s."""
+        (na, ea), (nb, eb) = self.offset(a), self.offset(b)
+        scale = speed_m_s / math.hypot(nb - na, eb - ea)
+        return Ned((nb - na) * scale, (eb - ea) * scale, 0.0)
+
+    def fence(self, width: int, height: int, margin_m: float, ceiling_m: float,
+              include: Iterable[Ned] = ()) -> Fence:
+        """The mission volume in the mission frame: the box around the map's cells
+        (1..width, 1..height) plus ``margin_m`` (and the points ``include``, each with the
+        margin around: the launch points of a geo-referenced map), from
+        :data:`FENCE_FLOOR_M` below ground up to ``ceiling_m``."""
         s, (x0, y0) = self.cell_size_m, self.start
         pad = s / 2 + margin_m
-        return Fence(((1 - y0) * s - pad, (height - y0) * s + pad),
-                     ((1 - x0) * s - pad, (width - x0) * s + pad),
+        us, vs = ((1 - x0) * s - pad, (width - x0) * s + pad), ((1 - y0) * s - pad,
+                                                               (height - y0) * s + pad)
+        points = [rotate(u, v, self.heading_deg) for u in us for v in vs]
+        points += [(p.north + dn, p.east + de) for p in include
+                   for dn in (-margin_m, margin_m) for de in (-margin_m, margin_m)]
+        norths, easts = [n for n, _ in points], [e for _, e in points]
+        return Fence((min(norths), max(norths)), (min(easts), max(easts)),
                      (-ceiling_m, FENCE_FLOOR_M))
 
     def nearest_cell(self, point: Ned) -> Coord:
         """The cell whose centre is nearest to ``point`` (horizontally)."""
-        return (self.start[0] + round(point.east / self.cell_size_m),
-                self.start[1] + round(point.north / self.cell_size_m))
+        u, v = unrotate(point.north, point.east, self.heading_deg)
+        return (self.start[0] + round(u / self.cell_size_m),
+                self.start[1] + round(v / self.cell_size_m))
+
+    def to_wgs84(self, point: Ned) -> tuple[float, float]:
+        """Latitude / longitude of a mission-frame point (a geo-referenced map only)."""
+        assert self.geo is not None, "a mission frame without a geo-reference"
+        n0, e0 = self.geo.cell_plane(self.start)
+        return self.geo.to_wgs84(n0 + point.north, e0 + point.east)
 
     def align(self, reference_takeoff: Ned, reference_origin: Geodetic | None,
               vehicle_origin: Geodetic | None, altitude_m: float) -> VehicleFrame:
         """The frame of a vehicle whose local origin is ``vehicle_origin``.
 
         The reference (low) vehicle stood at ``reference_takeoff`` of its own frame, whose
-        origin is ``reference_origin``, on the start cell: that is the mission origin. With
-        either geodetic origin unknown the two local frames are taken as equal.
+        origin is ``reference_origin``: its ground is the mission's ground level. Without a
+        geo-reference it stood on the start cell, so that is the mission origin, and with
+        either geodetic origin unknown the two local frames are taken as equal. With one,
+        the start cell's centre is a fixed point on the earth and each vehicle's origin is
+        placed against it (both origins must be known).
         """
+        if self.geo is not None:
+            assert reference_origin is not None and vehicle_origin is not None
+            n0, e0 = self.geo.cell_plane(self.start)
+            north, east = self.geo.from_wgs84(vehicle_origin.lat, vehicle_origin.lon)
+            ground = reference_origin.alt - reference_takeoff.down
+            return VehicleFrame(Ned(north - n0, east - e0, ground - vehicle_origin.alt),
+                                altitude_m)
         shift = (ned_offset(reference_origin, vehicle_origin)
                  if vehicle_origin is not None and reference_origin is not None
                  else Ned(0.0, 0.0, 0.0))

@@ -29,6 +29,7 @@ from coopnav_mav.mission.frames import (
     VehicleFrame,
     high_altitude,
 )
+from coopnav_mav.mission.geo import GeoGrid
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission, StepRecord
 
@@ -91,10 +92,15 @@ class MissionManager:
         self.progress = progress
         self.gs = config.ground_station
         self.altitudes = Altitudes.of(config)
-        self.grid_frame = MissionFrame(config.start, config.world.cell_size_m)
+        self.grid_frame = MissionFrame(
+            config.start, config.world.cell_size_m,
+            GeoGrid(config.geo.origin, config.geo.heading_deg, config.world.cell_size_m)
+            if config.geo is not None else None)
         self.fence = self.grid_frame.fence(config.grid.width, config.grid.height,
                                            self.gs.fence_margin_m, self.gs.max_altitude_m)
         self.frames: dict[str, VehicleFrame] = {}
+        self.launch: dict[str, Ned] = {}
+        """Geo-referenced map: where each vehicle stood at take-off, in the mission frame."""
         self.mission = GridMission(config)
         self.events: list[dict[str, Any]] = []
         self.interrupt = threading.Event()
@@ -251,11 +257,13 @@ class MissionManager:
 
     # -- flying -----------------------------------------------------------------------
     def _fly(self, targets: dict[Vehicle, Ned], velocities: dict[Vehicle, Ned] | None = None,
-             send: bool = True, passing: bool = False) -> tuple[dict[str, Arrival], float]:
+             send: bool = True, passing: bool = False, extra_s: float = 0.0
+             ) -> tuple[dict[str, Arrival], float]:
         """Stream the targets (unless ``send`` is False), with feed-forward ``velocities``,
-        and wait for every arrival: within the capture distance horizontally when
-        ``passing`` through, else within the acceptance radius. When and where each
-        vehicle arrived, and the milliseconds it took to put the setpoints on the wire."""
+        and wait for every arrival (up to ``step_timeout_s`` plus ``extra_s``): within the
+        capture distance horizontally when ``passing`` through, else within the acceptance
+        radius. When and where each vehicle arrived, and the milliseconds it took to put
+        the setpoints on the wire."""
         t0 = time.perf_counter()
         self._targets, self._velocities = targets, velocities
         if send:
@@ -264,7 +272,7 @@ class MissionManager:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
         radius = self.capture_m if passing else self.acceptance_m
-        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s, self._watch,
+        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s + extra_s, self._watch,
                                 horizontal=passing, headings=velocities)
         return arrivals, latency_ms
 
@@ -274,10 +282,7 @@ class MissionManager:
         path = rec.trajectory
         if not self.gs.pass_through or len(path) < 3 or path[1] != rec.next_cell:
             return None
-        (x0, y0), (x1, y1) = path[1], path[2]
-        norm = math.hypot(x1 - x0, y1 - y0)
-        speed = self.config.world.speed_m_s / norm
-        v = Ned((y1 - y0) * speed, (x1 - x0) * speed, 0.0)
+        v = self.grid_frame.velocity(path[1], path[2], self.config.world.speed_m_s)
         heading = (rec.high_next_cell or rec.next_cell) == rec.next_cell
         return {self.low: v, **({self.high: v} if heading else {})}
 
@@ -305,7 +310,8 @@ class MissionManager:
 
     def _align(self) -> None:
         """Frames of both vehicles from their ground positions and geodetic origins; each
-        vehicle must stand inside the mission fence, which then bounds its setpoints."""
+        vehicle must stand inside the mission fence, which then bounds its setpoints. On a
+        geo-referenced map the fence also spans the launch points (the transit)."""
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
@@ -314,6 +320,12 @@ class MissionManager:
             "high": self.grid_frame.align(takeoff, low_t.origin, high_t.origin,
                                           self.altitudes.high),
         }
+        if self.grid_frame.geo is not None:
+            self.launch = {v.name: self.frames[v.name].to_mission(self._position(v))
+                           for v in self.vehicles}
+            g = self.config.grid
+            self.fence = self.grid_frame.fence(g.width, g.height, self.gs.fence_margin_m,
+                                               self.gs.max_altitude_m, self.launch.values())
         fences = {}
         for v in self.vehicles:
             frame = self.frames[v.name]
@@ -328,7 +340,9 @@ class MissionManager:
             v.set_fence(fences[v.name])
         self.event("frames", origins={n: f.origin_in_mission.to_list()
                                       for n, f in self.frames.items()},
-                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high})
+                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
+                   **({"launch": {n: p.to_list() for n, p in self.launch.items()}}
+                      if self.launch else {}))
         self.event("fence", mission=self.fence.to_json(),
                    local={n: f.to_json() for n, f in fences.items()})
 
@@ -365,8 +379,16 @@ class MissionManager:
             clear = (altitude if v is self.low
                      else min(altitude, self.altitudes.low + self.gs.separation_m))
             self._climb(v, here.down - clear)
-        self._fly(self._targets_for(self.config.start, self.config.start))
+        self._fly(self._targets_for(self.config.start, self.config.start),
+                  extra_s=self._transit_s())
         self._marks["takeoff"] = time.monotonic()
+
+    def _transit_s(self) -> float:
+        """Wall seconds the flight from the farthest launch point to the start cell takes at
+        cruise speed (0 without a geo-reference: the vehicles took off over it)."""
+        farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()),
+                       default=0.0)
+        return farthest / self.config.world.speed_m_s / self.low.time_scale
 
     def _climb(self, v: Vehicle, down: float) -> None:
         """Wait, watching both vehicles, until ``v`` climbed to ``down`` of its local frame
@@ -508,7 +530,7 @@ class MissionManager:
             reason = f"internal error: {type(exc).__name__}: {exc}"
         if reason is not None:
             self.event("abort", reason=reason, action=self.gs.abort_action)
-        self._land(self.gs.abort_action if reason else "land")
+        self._land(self.gs.abort_action if reason else self.config.end_action)
         summary = self.summary(reason)
         self.log.write("summary", **summary)
         if reason is not None or not self.all_down:
