@@ -149,6 +149,8 @@ class GroundStationConfig:
     as a lost link. ``landing_timeout_s`` bounds the wait for each vehicle to be on the
     ground and disarmed. ``gcs_sysid`` is our own MAVLink system id; ``allow_other_gcs``
     lets another ground station command the vehicles (else an error before take-off).
+    ``autopilot_fence``: before arming, the same area (a polygon) and ceiling go to each
+    autopilot as its own geofence (mission protocol, PX4 GF_* / ArduPilot FENCE_*).
 
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
@@ -178,6 +180,7 @@ class GroundStationConfig:
     landing_timeout_s: float = 120.0
     gcs_sysid: int = 255
     allow_other_gcs: bool = False
+    autopilot_fence: bool = True
 
 
 @dataclass(frozen=True)

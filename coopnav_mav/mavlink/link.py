@@ -7,11 +7,12 @@ pymavlink's ``mavutil`` stays inside this module. One link may carry several veh
 from __future__ import annotations
 
 import contextlib
+import queue
 import socket
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -336,6 +337,27 @@ class MavlinkLink:
     def encoder(self) -> Any:
         """The pymavlink encoder (``*_encode`` methods) of this link."""
         return self._conn.mav
+
+    # -- message queues (the mission protocol) ---------------------------------------
+    @contextlib.contextmanager
+    def receive(self, sysid: int, kinds: Collection[str]) -> Iterator[queue.Queue[Message]]:
+        """Queue every message of ``kinds`` from ``sysid`` (decoded from the frames the
+        link hands its listeners) while the ``with`` block runs: the request / reply
+        exchanges of the mission and parameter protocols read their answers from it."""
+        parser = mavlink2.MAVLink(None)
+        parser.robust_parsing = True
+        received: queue.Queue[Message] = queue.Queue()
+
+        def on_frame(frame: bytes) -> None:
+            for msg in parser.parse_buffer(frame) or []:
+                if msg.get_type() in kinds:
+                    received.put(msg)
+
+        self.add_listener(sysid, on_frame)
+        try:
+            yield received
+        finally:
+            self.remove_listener(sysid, on_frame)
 
     # -- threads ----------------------------------------------------------------------
     def _tap(self, sysid: int, frame: bytes) -> None:

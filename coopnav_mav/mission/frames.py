@@ -37,6 +37,28 @@ def high_altitude(radius: int, cell_size_m: float, fov_deg: float, low_altitude_
     return max(h, low_altitude_m + separation_m)
 
 
+def convex_hull(points: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The convex hull of (north, east) points, counter-clockwise seen from above (north
+    up, east right), from the lowest-north point; collinear points dropped (monotone
+    chain)."""
+    pts = sorted(set(points))
+
+    def turn(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    if len(pts) < 3:
+        return pts
+    hull: list[tuple[float, float]] = []
+    for chain in (pts, pts[::-1]):
+        start = len(hull)
+        for p in chain:
+            while len(hull) >= start + 2 and turn(hull[-2], hull[-1], p) >= 0:
+                hull.pop()
+            hull.append(p)
+        hull.pop()
+    return hull
+
+
 @dataclass(frozen=True)
 class VehicleFrame:
     """One vehicle's view of the mission: where its local origin lies in the mission frame
@@ -94,16 +116,25 @@ class MissionFrame:
         (1..width, 1..height) plus ``margin_m`` (and the points ``include``, each with the
         margin around: the launch points of a geo-referenced map), from
         :data:`FENCE_FLOOR_M` below ground up to ``ceiling_m``."""
+        points = self.fence_ring(width, height, margin_m, include)
+        norths, easts = [n for n, _ in points], [e for _, e in points]
+        return Fence((min(norths), max(norths)), (min(easts), max(easts)),
+                     (-ceiling_m, FENCE_FLOOR_M))
+
+    def fence_ring(self, width: int, height: int, margin_m: float,
+                   include: Iterable[Ned] = ()) -> list[tuple[float, float]]:
+        """The mission area as a polygon of mission-frame (north, east) points, counter-
+        clockwise: the convex hull of the map's cells plus ``margin_m`` (turned with the
+        grid) and of the points ``include`` with the margin around (the transit)."""
         s, (x0, y0) = self.cell_size_m, self.start
         pad = s / 2 + margin_m
         us, vs = ((1 - x0) * s - pad, (width - x0) * s + pad), ((1 - y0) * s - pad,
                                                                (height - y0) * s + pad)
-        points = [rotate(u, v, self.heading_deg) for u in us for v in vs]
+        points = [rotate(u, v, self.heading_deg) for u, v in
+                  ((us[0], vs[0]), (us[1], vs[0]), (us[1], vs[1]), (us[0], vs[1]))]
         points += [(p.north + dn, p.east + de) for p in include
                    for dn in (-margin_m, margin_m) for de in (-margin_m, margin_m)]
-        norths, easts = [n for n, _ in points], [e for _, e in points]
-        return Fence((min(norths), max(norths)), (min(easts), max(easts)),
-                     (-ceiling_m, FENCE_FLOOR_M))
+        return convex_hull(points)
 
     def nearest_cell(self, point: Ned) -> Coord:
         """The cell whose centre is nearest to ``point`` (horizontally)."""

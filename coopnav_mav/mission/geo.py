@@ -53,6 +53,16 @@ class GeoGrid:
     heading_deg: float
     cell_size_m: float
 
+    @classmethod
+    def through(cls, cell: Coord, centre: LatLon, heading_deg: float, cell_size_m: float
+                ) -> GeoGrid:
+        """The grid whose ``cell`` has its centre at ``centre``."""
+        north, east = rotate((cell[0] - 0.5) * cell_size_m, (cell[1] - 0.5) * cell_size_m,
+                             heading_deg)
+        g = WGS84.Direct(centre[0], centre[1], math.degrees(math.atan2(-east, -north)),
+                         math.hypot(north, east))
+        return cls((g["lat2"], g["lon2"]), heading_deg, cell_size_m)
+
     def plane(self, x: float, y: float) -> NorthEast:
         """North / east of the point ``(x, y)`` in cell units from the origin corner (cell
         (1, 1) spans ``0..1`` on both axes, so its centre is ``(0.5, 0.5)``)."""

@@ -5,14 +5,14 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import MissionLog
-from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError
+from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
     Arrival,
     Vehicle,
@@ -40,6 +40,11 @@ MODE_SETTLE_HEARTBEATS = 2
 CAPTURE_CELLS = 0.4
 """Default capture distance of a pass-through step, in cells: well inside the next cell
 (whose nearest centre it is), so the vehicle is seen there before it starts braking."""
+
+
+GeofenceInstaller = Callable[[list[tuple[float, float]], float], None]
+"""Puts an inclusion polygon of (lat, lon) vertices and a ceiling (metres above the
+vehicle's home) on one vehicle's autopilot, verified; raises ``VehicleError``."""
 
 
 class MissionAborted(VehicleError):
@@ -83,13 +88,17 @@ class MissionManager:
 
     def __init__(self, config: MissionConfig, low: Vehicle, high: Vehicle, log: MissionLog,
                  sensor: WindowSensor | None = None,
-                 progress: Callable[[dict[str, Any]], None] | None = None) -> None:
+                 progress: Callable[[dict[str, Any]], None] | None = None,
+                 geofences: Mapping[str, GeofenceInstaller] | None = None) -> None:
         self.config = config
         self.low, self.high = low, high
         self.vehicles = (high, low)  # take-off order: the high vehicle first
         self.log = log
         self.sensor = sensor or TrueMapWindow()
         self.progress = progress
+        self.geofences = geofences or {}
+        """Vehicle name -> what puts a fence on its autopilot (``[ground_station]
+        autopilot_fence``; none: the ground station's own fence only)."""
         self.gs = config.ground_station
         self.altitudes = Altitudes.of(config)
         self.grid_frame = MissionFrame(
@@ -345,6 +354,40 @@ class MissionManager:
                       if self.launch else {}))
         self.event("fence", mission=self.fence.to_json(),
                    local={n: f.to_json() for n, f in fences.items()})
+        self._install_geofences()
+
+    def _install_geofences(self) -> None:
+        """Before arming, put the mission area (the map plus ``fence_margin_m``, and the
+        launch points on a geo-referenced map) and the ceiling on each autopilot as its own
+        geofence, read back to verify; logged as ``autopilot_fence`` events."""
+        if not self.geofences:
+            return
+        g = self.config.grid
+        ring = self.grid_frame.fence_ring(g.width, g.height, self.gs.fence_margin_m,
+                                          self.launch.values())
+        polygon = [self._wgs84(Ned(n, e, 0.0)) for n, e in ring]
+        for v in self.vehicles:
+            ceiling = self.gs.max_altitude_m + self.frames[v.name].origin_in_mission.down
+            try:
+                self.geofences[v.name](polygon, ceiling)
+            except VehicleError as exc:
+                raise VehicleError(f"{describe(v)} did not take the geofence: {exc}") from None
+            self.event("autopilot_fence", v, polygon=[[round(a, 8), round(b, 8)]
+                                                      for a, b in polygon],
+                       ceiling_m=round(ceiling, 3))
+            self._poll()
+
+    def _wgs84(self, point: Ned) -> tuple[float, float]:
+        """Latitude / longitude of a mission-frame point: from the map's geo-reference, or
+        (without one) from the low vehicle's geodetic origin, flat-earth as the link's."""
+        if self.grid_frame.geo is not None:
+            return self.grid_frame.to_wgs84(point)
+        origin = self.low.telemetry().origin
+        if origin is None:
+            raise VehicleError(f"{describe(self.low)} reports no geodetic origin")
+        local = self.frames["low"].to_local(point)
+        at = origin_from(origin, Ned(-local.north, -local.east, 0.0))  # origin + local
+        return (at.lat, at.lon)
 
     def _preflight(self) -> None:
         """Wait, up to ``[ground_station] preflight_timeout_s`` per vehicle, until each

@@ -43,13 +43,13 @@ def load_run(run_dir: str | Path) -> tuple[list[dict[str, Any]], str | None]:
     return records, warning
 
 
-def _grid(config: dict[str, Any]) -> GridMap:
+def map_of(config: dict[str, Any]) -> GridMap:
     """The true map from the logged rows (boundary rings are rebuilt from the obstacles)."""
     return GridMap.from_rows([row.replace("+", ".") for row in config["map"]["rows"]])
 
 
 @contextlib.contextmanager
-def _well_formed(run_dir: str | Path) -> Iterator[None]:
+def well_formed(run_dir: str | Path) -> Iterator[None]:
     """A record lacking a field or holding the wrong kind of value is one sentence."""
     try:
         yield
@@ -62,7 +62,7 @@ def build_report(run_dir: str | Path) -> dict[str, Any]:
     """Reached, steps, grid time, flight time, optimal time and ratio, events, path, and
     whether the figures rebuilt from the step records match the run's own summary."""
     records, warning = load_run(run_dir)
-    with _well_formed(run_dir):
+    with well_formed(run_dir):
         return _report(run_dir, records, warning)
 
 
@@ -137,7 +137,7 @@ def plot_report(run_dir: str | Path, out: str | Path) -> None:
 
     out = figure_file(out, "--plot")
     records, _ = load_run(run_dir)
-    with _well_formed(run_dir):
+    with well_formed(run_dir):
         fig = _figure(records)
     save(fig, out)
 
@@ -149,7 +149,7 @@ def _figure(records: list[dict[str, Any]]) -> Figure:
 
     config = records[0]["config"]
     mission = config["mission"]
-    grid = _grid(config)
+    grid = map_of(config)
     steps = [r for r in records if r["type"] == "step"]
     path = [tuple(mission["start"])] + [tuple(s["reached"]) for s in steps]
     known = KnownMap(grid.width, grid.height)

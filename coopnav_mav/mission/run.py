@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime as dt
+import functools
 import signal
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -24,7 +25,8 @@ from coopnav_mav.mavlink import (
     make_vehicle,
 )
 from coopnav_mav.mavlink.guard import Plausibility
-from coopnav_mav.mission.manager import MissionAborted, MissionManager
+from coopnav_mav.mavlink.mission_protocol import install_geofence
+from coopnav_mav.mission.manager import GeofenceInstaller, MissionAborted, MissionManager
 
 ROLES = ("low", "high")
 
@@ -136,10 +138,13 @@ def _raise_interrupt() -> None:
 
 
 def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
-            stack: contextlib.ExitStack) -> dict[str, Vehicle]:
+            stack: contextlib.ExitStack,
+            geofences: dict[str, GeofenceInstaller] | None = None) -> dict[str, Vehicle]:
     """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
     each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
-    sharing a URL otherwise take its remaining system ids in order (low first)."""
+    sharing a URL otherwise take its remaining system ids in order (low first). Into
+    ``geofences`` goes, per vehicle, what installs a geofence on it over its pymavlink link
+    (the MAVSDK backend's vehicles too)."""
     gs = config.ground_station
     links: dict[str, MavlinkLink] = {}
     for role in ROLES:
@@ -192,6 +197,8 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
             raise RunError(str(exc)) from None
         stack.callback(vehicle.close)
         vehicles[role] = vehicle
+        if geofences is not None:
+            geofences[role] = functools.partial(install_geofence, link, sysid, autopilot)
     return vehicles
 
 
@@ -245,9 +252,11 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                          for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
             log.write("config", config=config.to_dict(),
                       urls={r: e.url for r, e in endpoints.items()}, time_scale=scale)
-            vehicles = connect(endpoints, config, run_dir, stack)
+            geofences: dict[str, GeofenceInstaller] = {}
+            vehicles = connect(endpoints, config, run_dir, stack,
+                               geofences if config.ground_station.autopilot_fence else None)
             manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
-                                     progress=progress)
+                                     progress=progress, geofences=geofences)
             for observer in observers:
                 observer.on_vehicles(manager.vehicle_states)
             with signals_handled(manager.interrupt.set):

@@ -1,0 +1,200 @@
+"""The MAVLink mission protocol (upload, download) and parameter writes over a
+:class:`MavlinkLink`, and the geofence built on them.
+
+Upload: MISSION_COUNT, the vehicle asks MISSION_REQUEST_INT (or MISSION_REQUEST) for each
+item, we answer MISSION_ITEM_INT, it ends with MISSION_ACK. Download: MISSION_REQUEST_LIST,
+MISSION_COUNT, one MISSION_REQUEST_INT / MISSION_ITEM_INT per item, our MISSION_ACK. A
+message lost either way is resent after ``timeout_s`` (the vehicle does not re-request).
+Parameters: PARAM_SET until the PARAM_VALUE echo; PX4 carries integers bytewise in the
+float field, ArduPilot as their value.
+
+The geofence is one inclusion polygon (mission type FENCE,
+MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION items) plus the altitude ceiling, enabled with
+each autopilot's own parameters (:func:`fence_params`) and read back to verify. It runs on
+the pymavlink link both backends share, so a MAVSDK vehicle gets it the same way.
+"""
+
+from __future__ import annotations
+
+import queue
+import struct
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+
+from coopnav_mav.mavlink.flavour import Autopilot
+from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
+from coopnav_mav.mavlink.types import VehicleError
+
+MISSION_ACCEPTED = 0
+PARAM_REAL32 = 9
+PARAM_INT8 = 2
+PARAM_INT32 = 6
+
+
+class MissionType(IntEnum):
+    """MAV_MISSION_TYPE: which of the vehicle's lists an exchange is about."""
+
+    MISSION = 0
+    FENCE = 1
+    RALLY = 2
+
+
+class MissionProtocolError(VehicleError):
+    """A mission or parameter exchange the vehicle refused or never finished."""
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One MISSION_ITEM_INT: command, frame, params 1-4, x / y (degrees x 1e7 in global
+    frames) and z."""
+
+    command: int
+    frame: int
+    params: tuple[float, float, float, float]
+    x: int
+    y: int
+    z: float
+    autocontinue: int = 1
+
+    @classmethod
+    def of(cls, msg: Message) -> MissionItem:
+        """The item a MISSION_ITEM_INT carries."""
+        return cls(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
+                   msg.x, msg.y, msg.z, msg.autocontinue)
+
+
+def fence_polygon(vertices: Sequence[tuple[float, float]]) -> list[MissionItem]:
+    """An inclusion polygon of (lat, lon) vertices as fence items (param1: the count)."""
+    n = len(vertices)
+    return [MissionItem(mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                        mavlink.MAV_FRAME_GLOBAL, (float(n), 0.0, 0.0, 0.0),
+                        round(lat * 1e7), round(lon * 1e7), 0.0, 0)
+            for lat, lon in vertices]
+
+
+class MissionClient:
+    """The mission and parameter protocols with one vehicle (``sysid``, component 1)."""
+
+    def __init__(self, link: MavlinkLink, sysid: int, *, timeout_s: float = 0.5,
+                 retries: int = 6, compid: int = 1) -> None:
+        self.link, self.sysid, self.compid = link, sysid, compid
+        self.timeout_s, self.retries = timeout_s, retries
+
+    def _send(self, msg: Message) -> None:
+        self.link.send(msg)
+
+    def _await(self, inbox: queue.Queue[Message], resend: Message,
+               accept: Callable[[Message], bool]) -> Message:
+        """The first message of ``inbox`` for which ``accept(msg)`` holds, sending
+        ``resend`` first and again after each ``timeout_s`` without one."""
+        for _ in range(self.retries):
+            self._send(resend)
+            deadline = time.monotonic() + self.timeout_s
+            while (left := deadline - time.monotonic()) > 0:
+                try:
+                    msg = inbox.get(timeout=left)
+                except queue.Empty:
+                    break
+                if accept(msg):
+                    return msg
+        raise MissionProtocolError(f"vehicle {self.sysid} did not answer {resend.get_type()} "
+                                   f"({self.retries} tries)")
+
+    def _for_us(self, msg: Message, mission_type: MissionType) -> bool:
+        return (getattr(msg, "target_system", 0) in (0, self.link.gcs_sysid)
+                and getattr(msg, "mission_type", 0) == mission_type)
+
+    def upload(self, mission_type: MissionType, items: Sequence[MissionItem]) -> None:
+        """Replace the vehicle's ``mission_type`` list with ``items``."""
+        mav = self.link.encoder()
+        kinds = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+        with self.link.receive(self.sysid, kinds) as inbox:
+            last = mav.mission_count_encode(self.sysid, self.compid, len(items), mission_type)
+            while True:
+                msg = self._await(inbox, last, lambda m: self._for_us(m, mission_type))
+                if msg.get_type() == "MISSION_ACK":
+                    if msg.type != MISSION_ACCEPTED:
+                        raise MissionProtocolError(
+                            f"vehicle {self.sysid} refused the {mission_type.name.lower()} "
+                            f"upload (MAV_MISSION_RESULT {msg.type})")
+                    return
+                if not 0 <= msg.seq < len(items):
+                    raise MissionProtocolError(f"vehicle {self.sysid} asked for item "
+                                               f"{msg.seq} of {len(items)}")
+                item = items[msg.seq]
+                last = mav.mission_item_int_encode(
+                    self.sysid, self.compid, msg.seq, item.frame, item.command, 0,
+                    item.autocontinue, *item.params, item.x, item.y, item.z, mission_type)
+
+    def download(self, mission_type: MissionType) -> list[MissionItem]:
+        """The vehicle's ``mission_type`` list."""
+        mav = self.link.encoder()
+        with self.link.receive(self.sysid, ("MISSION_COUNT", "MISSION_ITEM_INT")) as inbox:
+            count = self._await(
+                inbox, mav.mission_request_list_encode(self.sysid, self.compid, mission_type),
+                lambda m: m.get_type() == "MISSION_COUNT" and self._for_us(m, mission_type)
+            ).count
+            items = []
+            for seq in range(count):
+                msg = self._await(
+                    inbox, mav.mission_request_int_encode(self.sysid, self.compid, seq,
+                                                          mission_type),
+                    lambda m, seq=seq: m.get_type() == "MISSION_ITEM_INT" and m.seq == seq
+                    and self._for_us(m, mission_type))
+                items.append(MissionItem.of(msg))
+        self._send(mav.mission_ack_encode(self.sysid, self.compid, MISSION_ACCEPTED,
+                                          mission_type))
+        return items
+
+    def set_param(self, name: str, value: float, param_type: int, bytewise: bool) -> float:
+        """Write one parameter; the value the vehicle echoes (PARAM_VALUE)."""
+        wire = (struct.unpack("<f", struct.pack("<i", int(value)))[0]
+                if bytewise and param_type != PARAM_REAL32 else float(value))
+        mav = self.link.encoder()
+        with self.link.receive(self.sysid, ("PARAM_VALUE",)) as inbox:
+            msg = self._await(
+                inbox, mav.param_set_encode(self.sysid, self.compid, name.encode(), wire,
+                                            param_type),
+                lambda m: _param_name(m) == name)
+        if bytewise and msg.param_type != PARAM_REAL32:
+            return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
+        return float(msg.param_value)
+
+
+def _param_name(msg: Message) -> str:
+    pid = msg.param_id
+    return (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\x00")
+
+
+def fence_params(autopilot: Autopilot, ceiling_m: float) -> list[tuple[str, float, int]]:
+    """(name, value, MAV_PARAM_TYPE) that put the uploaded fence and ``ceiling_m`` (metres
+    above home) in force, the enabling one last. The breach action stops the vehicle where
+    it is (PX4 Hold, ArduPilot Brake): two vehicles over one cell must not start climbing
+    return-to-launch legs; the ground station then brings it back inside."""
+    if autopilot is Autopilot.PX4:
+        return [("GF_MAX_VER_DIST", ceiling_m, PARAM_REAL32), ("GF_ACTION", 2, PARAM_INT32)]
+    return [("FENCE_TYPE", 5, PARAM_INT8), ("FENCE_ALT_MAX", ceiling_m, PARAM_REAL32),
+            ("FENCE_ACTION", 4, PARAM_INT8), ("FENCE_ENABLE", 1, PARAM_INT8)]
+
+
+def install_geofence(link: MavlinkLink, sysid: int, autopilot: Autopilot,
+                     polygon: Sequence[tuple[float, float]], ceiling_m: float) -> None:
+    """Upload the inclusion ``polygon`` ((lat, lon) vertices) as the vehicle's fence, enable
+    it with ``ceiling_m`` (metres above home), and read both back; raise
+    ``MissionProtocolError`` unless the vehicle holds exactly that."""
+    client = MissionClient(link, sysid)
+    items = fence_polygon(polygon)
+    client.upload(MissionType.FENCE, items)
+    back = client.download(MissionType.FENCE)
+    if [(i.command, i.x, i.y, i.params[0]) for i in back] != [
+            (i.command, i.x, i.y, i.params[0]) for i in items]:
+        raise MissionProtocolError(f"vehicle {sysid} holds another fence than the one "
+                                   f"uploaded ({len(back)} items read back, {len(items)} sent)")
+    bytewise = autopilot is Autopilot.PX4
+    for name, value, ptype in fence_params(autopilot, ceiling_m):
+        echoed = client.set_param(name, value, ptype, bytewise)
+        if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
+            raise MissionProtocolError(f"vehicle {sysid} kept {name} at {echoed:g}, not "
+                                       f"{value:g}")
