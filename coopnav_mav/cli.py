@@ -228,10 +228,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the POIs as JSON")
     p.set_defaults(func=cmd_pois)
 
-    from coopnav_mav import generate, plot_cli, sweep
+    from coopnav_mav import generate, importers, plot_cli, sweep
     from coopnav_mav.mission import cli as mission_cli  # run, report
     from coopnav_mav.view import cli as view_cli  # view
-    for module in (generate, sweep, plot_cli, mission_cli, view_cli):
+    for module in (generate, sweep, plot_cli, mission_cli, view_cli, importers):
         module.register(sub)
     return parser
 
