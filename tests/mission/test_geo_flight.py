@@ -71,11 +71,18 @@ def global_positions(run_dir: Path, sysid: int = 1) -> list[tuple[float, tuple[f
 
 
 @pytest.mark.timeout(180)
-@pytest.mark.parametrize(("autopilot", "heading"), [("px4", 30.0), ("ardupilot", -117.0)])
-def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(fly, autopilot, heading):
+@pytest.mark.parametrize(("autopilot", "heading", "backend", "speedup"), [
+    ("px4", 30.0, "pymavlink", 25.0), ("ardupilot", -117.0, "pymavlink", 25.0),
+    ("px4", 200.0, "mavsdk", 5.0)])
+def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(fly, autopilot, heading,
+                                                                  backend, speedup):
     config = geo_mission(heading)
-    summary, fleet = fly(config, autopilot, speedup=25.0)
+    summary, fleet = fly(config, autopilot, backend, speedup)
     assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
+    fenced = {e["vehicle"] for e in summary["events"] if e["event"] == "autopilot_fence"}
+    assert fenced == {"low", "high"}  # each autopilot's own fence, whatever the backend
+    ceiling = config.ground_station.max_altitude_m  # both homes stand at one altitude
+    assert [v.params.get("fence_alt_max") for v in fleet.vehicles] == [ceiling, ceiling]
     run = Path(summary["run_dir"])
     size, capture = config.world.cell_size_m, 0.4 * config.world.cell_size_m
     fixes = global_positions(run)
