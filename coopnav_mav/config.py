@@ -151,6 +151,8 @@ class GroundStationConfig:
     lets another ground station command the vehicles (else an error before take-off).
     ``autopilot_fence``: before arming, the same area (a polygon) and ceiling go to each
     autopilot as its own geofence (mission protocol, PX4 GF_* / ArduPilot FENCE_*).
+    ``max_transit_m``: on a geo-referenced map, the farthest a vehicle may stand from the
+    start cell (a wrong ``[map] origin`` must not send the vehicles kilometres away).
 
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
@@ -181,6 +183,7 @@ class GroundStationConfig:
     gcs_sysid: int = 255
     allow_other_gcs: bool = False
     autopilot_fence: bool = True
+    max_transit_m: float = 500.0
 
 
 @dataclass(frozen=True)
@@ -284,7 +287,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
                          "step_timeout_s", "preflight_timeout_s", "telemetry_timeout_s",
                          "landing_timeout_s"), SECONDS),
         **dict.fromkeys(("separation_m", "fence_margin_m", "max_altitude_m",
-                         "jump_margin_m"), METRES),
+                         "jump_margin_m", "max_transit_m"), METRES),
         **dict.fromkeys(("acceptance_radius_m", "capture_distance_m"),
                         dataclasses.replace(METRES, optional=True)),
         "speedup": Range(0, 1000, low_open=True),

@@ -332,6 +332,13 @@ class MissionManager:
         if self.grid_frame.geo is not None:
             self.launch = {v.name: self.frames[v.name].to_mission(self._position(v))
                            for v in self.vehicles}
+            for v in self.vehicles:
+                away = math.hypot(self.launch[v.name].north, self.launch[v.name].east)
+                if away > self.gs.max_transit_m:
+                    raise VehicleError(
+                        f"{describe(v)} stands {away:.0f} m from the start cell, farther than "
+                        f"[ground_station] max_transit_m {self.gs.max_transit_m:g} m: check "
+                        "[map] origin and heading_deg")
             g = self.config.grid
             self.fence = self.grid_frame.fence(g.width, g.height, self.gs.fence_margin_m,
                                                self.gs.max_altitude_m, self.launch.values())

@@ -14,6 +14,7 @@ from flying import mission
 from coopnav_mav.config import GeoReference
 from coopnav_mav.logs import read_records
 from coopnav_mav.logs.tlog import read_tlog
+from coopnav_mav.mission.run import RunError
 from coopnav_mav.sim import simulate
 
 pytestmark = pytest.mark.integration
@@ -119,3 +120,14 @@ def test_end_action_rtl_brings_both_vehicles_back_to_their_launch_points(fly):
                   if e["type"] == "event" and e["event"] == "frames")["launch"]
     assert math.hypot(*launch["low"][:2]) > 10.0  # the low vehicle stood off the start cell
 
+
+
+@pytest.mark.timeout(60)
+def test_a_map_placed_far_from_the_vehicles_is_refused_before_arming(fly):
+    config = geo_mission(0.0)
+    far = GeoReference(offset(*config.geo.origin, 900.0, -300.0), 0.0)  # ~950 m away
+    with pytest.raises(RunError, match="stands 9[0-9]{2} m from the start cell, farther "
+                       r"than \[ground_station\] max_transit_m 500 m") as caught:
+        fly(config.replace(geo=far))
+    assert not caught.value.summary.get("flight_time_s")
+    assert not any(e["event"] == "armed" for e in caught.value.summary.get("events", []))
