@@ -23,7 +23,7 @@ from coopnav_mav.mavlink.mission_protocol import (
 from coopnav_mav.mavlink.pymavlink_vehicle import PymavlinkVehicle
 from coopnav_mav.mavlink.types import Ned
 from coopnav_mav.mavlink.vehicle import arm_when_ready, wait_until
-from coopnav_mav.mission.run import mock_params
+from coopnav_mav.mission.run import RunError, mock_params
 from mock_vehicles import Fleet, free_udp_port_block
 
 pytestmark = pytest.mark.integration
@@ -66,8 +66,8 @@ def test_fence_is_uploaded_read_back_and_in_force(fleet, link):
     assert link.wait_for(lambda: (s := link.last(1, "SYS_STATUS")) is not None
                          and s.onboard_control_sensors_enabled & GEOFENCE
                          and s.onboard_control_sensors_health & GEOFENCE, 5.0)
-    assert MissionClient(link, 1).download(MissionType.MISSION) == [] or \
-        autopilot is Autopilot.ARDUPILOT  # the mission list is untouched (ArduPilot: home)
+    mission = MissionClient(link, 1).download(MissionType.MISSION)  # a list of its own:
+    assert len(mission) == (1 if autopilot is Autopilot.ARDUPILOT else 0)  # (ArduPilot: home)
 
 
 @pytest.mark.timeout(90)
@@ -118,3 +118,11 @@ def test_a_geo_referenced_run_installs_the_fence_before_arming(fly):
         assert not any(mode in ("BRAKE", "RTL") for _, mode in v.mode_history)
     polygon = fenced[0]["polygon"]
     assert len(polygon) >= 4 and all(math.isfinite(x) for p in polygon for x in p)
+
+
+@pytest.mark.timeout(60)
+def test_a_fence_the_autopilot_refuses_stops_the_run_before_arming(fly):
+    config = geo_mission(30.0, max_altitude_m=8.0)  # ArduPilot's FENCE_ALT_MAX is 10 .. 1000
+    with pytest.raises(RunError, match=r"high vehicle \(sysid 2, .*\) did not take the "
+                       "geofence: vehicle 2 kept FENCE_ALT_MAX at 100, not 8"):
+        fly(config, "ardupilot", speedup=25.0)
