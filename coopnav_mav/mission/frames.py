@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from coopnav_mav.grid import Coord
 from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
-from coopnav_mav.mission.geo import GeoGrid, rotate, unrotate
+from coopnav_mav.mission.geo import GeoGrid, flat_earth_scale, rotate, unrotate
 
 DEFAULT_LOW_ALTITUDE_M = 2.0
 FENCE_FLOOR_M = 1.0
@@ -67,16 +67,28 @@ class VehicleFrame:
     origin_in_mission: Ned
     """The vehicle's LOCAL_NED origin expressed in the mission frame."""
     altitude_m: float
+    scale: tuple[float, float] = (1.0, 1.0)
+    """Local metres per mission metre, north and east: a geo-referenced mission frame is
+    true metres on the ellipsoid, a vehicle's local frame the flat-earth sphere of
+    :func:`coopnav_mav.mission.geo.flat_earth_scale` (1 without a geo-reference)."""
 
     def to_local(self, mission: Ned) -> Ned:
         """A mission-frame point in this vehicle's local frame."""
-        o = self.origin_in_mission
-        return Ned(mission.north - o.north, mission.east - o.east, mission.down - o.down)
+        o, (kn, ke) = self.origin_in_mission, self.scale
+        return Ned((mission.north - o.north) * kn, (mission.east - o.east) * ke,
+                   mission.down - o.down)
 
     def to_mission(self, local: Ned) -> Ned:
         """A point of this vehicle's local frame in the mission frame."""
-        o = self.origin_in_mission
-        return Ned(local.north + o.north, local.east + o.east, local.down + o.down)
+        o, (kn, ke) = self.origin_in_mission, self.scale
+        return Ned(local.north / kn + o.north, local.east / ke + o.east, local.down + o.down)
+
+    def local_fence(self, fence: Fence) -> Fence:
+        """The mission-frame box ``fence`` in this vehicle's local frame."""
+        o, (kn, ke) = self.origin_in_mission, self.scale
+        return Fence(((fence.north[0] - o.north) * kn, (fence.north[1] - o.north) * kn),
+                     ((fence.east[0] - o.east) * ke, (fence.east[1] - o.east) * ke),
+                     (fence.down[0] - o.down, fence.down[1] - o.down))
 
 
 @dataclass(frozen=True)
@@ -157,7 +169,8 @@ class MissionFrame:
         geo-reference it stood on the start cell, so that is the mission origin, and with
         either geodetic origin unknown the two local frames are taken as equal. With one,
         the start cell's centre is a fixed point on the earth and each vehicle's origin is
-        placed against it (both origins must be known).
+        placed against it (both origins must be known), its frame scaled as the link's
+        flat-earth frames are against the ellipsoid.
         """
         if self.geo is not None:
             assert reference_origin is not None and vehicle_origin is not None
@@ -165,7 +178,7 @@ class MissionFrame:
             north, east = self.geo.from_wgs84(vehicle_origin.lat, vehicle_origin.lon)
             ground = reference_origin.alt - reference_takeoff.down
             return VehicleFrame(Ned(north - n0, east - e0, ground - vehicle_origin.alt),
-                                altitude_m)
+                                altitude_m, flat_earth_scale(vehicle_origin.lat))
         shift = (ned_offset(reference_origin, vehicle_origin)
                  if vehicle_origin is not None and reference_origin is not None
                  else Ned(0.0, 0.0, 0.0))

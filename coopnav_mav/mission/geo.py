@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from geographiclib.geodesic import Geodesic
 
 from coopnav_mav.grid import Coord
+from coopnav_mav.mavlink.types import EARTH_RADIUS_M
 
 WGS84 = Geodesic.WGS84
 
@@ -42,6 +43,17 @@ def unrotate(north: float, east: float, heading_deg: float) -> tuple[float, floa
     h = math.radians(heading_deg)
     c, s = math.cos(h), math.sin(h)
     return (east * c - north * s, north * c + east * s)
+
+
+def flat_earth_scale(lat: float) -> tuple[float, float]:
+    """Flat-earth metres per true metre, north and east, at ``lat``: the vehicles' local
+    frames are read with a sphere of ``EARTH_RADIUS_M`` (``mavlink.types.origin_from``, as
+    the mocks and ArduPilot's location scaling do), the ellipsoid's meridional radius M
+    and prime-vertical radius N differ from it by up to 0.7 %."""
+    e2 = WGS84.f * (2 - WGS84.f)
+    w = 1 - e2 * math.sin(math.radians(lat)) ** 2
+    meridional, prime_vertical = WGS84.a * (1 - e2) / w ** 1.5, WGS84.a / math.sqrt(w)
+    return EARTH_RADIUS_M / meridional, EARTH_RADIUS_M / prime_vertical
 
 
 @dataclass(frozen=True)

@@ -351,8 +351,7 @@ class MissionManager:
                     f"{describe(v)} stands {abs(here.north):.0f} m north / "
                     f"{abs(here.east):.0f} m east of the start cell, outside the mission "
                     f"fence ({self.gs.fence_margin_m:g} m around the map)")
-            o = frame.origin_in_mission
-            fences[v.name] = self.fence.shifted(Ned(-o.north, -o.east, -o.down))
+            fences[v.name] = frame.local_fence(self.fence)
             v.set_fence(fences[v.name])
         self.event("frames", origins={n: f.origin_in_mission.to_list()
                                       for n, f in self.frames.items()},

@@ -5,6 +5,7 @@ WGS-84 ellipsoid, independent of ``coopnav_mav.mission.geo``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -53,13 +54,17 @@ def centre(geo: GeoReference, size: float, cell: tuple[int, int]) -> tuple[float
                   v * math.sin(h) + u * math.cos(h))
 
 
-def geo_mission(heading: float, end_action: str = "land", **ground_station):
-    """simple_example placed 12 m north / 9 m east of the mocks' home, turned by
-    ``heading``, flown stop-and-go (each step ends on the cell's centre)."""
+def geo_mission(heading: float, end_action: str = "land", away: tuple[float, float] = (12, 9),
+                home: tuple[float, float, float] | None = None, **ground_station):
+    """simple_example placed ``away`` metres north / east of the mocks' home (``home``, or
+    the config's), turned by ``heading``, flown stop-and-go (each step ends on the cell's
+    centre)."""
     config = mission("simple_example", 3, pass_through=False, acceptance_radius_m=0.25,
                      **ground_station)
+    if home is not None:
+        config = config.replace(world=dataclasses.replace(config.world, home=home))
     home = config.world.home
-    geo = GeoReference(offset(home[0], home[1], 12.0, 9.0), heading)
+    geo = GeoReference(offset(home[0], home[1], *away), heading)
     return config.replace(geo=geo, end_action=end_action)
 
 
@@ -72,12 +77,16 @@ def global_positions(run_dir: Path, sysid: int = 1) -> list[tuple[float, tuple[f
 
 
 @pytest.mark.timeout(180)
-@pytest.mark.parametrize(("autopilot", "heading", "backend", "speedup"), [
-    ("px4", 30.0, "pymavlink", 25.0), ("ardupilot", -117.0, "pymavlink", 25.0),
-    ("px4", 200.0, "mavsdk", 5.0)])
+@pytest.mark.parametrize(("autopilot", "heading", "backend", "speedup", "where"), [
+    ("px4", 30.0, "pymavlink", 25.0, {}), ("ardupilot", -117.0, "pymavlink", 25.0, {}),
+    ("px4", 200.0, "mavsdk", 5.0, {}),
+    # 300 m from the equator's launch point: the mocks' flat earth is 0.67 % off the
+    # ellipsoid there, 2 m over the transit, unless the frames allow for it
+    ("ardupilot", 75.0, "pymavlink", 50.0, {"away": (-250, 170), "home": (0.3, 32.5, 1100)}),
+])
 def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(fly, autopilot, heading,
-                                                                  backend, speedup):
-    config = geo_mission(heading)
+                                                                  backend, speedup, where):
+    config = geo_mission(heading, **where)
     summary, fleet = fly(config, autopilot, backend, speedup)
     assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
     fenced = {e["vehicle"] for e in summary["events"] if e["event"] == "autopilot_fence"}
@@ -91,6 +100,7 @@ def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(fly, autopilot
     start = centre(config.geo, size, config.start)
     assert metres(fixes[0][1], home) < 0.1  # the low vehicle took off where it stood,
     assert metres(home, start) > 10.0  # well away from the start cell
+    assert metres(home, start) == pytest.approx(math.hypot(*where.get("away", (12, 9))), rel=0.1)
     steps = [r for r in read_records(run / "mission.jsonl")[0] if r["type"] == "step"]
     assert len(steps) == summary["steps"] > 5
     for record in steps:
