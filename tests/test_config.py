@@ -1,5 +1,6 @@
 """Mission configs: every user error is one sentence naming file and field, exit 2."""
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -116,3 +117,11 @@ def test_the_mission_planner_key_chooses_the_planner(tmp_path):
     result, thesis = simulate(config), simulate(config.replace(planner="thesis"))
     assert result.reached and result.back_and_forth == 0 < thesis.back_and_forth
     assert result.path != thesis.path
+
+
+def test_a_capture_distance_of_half_a_cell_or_more_is_refused(thesis_configs):
+    config = load_config(thesis_configs / "simple_example.toml")
+    gs = dataclasses.replace(config.ground_station, capture_distance_m=1.0)
+    with pytest.raises(ConfigError, match=r"capture_distance_m 1 must be below half of "
+                                          r"\[world\] cell_size_m 2"):
+        config.replace(ground_station=gs)
