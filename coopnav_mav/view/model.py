@@ -14,6 +14,7 @@ import numpy as np
 
 from coopnav_mav.grid import GridMap, KnownMap
 from coopnav_mav.logs import Record
+from coopnav_mav.mission.geo import unrotate
 from coopnav_mav.planning import edge_loops
 from coopnav_mav.plotting import CELL_COLOURS, CHOSEN_COLOUR, UNKNOWN_SHADE
 
@@ -29,12 +30,14 @@ def palette() -> Json:
             "unknown_shade": UNKNOWN_SHADE, "chosen": CHOSEN_COLOUR}
 
 
-def cell_position(mission_ned: list[float], start: list[int], cell_size_m: float
-                  ) -> Json:
-    """A mission-frame NED point as fractional grid coordinates and altitude (m)."""
+def cell_position(mission_ned: list[float], start: list[int], cell_size_m: float,
+                  heading_deg: float = 0.0) -> Json:
+    """A mission-frame NED point as fractional grid coordinates and altitude (m); the grid's
+    axes are turned ``heading_deg`` from north on a geo-referenced map."""
     north, east, down = mission_ned
-    return {"x": round(start[0] + east / cell_size_m, 3),
-            "y": round(start[1] + north / cell_size_m, 3), "alt": round(-down, 2)}
+    u, v = unrotate(north, east, heading_deg)
+    return {"x": round(start[0] + u / cell_size_m, 3),
+            "y": round(start[1] + v / cell_size_m, 3), "alt": round(-down, 2)}
 
 
 class ViewModel:
@@ -90,7 +93,7 @@ class ViewModel:
             v = {k: s[k] for k in ("mode", "armed", "alive")}
             if s.get("position") is not None:
                 v.update(cell_position(s["position"], self.world["start"],
-                                       self.world["cell_size_m"]))
+                                       self.world["cell_size_m"], self.world["heading_deg"]))
             vehicles[name] = v
         with self.lock:
             if vehicles != self.vehicles:
@@ -127,6 +130,7 @@ class ViewModel:
                       "height": self._grid.height, "rows": rows, "start": mission["start"],
                       "target": mission["target"], "radius": mission["radius"],
                       "cell_size_m": world["cell_size_m"], "planner": mission["planner"],
+                      "heading_deg": config["map"].get("heading_deg") or 0.0,
                       "t0": record["t"], "palette": palette()}
         self.frames, self.events, self.summary, self.vehicles = [], [], None, None
 
@@ -145,6 +149,7 @@ class ViewModel:
         frame["edge"] = [[list(grid.coord(c)) for c in loop.cells] for loop in edge_loops(mask)]
         frame["commanded"] = {
             name: cell_position([a + b for a, b in zip(sp, self._origins[name], strict=True)],
-                                self.world["start"], self.world["cell_size_m"])
+                                self.world["start"], self.world["cell_size_m"],
+                                self.world["heading_deg"])
             for name, sp in (step.get("setpoints") or {}).items() if name in self._origins}
         return frame

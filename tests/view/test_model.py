@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from records import simulated_records
 
 from coopnav_mav.grid import KnownMap
 from coopnav_mav.planning import edge_loops
 from coopnav_mav.sim import simulate
-from coopnav_mav.view.model import ViewModel
+from coopnav_mav.view.model import ViewModel, cell_position
 
 
 def test_frames_hold_the_planners_known_map_edge_pois_and_trajectory():
@@ -81,3 +82,13 @@ def test_since_gives_only_what_a_client_has_not_seen():
     delta = model.since(len(seen["frames"]), len(seen["events"]))
     assert [f["step"] for f in delta["frames"]] == [records[4]["step"]]
     assert delta["events"] == [] and delta["version"] == seen["version"] + 1
+
+
+@pytest.mark.parametrize(("heading", "ned", "cell"), [
+    (0.0, [2.0, 0.0, -5.0], (1.0, 2.0)),     # north is the grid's +y
+    (90.0, [0.0, 2.0, -5.0], (1.0, 2.0)),    # turned 90 degrees: +y points east
+    (90.0, [-2.0, 0.0, -5.0], (2.0, 1.0)),   # and +x points south
+])
+def test_vehicles_land_in_their_cells_on_a_turned_map(heading, ned, cell):
+    at = cell_position(ned, [1, 1], 2.0, heading)
+    assert (at["x"], at["y"], at["alt"]) == (*cell, 5.0)
