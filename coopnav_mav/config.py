@@ -25,6 +25,7 @@ from coopnav_mav.planning.graph import free_space_distances
 AUTOPILOTS = ("px4", "ardupilot")
 BACKENDS = ("pymavlink", "mavsdk")
 ABORT_ACTIONS = ("land", "rtl")
+END_ACTIONS = ("land", "rtl")
 DEFAULT_HOME = (36.9990, -122.0600, 0.0)
 MAX_MAP_SIDE = 1024
 """Longest map side in cells: a 1024 x 1024 map (the largest benchmarked) takes about
@@ -92,6 +93,7 @@ class VehicleConfig:
     ``url`` None means the bundled mock vehicle; ``altitude_m`` None means the default
     (low: 2 m; high: the altitude whose camera sees the window of half-width r); ``sysid``
     None means the vehicle's system id is found on its URL (low takes the lower one).
+    ``max_lead_cells`` (high only) is a scouting planner's leash in cells; None means r - 1.
     """
 
     url: str | None = None
@@ -99,6 +101,7 @@ class VehicleConfig:
     altitude_m: float | None = None
     fov_deg: float = 90.0
     sysid: int | None = None
+    max_lead_cells: int | None = None
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,16 @@ class WorldConfig:
 
 
 @dataclass(frozen=True)
+class GeoReference:
+    """Where the map lies on the earth (``[map] origin``, ``heading_deg``): the south-west
+    corner of cell (1, 1) at ``origin`` (WGS-84 latitude, longitude), the grid's +y axis
+    (its rows, upward) at azimuth ``heading_deg`` clockwise from true north."""
+
+    origin: tuple[float, float]
+    heading_deg: float = 0.0
+
+
+@dataclass(frozen=True)
 class GroundStationConfig:
     """Timeouts and policies of the flying ground station (``[ground_station]``).
 
@@ -138,6 +151,13 @@ class GroundStationConfig:
     as a lost link. ``landing_timeout_s`` bounds the wait for each vehicle to be on the
     ground and disarmed. ``gcs_sysid`` is our own MAVLink system id; ``allow_other_gcs``
     lets another ground station command the vehicles (else an error before take-off).
+    ``signing_key`` names a MAVLink 2 signing key file (docs/signing.md): every frame we send
+    is signed, and with ``require_signed`` frames from the vehicles without a valid signature
+    are dropped.
+    ``autopilot_fence``: before arming, the same area (a polygon) and ceiling go to each
+    autopilot as its own geofence (mission protocol, PX4 GF_* / ArduPilot FENCE_*).
+    ``max_transit_m``: on a geo-referenced map, the farthest a vehicle may stand from the
+    start cell (a wrong ``[map] origin`` must not send the vehicles kilometres away).
 
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
@@ -167,6 +187,10 @@ class GroundStationConfig:
     landing_timeout_s: float = 120.0
     gcs_sysid: int = 255
     allow_other_gcs: bool = False
+    signing_key: str = ""
+    require_signed: bool = True
+    autopilot_fence: bool = True
+    max_transit_m: float = 500.0
 
 
 @dataclass(frozen=True)
@@ -187,6 +211,11 @@ class MissionConfig:
     vehicles: VehiclesConfig = field(default_factory=VehiclesConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
     ground_station: GroundStationConfig = field(default_factory=GroundStationConfig)
+    geo: GeoReference | None = None
+    """None: the map lies where the low vehicle stands (its start cell under it)."""
+    end_action: str = "land"
+    """What both vehicles do once the mission ends: ``land`` where they are (over the
+    target) or ``rtl`` (each autopilot's return to launch)."""
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -208,11 +237,13 @@ class MissionConfig:
             "name": self.name,
             "source": str(self.source) if self.source else None,
             "map": {"width": self.grid.width, "height": self.grid.height,
-                    "rows": self.grid.to_rows()},
+                    "rows": self.grid.to_rows(),
+                    **({"origin": list(self.geo.origin), "heading_deg": self.geo.heading_deg}
+                       if self.geo is not None else {})},
             "mission": {"start": list(self.start), "target": list(self.target),
                         "radius": self.radius, "free_space_threshold": self.free_space_threshold,
                         "graph": self.graph, "planner": self.planner,
-                        "max_steps": self.step_cap},
+                        "max_steps": self.step_cap, "end_action": self.end_action},
             "weights": dataclasses.asdict(self.weights),
             "vehicles": dataclasses.asdict(self.vehicles),
             "world": dataclasses.asdict(self.world),
@@ -243,6 +274,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "altitude_m": dataclasses.replace(METRES, optional=True),
         "fov_deg": Range(0, 180, low_open=True, high_open=True),
         "sysid": dataclasses.replace(SYSID, optional=True),
+        "max_lead_cells": Range(0, math.inf, integer=True, optional=True),
     },
     WorldConfig: {
         "cell_size_m": Range(0, 1000, low_open=True),
@@ -252,12 +284,18 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "accel_m_s2": Range(0, 100, low_open=True, optional=True),
         "position_noise_m": Range(0, 100),
     },
+    GeoReference: {
+        "origin": (Range(-89, 89, label="latitude",
+                         note=" (a grid at a pole has no north)"),
+                   Range(-180, 180, label="longitude")),
+        "heading_deg": Range(-360, 360),
+    },
     GroundStationConfig: {
         **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
                          "step_timeout_s", "preflight_timeout_s", "telemetry_timeout_s",
                          "landing_timeout_s"), SECONDS),
         **dict.fromkeys(("separation_m", "fence_margin_m", "max_altitude_m",
-                         "jump_margin_m"), METRES),
+                         "jump_margin_m", "max_transit_m"), METRES),
         **dict.fromkeys(("acceptance_radius_m", "capture_distance_m"),
                         dataclasses.replace(METRES, optional=True)),
         "speedup": Range(0, 1000, low_open=True),
@@ -300,10 +338,10 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
     _keys(data, "", {"map", "mission", "weights", "vehicles", "world", "ground_station",
                      "description"})
     m = _table(data, "map")
-    _keys(m, "[map]", {"width", "height", "obstacles", "rows"})
+    _keys(m, "[map]", {"width", "height", "obstacles", "rows", "origin", "heading_deg"})
     mission = _table(data, "mission")
     _keys(mission, "[mission]", {"start", "target", "radius", "free_space_threshold", "graph",
-                                 "planner", "max_steps"})
+                                 "planner", "max_steps", "end_action"})
     grid = _grid(m)
     w = _table(data, "weights", required=False)
     _keys(w, "[weights]", {"free", "boundary", "obstacle"})
@@ -330,7 +368,25 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
         world=_section(WorldConfig, _table(data, "world", False), "[world]"),
         ground_station=_section(GroundStationConfig, _table(data, "ground_station", False),
                                 "[ground_station]"),
+        geo=_geo(m),
+        end_action=_str(mission, "end_action", "[mission]", "land"),
     )
+
+
+def _geo(m: dict[str, Any]) -> GeoReference | None:
+    """``[map] origin`` and ``heading_deg`` (None without an origin; a heading needs one)."""
+    placed = {k: m[k] for k in ("origin", "heading_deg") if k in m}
+    if not placed:
+        return None
+    if "origin" not in placed:
+        raise ConfigError("[map] heading_deg needs [map] origin = [lat, lon] (the south-west "
+                          "corner of cell (1, 1))")
+    origin = placed["origin"]
+    if not (isinstance(origin, list) and len(origin) == 2
+            and all(type(v) in (int, float) for v in origin)):
+        raise ConfigError(f"[map] origin must be [lat, lon] (two numbers), not {origin!r}")
+    heading = _number(placed, "heading_deg", "[map]") if "heading_deg" in placed else 0.0
+    return GeoReference((float(origin[0]), float(origin[1])), heading)
 
 
 def _validate(c: MissionConfig) -> None:
@@ -355,13 +411,25 @@ def _validate(c: MissionConfig) -> None:
             check_url(v.url, f"[vehicles.{which}] url")
     gs = c.ground_station
     _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
+    _choice(c.end_action, END_ACTIONS, "[mission] end_action")
     if gs.max_speed_m_s < c.world.speed_m_s:
         raise ConfigError(f"[ground_station] max_speed_m_s {gs.max_speed_m_s:g} is below "
                           f"[world] speed_m_s {c.world.speed_m_s:g}: telemetry at cruise speed "
                           "would be rejected")
+    if gs.capture_distance_m is not None and gs.capture_distance_m >= c.world.cell_size_m / 2:
+        raise ConfigError(f"[ground_station] capture_distance_m {gs.capture_distance_m:g} must "
+                          f"be below half of [world] cell_size_m {c.world.cell_size_m:g}: a "
+                          "vehicle that close to a cell's centre must be over that cell")
     low, high = c.vehicles.low, c.vehicles.high
     if low.sysid is not None and low.sysid == high.sysid and low.url == high.url:
         raise ConfigError(f"[vehicles] low and high share the url and sysid {low.sysid}")
+    if low.max_lead_cells is not None:
+        raise ConfigError("[vehicles.low] max_lead_cells is the high vehicle's leash; set it "
+                          "in [vehicles.high]")
+    if high.max_lead_cells is not None and high.max_lead_cells > c.radius - 1:
+        raise ConfigError(f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
+                          f"most [mission] radius - 1 = {c.radius - 1}, so that the low vehicle "
+                          "and every cell it may step into stay in the high vehicle's window")
     if not _connected(g, c.start, c.target):
         raise ConfigError(f"no feasible path from start {list(c.start)} to target "
                           f"{list(c.target)} through free or boundary cells of the map")
@@ -371,7 +439,8 @@ def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
     """Each config table with the name it has in a TOML file."""
     return [("[mission]", c), ("[weights]", c.weights), ("[vehicles.low]", c.vehicles.low),
             ("[vehicles.high]", c.vehicles.high), ("[world]", c.world),
-            ("[ground_station]", c.ground_station)]
+            ("[ground_station]", c.ground_station)] + (
+                [("[map]", c.geo)] if c.geo is not None else [])
 
 
 def _check_ranges(where: str, section: Any) -> None:

@@ -1,5 +1,6 @@
 """Mission configs: every user error is one sentence naming file and field, exit 2."""
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -57,6 +58,14 @@ BAD = [
                   "[ { corner = [1, 3], length = 8, height = 1 } ]"),
      "no feasible path from start [1, 1] to target [8, 6]"),
     ("[map\nwidth = 3", "not valid TOML"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = 3\n",
+     "[vehicles.high] max_lead_cells 3 must be at most [mission] radius - 1 = 2"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = -1\n",
+     "[vehicles.high] max_lead_cells must be an integer >= 0, not -1"),
+    (GOOD + "[vehicles.high]\nmax_lead_cells = 1.5\n",
+     "[vehicles.high] max_lead_cells must be an integer, not 1.5"),
+    (GOOD + "[vehicles.low]\nmax_lead_cells = 1\n",
+     "[vehicles.low] max_lead_cells is the high vehicle's leash"),
 ]
 
 
@@ -108,3 +117,11 @@ def test_the_mission_planner_key_chooses_the_planner(tmp_path):
     result, thesis = simulate(config), simulate(config.replace(planner="thesis"))
     assert result.reached and result.back_and_forth == 0 < thesis.back_and_forth
     assert result.path != thesis.path
+
+
+def test_a_capture_distance_of_half_a_cell_or_more_is_refused(thesis_configs):
+    config = load_config(thesis_configs / "simple_example.toml")
+    gs = dataclasses.replace(config.ground_station, capture_distance_m=1.0)
+    with pytest.raises(ConfigError, match=r"capture_distance_m 1 must be below half of "
+                                          r"\[world\] cell_size_m 2"):
+        config.replace(ground_station=gs)

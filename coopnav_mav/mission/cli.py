@@ -27,6 +27,8 @@ def register(sub: Any) -> None:
                    help="our MAVLink system id (default 255)")
     p.add_argument("--allow-other-gcs", action="store_true",
                    help="fly even though another ground station commands the vehicles")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="sign MAVLink with this key file (docs/signing.md)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
@@ -34,6 +36,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser("report", help="summarise a flown mission from its run directory")
     p.add_argument("run_dir", help="a run directory written by coopnav run")
     p.add_argument("--plot", metavar="PNG", help="draw the true map, known map, POIs and path")
+    p.add_argument("--kml", metavar="FILE", help="write the flown mission as KML (Google Earth)")
+    p.add_argument("--geojson", metavar="FILE", help="write the flown mission as GeoJSON")
+    p.add_argument("--plan", metavar="FILE",
+                   help="write the flown path and fence as a QGroundControl .plan")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_report)
 
@@ -55,6 +61,8 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
         gs = dataclasses.replace(gs, gcs_sysid=args.gcs_sysid)
     if args.allow_other_gcs:
         gs = dataclasses.replace(gs, allow_other_gcs=True)
+    if args.signing_key is not None:
+        gs = dataclasses.replace(gs, signing_key=args.signing_key)
     return config.replace(vehicles=vehicles, ground_station=gs)
 
 
@@ -89,19 +97,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
+        ideal = summary["path_length_m"] / config.world.speed_m_s
+        steps_s = summary["phases"]["steps_s"]
+        versus = f" ({steps_s / ideal:.2f} x ideal)" if ideal else ""
         print(f"{config.name}: {summary['status']} in {summary['steps']} steps, grid time "
               f"{summary['time']:.2f} (minimum {summary['optimal_time']:.2f}), flight "
-              f"{summary['flight_time_s']:.1f} s; logs in {summary['run_dir']}")
+              f"{summary['flight_time_s']:.1f} s, steps {steps_s:.1f} s of vehicle time"
+              f"{versus}; logs in {summary['run_dir']}")
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Summarise a run directory (and draw it with ``--plot``)."""
+    """Summarise a run directory (draw it with ``--plot``, export it with ``--kml``,
+    ``--geojson``, ``--plan``)."""
     from coopnav_mav.mission.report import build_report, format_report, plot_report
 
     report = build_report(args.run_dir)
     if args.plot:
         plot_report(args.run_dir, args.plot)
+    if args.kml or args.geojson or args.plan:
+        from coopnav_mav.mission.exports import export_run
+
+        export_run(args.run_dir, kml=args.kml, geojson=args.geojson, plan=args.plan)
     if args.json:
         print_json(report)
     else:

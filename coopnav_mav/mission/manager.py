@@ -5,14 +5,15 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import MissionLog
-from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError
+from coopnav_mav.mavlink.flavour import Flavour
+from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
     Arrival,
     Vehicle,
@@ -29,6 +30,7 @@ from coopnav_mav.mission.frames import (
     VehicleFrame,
     high_altitude,
 )
+from coopnav_mav.mission.geo import GeoGrid
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission, StepRecord
 
@@ -39,6 +41,28 @@ MODE_SETTLE_HEARTBEATS = 2
 CAPTURE_CELLS = 0.4
 """Default capture distance of a pass-through step, in cells: well inside the next cell
 (whose nearest centre it is), so the vehicle is seen there before it starts braking."""
+
+
+GeofenceInstaller = Callable[[list[tuple[float, float]], float], None]
+"""Puts an inclusion polygon of (lat, lon) vertices and a ceiling (metres above the
+vehicle's home) on one vehicle's autopilot, verified; raises ``VehicleError``."""
+
+
+def step_reach_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
+    """How close to its next cell's centre a vehicle must come for a step to end: the
+    capture distance; for stop-and-go steps the acceptance radius (by default what the
+    autopilots hold) if that is smaller. Never half a cell or more, so the cell the vehicle
+    is seen over is its next cell."""
+    gs = config.ground_station
+    capture = gs.capture_distance_m or CAPTURE_CELLS * config.world.cell_size_m
+    return capture if gs.pass_through else min(capture, acceptance_m(config, flavours))
+
+
+def acceptance_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
+    """Where a vehicle counts as having stopped at a setpoint: ``acceptance_radius_m``, or
+    the largest hold tolerance of the autopilots flying."""
+    return config.ground_station.acceptance_radius_m or max(f.hold_tolerance_m
+                                                            for f in flavours)
 
 
 class MissionAborted(VehicleError):
@@ -82,19 +106,28 @@ class MissionManager:
 
     def __init__(self, config: MissionConfig, low: Vehicle, high: Vehicle, log: MissionLog,
                  sensor: WindowSensor | None = None,
-                 progress: Callable[[dict[str, Any]], None] | None = None) -> None:
+                 progress: Callable[[dict[str, Any]], None] | None = None,
+                 geofences: Mapping[str, GeofenceInstaller] | None = None) -> None:
         self.config = config
         self.low, self.high = low, high
         self.vehicles = (high, low)  # take-off order: the high vehicle first
         self.log = log
         self.sensor = sensor or TrueMapWindow()
         self.progress = progress
+        self.geofences = geofences or {}
+        """Vehicle name -> what puts a fence on its autopilot (``[ground_station]
+        autopilot_fence``; none: the ground station's own fence only)."""
         self.gs = config.ground_station
         self.altitudes = Altitudes.of(config)
-        self.grid_frame = MissionFrame(config.start, config.world.cell_size_m)
+        self.grid_frame = MissionFrame(
+            config.start, config.world.cell_size_m,
+            GeoGrid(config.geo.origin, config.geo.heading_deg, config.world.cell_size_m)
+            if config.geo is not None else None)
         self.fence = self.grid_frame.fence(config.grid.width, config.grid.height,
                                            self.gs.fence_margin_m, self.gs.max_altitude_m)
         self.frames: dict[str, VehicleFrame] = {}
+        self.launch: dict[str, Ned] = {}
+        """Geo-referenced map: where each vehicle stood at take-off, in the mission frame."""
         self.mission = GridMission(config)
         self.events: list[dict[str, Any]] = []
         self.interrupt = threading.Event()
@@ -106,17 +139,17 @@ class MissionManager:
         self._reengaged: dict[str, int] = {}
         self._engaged: dict[str, int] = {}
         """Vehicle name -> heartbeat count when it was put in the setpoint mode."""
-        self._reported: dict[str, tuple[float, int, int]] = {}
-        """Vehicle name -> (time, rejected, stray ACKs) of its last link event."""
+        self._reported: dict[str, tuple[float, dict[str, int]]] = {}
+        """Vehicle name -> time of its last link event and the counts it reported."""
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
         self._marks: dict[str, float] = {"start": time.monotonic()}
         """Wall (monotonic) times at which the mission's phases began or ended."""
         self._high_cell: Coord | None = None
         """The cell the high vehicle was captured over in the last step."""
-        self.acceptance_m = self.gs.acceptance_radius_m or max(
-            v.flavour.hold_tolerance_m for v in self.vehicles)
-        self.capture_m = self.gs.capture_distance_m or CAPTURE_CELLS * config.world.cell_size_m
+        flavours = tuple(v.flavour for v in self.vehicles)
+        self.acceptance_m = acceptance_m(config, flavours)
+        self.step_reach_m = step_reach_m(config, flavours)
         self._outcome: dict[str, dict[str, Any]] = {}
 
     # -- events -----------------------------------------------------------------------
@@ -154,18 +187,21 @@ class MissionManager:
         return looked
 
     def _report_link(self, v: Vehicle) -> None:
-        """Log samples the guard dropped and stray ACKs, at most once a ``REPORT_PERIOD_S``."""
+        """Log samples the guard dropped, stray ACKs and frames without a valid signature,
+        each as the count since the last such event, at most once a ``REPORT_PERIOD_S``."""
         r = v.link_report()
-        at, rejected, strays = self._reported.get(v.name, (0.0, 0, 0))
+        counts = {"telemetry_rejected": (r.rejected, r.rejection),
+                  "stray_acks": (r.stray_acks, None),
+                  "signature_rejected": (r.unsigned + r.badly_signed, r.signing_reason)}
+        at, before = self._reported.get(v.name, (0.0, dict.fromkeys(counts, 0)))
         now = time.monotonic()
-        if (r.rejected, r.stray_acks) == (rejected, strays) or now - at < REPORT_PERIOD_S:
+        if all(counts[k][0] == before[k] for k in counts) or now - at < REPORT_PERIOD_S:
             return
-        self._reported[v.name] = (now, r.rejected, r.stray_acks)
-        if r.rejected > rejected:
-            self.event("telemetry_rejected", v, count=r.rejected - rejected, total=r.rejected,
-                       reason=r.rejection)
-        if r.stray_acks > strays:
-            self.event("stray_acks", v, count=r.stray_acks - strays, total=r.stray_acks)
+        self._reported[v.name] = (now, {k: total for k, (total, _) in counts.items()})
+        for name, (total, reason) in counts.items():
+            if total > before[name]:
+                extra = {"reason": reason} if reason is not None else {}
+                self.event(name, v, count=total - before[name], total=total, **extra)
 
     def _check_link(self, v: Vehicle) -> None:
         """Raise if a setpoint to ``v`` was kept back by the fence, or another ground station
@@ -251,11 +287,13 @@ class MissionManager:
 
     # -- flying -----------------------------------------------------------------------
     def _fly(self, targets: dict[Vehicle, Ned], velocities: dict[Vehicle, Ned] | None = None,
-             send: bool = True, passing: bool = False) -> tuple[dict[str, Arrival], float]:
+             send: bool = True, passing: bool = False, extra_s: float = 0.0
+             ) -> tuple[dict[str, Arrival], float]:
         """Stream the targets (unless ``send`` is False), with feed-forward ``velocities``,
-        and wait for every arrival: within the capture distance horizontally when
-        ``passing`` through, else within the acceptance radius. When and where each
-        vehicle arrived, and the milliseconds it took to put the setpoints on the wire."""
+        and wait for every arrival (up to ``step_timeout_s`` plus ``extra_s``): within the
+        capture distance horizontally when ``passing`` through, else within the acceptance
+        radius. When and where each vehicle arrived, and the milliseconds it took to put
+        the setpoints on the wire."""
         t0 = time.perf_counter()
         self._targets, self._velocities = targets, velocities
         if send:
@@ -263,8 +301,8 @@ class MissionManager:
             for v in targets:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
-        radius = self.capture_m if passing else self.acceptance_m
-        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s, self._watch,
+        radius = self.step_reach_m if passing else self.acceptance_m
+        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s + extra_s, self._watch,
                                 horizontal=passing, headings=velocities)
         return arrivals, latency_ms
 
@@ -274,10 +312,7 @@ class MissionManager:
         path = rec.trajectory
         if not self.gs.pass_through or len(path) < 3 or path[1] != rec.next_cell:
             return None
-        (x0, y0), (x1, y1) = path[1], path[2]
-        norm = math.hypot(x1 - x0, y1 - y0)
-        speed = self.config.world.speed_m_s / norm
-        v = Ned((y1 - y0) * speed, (x1 - x0) * speed, 0.0)
+        v = self.grid_frame.velocity(path[1], path[2], self.config.world.speed_m_s)
         heading = (rec.high_next_cell or rec.next_cell) == rec.next_cell
         return {self.low: v, **({self.high: v} if heading else {})}
 
@@ -305,7 +340,8 @@ class MissionManager:
 
     def _align(self) -> None:
         """Frames of both vehicles from their ground positions and geodetic origins; each
-        vehicle must stand inside the mission fence, which then bounds its setpoints."""
+        vehicle must stand inside the mission fence, which then bounds its setpoints. On a
+        geo-referenced map the fence also spans the launch points (the transit)."""
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
@@ -314,6 +350,19 @@ class MissionManager:
             "high": self.grid_frame.align(takeoff, low_t.origin, high_t.origin,
                                           self.altitudes.high),
         }
+        if self.grid_frame.geo is not None:
+            self.launch = {v.name: self.frames[v.name].to_mission(self._position(v))
+                           for v in self.vehicles}
+            for v in self.vehicles:
+                away = math.hypot(self.launch[v.name].north, self.launch[v.name].east)
+                if away > self.gs.max_transit_m:
+                    raise VehicleError(
+                        f"{describe(v)} stands {away:.0f} m from the start cell, farther than "
+                        f"[ground_station] max_transit_m {self.gs.max_transit_m:g} m: check "
+                        "[map] origin and heading_deg")
+            g = self.config.grid
+            self.fence = self.grid_frame.fence(g.width, g.height, self.gs.fence_margin_m,
+                                               self.gs.max_altitude_m, self.launch.values())
         fences = {}
         for v in self.vehicles:
             frame = self.frames[v.name]
@@ -323,14 +372,49 @@ class MissionManager:
                     f"{describe(v)} stands {abs(here.north):.0f} m north / "
                     f"{abs(here.east):.0f} m east of the start cell, outside the mission "
                     f"fence ({self.gs.fence_margin_m:g} m around the map)")
-            o = frame.origin_in_mission
-            fences[v.name] = self.fence.shifted(Ned(-o.north, -o.east, -o.down))
+            fences[v.name] = frame.local_fence(self.fence)
             v.set_fence(fences[v.name])
         self.event("frames", origins={n: f.origin_in_mission.to_list()
                                       for n, f in self.frames.items()},
-                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high})
+                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
+                   **({"launch": {n: p.to_list() for n, p in self.launch.items()}}
+                      if self.launch else {}))
         self.event("fence", mission=self.fence.to_json(),
                    local={n: f.to_json() for n, f in fences.items()})
+        self._install_geofences()
+
+    def _install_geofences(self) -> None:
+        """Before arming, put the mission area (the map plus ``fence_margin_m``, and the
+        launch points on a geo-referenced map) and the ceiling on each autopilot as its own
+        geofence, read back to verify; logged as ``autopilot_fence`` events."""
+        if not self.geofences:
+            return
+        g = self.config.grid
+        ring = self.grid_frame.fence_ring(g.width, g.height, self.gs.fence_margin_m,
+                                          self.launch.values())
+        polygon = [self._wgs84(Ned(n, e, 0.0)) for n, e in ring]
+        for v in self.vehicles:
+            ceiling = self.gs.max_altitude_m + self.frames[v.name].origin_in_mission.down
+            try:
+                self.geofences[v.name](polygon, ceiling)
+            except VehicleError as exc:
+                raise VehicleError(f"{describe(v)} did not take the geofence: {exc}") from None
+            self.event("autopilot_fence", v, polygon=[[round(a, 8), round(b, 8)]
+                                                      for a, b in polygon],
+                       ceiling_m=round(ceiling, 3))
+            self._poll()
+
+    def _wgs84(self, point: Ned) -> tuple[float, float]:
+        """Latitude / longitude of a mission-frame point: from the map's geo-reference, or
+        (without one) from the low vehicle's geodetic origin, flat-earth as the link's."""
+        if self.grid_frame.geo is not None:
+            return self.grid_frame.to_wgs84(point)
+        origin = self.low.telemetry().origin
+        if origin is None:
+            raise VehicleError(f"{describe(self.low)} reports no geodetic origin")
+        local = self.frames["low"].to_local(point)
+        at = origin_from(origin, Ned(-local.north, -local.east, 0.0))  # origin + local
+        return (at.lat, at.lon)
 
     def _preflight(self) -> None:
         """Wait, up to ``[ground_station] preflight_timeout_s`` per vehicle, until each
@@ -365,8 +449,16 @@ class MissionManager:
             clear = (altitude if v is self.low
                      else min(altitude, self.altitudes.low + self.gs.separation_m))
             self._climb(v, here.down - clear)
-        self._fly(self._targets_for(self.config.start, self.config.start))
+        self._fly(self._targets_for(self.config.start, self.config.start),
+                  extra_s=self._transit_s())
         self._marks["takeoff"] = time.monotonic()
+
+    def _transit_s(self) -> float:
+        """Wall seconds the flight from the farthest launch point to the start cell takes at
+        cruise speed (0 without a geo-reference: the vehicles took off over it)."""
+        farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()),
+                       default=0.0)
+        return farthest / self.config.world.speed_m_s / self.low.time_scale
 
     def _climb(self, v: Vehicle, down: float) -> None:
         """Wait, watching both vehicles, until ``v`` climbed to ``down`` of its local frame
@@ -508,7 +600,7 @@ class MissionManager:
             reason = f"internal error: {type(exc).__name__}: {exc}"
         if reason is not None:
             self.event("abort", reason=reason, action=self.gs.abort_action)
-        self._land(self.gs.abort_action if reason else "land")
+        self._land(self.gs.abort_action if reason else self.config.end_action)
         summary = self.summary(reason)
         self.log.write("summary", **summary)
         if reason is not None or not self.all_down:

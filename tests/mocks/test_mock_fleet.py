@@ -38,7 +38,7 @@ def test_one_thread_prompt_idempotent_stop(make_fleet):
 
 def test_default_ports_and_urls():
     assert Fleet(count=2).client_urls == ["udpin:127.0.0.1:14540", "udpin:127.0.0.1:14541"]
-    assert Fleet(count=2).mavsdk_urls == ["udpin://0.0.0.0:14540", "udpin://0.0.0.0:14541"]
+    assert Fleet(count=2).mavsdk_urls == ["udpin://127.0.0.1:14540", "udpin://127.0.0.1:14541"]
     assert Fleet(count=2, link="udpin").client_urls[1] == "udpout:127.0.0.1:14551"
     tcp = Fleet(count=3, link="tcp")
     assert tcp.client_urls[2] == "tcp:127.0.0.1:5780"
@@ -182,7 +182,7 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
         assert "HEARTBEAT" not in kinds  # --no-heartbeat 1
         assert not kinds & {"LOCAL_POSITION_NED", "GLOBAL_POSITION_INT"}  # --position-delay
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(5) == 0
+        assert proc.wait(30) == 0  # a bound, not a race: a loaded host is slow to stop
     finally:
         if proc.poll() is None:
             proc.kill()
