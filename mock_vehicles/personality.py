@@ -90,6 +90,9 @@ class Personality:
     offboard_loss_actions: dict[int, str]
     gcs_failsafe_actions: dict[int, str]
     capabilities: int
+    zero_global_before_fix: bool = False
+    """GLOBAL_POSITION_INT goes out with lat = lon = 0 before a position fix (ArduPilot
+    SITL does so for its first seconds), instead of not at all (PX4)."""
 
     def __post_init__(self) -> None:
         """Every refusal reason has an answer."""
@@ -254,6 +257,7 @@ ARDUPILOT = Personality(
     offboard_loss_actions={},
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+    zero_global_before_fix=True,
 )
 
 PERSONALITIES: dict[str, Personality] = {p.name: p for p in (PX4, ARDUPILOT)}

@@ -140,7 +140,9 @@ def _global_position_int(v: MockVehicle) -> mavlink.MAVLink_message:
     reported = v.faults.reported(v.position_ned)
     lat, lon, alt = v.home.to_global(reported)
     lat_e7, lon_e7 = (
-        GARBAGE_LAT_LON_E7 if v.faults.garbage_global else (int(lat * 1e7), int(lon * 1e7))
+        GARBAGE_LAT_LON_E7 if v.faults.garbage_global
+        else (0, 0) if not v.position_known  # before the fix (zero_global_before_fix)
+        else (int(lat * 1e7), int(lon * 1e7))
     )
     vn, ve, vd = v.velocity_ned
     hdg = int(math.degrees(v.yaw) * 100) % 36000

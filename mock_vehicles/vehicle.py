@@ -293,6 +293,9 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         """Whether a fault keeps `msg_id` from going out now (streamed or requested)."""
         if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
             return self.faults.no_heartbeat
+        if msg_id == mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT and (
+                self.personality.zero_global_before_fix):
+            return False  # sent, as (0, 0), before the fix
         return msg_id in POSITION_MESSAGES and not self.position_known
 
     def _emit(self, msg: mavlink.MAVLink_message) -> None:

@@ -67,15 +67,18 @@ class TelemetryGuard:
         """The guard's record of ``sysid`` (created empty)."""
         return self._states.setdefault(sysid, GuardState())
 
-    def admit(self, sysid: int, msg: Any, now: float) -> bool:
+    def admit(self, sysid: int, msg: Any, now: float, armed: bool = True) -> bool:
         """Whether ``msg`` (any message; only positions are judged) may be believed; a
-        rejection is counted with its reason. ``now`` is wall time (monotonic seconds)."""
+        rejection is counted with its reason. ``now`` is wall time (monotonic seconds).
+        Jumps count only while the vehicle is ``armed``: on the ground an estimator that
+        converges or a GPS that gets its fix moves the position at once, and the ground
+        station checks where each vehicle stands before take-off (the mission fence)."""
         kind = msg.get_type()
         if kind not in POSITION_TYPES:
             return True
         s = self.state(sysid)
-        reason = (self._judge_local(s, msg, now) if kind == "LOCAL_POSITION_NED"
-                  else self._judge_global(s, msg, now))
+        judge = self._judge_local if kind == "LOCAL_POSITION_NED" else self._judge_global
+        reason = judge(s, msg, now, armed)
         if reason is None:
             return True
         s.rejected += 1
@@ -86,24 +89,26 @@ class TelemetryGuard:
     def _gap(self, since: float, now: float) -> float:
         return (now - since) * self.time_scale
 
-    def _judge_local(self, s: GuardState, msg: Any, now: float) -> str | None:
+    def _judge_local(self, s: GuardState, msg: Any, now: float, armed: bool) -> str | None:
         values = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
         if not all(math.isfinite(v) for v in values):
             return "non-finite field"
         here = Ned(msg.x, msg.y, msg.z)
-        if s.local is not None:
+        if armed and s.local is not None:
             jump = here.distance(s.local)
             if jump > self.plausibility.allowed_m(self._gap(s.local_at, now)):
                 return f"jump of {jump:.1f} m"
         s.local, s.local_at = here, now
         return None
 
-    def _judge_global(self, s: GuardState, msg: Any, now: float) -> str | None:
+    def _judge_global(self, s: GuardState, msg: Any, now: float, armed: bool) -> str | None:
+        if msg.lat == 0 and msg.lon == 0:
+            return "no fix (latitude = longitude = 0)"  # ArduPilot, before its GPS fix
         lat, lon, alt = msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0 and -1e3 <= alt <= 1e5):
             return "latitude, longitude or altitude out of range"
         here = Geodetic(lat, lon, alt)
-        if s.glob is not None:
+        if armed and s.glob is not None:
             d = ned_offset(s.glob, here)
             jump = math.sqrt(d.north ** 2 + d.east ** 2 + d.down ** 2)
             if jump > self.plausibility.allowed_m(self._gap(s.glob_at, now)):

@@ -475,7 +475,9 @@ class MavlinkLink:
                 state.signing_reason = verdict.reason
                 if not verdict.ok:
                     return
-            believed = self.guard.admit(sysid, msg, now)
+            hb = state.heartbeat
+            armed = hb is not None and bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            believed = self.guard.admit(sysid, msg, now, armed)
             if believed:
                 state.messages[kind] = msg
                 if kind == "LOCAL_POSITION_NED":

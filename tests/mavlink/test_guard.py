@@ -62,6 +62,18 @@ def test_a_jump_faster_than_the_vehicle_flies_is_never_believed_however_long_it_
     assert guard.admit(1, local(3.0), 10.5)
 
 
+def test_on_the_ground_a_position_may_jump_but_no_fix_is_never_believed():
+    guard = TelemetryGuard(Plausibility(max_speed_m_s=15.0, margin_m=3.0))
+    # ArduPilot before its GPS fix: (0, 0); then the real position, 17,000 km away
+    assert not guard.admit(1, glob(0.0, 0.0), 0.0, armed=False)
+    assert guard.admit(1, glob(-35.36, 149.16), 0.1, armed=False)
+    assert guard.admit(1, local(0.0), 0.1, armed=False)
+    assert guard.admit(1, local(30.0), 0.2, armed=False)  # an estimator converging
+    assert not guard.admit(1, local(60.0), 0.3, armed=True)  # in flight: a jump
+    assert guard.state(1).reasons == {"no fix (latitude = longitude = 0)": 1,
+                                      "jump of 30.0 m": 1}
+
+
 def test_the_jump_allowance_is_in_vehicle_time():
     fast = TelemetryGuard(Plausibility(max_speed_m_s=10.0, margin_m=0.0), time_scale=50.0)
     slow = TelemetryGuard(Plausibility(max_speed_m_s=10.0, margin_m=0.0), time_scale=1.0)
@@ -91,10 +103,11 @@ class ScriptedVehicle:
         self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1,
                                                source_component=1)
 
-    def heartbeat(self, custom_mode: int = 0) -> None:
+    def heartbeat(self, custom_mode: int = 0, armed: bool = False) -> None:
+        flags = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
+            mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
         self.send(ENC.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
-                                       mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode,
-                                       mavlink.MAV_STATE_STANDBY))
+                                       flags, custom_mode, mavlink.MAV_STATE_STANDBY))
 
     def send(self, msg: mavlink.MAVLink_message, encoder: mavlink.MAVLink = ENC) -> None:
         self.conn.write(msg.pack(encoder))
@@ -132,6 +145,8 @@ def scripted() -> Iterator[tuple[MavlinkLink, ScriptedVehicle]]:
 @pytest.mark.timeout(30)
 def test_the_link_keeps_no_unbelievable_sample_and_counts_it(scripted):
     link, vehicle = scripted
+    vehicle.heartbeat(armed=True)  # in flight: jumps count
+    assert link.wait_for(lambda: link.state(1).heartbeats >= 2, 2.0)
     vehicle.send(local(1.0))
     assert link.wait_for(lambda: "LOCAL_POSITION_NED" in link.state(1).messages, 2.0)
     vehicle.send(local(math.nan))

@@ -97,6 +97,13 @@ def test_vehicles_booting_without_a_position_are_waited_for_then_flown(fly, auto
     first_arming = next(e["t"] for e in summary["events"] if e["event"] == "armed")
     assert ready[-1]["t"] <= first_arming
     assert all(v.landed and not v.armed for v in fleet.vehicles)
+    # ArduPilot sends GLOBAL_POSITION_INT at (0, 0) before its fix: that must neither seed
+    # the frames nor make the real positions look like a 17,000 km jump
+    frames = next(e for e in summary["events"] if e["event"] == "frames")
+    (ln, le, _), (hn, he, _) = frames["origins"]["low"], frames["origins"]["high"]
+    assert abs(hn - ln) < 0.1 and abs(he - le - 5.0) < 0.1  # the mocks stand 5 m apart
+    assert not [e for e in summary["events"] if e["event"] == "telemetry_rejected"
+                and "jump" in e["reason"]]
 
 
 @pytest.mark.timeout(60)
