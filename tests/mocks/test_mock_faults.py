@@ -118,9 +118,14 @@ def test_position_delay_boots_without_a_position(
 
     def every_kind_after_delay() -> bool:
         msg = gcs.conn.recv_match(type=POSITION_KINDS, blocking=True, timeout=0.05)
-        if msg is not None and msg.get_srcSystem() == 1:
-            assert _stamp_s(msg) >= delay, f"{msg.get_type()} sent during the delay"
-            first.setdefault(msg.get_type(), _stamp_s(msg))
+        if msg is None or msg.get_srcSystem() != 1:
+            return len(first) == len(POSITION_KINDS)
+        if _stamp_s(msg) < delay and msg.get_type() == "GLOBAL_POSITION_INT" and (
+                autopilot == "ardupilot"):
+            assert (msg.lat, msg.lon) == (0, 0)  # ArduPilot's "no fix yet"
+            return False
+        assert _stamp_s(msg) >= delay, f"{msg.get_type()} sent during the delay"
+        first.setdefault(msg.get_type(), _stamp_s(msg))
         return len(first) == len(POSITION_KINDS)
 
     wait_until(every_kind_after_delay, 10)
