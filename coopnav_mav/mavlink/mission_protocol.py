@@ -106,8 +106,19 @@ class MissionClient:
         return (getattr(msg, "target_system", 0) in (0, self.link.gcs_sysid)
                 and getattr(msg, "mission_type", 0) == mission_type)
 
-    def upload(self, mission_type: MissionType, items: Sequence[MissionItem]) -> None:
-        """Replace the vehicle's ``mission_type`` list with ``items``."""
+    def upload(self, mission_type: MissionType, items: Sequence[MissionItem],
+               attempts: int = 3) -> None:
+        """Replace the vehicle's ``mission_type`` list with ``items``; a transfer that
+        stalls (a vehicle that does not ask again for an item whose request was lost) is
+        started over from MISSION_COUNT, up to ``attempts`` times."""
+        for attempt in range(attempts):
+            try:
+                return self._upload(mission_type, items)
+            except MissionProtocolError:
+                if attempt == attempts - 1:
+                    raise
+
+    def _upload(self, mission_type: MissionType, items: Sequence[MissionItem]) -> None:
         mav = self.link.encoder()
         kinds = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
         with self.link.receive(self.sysid, kinds) as inbox:
