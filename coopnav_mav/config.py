@@ -1,5 +1,11 @@
 """Mission configs: the TOML schema, its validation, and the resolved ``MissionConfig``.
 
+The dataclasses below are the schema: each TOML table is one of them, and a field's
+default and type (read with ``typing.get_type_hints``) are the key's default and type, so
+neither is written anywhere else. Reading a table checks types; :func:`validate` then
+checks ranges, choices and how fields fit together, and :func:`check_feasible` runs the
+one search (is the target reachable?), once per map, start and target.
+
 Every error a user can cause is a ``ConfigError`` whose message is one sentence naming
 the file and the field. Unknown keys are errors, so a typo never silently falls back to
 a default. Every number must be finite and lie in the physical range ``RANGES`` gives for
@@ -9,8 +15,12 @@ its field, and a map is at most ``MAX_MAP_SIDE`` cells a side, checked before it
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
+import types
+import typing
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -86,9 +96,16 @@ def _fmt(x: float) -> str:
     return str(int(x)) if x == int(x) and abs(x) < 1e15 else f"{x:g}"
 
 
+def _shape(text: str) -> dict[str, str]:
+    """Field metadata: how a list-valued key is written, for its error message (a field
+    without one is an ``[x, y]`` cell)."""
+    return {"shape": text}
+
+
 @dataclass(frozen=True)
-class VehicleConfig:
-    """One vehicle's connection and flight settings (``[vehicles.low]``/``[vehicles.high]``).
+class VehicleRoleConfig:
+    """One role's vehicle: connection and flight settings (``[vehicles.low]`` /
+    ``[vehicles.high]``; the bundled mocks' own setup is ``mock_vehicles.VehicleConfig``).
 
     ``url`` None means the bundled mock vehicle; ``altitude_m`` None means the default
     (low: 2 m; high: the altitude whose camera sees the window of half-width r); ``sysid``
@@ -109,8 +126,8 @@ class VehiclesConfig:
     """Both vehicles and the autopilot the bundled mocks imitate."""
 
     autopilot: str = "px4"
-    low: VehicleConfig = field(default_factory=VehicleConfig)
-    high: VehicleConfig = field(default_factory=VehicleConfig)
+    low: VehicleRoleConfig = field(default_factory=VehicleRoleConfig)
+    high: VehicleRoleConfig = field(default_factory=VehicleRoleConfig)
 
 
 @dataclass(frozen=True)
@@ -121,7 +138,8 @@ class WorldConfig:
 
     cell_size_m: float = 2.0
     speed_m_s: float = 2.0
-    home: tuple[float, float, float] = DEFAULT_HOME
+    home: tuple[float, float, float] = field(default=DEFAULT_HOME,
+                                             metadata=_shape("[lat, lon, alt] (three numbers)"))
     accel_m_s2: float | None = None
     position_noise_m: float = 0.0
 
@@ -132,7 +150,7 @@ class GeoReference:
     corner of cell (1, 1) at ``origin`` (WGS-84 latitude, longitude), the grid's +y axis
     (its rows, upward) at azimuth ``heading_deg`` clockwise from true north."""
 
-    origin: tuple[float, float]
+    origin: tuple[float, float] = field(metadata=_shape("[lat, lon] (two numbers)"))
     heading_deg: float = 0.0
 
 
@@ -195,7 +213,9 @@ class GroundStationConfig:
 
 @dataclass(frozen=True)
 class MissionConfig:
-    """A resolved, validated mission: map, start, target, planner settings, vehicles."""
+    """A resolved mission: map, start, target, planner settings, vehicles. The ones
+    :func:`parse_config`, :func:`load_config` and :meth:`replace` hand out are validated
+    (built directly, one is not: call :func:`validate` and :func:`check_feasible`)."""
 
     name: str
     grid: GridMap
@@ -217,9 +237,6 @@ class MissionConfig:
     """What both vehicles do once the mission ends: ``land`` where they are (over the
     target) or ``rtl`` (each autopilot's return to launch)."""
 
-    def __post_init__(self) -> None:
-        _validate(self)
-
     @property
     def step_cap(self) -> int:
         """Most moves a run may take before it ends as not reached (default 20 x w x h)."""
@@ -228,8 +245,14 @@ class MissionConfig:
         return 20 * self.grid.width * self.grid.height
 
     def replace(self, **changes: Any) -> MissionConfig:
-        """A copy with some fields changed (``None`` values are ignored), re-validated."""
-        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+        """A copy with some fields changed (``None`` values are ignored), validated; the
+        feasibility search runs again only if the map, start or target changed."""
+        changed = {k: v for k, v in changes.items() if v is not None}
+        copy = dataclasses.replace(self, **changed)
+        validate(copy)
+        if not ROUTE_FIELDS.isdisjoint(changed):
+            check_feasible(copy)
+        return copy
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved config as a JSON-able dict (for logs)."""
@@ -251,6 +274,17 @@ class MissionConfig:
         }
 
 
+ROUTE_FIELDS = frozenset({"grid", "start", "target"})
+"""The fields the feasibility search depends on."""
+MISSION_KEYS = ("start", "target", "radius", "free_space_threshold", "graph", "planner",
+                "max_steps", "end_action")
+"""The ``MissionConfig`` fields the ``[mission]`` table sets (the rest come from other
+tables, the file's name and path)."""
+GEO_KEYS = frozenset(f.name for f in dataclasses.fields(GeoReference))
+MAP_KEYS = frozenset({"width", "height", "obstacles", "rows"}) | GEO_KEYS
+TOP_LEVEL_KEYS = frozenset({"map", "mission", "weights", "vehicles", "world", "ground_station",
+                            "description"})
+
 SECONDS = Range(0, 86400, low_open=True)
 """A timeout or grace period: more than nothing, at most a day."""
 METRES = Range(0, 10000, low_open=True)
@@ -270,7 +304,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "max_steps": Range(1, 20 * MAX_MAP_SIDE**2, integer=True, optional=True),
     },
     Weights: dict.fromkeys(("free", "boundary", "obstacle"), Range(0, 1e9, low_open=True)),
-    VehicleConfig: {
+    VehicleRoleConfig: {
         "altitude_m": dataclasses.replace(METRES, optional=True),
         "fov_deg": Range(0, 180, low_open=True, high_open=True),
         "sysid": dataclasses.replace(SYSID, optional=True),
@@ -334,63 +368,42 @@ def load_config(path: str | Path) -> MissionConfig:
 
 def parse_config(data: dict[str, Any], name: str = "mission", source: Path | None = None
                  ) -> MissionConfig:
-    """Build a ``MissionConfig`` from already-parsed TOML data."""
-    _keys(data, "", {"map", "mission", "weights", "vehicles", "world", "ground_station",
-                     "description"})
+    """Build a ``MissionConfig`` from already-parsed TOML data, validated."""
+    _keys(data, "", TOP_LEVEL_KEYS)
     m = _table(data, "map")
-    _keys(m, "[map]", {"width", "height", "obstacles", "rows", "origin", "heading_deg"})
-    mission = _table(data, "mission")
-    _keys(mission, "[mission]", {"start", "target", "radius", "free_space_threshold", "graph",
-                                 "planner", "max_steps", "end_action"})
-    grid = _grid(m)
-    w = _table(data, "weights", required=False)
-    _keys(w, "[weights]", {"free", "boundary", "obstacle"})
-    weights = Weights(**{k: _number(w, k, "[weights]") for k in w})
-    vehicles = _table(data, "vehicles", required=False)
-    _keys(vehicles, "[vehicles]", {"autopilot", "low", "high"})
-    return MissionConfig(
+    _keys(m, "[map]", MAP_KEYS)
+    mission = _values(MissionConfig, _table(data, "mission"), "[mission]", MISSION_KEYS)
+    config = MissionConfig(
         name=name,
-        grid=grid,
-        start=_coord(mission, "start"),
-        target=_coord(mission, "target"),
-        radius=_int(mission, "radius", "[mission]", 3),
-        free_space_threshold=_int(mission, "free_space_threshold", "[mission]", 4),
-        graph=_str(mission, "graph", "[mission]", "known"),
-        planner=_str(mission, "planner", "[mission]", "thesis"),
-        weights=weights,
-        max_steps=_int(mission, "max_steps", "[mission]") if "max_steps" in mission else None,
+        grid=_grid(m),
+        weights=_section(Weights, _table(data, "weights", required=False), "[weights]"),
         source=source,
-        vehicles=VehiclesConfig(
-            autopilot=_str(vehicles, "autopilot", "[vehicles]", "px4"),
-            low=_section(VehicleConfig, _table(vehicles, "low", False), "[vehicles.low]"),
-            high=_section(VehicleConfig, _table(vehicles, "high", False), "[vehicles.high]"),
-        ),
+        vehicles=_section(VehiclesConfig, _table(data, "vehicles", False), "[vehicles]"),
         world=_section(WorldConfig, _table(data, "world", False), "[world]"),
         ground_station=_section(GroundStationConfig, _table(data, "ground_station", False),
                                 "[ground_station]"),
         geo=_geo(m),
-        end_action=_str(mission, "end_action", "[mission]", "land"),
+        **mission,
     )
+    validate(config)
+    check_feasible(config)
+    return config
 
 
 def _geo(m: dict[str, Any]) -> GeoReference | None:
     """``[map] origin`` and ``heading_deg`` (None without an origin; a heading needs one)."""
-    placed = {k: m[k] for k in ("origin", "heading_deg") if k in m}
+    placed = {k: v for k, v in m.items() if k in GEO_KEYS}
     if not placed:
         return None
     if "origin" not in placed:
         raise ConfigError("[map] heading_deg needs [map] origin = [lat, lon] (the south-west "
                           "corner of cell (1, 1))")
-    origin = placed["origin"]
-    if not (isinstance(origin, list) and len(origin) == 2
-            and all(type(v) in (int, float) for v in origin)):
-        raise ConfigError(f"[map] origin must be [lat, lon] (two numbers), not {origin!r}")
-    heading = _number(placed, "heading_deg", "[map]") if "heading_deg" in placed else 0.0
-    return GeoReference((float(origin[0]), float(origin[1])), heading)
+    return _section(GeoReference, placed, "[map]")
 
 
-def _validate(c: MissionConfig) -> None:
-    """Check every field of a resolved config; raise ConfigError naming the first bad one."""
+def validate(c: MissionConfig) -> None:
+    """Check every field of a resolved config (ranges, choices, how fields fit together;
+    not the feasibility search); raise ConfigError naming the first bad one."""
     g = c.grid
     for k in ("width", "height"):
         MAP_SIDE.check(getattr(g, k), f"[map] {k}")
@@ -430,7 +443,14 @@ def _validate(c: MissionConfig) -> None:
         raise ConfigError(f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
                           f"most [mission] radius - 1 = {c.radius - 1}, so that the low vehicle "
                           "and every cell it may step into stay in the high vehicle's window")
-    if not _connected(g, c.start, c.target):
+
+
+def check_feasible(c: MissionConfig) -> None:
+    """Raise ConfigError unless a path of 8-adjacent non-obstacle cells leads from start to
+    target: the one search a config needs (a Dijkstra over the map), run once per map,
+    start and target (:meth:`MissionConfig.replace` skips it when none of them changed)."""
+    g = c.grid
+    if not np.isfinite(free_space_distances(g, g.index(c.start))[g.index(c.target)]):
         raise ConfigError(f"no feasible path from start {list(c.start)} to target "
                           f"{list(c.target)} through free or boundary cells of the map")
 
@@ -503,11 +523,6 @@ def check_ceiling(c: MissionConfig, radius_from: str = "[mission] radius") -> No
                       f"{above}; {fits}")
 
 
-def _connected(g: GridMap, a: Coord, b: Coord) -> bool:
-    """Whether a path of 8-adjacent non-obstacle cells leads from a to b."""
-    return bool(np.isfinite(free_space_distances(g, g.index(a))[g.index(b)]))
-
-
 def _grid(m: dict[str, Any]) -> GridMap:
     try:
         if "rows" in m:
@@ -524,7 +539,7 @@ def _grid(m: dict[str, Any]) -> GridMap:
                 if k in m and m[k] != actual:
                     raise ConfigError(f"[map] {k} is {m[k]} but rows give {actual}")
             return grid
-        width, height = _int(m, "width", "[map]"), _int(m, "height", "[map]")
+        width, height = (_required(m, k, "[map]", int) for k in ("width", "height"))
         for k, side in (("width", width), ("height", height)):
             MAP_SIDE.check(side, f"[map] {k}")
         obstacles = m.get("obstacles", [])
@@ -540,8 +555,7 @@ def _obstacle(o: Any, i: int) -> Obstacle:
     where = f"[map] obstacles[{i + 1}]"
     if not isinstance(o, dict):
         raise ConfigError(f"{where} must be a table {{ corner = [x, y], length, height }}")
-    _keys(o, where, {"corner", "length", "height"})
-    return Obstacle(_coord(o, "corner", where), _int(o, "length", where), _int(o, "height", where))
+    return _section(Obstacle, o, where)
 
 
 def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]:
@@ -551,69 +565,93 @@ def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]
         return {}
     if not isinstance(d[key], dict):
         raise ConfigError(f"{key} must be a table")
-    return d[key]
+    table: dict[str, Any] = d[key]
+    return table
 
 
-def _keys(d: dict[str, Any], where: str, allowed: set[str]) -> None:
+def _keys(d: dict[str, Any], where: str, allowed: Collection[str]) -> None:
     for k in d:
         if k not in allowed:
             raise ConfigError(f"unknown key {k!r} in {where or 'the top level'}; expected one "
                               f"of {', '.join(sorted(allowed))}")
 
 
-def _section(cls: type, d: dict[str, Any], where: str) -> Any:
-    """A dataclass from a TOML table, each value checked against the field's default."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    _keys(d, where, set(fields))
+_T = typing.TypeVar("_T")
+
+
+def _section(cls: type[_T], table: dict[str, Any], where: str) -> _T:
+    """The dataclass ``cls`` from the TOML table ``where``: its fields' defaults for the
+    keys left out, each key given checked against its field's type."""
+    return cls(**_values(cls, table, where))
+
+
+def _values(cls: type, table: dict[str, Any], where: str,
+            keys: Collection[str] | None = None) -> dict[str, Any]:
+    """The keys of ``table`` as values of the fields of ``cls`` they name (only ``keys``,
+    if given), each checked against its field's type; a field without a default is
+    required."""
+    fields = [f for f in dataclasses.fields(cls) if keys is None or f.name in keys]
+    _keys(table, where, {f.name for f in fields})
     values: dict[str, Any] = {}
-    for k, v in d.items():
-        default = fields[k].default
-        if isinstance(default, tuple):
-            if not (isinstance(v, list) and len(v) == len(default)
-                    and all(isinstance(x, int | float) for x in v)):
-                raise ConfigError(f"{where} {k} must be a list of {len(default)} numbers")
-            v = tuple(float(x) for x in v)
-        elif isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise ConfigError(f"{where} {k} must be true or false, not {v!r}")
-        elif isinstance(rule := RANGES[cls].get(k), Range):
-            v = _int(d, k, where) if rule.integer else _number(d, k, where)
-        elif not isinstance(v, str):
-            raise ConfigError(f"{where} {k} must be a string, not {v!r}")
-        values[k] = v
-    return cls(**values)
+    for f in fields:
+        if f.name in table:
+            values[f.name] = _read(_hints(cls)[f.name], table[f.name], where, f)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{where} {f.name} is missing")
+    return values
 
 
-def _coord(d: dict[str, Any], key: str, where: str = "[mission]") -> Coord:
-    v = d.get(key)
-    if not (isinstance(v, list) and len(v) == 2 and all(type(x) is int for x in v)):
-        raise ConfigError(f"{where} {key} must be [x, y] with integer x and y, not {v!r}")
-    return (v[0], v[1])
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a dataclass."""
+    return typing.get_type_hints(cls)
 
 
-def _int(d: dict[str, Any], key: str, where: str, default: int | None = None) -> int:
+KINDS: dict[type, str] = {bool: "true or false", int: "an integer", float: "a number",
+                          str: "a string"}
+"""The scalar field types a TOML key may have, as an error message names them."""
+
+COORD_SHAPE = "[x, y] with integer x and y"
+
+
+def _read(hint: Any, value: Any, where: str, f: dataclasses.Field[Any]) -> Any:
+    """``value`` as the field ``f`` of type ``hint`` takes it (an int given for a float
+    becomes a float, a list a tuple); ConfigError naming the key if it does not fit."""
+    name = f"{where} {f.name}"
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))  # TOML: no null
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        if not isinstance(value, dict):
+            raise ConfigError(f"{name} must be a table")
+        return _section(hint, value, f"{where[:-1]}.{f.name}]")
+    if typing.get_origin(hint) is tuple:
+        parts = typing.get_args(hint)
+        if not (isinstance(value, list) and len(value) == len(parts)
+                and all(_fits(p, v) for p, v in zip(parts, value, strict=True))):
+            raise ConfigError(f"{name} must be {f.metadata.get('shape', COORD_SHAPE)}, "
+                              f"not {value!r}")
+        return tuple(_scalar(p, v, name) for p, v in zip(parts, value, strict=True))
+    return _scalar(hint, value, name)
+
+
+def _scalar(kind: type[_T], value: Any, name: str) -> _T:
+    """``value`` as a ``kind`` (bool, int, float or str); ConfigError naming ``name`` if it
+    is not one."""
+    if not _fits(kind, value):
+        raise ConfigError(f"{name} must be {KINDS[kind]}, not {value!r}")
+    return typing.cast(_T, float(value) if kind is float else value)
+
+
+def _fits(kind: type, value: Any) -> bool:
+    """Whether a TOML value is of the scalar ``kind`` (an integer is a float, not a bool)."""
+    return type(value) is kind or (kind is float and type(value) is int)
+
+
+def _required(d: dict[str, Any], key: str, where: str, kind: type[_T]) -> _T:
+    """The scalar key ``key`` of ``d``, which must be there."""
     if key not in d:
-        if default is None:
-            raise ConfigError(f"{where} {key} is missing")
-        return default
-    v = d[key]
-    if type(v) is not int:
-        raise ConfigError(f"{where} {key} must be an integer, not {v!r}")
-    return v
-
-
-def _number(d: dict[str, Any], key: str, where: str) -> float:
-    v = d[key]
-    if type(v) not in (int, float):
-        raise ConfigError(f"{where} {key} must be a number, not {v!r}")
-    return float(v)
-
-
-def _str(d: dict[str, Any], key: str, where: str, default: str) -> str:
-    v = d.get(key, default)
-    if not isinstance(v, str):
-        raise ConfigError(f"{where} {key} must be a string, not {v!r}")
-    return v
+        raise ConfigError(f"{where} {key} is missing")
+    return _scalar(kind, d[key], f"{where} {key}")
 
 
 def _choice(value: str, choices: tuple[str, ...], where: str) -> None:

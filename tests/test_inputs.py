@@ -20,7 +20,7 @@ from coopnav_mav.config import (
     GroundStationConfig,
     MissionConfig,
     Range,
-    VehicleConfig,
+    VehicleRoleConfig,
     WorldConfig,
     check_ceiling,
     load_config,
@@ -81,7 +81,7 @@ def test_a_number_out_of_its_physical_range_names_file_and_field(tmp_path, table
 
 def test_every_numeric_field_of_every_table_has_a_range():
     # A field added later without a range would escape validation altogether.
-    for cls in (VehicleConfig, WorldConfig, GroundStationConfig, Weights):
+    for cls in (VehicleRoleConfig, WorldConfig, GroundStationConfig, Weights):
         for f in dataclasses.fields(cls):
             if any(t in str(f.type) for t in ("int", "float")) and "bool" not in str(f.type):
                 assert f.name in RANGES[cls], f"{cls.__name__}.{f.name} has no range"
