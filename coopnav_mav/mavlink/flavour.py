@@ -1,12 +1,18 @@
-"""PX4 and ArduPilot differences in one place: mode numbers, setpoint mask, take-off style."""
+"""PX4 and ArduPilot differences on the ground-station side, all in one place: mode tables,
+setpoint masks, take-off and landing params, extra telemetry, geofence and failsafe
+parameters. The backends, the mission protocol and ``coopnav run`` ask a :class:`Flavour`
+and never test the autopilot themselves."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from enum import StrEnum
 
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink import mavutil
+
+mavlink = mavutil.mavlink
 
 
 class Autopilot(StrEnum):
@@ -17,33 +23,57 @@ class Autopilot(StrEnum):
 
     @classmethod
     def from_heartbeat(cls, autopilot_id: int) -> Autopilot | None:
-        """PX4 for MAV_AUTOPILOT_PX4 (12), ArduPilot for MAV_AUTOPILOT_ARDUPILOTMEGA (3)."""
+        """PX4 for MAV_AUTOPILOT_PX4, ArduPilot for MAV_AUTOPILOT_ARDUPILOTMEGA, else None."""
         return {mavlink.MAV_AUTOPILOT_PX4: cls.PX4,
                 mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: cls.ARDUPILOT}.get(autopilot_id)
 
 
-def _px4(main: int, sub: int = 0) -> int:
+def _px4_custom_mode(main: int, sub: int) -> int:
+    """PX4's HEARTBEAT custom_mode: main mode in byte 2, sub mode in byte 3."""
     return (main << 16) | (sub << 24)
+
+
+PX4_MODES = {name: _px4_custom_mode(main, sub)
+             for name, (_base, main, sub) in mavutil.px4_map.items()}
+"""PX4 mode name -> custom_mode, from pymavlink's ``px4_map`` (its names: Hold is LOITER)."""
+ARDUCOPTER_MODES = {name: number for number, name in mavutil.mode_mapping_acm.items()}
+"""ArduPilot Copter mode name -> custom_mode, from pymavlink's ``mode_mapping_acm``."""
+
+_IGNORE_VELOCITY = (mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+                    | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                    | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+_IGNORE_ACCEL_AND_YAW_RATE = (mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                              | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                              | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                              | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+_IGNORE_YAW = mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
 
 
 @dataclass(frozen=True)
 class Flavour:
-    """What differs between autopilots for the operations the ground station uses."""
+    """What differs between autopilots for the operations the ground station uses.
+
+    Mode names are pymavlink's (``mavutil.px4_map``, ``mavutil.mode_mapping_acm``), the
+    names the bundled mocks and MAVProxy use too: PX4's Hold mode (AUTO with sub mode
+    LOITER; QGroundControl and MAVSDK say "Hold") is ``LOITER``.
+    """
 
     autopilot: Autopilot
-    modes: dict[str, int]
-    """Mode name -> custom_mode for MAV_CMD_DO_SET_MODE (param 2)."""
+    modes: Mapping[str, int]
+    """Mode name -> HEARTBEAT custom_mode (MAV_CMD_DO_SET_MODE takes it apart)."""
     setpoint_mode: str
     """The mode that follows SET_POSITION_TARGET_LOCAL_NED: OFFBOARD or GUIDED."""
     position_type_mask: int
-    """SET_POSITION_TARGET_LOCAL_NED type_mask that uses position only (plus yaw)."""
+    """SET_POSITION_TARGET_LOCAL_NED type_mask that uses position only (plus yaw on PX4)."""
     position_velocity_type_mask: int
     """The type_mask that uses position and velocity (feed-forward), as documented."""
     hold_tolerance_m: float
     """How far from a position setpoint the vehicle may hover (PX4 SIH wanders 0.3-0.9 m):
     an arrival tolerance it can always meet."""
     offboard_takeoff: bool
-    """PX4 climbs on the streamed setpoint in OFFBOARD; ArduPilot needs NAV_TAKEOFF."""
+    """PX4 climbs on the streamed setpoint in OFFBOARD, so its take-off enters the setpoint
+    mode; ArduPilot needs NAV_TAKEOFF (in GUIDED), and a backend that must start its own
+    setpoint stream (MAVSDK's Offboard) does so on the first setpoint after it."""
     setpoint_lead_in_s: float
     """How long setpoints stream before the switch into ``setpoint_mode``: PX4's docs ask
     for a stream above 2 Hz (measured SITL takes one setpoint); 0.5 s at 20 Hz is ten."""
@@ -53,15 +83,29 @@ class Flavour:
     stream; ArduPilot takes off only from GUIDED)."""
     landing_modes: tuple[str, ...] = ("LAND", "RTL")
     """Modes in which the vehicle is coming down on its own."""
+    extra_telemetry_hz: Mapping[int, float] = field(default_factory=dict)
+    """Messages (id -> Hz of vehicle time) asked for besides the ones every vehicle is:
+    ArduPilot's EKF_STATUS_REPORT, its own position check (PX4 SITL refuses it)."""
+    bytewise_params: bool = False
+    """Integer parameters travel bytewise in PARAM_SET's float (PX4), not as their value."""
 
     def mode_name(self, custom_mode: int) -> str:
         """The name of a HEARTBEAT custom_mode, or ``MODE_<n>`` if unknown."""
-        if self.autopilot is Autopilot.PX4 and (custom_mode >> 16) & 0xFF != 4:
-            custom_mode &= 0x00FF0000  # sub mode only matters in AUTO
+        if (self.autopilot is Autopilot.PX4
+                and (custom_mode >> 16) & 0xFF != mavutil.PX4_CUSTOM_MAIN_MODE_AUTO):
+            custom_mode &= 0x00FF0000  # the sub mode only means something in AUTO
         for name, number in self.modes.items():
             if number == custom_mode:
                 return name
         return f"MODE_{custom_mode}"
+
+    def set_mode_params(self, mode: str) -> list[float]:
+        """Params 1-3 of MAV_CMD_DO_SET_MODE for ``mode`` (PX4 splits main and sub mode)."""
+        number = self.modes[mode]
+        enabled = float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+        if self.autopilot is Autopilot.PX4:
+            return [enabled, float(number >> 16 & 0xFF), float(number >> 24 & 0xFF)]
+        return [enabled, float(number), 0.0]
 
     def takeoff_params(self, altitude_m: float) -> list[float]:
         """The seven params of MAV_CMD_NAV_TAKEOFF (PX4: NaN = its own defaults)."""
@@ -75,41 +119,58 @@ class Flavour:
             return [0.0] * 3 + [math.nan] * 4
         return [0.0] * 7
 
-    def set_mode_params(self, mode: str) -> list[float]:
-        """Params 1-3 of MAV_CMD_DO_SET_MODE for ``mode`` (PX4 splits main and sub mode)."""
-        number = self.modes[mode]
-        enabled = float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+    def fence_params(self, ceiling_m: float) -> list[tuple[str, float, int]]:
+        """(name, value, MAV_PARAM_TYPE) that put an uploaded inclusion fence and
+        ``ceiling_m`` (metres above home) in force, the enabling one last. The breach action
+        stops the vehicle where it is (PX4 GF_ACTION 2 Hold, ArduPilot FENCE_ACTION 4
+        Brake): two vehicles over one cell must not start climbing return-to-launch legs;
+        the ground station then brings it back inside. ArduPilot's FENCE_TYPE 5 is the
+        altitude ceiling (1) plus the polygon (4)."""
+        real32, int8 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT8
         if self.autopilot is Autopilot.PX4:
-            return [enabled, float(number >> 16 & 0xFF), float(number >> 24 & 0xFF)]
-        return [enabled, float(number), 0.0]
+            return [("GF_MAX_VER_DIST", ceiling_m, real32),
+                    ("GF_ACTION", 2, mavlink.MAV_PARAM_TYPE_INT32)]
+        return [("FENCE_TYPE", 5, int8), ("FENCE_ALT_MAX", ceiling_m, real32),
+                ("FENCE_ACTION", 4, int8), ("FENCE_ENABLE", 1, int8)]
+
+    def failsafe_params(self, link_loss_s: float, ground_disarm_s: float) -> dict[str, float]:
+        """Parameters for how long the vehicle goes on without the ground station's
+        setpoints (PX4 COM_OF_LOSS_T) or heartbeat (ArduPilot FS_GCS_TIMEOUT) before its
+        failsafe acts, and how long it waits armed on the ground for a take-off (PX4
+        COM_DISARM_PRFLT, ArduPilot DISARM_DELAY): never shorter than the autopilot's
+        defaults (1 s / 5 s; 10 s), DISARM_DELAY whole seconds up to its INT8's 127."""
+        ground = max(10.0, ground_disarm_s)
+        if self.autopilot is Autopilot.PX4:
+            return {"COM_OF_LOSS_T": max(1.0, link_loss_s), "COM_DISARM_PRFLT": ground}
+        return {"FS_GCS_TIMEOUT": max(5.0, link_loss_s),
+                "DISARM_DELAY": float(min(127, round(ground)))}
 
 
 PX4 = Flavour(
     autopilot=Autopilot.PX4,
-    modes={"MANUAL": _px4(1), "ALTCTL": _px4(2), "POSCTL": _px4(3), "OFFBOARD": _px4(6),
-           "STABILIZED": _px4(7), "READY": _px4(4, 1), "TAKEOFF": _px4(4, 2),
-           "HOLD": _px4(4, 3), "MISSION": _px4(4, 4), "RTL": _px4(4, 5), "LAND": _px4(4, 6)},
+    modes=PX4_MODES,
     setpoint_mode="OFFBOARD",
-    position_type_mask=0x09F8,
-    position_velocity_type_mask=0x09C0,
+    position_type_mask=_IGNORE_VELOCITY | _IGNORE_ACCEL_AND_YAW_RATE,
+    position_velocity_type_mask=_IGNORE_ACCEL_AND_YAW_RATE,
     hold_tolerance_m=1.0,
     offboard_takeoff=True,
     setpoint_lead_in_s=0.5,
-    arming_mode="HOLD",
+    arming_mode="LOITER",
+    bytewise_params=True,
 )
 
 ARDUPILOT = Flavour(
     autopilot=Autopilot.ARDUPILOT,
-    modes={"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
-           "LAND": 9, "POSHOLD": 16, "BRAKE": 17, "SMART_RTL": 21},
+    modes=ARDUCOPTER_MODES,
     setpoint_mode="GUIDED",
-    position_type_mask=0x0DF8,
-    position_velocity_type_mask=0x0DC0,
+    position_type_mask=_IGNORE_VELOCITY | _IGNORE_ACCEL_AND_YAW_RATE | _IGNORE_YAW,
+    position_velocity_type_mask=_IGNORE_ACCEL_AND_YAW_RATE | _IGNORE_YAW,
     hold_tolerance_m=0.5,
     offboard_takeoff=False,
     setpoint_lead_in_s=0.0,
     arming_mode="GUIDED",
     landing_modes=("LAND", "RTL", "SMART_RTL"),
+    extra_telemetry_hz={mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 2.0},
 )
 
 

@@ -12,11 +12,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
 
 POSITION_TYPES = ("LOCAL_POSITION_NED", "GLOBAL_POSITION_INT")
 SETPOINT_TYPES = ("SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT")
-POSITION_IGNORED = 0x7
+POSITION_IGNORED = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+                    | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+                    | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE)
 """type_mask bits that mark a setpoint's position fields unused."""
 
 MAX_JUMP_WINDOW_S = 1.0

@@ -373,7 +373,7 @@ class MavlinkLink:
                     break
                 with self._cond:
                     result = pending.result
-                    if result == mavlink.MAV_RESULT_IN_PROGRESS:
+                    if result is None or result == mavlink.MAV_RESULT_IN_PROGRESS:
                         pending.result = None  # keep waiting for the final answer
                     else:
                         pending.answered_at = time.monotonic()

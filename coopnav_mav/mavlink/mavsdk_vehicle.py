@@ -68,6 +68,12 @@ _RESULTS = {
 _LANDED = {MavsdkLanded.ON_GROUND: LandedState.ON_GROUND, MavsdkLanded.IN_AIR: LandedState.IN_AIR,
            MavsdkLanded.TAKING_OFF: LandedState.TAKEOFF, MavsdkLanded.LANDING: LandedState.LANDING}
 
+_RATED_TOPICS = {"position_velocity_ned": mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+                 "position": mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+                 "landed_state": mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE}
+"""The Telemetry topics whose rate is set (to ``TELEMETRY_HZ``), by the message each is read
+from."""
+
 MAVSDK_SYSID = 245
 """The system id MAVSDK speaks as: its heartbeats and the ACKs addressed to it are ours."""
 
@@ -81,8 +87,6 @@ def _quiet_mavsdk_log() -> None:
         mavsdk_log_subscribe(lambda level, message, file, line: level < LogLevel.ERROR
                              or "Sending message failed" in message)
         _quiet = True
-
-
 
 
 class MavsdkVehicle(LinkedVehicle):
@@ -119,8 +123,7 @@ class MavsdkVehicle(LinkedVehicle):
         self._set_rates(time_scale)
 
     def _set_rates(self, time_scale: float) -> None:
-        for topic, msg_id in (("position_velocity_ned", 32), ("position", 33),
-                              ("landed_state", 245)):
+        for topic, msg_id in _RATED_TOPICS.items():
             with contextlib.suppress(TelemetryError):  # else the vehicle's default rate
                 getattr(self._telemetry, f"set_rate_{topic}")(
                     min(TELEMETRY_HZ[msg_id], MAX_WALL_HZ / time_scale))

@@ -10,12 +10,13 @@ float field, ArduPilot as their value.
 
 The geofence is one inclusion polygon (mission type FENCE,
 MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION items) plus the altitude ceiling, enabled with
-each autopilot's own parameters (:func:`fence_params`) and read back to verify. It runs on
+each autopilot's own parameters (:meth:`Flavour.fence_params`) and read back to verify. It runs on
 the pymavlink link both backends share, so a MAVSDK vehicle gets it the same way.
 """
 
 from __future__ import annotations
 
+import functools
 import queue
 import struct
 import time
@@ -23,22 +24,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
-from coopnav_mav.mavlink.flavour import Autopilot
+from coopnav_mav.mavlink.flavour import Autopilot, flavour_of
 from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
 from coopnav_mav.mavlink.types import VehicleError
-
-MISSION_ACCEPTED = 0
-PARAM_REAL32 = 9
-PARAM_INT8 = 2
-PARAM_INT32 = 6
 
 
 class MissionType(IntEnum):
     """MAV_MISSION_TYPE: which of the vehicle's lists an exchange is about."""
 
-    MISSION = 0
-    FENCE = 1
-    RALLY = 2
+    MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+    FENCE = mavlink.MAV_MISSION_TYPE_FENCE
+    RALLY = mavlink.MAV_MISSION_TYPE_RALLY
 
 
 class MissionProtocolError(VehicleError):
@@ -106,6 +102,10 @@ class MissionClient:
         return (getattr(msg, "target_system", 0) in (0, self.link.gcs_sysid)
                 and getattr(msg, "mission_type", 0) == mission_type)
 
+    def _is_item(self, msg: Message, seq: int, mission_type: MissionType) -> bool:
+        return (msg.get_type() == "MISSION_ITEM_INT" and msg.seq == seq
+                and self._for_us(msg, mission_type))
+
     def upload(self, mission_type: MissionType, items: Sequence[MissionItem],
                attempts: int = 3) -> None:
         """Replace the vehicle's ``mission_type`` list with ``items``; a transfer that
@@ -126,7 +126,7 @@ class MissionClient:
             while True:
                 msg = self._await(inbox, last, lambda m: self._for_us(m, mission_type))
                 if msg.get_type() == "MISSION_ACK":
-                    if msg.type != MISSION_ACCEPTED:
+                    if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                         raise MissionProtocolError(
                             f"vehicle {self.sysid} refused the {mission_type.name.lower()} "
                             f"upload (MAV_MISSION_RESULT {msg.type})")
@@ -152,24 +152,23 @@ class MissionClient:
                 msg = self._await(
                     inbox, mav.mission_request_int_encode(self.sysid, self.compid, seq,
                                                           mission_type),
-                    lambda m, seq=seq: m.get_type() == "MISSION_ITEM_INT" and m.seq == seq
-                    and self._for_us(m, mission_type))
+                    functools.partial(self._is_item, seq=seq, mission_type=mission_type))
                 items.append(MissionItem.of(msg))
-        self._send(mav.mission_ack_encode(self.sysid, self.compid, MISSION_ACCEPTED,
-                                          mission_type))
+        self._send(mav.mission_ack_encode(self.sysid, self.compid,
+                                          mavlink.MAV_MISSION_ACCEPTED, mission_type))
         return items
 
     def set_param(self, name: str, value: float, param_type: int, bytewise: bool) -> float:
         """Write one parameter; the value the vehicle echoes (PARAM_VALUE)."""
         wire = (struct.unpack("<f", struct.pack("<i", int(value)))[0]
-                if bytewise and param_type != PARAM_REAL32 else float(value))
+                if bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32 else float(value))
         mav = self.link.encoder()
         with self.link.receive(self.sysid, ("PARAM_VALUE",)) as inbox:
             msg = self._await(
                 inbox, mav.param_set_encode(self.sysid, self.compid, name.encode(), wire,
                                             param_type),
                 lambda m: _param_name(m) == name)
-        if bytewise and msg.param_type != PARAM_REAL32:
+        if bytewise and msg.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
             return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
         return float(msg.param_value)
 
@@ -177,17 +176,6 @@ class MissionClient:
 def _param_name(msg: Message) -> str:
     pid = msg.param_id
     return (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\x00")
-
-
-def fence_params(autopilot: Autopilot, ceiling_m: float) -> list[tuple[str, float, int]]:
-    """(name, value, MAV_PARAM_TYPE) that put the uploaded fence and ``ceiling_m`` (metres
-    above home) in force, the enabling one last. The breach action stops the vehicle where
-    it is (PX4 Hold, ArduPilot Brake): two vehicles over one cell must not start climbing
-    return-to-launch legs; the ground station then brings it back inside."""
-    if autopilot is Autopilot.PX4:
-        return [("GF_MAX_VER_DIST", ceiling_m, PARAM_REAL32), ("GF_ACTION", 2, PARAM_INT32)]
-    return [("FENCE_TYPE", 5, PARAM_INT8), ("FENCE_ALT_MAX", ceiling_m, PARAM_REAL32),
-            ("FENCE_ACTION", 4, PARAM_INT8), ("FENCE_ENABLE", 1, PARAM_INT8)]
 
 
 def install_geofence(link: MavlinkLink, sysid: int, autopilot: Autopilot,
@@ -203,9 +191,9 @@ def install_geofence(link: MavlinkLink, sysid: int, autopilot: Autopilot,
             (i.command, i.x, i.y, i.params[0]) for i in items]:
         raise MissionProtocolError(f"vehicle {sysid} holds another fence than the one "
                                    f"uploaded ({len(back)} items read back, {len(items)} sent)")
-    bytewise = autopilot is Autopilot.PX4
-    for name, value, ptype in fence_params(autopilot, ceiling_m):
-        echoed = client.set_param(name, value, ptype, bytewise)
+    flavour = flavour_of(autopilot)
+    for name, value, ptype in flavour.fence_params(ceiling_m):
+        echoed = client.set_param(name, value, ptype, flavour.bytewise_params)
         if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
             raise MissionProtocolError(f"vehicle {sysid} kept {name} at {echoed:g}, not "
                                        f"{value:g}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import threading
 import time
 
-from coopnav_mav.mavlink.flavour import Autopilot, Flavour
+from coopnav_mav.mavlink.flavour import Flavour
 from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
 from coopnav_mav.mavlink.types import (
     CommandResult,
@@ -23,19 +23,12 @@ from coopnav_mav.mavlink.vehicle import (
     heartbeat_mode,
 )
 
-EKF_STATUS_REPORT_ID = 193
-EKF_POS_HORIZ_ABS = 0x10
-EKF_UNINITIALIZED = 0x80
-SENSOR_GPS = 0x20
-
 
 def request_telemetry(link: MavlinkLink, sysid: int, flavour: Flavour,
                       time_scale: float = 1.0) -> None:
-    """Ask ``sysid`` for the telemetry the ground station uses (refusals are harmless)."""
-    rates = dict(TELEMETRY_HZ)
-    if flavour.autopilot is Autopilot.ARDUPILOT:
-        rates[EKF_STATUS_REPORT_ID] = 2.0
-    for msg_id, hz in rates.items():
+    """Ask ``sysid`` for the telemetry the ground station uses, and what its flavour adds
+    (refusals are harmless)."""
+    for msg_id, hz in {**TELEMETRY_HZ, **flavour.extra_telemetry_hz}.items():
         link.set_message_interval(sysid, msg_id, min(hz, MAX_WALL_HZ / time_scale))
 
 
@@ -55,10 +48,12 @@ def position_ok(link: MavlinkLink, sysid: int) -> bool:
     else the SYS_STATUS GPS health bit if present, else any local position at all."""
     ekf = link.last(sysid, "EKF_STATUS_REPORT")
     if ekf is not None:
-        return bool(ekf.flags & EKF_POS_HORIZ_ABS) and not ekf.flags & EKF_UNINITIALIZED
+        return (bool(ekf.flags & mavlink.EKF_POS_HORIZ_ABS)
+                and not ekf.flags & mavlink.EKF_UNINITIALIZED)
     status = link.last(sysid, "SYS_STATUS")
-    if status is not None and status.onboard_control_sensors_present & SENSOR_GPS:
-        return bool(status.onboard_control_sensors_health & SENSOR_GPS)
+    gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    if status is not None and status.onboard_control_sensors_present & gps:
+        return bool(status.onboard_control_sensors_health & gps)
     return link.last(sysid, "LOCAL_POSITION_NED") is not None
 
 
@@ -79,7 +74,7 @@ class PymavlinkVehicle(LinkedVehicle):
                  command_retries: int = 5) -> None:
         super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale,
                          telemetry_timeout_s)
-        self._cmd = {"timeout_s": command_timeout_s, "retries": command_retries}
+        self._command_timeout_s, self._command_retries = command_timeout_s, command_retries
         self._lock = threading.Lock()
         self._target: Ned | None = None
         self._velocity: Ned | None = None
@@ -107,7 +102,9 @@ class PymavlinkVehicle(LinkedVehicle):
 
     # -- commands ---------------------------------------------------------------------
     def _command(self, command: int, params: list[float]) -> CommandResult:
-        return self._link.command_long(self.sysid, command, params, **self._cmd)
+        return self._link.command_long(self.sysid, command, params,
+                                       timeout_s=self._command_timeout_s,
+                                       retries=self._command_retries)
 
     def arm(self) -> CommandResult:
         """Send the arm command once (with the link's retries); the acknowledgement."""

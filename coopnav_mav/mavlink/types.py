@@ -6,17 +6,20 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from pymavlink.dialects.v20 import common as mavlink
+
 
 class CommandResult(Enum):
-    """Outcome of a MAVLink command: the COMMAND_ACK result, or why there was none."""
+    """Outcome of a MAVLink command: the COMMAND_ACK result (MAV_RESULT), or why there was
+    none."""
 
-    ACCEPTED = 0
-    TEMPORARILY_REJECTED = 1
-    DENIED = 2
-    UNSUPPORTED = 3
-    FAILED = 4
-    IN_PROGRESS = 5
-    CANCELLED = 6
+    ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+    TEMPORARILY_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    DENIED = mavlink.MAV_RESULT_DENIED
+    UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+    FAILED = mavlink.MAV_RESULT_FAILED
+    IN_PROGRESS = mavlink.MAV_RESULT_IN_PROGRESS
+    CANCELLED = 6  # MAV_RESULT_CANCELLED, a name pymavlink 2.4.50's dialects lack
     TIMEOUT = 100
     NO_LINK = 101
 
@@ -32,11 +35,11 @@ class CommandResult(Enum):
 class LandedState(Enum):
     """MAV_LANDED_STATE, as EXTENDED_SYS_STATE reports it."""
 
-    UNKNOWN = 0
-    ON_GROUND = 1
-    IN_AIR = 2
-    TAKEOFF = 3
-    LANDING = 4
+    UNKNOWN = mavlink.MAV_LANDED_STATE_UNDEFINED
+    ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
+    IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
+    TAKEOFF = mavlink.MAV_LANDED_STATE_TAKEOFF
+    LANDING = mavlink.MAV_LANDED_STATE_LANDING
 
 
 @dataclass(frozen=True)

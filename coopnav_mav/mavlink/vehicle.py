@@ -21,14 +21,15 @@ from coopnav_mav.mavlink.types import (
     VehicleError,
 )
 
-TELEMETRY_HZ = {  # LOCAL_POSITION_NED, GLOBAL_POSITION_INT, EXTENDED_SYS_STATE, SYS_STATUS, HOME
-    32: 50.0,
-    33: 10.0,
-    245: 5.0,
-    1: 2.0,
-    242: 1.0,
+TELEMETRY_HZ = {
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 50.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 1.0,
 }
-"""What the ground station asks each vehicle for (SET_MESSAGE_INTERVAL), Hz of vehicle time."""
+"""What the ground station asks each vehicle for (SET_MESSAGE_INTERVAL), Hz of vehicle time;
+a flavour may add more (``Flavour.extra_telemetry_hz``)."""
 
 MAX_WALL_HZ = 200.0
 """Cap on any one message's rate in wall-clock time, for vehicles running faster than real

@@ -92,14 +92,10 @@ def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
     """Failsafe timeouts for mocks at ``speedup``: at least ``JITTER_TOLERANCE_S`` of wall
     time, so a busy host does not trip PX4's offboard loss (1 s of vehicle time is 20 ms of
     wall time at speedup 50) or ArduPilot's GCS failsafe; and the disarm-on-the-ground
-    delays (PX4 COM_DISARM_PRFLT, ArduPilot DISARM_DELAY, 10 s of vehicle time by default)
-    stretched to ``GROUND_WAIT_S`` of wall time."""
-    ground = max(10.0, GROUND_WAIT_S * speedup)
-    if autopilot == "px4":
-        return {"COM_OF_LOSS_T": max(1.0, JITTER_TOLERANCE_S * speedup),
-                "COM_DISARM_PRFLT": ground}
-    return {"FS_GCS_TIMEOUT": max(5.0, JITTER_TOLERANCE_S * speedup),
-            "DISARM_DELAY": float(min(127, round(ground)))}
+    delays (10 s of vehicle time by default) stretched to ``GROUND_WAIT_S`` of wall time
+    (the parameters: :meth:`Flavour.failsafe_params`)."""
+    return flavour_of(Autopilot(autopilot)).failsafe_params(JITTER_TOLERANCE_S * speedup,
+                                                            GROUND_WAIT_S * speedup)
 
 
 @contextlib.contextmanager
@@ -253,7 +249,7 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
         log.subscribe(observer.on_record)
     try:
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
-            if low.url is None:
+            if low.url is None or high.url is None:  # neither (checked above): the mocks
                 if "mavsdk" in (low.backend, high.backend):
                     config = config.replace(ground_station=dataclasses.replace(
                         config.ground_station,
