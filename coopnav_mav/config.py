@@ -138,8 +138,9 @@ class WorldConfig:
 
     cell_size_m: float = 2.0
     speed_m_s: float = 2.0
-    home: tuple[float, float, float] = field(default=DEFAULT_HOME,
-                                             metadata=_shape("[lat, lon, alt] (three numbers)"))
+    home: tuple[float, float, float] = field(
+        default=DEFAULT_HOME, metadata=_shape("[lat, lon, alt] (three numbers)")
+    )
     accel_m_s2: float | None = None
     position_noise_m: float = 0.0
 
@@ -259,14 +260,26 @@ class MissionConfig:
         return {
             "name": self.name,
             "source": str(self.source) if self.source else None,
-            "map": {"width": self.grid.width, "height": self.grid.height,
-                    "rows": self.grid.to_rows(),
-                    **({"origin": list(self.geo.origin), "heading_deg": self.geo.heading_deg}
-                       if self.geo is not None else {})},
-            "mission": {"start": list(self.start), "target": list(self.target),
-                        "radius": self.radius, "free_space_threshold": self.free_space_threshold,
-                        "graph": self.graph, "planner": self.planner,
-                        "max_steps": self.step_cap, "end_action": self.end_action},
+            "map": {
+                "width": self.grid.width,
+                "height": self.grid.height,
+                "rows": self.grid.to_rows(),
+                **(
+                    {"origin": list(self.geo.origin), "heading_deg": self.geo.heading_deg}
+                    if self.geo is not None
+                    else {}
+                ),
+            },
+            "mission": {
+                "start": list(self.start),
+                "target": list(self.target),
+                "radius": self.radius,
+                "free_space_threshold": self.free_space_threshold,
+                "graph": self.graph,
+                "planner": self.planner,
+                "max_steps": self.step_cap,
+                "end_action": self.end_action,
+            },
             "weights": dataclasses.asdict(self.weights),
             "vehicles": dataclasses.asdict(self.vehicles),
             "world": dataclasses.asdict(self.world),
@@ -276,21 +289,31 @@ class MissionConfig:
 
 ROUTE_FIELDS = frozenset({"grid", "start", "target"})
 """The fields the feasibility search depends on."""
-MISSION_KEYS = ("start", "target", "radius", "free_space_threshold", "graph", "planner",
-                "max_steps", "end_action")
+MISSION_KEYS = (
+    "start",
+    "target",
+    "radius",
+    "free_space_threshold",
+    "graph",
+    "planner",
+    "max_steps",
+    "end_action",
+)
 """The ``MissionConfig`` fields the ``[mission]`` table sets (the rest come from other
 tables, the file's name and path)."""
 GEO_KEYS = frozenset(f.name for f in dataclasses.fields(GeoReference))
 MAP_KEYS = frozenset({"width", "height", "obstacles", "rows"}) | GEO_KEYS
-TOP_LEVEL_KEYS = frozenset({"map", "mission", "weights", "vehicles", "world", "ground_station",
-                            "description"})
+TOP_LEVEL_KEYS = frozenset(
+    {"map", "mission", "weights", "vehicles", "world", "ground_station", "description"}
+)
 
 SECONDS = Range(0, 86400, low_open=True)
 """A timeout or grace period: more than nothing, at most a day."""
 METRES = Range(0, 10000, low_open=True)
 """A distance or altitude: more than nothing, at most 10 km."""
-MAP_SIDE = Range(1, MAX_MAP_SIDE, integer=True,
-                 note=f" (maps are at most {MAX_MAP_SIDE} x {MAX_MAP_SIDE} cells)")
+MAP_SIDE = Range(
+    1, MAX_MAP_SIDE, integer=True, note=f" (maps are at most {MAX_MAP_SIDE} x {MAX_MAP_SIDE} cells)"
+)
 SPEED = Range(0, 100, low_open=True)
 SYSID = Range(1, 255, integer=True)
 CELLS = Range(1, math.inf, integer=True)
@@ -313,25 +336,42 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
     WorldConfig: {
         "cell_size_m": Range(0, 1000, low_open=True),
         "speed_m_s": SPEED,
-        "home": (Range(-90, 90, label="latitude"), Range(-180, 180, label="longitude"),
-                 Range(-500, 10000, label="altitude")),
+        "home": (
+            Range(-90, 90, label="latitude"),
+            Range(-180, 180, label="longitude"),
+            Range(-500, 10000, label="altitude"),
+        ),
         "accel_m_s2": Range(0, 100, low_open=True, optional=True),
         "position_noise_m": Range(0, 100),
     },
     GeoReference: {
-        "origin": (Range(-89, 89, label="latitude",
-                         note=" (a grid at a pole has no north)"),
-                   Range(-180, 180, label="longitude")),
+        "origin": (
+            Range(-89, 89, label="latitude", note=" (a grid at a pole has no north)"),
+            Range(-180, 180, label="longitude"),
+        ),
         "heading_deg": Range(-360, 360),
     },
     GroundStationConfig: {
-        **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
-                         "step_timeout_s", "preflight_timeout_s", "telemetry_timeout_s",
-                         "landing_timeout_s"), SECONDS),
-        **dict.fromkeys(("separation_m", "fence_margin_m", "max_altitude_m",
-                         "jump_margin_m", "max_transit_m"), METRES),
-        **dict.fromkeys(("acceptance_radius_m", "capture_distance_m"),
-                        dataclasses.replace(METRES, optional=True)),
+        **dict.fromkeys(
+            (
+                "heartbeat_timeout_s",
+                "link_loss_timeout_s",
+                "link_grace_s",
+                "step_timeout_s",
+                "preflight_timeout_s",
+                "telemetry_timeout_s",
+                "landing_timeout_s",
+            ),
+            SECONDS,
+        ),
+        **dict.fromkeys(
+            ("separation_m", "fence_margin_m", "max_altitude_m", "jump_margin_m", "max_transit_m"),
+            METRES,
+        ),
+        **dict.fromkeys(
+            ("acceptance_radius_m", "capture_distance_m"),
+            dataclasses.replace(METRES, optional=True),
+        ),
         "speedup": Range(0, 1000, low_open=True),
         "max_speed_m_s": SPEED,
         "reengage_attempts": Range(0, 100, integer=True),
@@ -366,8 +406,9 @@ def load_config(path: str | Path) -> MissionConfig:
         raise ConfigError(f"{path}: {exc}") from None
 
 
-def parse_config(data: dict[str, Any], name: str = "mission", source: Path | None = None
-                 ) -> MissionConfig:
+def parse_config(
+    data: dict[str, Any], name: str = "mission", source: Path | None = None
+) -> MissionConfig:
     """Build a ``MissionConfig`` from already-parsed TOML data, validated."""
     _keys(data, "", TOP_LEVEL_KEYS)
     m = _table(data, "map")
@@ -380,8 +421,9 @@ def parse_config(data: dict[str, Any], name: str = "mission", source: Path | Non
         source=source,
         vehicles=_section(VehiclesConfig, _table(data, "vehicles", False), "[vehicles]"),
         world=_section(WorldConfig, _table(data, "world", False), "[world]"),
-        ground_station=_section(GroundStationConfig, _table(data, "ground_station", False),
-                                "[ground_station]"),
+        ground_station=_section(
+            GroundStationConfig, _table(data, "ground_station", False), "[ground_station]"
+        ),
         geo=_geo(m),
         **mission,
     )
@@ -396,8 +438,10 @@ def _geo(m: dict[str, Any]) -> GeoReference | None:
     if not placed:
         return None
     if "origin" not in placed:
-        raise ConfigError("[map] heading_deg needs [map] origin = [lat, lon] (the south-west "
-                          "corner of cell (1, 1))")
+        raise ConfigError(
+            "[map] heading_deg needs [map] origin = [lat, lon] (the south-west "
+            "corner of cell (1, 1))"
+        )
     return _section(GeoReference, placed, "[map]")
 
 
@@ -409,8 +453,9 @@ def validate(c: MissionConfig) -> None:
         MAP_SIDE.check(getattr(g, k), f"[map] {k}")
     for label, cell in (("start", c.start), ("target", c.target)):
         if not g.in_bounds(cell):
-            raise ConfigError(f"[mission] {label} {list(cell)} is outside the "
-                              f"{g.width} x {g.height} map")
+            raise ConfigError(
+                f"[mission] {label} {list(cell)} is outside the {g.width} x {g.height} map"
+            )
         if g[cell] == Cell.OBSTACLE:
             raise ConfigError(f"[mission] {label} {list(cell)} is inside an obstacle")
     for where, section in _sections(c):
@@ -426,23 +471,30 @@ def validate(c: MissionConfig) -> None:
     _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
     _choice(c.end_action, END_ACTIONS, "[mission] end_action")
     if gs.max_speed_m_s < c.world.speed_m_s:
-        raise ConfigError(f"[ground_station] max_speed_m_s {gs.max_speed_m_s:g} is below "
-                          f"[world] speed_m_s {c.world.speed_m_s:g}: telemetry at cruise speed "
-                          "would be rejected")
+        raise ConfigError(
+            f"[ground_station] max_speed_m_s {gs.max_speed_m_s:g} is below "
+            f"[world] speed_m_s {c.world.speed_m_s:g}: telemetry at cruise speed "
+            "would be rejected"
+        )
     if gs.capture_distance_m is not None and gs.capture_distance_m >= c.world.cell_size_m / 2:
-        raise ConfigError(f"[ground_station] capture_distance_m {gs.capture_distance_m:g} must "
-                          f"be below half of [world] cell_size_m {c.world.cell_size_m:g}: a "
-                          "vehicle that close to a cell's centre must be over that cell")
+        raise ConfigError(
+            f"[ground_station] capture_distance_m {gs.capture_distance_m:g} must "
+            f"be below half of [world] cell_size_m {c.world.cell_size_m:g}: a "
+            "vehicle that close to a cell's centre must be over that cell"
+        )
     low, high = c.vehicles.low, c.vehicles.high
     if low.sysid is not None and low.sysid == high.sysid and low.url == high.url:
         raise ConfigError(f"[vehicles] low and high share the url and sysid {low.sysid}")
     if low.max_lead_cells is not None:
-        raise ConfigError("[vehicles.low] max_lead_cells is the high vehicle's leash; set it "
-                          "in [vehicles.high]")
+        raise ConfigError(
+            "[vehicles.low] max_lead_cells is the high vehicle's leash; set it in [vehicles.high]"
+        )
     if high.max_lead_cells is not None and high.max_lead_cells > c.radius - 1:
-        raise ConfigError(f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
-                          f"most [mission] radius - 1 = {c.radius - 1}, so that the low vehicle "
-                          "and every cell it may step into stay in the high vehicle's window")
+        raise ConfigError(
+            f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
+            f"most [mission] radius - 1 = {c.radius - 1}, so that the low vehicle "
+            "and every cell it may step into stay in the high vehicle's window"
+        )
 
 
 def check_feasible(c: MissionConfig) -> None:
@@ -451,16 +503,22 @@ def check_feasible(c: MissionConfig) -> None:
     start and target (:meth:`MissionConfig.replace` skips it when none of them changed)."""
     g = c.grid
     if not np.isfinite(free_space_distances(g, g.index(c.start))[g.index(c.target)]):
-        raise ConfigError(f"no feasible path from start {list(c.start)} to target "
-                          f"{list(c.target)} through free or boundary cells of the map")
+        raise ConfigError(
+            f"no feasible path from start {list(c.start)} to target "
+            f"{list(c.target)} through free or boundary cells of the map"
+        )
 
 
 def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
     """Each config table with the name it has in a TOML file."""
-    return [("[mission]", c), ("[weights]", c.weights), ("[vehicles.low]", c.vehicles.low),
-            ("[vehicles.high]", c.vehicles.high), ("[world]", c.world),
-            ("[ground_station]", c.ground_station)] + (
-                [("[map]", c.geo)] if c.geo is not None else [])
+    return [
+        ("[mission]", c),
+        ("[weights]", c.weights),
+        ("[vehicles.low]", c.vehicles.low),
+        ("[vehicles.high]", c.vehicles.high),
+        ("[world]", c.world),
+        ("[ground_station]", c.ground_station),
+    ] + ([("[map]", c.geo)] if c.geo is not None else [])
 
 
 def _check_ranges(where: str, section: Any) -> None:
@@ -502,25 +560,35 @@ def check_ceiling(c: MissionConfig, radius_from: str = "[mission] radius") -> No
     above = f"above [ground_station] max_altitude_m {_fmt(ceiling)} m{where}"
     alt = Altitudes.of(c)
     if alt.low > ceiling:
-        raise ConfigError(f"the low vehicle's altitude {_fmt(alt.low)} m ([vehicles.low] "
-                          f"altitude_m) is {above}")
+        raise ConfigError(
+            f"the low vehicle's altitude {_fmt(alt.low)} m ([vehicles.low] altitude_m) is {above}"
+        )
     if alt.high <= ceiling:
         return
     floor = alt.low + gs.separation_m
     if floor > ceiling:
-        raise ConfigError(f"the high vehicle must fly at least {_fmt(floor)} m (the low "
-                          f"altitude + [ground_station] separation_m), {above}")
+        raise ConfigError(
+            f"the high vehicle must fly at least {_fmt(floor)} m (the low "
+            f"altitude + [ground_station] separation_m), {above}"
+        )
     if v.high.altitude_m is not None:
         raise ConfigError(f"[vehicles.high] altitude_m {_fmt(v.high.altitude_m)} is {above}")
     tangent = math.tan(math.radians(v.high.fov_deg) / 2)
     best = math.floor(ceiling * tangent / c.world.cell_size_m)
-    while best > 0 and high_altitude(best, c.world.cell_size_m, v.high.fov_deg, alt.low,
-                                     gs.separation_m) > ceiling:
+    while (
+        best > 0
+        and high_altitude(best, c.world.cell_size_m, v.high.fov_deg, alt.low, gs.separation_m)
+        > ceiling
+    ):
         best -= 1
-    fits = (f"the largest radius that fits is {best}" if best >= 1
-            else "no radius fits; raise the ceiling, shrink cell_size_m or widen fov_deg")
-    raise ConfigError(f"{radius_from} {c.radius} puts the high vehicle at {_fmt(alt.high)} m, "
-                      f"{above}; {fits}")
+    fits = (
+        f"the largest radius that fits is {best}"
+        if best >= 1
+        else "no radius fits; raise the ceiling, shrink cell_size_m or widen fov_deg"
+    )
+    raise ConfigError(
+        f"{radius_from} {c.radius} puts the high vehicle at {_fmt(alt.high)} m, {above}; {fits}"
+    )
 
 
 def _grid(m: dict[str, Any]) -> GridMap:
@@ -545,8 +613,9 @@ def _grid(m: dict[str, Any]) -> GridMap:
         obstacles = m.get("obstacles", [])
         if not isinstance(obstacles, list):
             raise ConfigError("[map] obstacles must be a list of tables")
-        return GridMap.from_obstacles(width, height, [_obstacle(o, i)
-                                                      for i, o in enumerate(obstacles)])
+        return GridMap.from_obstacles(
+            width, height, [_obstacle(o, i) for i, o in enumerate(obstacles)]
+        )
     except MapError as exc:
         raise ConfigError(f"[map] {exc}") from None
 
@@ -572,8 +641,10 @@ def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]
 def _keys(d: dict[str, Any], where: str, allowed: Collection[str]) -> None:
     for k in d:
         if k not in allowed:
-            raise ConfigError(f"unknown key {k!r} in {where or 'the top level'}; expected one "
-                              f"of {', '.join(sorted(allowed))}")
+            raise ConfigError(
+                f"unknown key {k!r} in {where or 'the top level'}; expected one "
+                f"of {', '.join(sorted(allowed))}"
+            )
 
 
 _T = typing.TypeVar("_T")
@@ -585,8 +656,9 @@ def _section(cls: type[_T], table: dict[str, Any], where: str) -> _T:
     return cls(**_values(cls, table, where))
 
 
-def _values(cls: type, table: dict[str, Any], where: str,
-            keys: Collection[str] | None = None) -> dict[str, Any]:
+def _values(
+    cls: type, table: dict[str, Any], where: str, keys: Collection[str] | None = None
+) -> dict[str, Any]:
     """The keys of ``table`` as values of the fields of ``cls`` they name (only ``keys``,
     if given), each checked against its field's type; a field without a default is
     required."""
@@ -607,8 +679,12 @@ def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
-KINDS: dict[type, str] = {bool: "true or false", int: "an integer", float: "a number",
-                          str: "a string"}
+KINDS: dict[type, str] = {
+    bool: "true or false",
+    int: "an integer",
+    float: "a number",
+    str: "a string",
+}
 """The scalar field types a TOML key may have, as an error message names them."""
 
 COORD_SHAPE = "[x, y] with integer x and y"
@@ -626,10 +702,14 @@ def _read(hint: Any, value: Any, where: str, f: dataclasses.Field[Any]) -> Any:
         return _section(hint, value, f"{where[:-1]}.{f.name}]")
     if typing.get_origin(hint) is tuple:
         parts = typing.get_args(hint)
-        if not (isinstance(value, list) and len(value) == len(parts)
-                and all(_fits(p, v) for p, v in zip(parts, value, strict=True))):
-            raise ConfigError(f"{name} must be {f.metadata.get('shape', COORD_SHAPE)}, "
-                              f"not {value!r}")
+        if not (
+            isinstance(value, list)
+            and len(value) == len(parts)
+            and all(_fits(p, v) for p, v in zip(parts, value, strict=True))
+        ):
+            raise ConfigError(
+                f"{name} must be {f.metadata.get('shape', COORD_SHAPE)}, not {value!r}"
+            )
         return tuple(_scalar(p, v, name) for p, v in zip(parts, value, strict=True))
     return _scalar(hint, value, name)
 

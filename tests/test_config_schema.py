@@ -31,31 +31,65 @@ from coopnav_mav.planning import Weights
 
 INTEGER, NUMBER, STRING, BOOL = "an integer", "a number", "a string", "true or false"
 CELL = "[x, y] with integer x and y"
-ROLE = {"url": STRING, "backend": STRING, "altitude_m": NUMBER, "fov_deg": NUMBER,
-        "sysid": INTEGER, "max_lead_cells": INTEGER}
+ROLE = {
+    "url": STRING,
+    "backend": STRING,
+    "altitude_m": NUMBER,
+    "fov_deg": NUMBER,
+    "sysid": INTEGER,
+    "max_lead_cells": INTEGER,
+}
 
 KINDS: dict[str, dict[str, str]] = {
-    "mission": {"start": CELL, "target": CELL, "radius": INTEGER,
-                "free_space_threshold": INTEGER, "graph": STRING, "planner": STRING,
-                "max_steps": INTEGER, "end_action": STRING},
+    "mission": {
+        "start": CELL,
+        "target": CELL,
+        "radius": INTEGER,
+        "free_space_threshold": INTEGER,
+        "graph": STRING,
+        "planner": STRING,
+        "max_steps": INTEGER,
+        "end_action": STRING,
+    },
     "map": {"origin": "[lat, lon] (two numbers)", "heading_deg": NUMBER},
     "weights": {"free": NUMBER, "boundary": NUMBER, "obstacle": NUMBER},
     "vehicles": {"autopilot": STRING},
     "vehicles.low": ROLE,
     "vehicles.high": ROLE,
-    "world": {"cell_size_m": NUMBER, "speed_m_s": NUMBER,
-              "home": "[lat, lon, alt] (three numbers)", "accel_m_s2": NUMBER,
-              "position_noise_m": NUMBER},
+    "world": {
+        "cell_size_m": NUMBER,
+        "speed_m_s": NUMBER,
+        "home": "[lat, lon, alt] (three numbers)",
+        "accel_m_s2": NUMBER,
+        "position_noise_m": NUMBER,
+    },
     "ground_station": {
-        **dict.fromkeys(("heartbeat_timeout_s", "link_loss_timeout_s", "link_grace_s",
-                         "acceptance_radius_m", "capture_distance_m", "step_timeout_s",
-                         "preflight_timeout_s", "separation_m", "speedup", "fence_margin_m",
-                         "max_altitude_m", "max_speed_m_s", "jump_margin_m",
-                         "telemetry_timeout_s", "landing_timeout_s", "max_transit_m"), NUMBER),
+        **dict.fromkeys(
+            (
+                "heartbeat_timeout_s",
+                "link_loss_timeout_s",
+                "link_grace_s",
+                "acceptance_radius_m",
+                "capture_distance_m",
+                "step_timeout_s",
+                "preflight_timeout_s",
+                "separation_m",
+                "speedup",
+                "fence_margin_m",
+                "max_altitude_m",
+                "max_speed_m_s",
+                "jump_margin_m",
+                "telemetry_timeout_s",
+                "landing_timeout_s",
+                "max_transit_m",
+            ),
+            NUMBER,
+        ),
         **dict.fromkeys(("reengage_attempts", "gcs_sysid"), INTEGER),
         **dict.fromkeys(("abort_action", "log_dir", "signing_key"), STRING),
-        **dict.fromkeys(("pass_through", "allow_other_gcs", "require_signed",
-                         "autopilot_fence"), BOOL),
+        **dict.fromkeys(
+            ("pass_through", "allow_other_gcs", "require_signed", "autopilot_fence"), BOOL
+        ),
     },
 }
 """What each TOML key must be, written out by hand: a field whose type changes fails here."""
@@ -63,9 +97,14 @@ KINDS: dict[str, dict[str, str]] = {
 WRONG = {INTEGER: 1.5, NUMBER: "2", STRING: 3, BOOL: 1}
 """A value of another kind for each scalar kind (a list key gets a list one item short)."""
 
-TABLES = {"[mission]": (MissionConfig, MISSION_KEYS), "[map]": (GeoReference, None),
-          "[weights]": (Weights, None), "[world]": (WorldConfig, None),
-          "[vehicles.low]": (VehicleRoleConfig, None), "[ground_station]": (GroundStationConfig, None)}
+TABLES = {
+    "[mission]": (MissionConfig, MISSION_KEYS),
+    "[map]": (GeoReference, None),
+    "[weights]": (Weights, None),
+    "[world]": (WorldConfig, None),
+    "[vehicles.low]": (VehicleRoleConfig, None),
+    "[ground_station]": (GroundStationConfig, None),
+}
 
 
 def data() -> dict[str, typing.Any]:
@@ -104,8 +143,10 @@ def test_each_key_of_the_wrong_type_is_one_sentence_naming_table_and_key(table, 
     assert str(info.value) == f"[{table}] {key} must be {kind}, not {wrong!r}"
 
 
-@pytest.mark.parametrize(("table", "key"), [("mission", "radius"), ("ground_station", "gcs_sysid"),
-                                            ("vehicles.high", "max_lead_cells")])
+@pytest.mark.parametrize(
+    ("table", "key"),
+    [("mission", "radius"), ("ground_station", "gcs_sysid"), ("vehicles.high", "max_lead_cells")],
+)
 def test_a_boolean_is_not_an_integer(table, key):
     d = data()
     set_key(d, table, key, True)
@@ -143,16 +184,24 @@ def test_integers_given_for_numbers_become_floats():
 def test_every_default_comes_from_the_dataclass(tmp_path):
     c = load_config(write(tmp_path, GOOD))
     assert (c.weights, c.vehicles, c.world, c.ground_station) == (
-        Weights(), VehiclesConfig(), WorldConfig(), GroundStationConfig())
-    defaults = {f.name: f.default for f in dataclasses.fields(MissionConfig)
-                if f.name in MISSION_KEYS and f.default is not dataclasses.MISSING}
+        Weights(),
+        VehiclesConfig(),
+        WorldConfig(),
+        GroundStationConfig(),
+    )
+    defaults = {
+        f.name: f.default
+        for f in dataclasses.fields(MissionConfig)
+        if f.name in MISSION_KEYS and f.default is not dataclasses.MISSING
+    }
     assert set(defaults) == set(MISSION_KEYS) - {"start", "target"}
     assert {k: getattr(c, k) for k in defaults} == defaults
 
 
 def test_a_partial_table_keeps_the_dataclass_defaults_of_the_keys_left_out(tmp_path):
-    c = load_config(write(tmp_path, GOOD + "[ground_station]\nspeedup = 10\n"
-                                           "[vehicles.high]\nfov_deg = 60\n"))
+    c = load_config(
+        write(tmp_path, GOOD + "[ground_station]\nspeedup = 10\n[vehicles.high]\nfov_deg = 60\n")
+    )
     assert c.ground_station == dataclasses.replace(GroundStationConfig(), speedup=10.0)
     assert c.vehicles == VehiclesConfig(high=VehicleRoleConfig(fov_deg=60.0))
 
@@ -166,6 +215,7 @@ def test_integer_ranges_are_exactly_the_integer_fields():
 
 
 # --- validation apart from construction, the search once per config -------------------
+
 
 @pytest.fixture
 def searches(monkeypatch) -> list[int]:
@@ -187,8 +237,12 @@ def test_loading_searches_once_and_replace_does_not_search_again(tmp_path, searc
     searches.clear()
     gs = dataclasses.replace(c.ground_station, speedup=5.0)
     d = c.replace(radius=5).replace(planner="oracle").replace(ground_station=gs, graph="true-map")
-    assert (d.radius, d.planner, d.ground_station.speedup, d.graph) == (5, "oracle", 5.0,
-                                                                        "true-map")
+    assert (d.radius, d.planner, d.ground_station.speedup, d.graph) == (
+        5,
+        "oracle",
+        5.0,
+        "true-map",
+    )
     assert searches == []
 
 
@@ -204,16 +258,25 @@ def test_replace_still_validates_every_other_field(tmp_path, searches):
 
 def test_replace_searches_again_when_the_map_start_or_target_change(tmp_path, searches):
     c = load_config(write(tmp_path, GOOD))
-    walled = load_config(write(tmp_path, GOOD.replace(
-        "[ { corner = [3, 2], length = 2, height = 2 } ]",
-        "[ { corner = [6, 1], length = 1, height = 6 } ]").replace(
-        "target = [8, 6]", "target = [2, 6]"), "walled.toml"))
+    walled = load_config(
+        write(
+            tmp_path,
+            GOOD.replace(
+                "[ { corner = [3, 2], length = 2, height = 2 } ]",
+                "[ { corner = [6, 1], length = 1, height = 6 } ]",
+            ).replace("target = [8, 6]", "target = [2, 6]"),
+            "walled.toml",
+        )
+    )
     searches.clear()
     assert c.replace(target=(2, 6)).target == (2, 6)
     assert c.replace(start=(8, 1)).start == (8, 1)
     assert searches == [c.grid.index((1, 1)), c.grid.index((8, 1))]
-    with pytest.raises(ConfigError, match=r"^no feasible path from start \[1, 1\] to target "
-                                          r"\[8, 6\]"):
+    with pytest.raises(
+        ConfigError,
+        match=r"^no feasible path from start \[1, 1\] to target "
+        r"\[8, 6\]",
+    ):
         c.replace(grid=walled.grid)
     assert len(searches) == 3
 
@@ -234,6 +297,6 @@ def test_a_loaded_config_names_its_file_for_a_type_error(tmp_path):
     path = write(tmp_path, GOOD + "[world]\nhome = [1, 2]\n")
     with pytest.raises(ConfigError) as info:
         load_config(path)
-    assert str(info.value) == (f"{path}: [world] home must be [lat, lon, alt] (three numbers), "
-                               "not [1, 2]")
-
+    assert str(info.value) == (
+        f"{path}: [world] home must be [lat, lon, alt] (three numbers), not [1, 2]"
+    )

@@ -24,8 +24,10 @@ class Autopilot(StrEnum):
     @classmethod
     def from_heartbeat(cls, autopilot_id: int) -> Autopilot | None:
         """PX4 for MAV_AUTOPILOT_PX4, ArduPilot for MAV_AUTOPILOT_ARDUPILOTMEGA, else None."""
-        return {mavlink.MAV_AUTOPILOT_PX4: cls.PX4,
-                mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: cls.ARDUPILOT}.get(autopilot_id)
+        return {
+            mavlink.MAV_AUTOPILOT_PX4: cls.PX4,
+            mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: cls.ARDUPILOT,
+        }.get(autopilot_id)
 
 
 def _px4_custom_mode(main: int, sub: int) -> int:
@@ -33,19 +35,24 @@ def _px4_custom_mode(main: int, sub: int) -> int:
     return (main << 16) | (sub << 24)
 
 
-PX4_MODES = {name: _px4_custom_mode(main, sub)
-             for name, (_base, main, sub) in mavutil.px4_map.items()}
+PX4_MODES = {
+    name: _px4_custom_mode(main, sub) for name, (_base, main, sub) in mavutil.px4_map.items()
+}
 """PX4 mode name -> custom_mode, from pymavlink's ``px4_map`` (its names: Hold is LOITER)."""
 ARDUCOPTER_MODES = {name: number for number, name in mavutil.mode_mapping_acm.items()}
 """ArduPilot Copter mode name -> custom_mode, from pymavlink's ``mode_mapping_acm``."""
 
-_IGNORE_VELOCITY = (mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
-                    | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
-                    | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
-_IGNORE_ACCEL_AND_YAW_RATE = (mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
-                              | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
-                              | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-                              | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+_IGNORE_VELOCITY = (
+    mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE
+)
+_IGNORE_ACCEL_AND_YAW_RATE = (
+    mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+)
 _IGNORE_YAW = mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
 
 
@@ -91,8 +98,10 @@ class Flavour:
 
     def mode_name(self, custom_mode: int) -> str:
         """The name of a HEARTBEAT custom_mode, or ``MODE_<n>`` if unknown."""
-        if (self.autopilot is Autopilot.PX4
-                and (custom_mode >> 16) & 0xFF != mavutil.PX4_CUSTOM_MAIN_MODE_AUTO):
+        if (
+            self.autopilot is Autopilot.PX4
+            and (custom_mode >> 16) & 0xFF != mavutil.PX4_CUSTOM_MAIN_MODE_AUTO
+        ):
             custom_mode &= 0x00FF0000  # the sub mode only means something in AUTO
         for name, number in self.modes.items():
             if number == custom_mode:
@@ -128,10 +137,16 @@ class Flavour:
         altitude ceiling (1) plus the polygon (4)."""
         real32, int8 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT8
         if self.autopilot is Autopilot.PX4:
-            return [("GF_MAX_VER_DIST", ceiling_m, real32),
-                    ("GF_ACTION", 2, mavlink.MAV_PARAM_TYPE_INT32)]
-        return [("FENCE_TYPE", 5, int8), ("FENCE_ALT_MAX", ceiling_m, real32),
-                ("FENCE_ACTION", 4, int8), ("FENCE_ENABLE", 1, int8)]
+            return [
+                ("GF_MAX_VER_DIST", ceiling_m, real32),
+                ("GF_ACTION", 2, mavlink.MAV_PARAM_TYPE_INT32),
+            ]
+        return [
+            ("FENCE_TYPE", 5, int8),
+            ("FENCE_ALT_MAX", ceiling_m, real32),
+            ("FENCE_ACTION", 4, int8),
+            ("FENCE_ENABLE", 1, int8),
+        ]
 
     def failsafe_params(self, link_loss_s: float, ground_disarm_s: float) -> dict[str, float]:
         """Parameters for how long the vehicle goes on without the ground station's
@@ -142,8 +157,10 @@ class Flavour:
         ground = max(10.0, ground_disarm_s)
         if self.autopilot is Autopilot.PX4:
             return {"COM_OF_LOSS_T": max(1.0, link_loss_s), "COM_DISARM_PRFLT": ground}
-        return {"FS_GCS_TIMEOUT": max(5.0, link_loss_s),
-                "DISARM_DELAY": float(min(127, round(ground)))}
+        return {
+            "FS_GCS_TIMEOUT": max(5.0, link_loss_s),
+            "DISARM_DELAY": float(min(127, round(ground))),
+        }
 
 
 PX4 = Flavour(

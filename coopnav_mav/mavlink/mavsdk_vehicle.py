@@ -65,12 +65,18 @@ _RESULTS = {
     OffboardResult.CONNECTION_ERROR: CommandResult.NO_LINK,
 }
 
-_LANDED = {MavsdkLanded.ON_GROUND: LandedState.ON_GROUND, MavsdkLanded.IN_AIR: LandedState.IN_AIR,
-           MavsdkLanded.TAKING_OFF: LandedState.TAKEOFF, MavsdkLanded.LANDING: LandedState.LANDING}
+_LANDED = {
+    MavsdkLanded.ON_GROUND: LandedState.ON_GROUND,
+    MavsdkLanded.IN_AIR: LandedState.IN_AIR,
+    MavsdkLanded.TAKING_OFF: LandedState.TAKEOFF,
+    MavsdkLanded.LANDING: LandedState.LANDING,
+}
 
-_RATED_TOPICS = {"position_velocity_ned": mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
-                 "position": mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
-                 "landed_state": mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE}
+_RATED_TOPICS = {
+    "position_velocity_ned": mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+    "position": mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    "landed_state": mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+}
 """The Telemetry topics whose rate is set (to ``TELEMETRY_HZ``), by the message each is read
 from."""
 
@@ -84,23 +90,37 @@ def _quiet_mavsdk_log() -> None:
     """Keep MAVSDK's own log lines off the terminal, except errors about the system."""
     global _quiet
     if not _quiet:
-        mavsdk_log_subscribe(lambda level, message, file, line: level < LogLevel.ERROR
-                             or "Sending message failed" in message)
+        mavsdk_log_subscribe(
+            lambda level, message, file, line: (
+                level < LogLevel.ERROR or "Sending message failed" in message
+            )
+        )
         _quiet = True
 
 
 class MavsdkVehicle(LinkedVehicle):
     """A vehicle over MAVSDK: actions block until acknowledged, offboard streams setpoints."""
 
-    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
-                 link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
-                 telemetry_timeout_s: float = 2.0, discovery_timeout_s: float = 10.0) -> None:
-        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale,
-                         telemetry_timeout_s)
+    def __init__(
+        self,
+        name: str,
+        link: MavlinkLink,
+        sysid: int,
+        flavour: Flavour,
+        *,
+        link_loss_timeout_s: float = 2.0,
+        time_scale: float = 1.0,
+        telemetry_timeout_s: float = 2.0,
+        discovery_timeout_s: float = 10.0,
+    ) -> None:
+        super().__init__(
+            name, link, sysid, flavour, link_loss_timeout_s, time_scale, telemetry_timeout_s
+        )
         _quiet_mavsdk_log()
         link.own_sysids.add(MAVSDK_SYSID)
-        self._mavsdk = Mavsdk(Configuration.create_with_component_type(
-            ComponentType.GROUND_STATION))
+        self._mavsdk = Mavsdk(
+            Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        )
         self._stop = threading.Event()
         self._feed = self._mavsdk.pass_received_raw_bytes
         if self._mavsdk.add_any_connection("raw://") != ConnectionResult.SUCCESS:
@@ -126,7 +146,8 @@ class MavsdkVehicle(LinkedVehicle):
         for topic, msg_id in _RATED_TOPICS.items():
             with contextlib.suppress(TelemetryError):  # else the vehicle's default rate
                 getattr(self._telemetry, f"set_rate_{topic}")(
-                    min(TELEMETRY_HZ[msg_id], MAX_WALL_HZ / time_scale))
+                    min(TELEMETRY_HZ[msg_id], MAX_WALL_HZ / time_scale)
+                )
 
     def _store(self, value: Any, topic: str) -> None:
         with self._lock:
@@ -138,14 +159,23 @@ class MavsdkVehicle(LinkedVehicle):
         with self._lock:
             s = dict(self._state)
         pv, pos, health = s.get("position_velocity_ned"), s.get("position"), s.get("health")
-        local = (Ned(pv.position.north_m, pv.position.east_m, pv.position.down_m)
-                 if pv is not None else None)
-        origin = (origin_from(Geodetic(pos.latitude_deg, pos.longitude_deg,
-                                       pos.absolute_altitude_m), local)
-                  if pos is not None and local is not None else None)
+        local = (
+            Ned(pv.position.north_m, pv.position.east_m, pv.position.down_m)
+            if pv is not None
+            else None
+        )
+        origin = (
+            origin_from(
+                Geodetic(pos.latitude_deg, pos.longitude_deg, pos.absolute_altitude_m), local
+            )
+            if pos is not None and local is not None
+            else None
+        )
         landed = s.get("landed_state")
         return Telemetry(
-            position=local, origin=origin, armed=bool(s.get("armed", False)),
+            position=local,
+            origin=origin,
+            armed=bool(s.get("armed", False)),
             mode=heartbeat_mode(self._link, self.sysid, self.flavour),
             landed=_LANDED.get(landed, LandedState.UNKNOWN),
             position_ok=bool(health and health.is_local_position_ok),
@@ -163,8 +193,7 @@ class MavsdkVehicle(LinkedVehicle):
         except (ActionError, OffboardError) as exc:
             result = _RESULTS.get(exc.result, CommandResult.FAILED)
             acked = self._link.state(self.sysid).acks.get(command)
-            if (result is CommandResult.DENIED
-                    and acked == mavlink.MAV_RESULT_TEMPORARILY_REJECTED):
+            if result is CommandResult.DENIED and acked == mavlink.MAV_RESULT_TEMPORARILY_REJECTED:
                 return CommandResult.TEMPORARILY_REJECTED
             return result
         return CommandResult.ACCEPTED
@@ -181,20 +210,23 @@ class MavsdkVehicle(LinkedVehicle):
             self.set_target(above)
             self.resume()
             return
-        check(self, "set the take-off altitude",
-              self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.set_takeoff_altitude,
-                         altitude_m))
+        check(
+            self,
+            "set the take-off altitude",
+            self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.set_takeoff_altitude, altitude_m),
+        )
         check(self, "take off", self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.takeoff))
 
     def resume(self) -> None:
         """Offboard.start() once setpoints have streamed for the lead-in time."""
         if self._target is None:
-            raise CommandError(f"{describe(self)}: no setpoint to resume on",
-                               CommandResult.FAILED)
+            raise CommandError(f"{describe(self)}: no setpoint to resume on", CommandResult.FAILED)
         self._stop.wait(self._lead_in)
-        check(self, f"switch to {self.flavour.setpoint_mode}",
-              retry_rejected(lambda: self._call(mavlink.MAV_CMD_DO_SET_MODE,
-                                                self._offboard.start)))
+        check(
+            self,
+            f"switch to {self.flavour.setpoint_mode}",
+            retry_rejected(lambda: self._call(mavlink.MAV_CMD_DO_SET_MODE, self._offboard.start)),
+        )
 
     def set_target(self, target: Ned, velocity: Ned | None = None) -> None:
         """Offboard.set_position_ned(target), or set_position_velocity_ned with the
@@ -206,7 +238,8 @@ class MavsdkVehicle(LinkedVehicle):
             self._offboard.set_position_ned(position)
         else:
             self._offboard.set_position_velocity_ned(
-                position, VelocityNedYaw(velocity.north, velocity.east, velocity.down, 0.0))
+                position, VelocityNedYaw(velocity.north, velocity.east, velocity.down, 0.0)
+            )
         if not self.flavour.offboard_takeoff and not self._offboard.is_active():
             self.resume()
 
@@ -222,14 +255,16 @@ class MavsdkVehicle(LinkedVehicle):
     def return_to_launch(self) -> None:
         """Action.return_to_launch()."""
         self._stop_stream()
-        check(self, "return to launch", self._call(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-                                                   self._action.return_to_launch))
+        check(
+            self,
+            "return to launch",
+            self._call(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, self._action.return_to_launch),
+        )
 
     def disarm(self) -> None:
         """Action.disarm()."""
         self._stop_stream()
-        check(self, "disarm", self._call(mavlink.MAV_CMD_COMPONENT_ARM_DISARM,
-                                         self._action.disarm))
+        check(self, "disarm", self._call(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, self._action.disarm))
 
     def close(self) -> None:
         """Stop feeding MAVSDK, then destroy its instance (a destroyed instance fed one more

@@ -24,8 +24,9 @@ from coopnav_mav.mavlink.vehicle import (
 )
 
 
-def request_telemetry(link: MavlinkLink, sysid: int, flavour: Flavour,
-                      time_scale: float = 1.0) -> None:
+def request_telemetry(
+    link: MavlinkLink, sysid: int, flavour: Flavour, time_scale: float = 1.0
+) -> None:
     """Ask ``sysid`` for the telemetry the ground station uses, and what its flavour adds
     (refusals are harmless)."""
     for msg_id, hz in {**TELEMETRY_HZ, **flavour.extra_telemetry_hz}.items():
@@ -39,8 +40,9 @@ def origin_of(link: MavlinkLink, sysid: int) -> Geodetic | None:
     local = link.last(sysid, "LOCAL_POSITION_NED")
     if glob is None or local is None:
         return None
-    return origin_from(Geodetic(glob.lat / 1e7, glob.lon / 1e7, glob.alt / 1000.0),
-                       Ned(local.x, local.y, local.z))
+    return origin_from(
+        Geodetic(glob.lat / 1e7, glob.lon / 1e7, glob.alt / 1000.0), Ned(local.x, local.y, local.z)
+    )
 
 
 def position_ok(link: MavlinkLink, sysid: int) -> bool:
@@ -48,8 +50,10 @@ def position_ok(link: MavlinkLink, sysid: int) -> bool:
     else the SYS_STATUS GPS health bit if present, else any local position at all."""
     ekf = link.last(sysid, "EKF_STATUS_REPORT")
     if ekf is not None:
-        return (bool(ekf.flags & mavlink.EKF_POS_HORIZ_ABS)
-                and not ekf.flags & mavlink.EKF_UNINITIALIZED)
+        return (
+            bool(ekf.flags & mavlink.EKF_POS_HORIZ_ABS)
+            and not ekf.flags & mavlink.EKF_UNINITIALIZED
+        )
     status = link.last(sysid, "SYS_STATUS")
     gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
     if status is not None and status.onboard_control_sensors_present & gps:
@@ -68,12 +72,22 @@ def landed_state(ext: Message | None) -> LandedState:
 class PymavlinkVehicle(LinkedVehicle):
     """A vehicle over pymavlink: COMMAND_LONG with retries, setpoints streamed by the link."""
 
-    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, *,
-                 link_loss_timeout_s: float = 2.0, time_scale: float = 1.0,
-                 telemetry_timeout_s: float = 2.0, command_timeout_s: float = 0.5,
-                 command_retries: int = 5) -> None:
-        super().__init__(name, link, sysid, flavour, link_loss_timeout_s, time_scale,
-                         telemetry_timeout_s)
+    def __init__(
+        self,
+        name: str,
+        link: MavlinkLink,
+        sysid: int,
+        flavour: Flavour,
+        *,
+        link_loss_timeout_s: float = 2.0,
+        time_scale: float = 1.0,
+        telemetry_timeout_s: float = 2.0,
+        command_timeout_s: float = 0.5,
+        command_retries: int = 5,
+    ) -> None:
+        super().__init__(
+            name, link, sysid, flavour, link_loss_timeout_s, time_scale, telemetry_timeout_s
+        )
         self._command_timeout_s, self._command_retries = command_timeout_s, command_retries
         self._lock = threading.Lock()
         self._target: Ned | None = None
@@ -102,9 +116,13 @@ class PymavlinkVehicle(LinkedVehicle):
 
     # -- commands ---------------------------------------------------------------------
     def _command(self, command: int, params: list[float]) -> CommandResult:
-        return self._link.command_long(self.sysid, command, params,
-                                       timeout_s=self._command_timeout_s,
-                                       retries=self._command_retries)
+        return self._link.command_long(
+            self.sysid,
+            command,
+            params,
+            timeout_s=self._command_timeout_s,
+            retries=self._command_retries,
+        )
 
     def arm(self) -> CommandResult:
         """Send the arm command once (with the link's retries); the acknowledgement."""
@@ -117,8 +135,9 @@ class PymavlinkVehicle(LinkedVehicle):
             self.set_target(Ned(here.north, here.east, here.down - altitude_m))
             self.resume()
         else:
-            result = self._command(mavlink.MAV_CMD_NAV_TAKEOFF,
-                                   self.flavour.takeoff_params(altitude_m))
+            result = self._command(
+                mavlink.MAV_CMD_NAV_TAKEOFF, self.flavour.takeoff_params(altitude_m)
+            )
             check(self, "take off", result)
 
     def resume(self) -> None:
@@ -143,13 +162,30 @@ class PymavlinkVehicle(LinkedVehicle):
             t, v = self._target, self._velocity
         if t is None:
             return None
-        mask = (self.flavour.position_type_mask if v is None
-                else self.flavour.position_velocity_type_mask)
+        mask = (
+            self.flavour.position_type_mask
+            if v is None
+            else self.flavour.position_velocity_type_mask
+        )
         v = v or Ned(0.0, 0.0, 0.0)
         return self._link.encoder().set_position_target_local_ned_encode(
-            int((time.monotonic() - self._boot) * 1000) & 0xFFFFFFFF, self.sysid, 1,
-            mavlink.MAV_FRAME_LOCAL_NED, mask, t.north, t.east, t.down,
-            v.north, v.east, v.down, 0, 0, 0, 0, 0)
+            int((time.monotonic() - self._boot) * 1000) & 0xFFFFFFFF,
+            self.sysid,
+            1,
+            mavlink.MAV_FRAME_LOCAL_NED,
+            mask,
+            t.north,
+            t.east,
+            t.down,
+            v.north,
+            v.east,
+            v.down,
+            0,
+            0,
+            0,
+            0,
+            0,
+        )
 
     def _stop_stream(self) -> None:
         with self._lock:
@@ -164,8 +200,7 @@ class PymavlinkVehicle(LinkedVehicle):
     def return_to_launch(self) -> None:
         """MAV_CMD_NAV_RETURN_TO_LAUNCH."""
         self._stop_stream()
-        check(self, "return to launch",
-              self._command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, []))
+        check(self, "return to launch", self._command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, []))
 
     def disarm(self) -> None:
         """MAV_CMD_COMPONENT_ARM_DISARM with param 1 = 0."""

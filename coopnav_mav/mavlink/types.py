@@ -52,8 +52,11 @@ class Ned:
 
     def distance(self, other: Ned) -> float:
         """Euclidean distance in metres."""
-        return ((self.north - other.north) ** 2 + (self.east - other.east) ** 2
-                + (self.down - other.down) ** 2) ** 0.5
+        return (
+            (self.north - other.north) ** 2
+            + (self.east - other.east) ** 2
+            + (self.down - other.down) ** 2
+        ) ** 0.5
 
     def to_list(self) -> list[float]:
         """``[north, east, down]`` rounded to the millimetre, for logs."""
@@ -77,15 +80,17 @@ def origin_from(position: Geodetic, local: Ned) -> Geodetic:
     (flat-earth, fine over a few kilometres)."""
     lat = position.lat - math.degrees(local.north / EARTH_RADIUS_M)
     lon = position.lon - math.degrees(
-        local.east / (EARTH_RADIUS_M * math.cos(math.radians(position.lat))))
+        local.east / (EARTH_RADIUS_M * math.cos(math.radians(position.lat)))
+    )
     return Geodetic(lat, lon, position.alt + local.down)
 
 
 def ned_offset(origin: Geodetic, point: Geodetic) -> Ned:
     """NED position of ``point`` relative to ``origin``; the inverse of ``origin_from``."""
     north = math.radians(point.lat - origin.lat) * EARTH_RADIUS_M
-    east = (math.radians(point.lon - origin.lon) * EARTH_RADIUS_M
-            * math.cos(math.radians(origin.lat)))
+    east = (
+        math.radians(point.lon - origin.lon) * EARTH_RADIUS_M * math.cos(math.radians(origin.lat))
+    )
     return Ned(north, east, origin.alt - point.alt)
 
 

@@ -97,9 +97,16 @@ class LinkedVehicle(Vehicle):
     age and believable-position age), the fence, mode switches through the link's command
     protocol, and the setpoint lead-in before the mode switch (scaled to wall time)."""
 
-    def __init__(self, name: str, link: MavlinkLink, sysid: int, flavour: Flavour,
-                 link_loss_timeout_s: float, time_scale: float,
-                 telemetry_timeout_s: float = 2.0) -> None:
+    def __init__(
+        self,
+        name: str,
+        link: MavlinkLink,
+        sysid: int,
+        flavour: Flavour,
+        link_loss_timeout_s: float,
+        time_scale: float,
+        telemetry_timeout_s: float = 2.0,
+    ) -> None:
         self.name = name
         self.url = link.url
         self.sysid = sysid
@@ -114,22 +121,37 @@ class LinkedVehicle(Vehicle):
         """``alive``, ``heartbeat_ok`` and ``stale_reason`` of a telemetry snapshot."""
         state = self._link.state(self.sysid)
         if state.heartbeat_age() >= self._loss:
-            return {"alive": False, "heartbeat_ok": False,
-                    "stale_reason": f"no heartbeat for {self._loss:g} s"}
+            return {
+                "alive": False,
+                "heartbeat_ok": False,
+                "stale_reason": f"no heartbeat for {self._loss:g} s",
+            }
         now = time.monotonic()
         if state.last_position_at >= 0 and now - state.last_position_at >= self._stale:
             why = self._link.guard.state(self.sysid).last_reason or "none sent"
-            return {"alive": False, "heartbeat_ok": True, "stale_reason":
-                    f"no believable position for {self._stale:g} s (last rejected: {why})"}
+            return {
+                "alive": False,
+                "heartbeat_ok": True,
+                "stale_reason": (
+                    f"no believable position for {self._stale:g} s (last rejected: {why})"
+                ),
+            }
         return {"alive": True, "heartbeat_ok": True, "stale_reason": None}
 
     def link_report(self) -> LinkReport:
         """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""
         state, guard = self._link.state(self.sysid), self._link.guard.state(self.sysid)
-        return LinkReport(guard.rejected, guard.last_reason, state.blocked,
-                          state.blocked_reason, state.stray_acks,
-                          frozenset(state.other_gcs | self._link.other_gcs_heartbeats),
-                          state.unsigned, state.badly_signed, state.signing_reason)
+        return LinkReport(
+            guard.rejected,
+            guard.last_reason,
+            state.blocked,
+            state.blocked_reason,
+            state.stray_acks,
+            frozenset(state.other_gcs | self._link.other_gcs_heartbeats),
+            state.unsigned,
+            state.badly_signed,
+            state.signing_reason,
+        )
 
     def set_fence(self, fence: Fence) -> None:
         """Let setpoints leave only inside ``fence`` (this vehicle's local frame)."""
@@ -138,8 +160,9 @@ class LinkedVehicle(Vehicle):
     def set_mode(self, mode: str) -> None:
         """Switch to ``mode`` with MAV_CMD_DO_SET_MODE (retried while TEMPORARILY_REJECTED)."""
         params = self.flavour.set_mode_params(mode)
-        result = retry_rejected(lambda: self._link.command_long(
-            self.sysid, mavlink.MAV_CMD_DO_SET_MODE, params))
+        result = retry_rejected(
+            lambda: self._link.command_long(self.sysid, mavlink.MAV_CMD_DO_SET_MODE, params)
+        )
         check(self, f"switch to {mode}", result)
 
     def prepare_to_arm(self, timeout_s: float = 5.0) -> None:
@@ -152,8 +175,13 @@ class LinkedVehicle(Vehicle):
         state = self._link.state(self.sysid)
         seen = state.heartbeats
         self.set_mode(mode)
-        self._link.wait_for(lambda: state.heartbeats >= seen + 2 and heartbeat_mode(
-            self._link, self.sysid, self.flavour) == mode, timeout_s)
+        self._link.wait_for(
+            lambda: (
+                state.heartbeats >= seen + 2
+                and heartbeat_mode(self._link, self.sysid, self.flavour) == mode
+            ),
+            timeout_s,
+        )
 
 
 def heartbeat_mode(link: MavlinkLink, sysid: int, flavour: Flavour) -> str:
@@ -174,8 +202,9 @@ def check(vehicle: Vehicle, what: str, result: CommandResult) -> None:
         raise CommandError(f"{describe(vehicle)} refused to {what}: {reason}", result)
 
 
-def retry_rejected(request: Callable[[], CommandResult], timeout_s: float = 2.0,
-                   period_s: float = 0.05) -> CommandResult:
+def retry_rejected(
+    request: Callable[[], CommandResult], timeout_s: float = 2.0, period_s: float = 0.05
+) -> CommandResult:
     """Repeat ``request`` while the vehicle answers TEMPORARILY_REJECTED (PX4 refuses OFFBOARD
     until it sees the setpoint stream), up to ``timeout_s``; the last result."""
     deadline = time.monotonic() + timeout_s
@@ -186,8 +215,12 @@ def retry_rejected(request: Callable[[], CommandResult], timeout_s: float = 2.0,
     return result
 
 
-def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float = 0.005,
-               on_poll: Callable[[], object] | None = None) -> bool:
+def wait_until(
+    condition: Callable[[], bool],
+    timeout_s: float,
+    period_s: float = 0.005,
+    on_poll: Callable[[], object] | None = None,
+) -> bool:
     """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held.
     ``on_poll`` runs before every check and may raise to interrupt."""
     deadline = time.monotonic() + timeout_s
@@ -201,8 +234,12 @@ def wait_until(condition: Callable[[], bool], timeout_s: float, period_s: float 
         time.sleep(period_s)
 
 
-def arm_when_ready(vehicle: Vehicle, timeout_s: float, backoff_s: float = 0.5,
-                   on_poll: Callable[[], None] | None = None) -> None:
+def arm_when_ready(
+    vehicle: Vehicle,
+    timeout_s: float,
+    backoff_s: float = 0.5,
+    on_poll: Callable[[], None] | None = None,
+) -> None:
     """Put the vehicle in its arming mode, then arm, retrying TEMPORARILY_REJECTED / FAILED /
     TIMEOUT (a vehicle not ready yet) with exponential back-off until ``timeout_s``; DENIED
     and UNSUPPORTED raise. ``on_poll`` runs while waiting and may raise to interrupt."""
@@ -232,8 +269,13 @@ class Arrival:
     passed: bool = False
 
 
-def arrived(vehicle: Vehicle, target: Ned, radius_m: float, horizontal: bool = False,
-            heading: Ned | None = None) -> Arrival | None:
+def arrived(
+    vehicle: Vehicle,
+    target: Ned,
+    radius_m: float,
+    horizontal: bool = False,
+    heading: Ned | None = None,
+) -> Arrival | None:
     """Where the vehicle is if it lies within ``radius_m`` of ``target`` (only north / east
     counted when ``horizontal``) or, flying along ``heading``, has passed it with at most
     ``radius_m`` to the side; else None (``seconds`` is left 0 for the caller)."""
@@ -251,17 +293,23 @@ def arrived(vehicle: Vehicle, target: Ned, radius_m: float, horizontal: bool = F
     return Arrival(0.0, p, passed=True) if ahead >= 0 and aside <= radius_m else None
 
 
-def send_targets(targets: Mapping[Vehicle, Ned],
-                 velocities: Mapping[Vehicle, Ned] | None = None) -> None:
+def send_targets(
+    targets: Mapping[Vehicle, Ned], velocities: Mapping[Vehicle, Ned] | None = None
+) -> None:
     """Start streaming each vehicle's target setpoint, with its feed-forward velocity if
     given (the first one goes out at once)."""
     for vehicle, target in targets.items():
         vehicle.set_target(target, (velocities or {}).get(vehicle))
 
 
-def wait_arrival(targets: Mapping[Vehicle, Ned], radius_m: float, timeout_s: float,
-                 on_poll: Callable[[], None] | None = None, horizontal: bool = False,
-                 headings: Mapping[Vehicle, Ned] | None = None) -> dict[str, Arrival]:
+def wait_arrival(
+    targets: Mapping[Vehicle, Ned],
+    radius_m: float,
+    timeout_s: float,
+    on_poll: Callable[[], None] | None = None,
+    horizontal: bool = False,
+    headings: Mapping[Vehicle, Ned] | None = None,
+) -> dict[str, Arrival]:
     """Wait until every vehicle was seen within ``radius_m`` of its target (horizontally
     only if ``horizontal``), or past it along its ``headings`` entry; when and where each
     was first seen so, by vehicle name. ``on_poll`` runs on every poll and may raise to
@@ -276,12 +324,14 @@ def wait_arrival(targets: Mapping[Vehicle, Ned], radius_m: float, timeout_s: flo
                 continue
             at = arrived(vehicle, target, radius_m, horizontal, (headings or {}).get(vehicle))
             if at is not None:
-                seen[vehicle.name] = Arrival(round(time.monotonic() - start, 4), at.position,
-                                             at.passed)
+                seen[vehicle.name] = Arrival(
+                    round(time.monotonic() - start, 4), at.position, at.passed
+                )
         if len(seen) < len(targets) and time.monotonic() - start > timeout_s:
             late = [describe(v) for v in targets if v.name not in seen]
-            raise VehicleError(f"{' and '.join(late)} did not reach its setpoint within "
-                               f"{timeout_s:g} s")
+            raise VehicleError(
+                f"{' and '.join(late)} did not reach its setpoint within {timeout_s:g} s"
+            )
         time.sleep(0.002)
     return seen
 
@@ -298,8 +348,9 @@ def is_down(t: Telemetry) -> bool:
     return not t.armed and t.landed in (LandedState.ON_GROUND, LandedState.UNKNOWN)
 
 
-def wait_landed(vehicle: Vehicle, timeout_s: float, on_poll: Callable[[], object] | None = None
-                ) -> bool:
+def wait_landed(
+    vehicle: Vehicle, timeout_s: float, on_poll: Callable[[], object] | None = None
+) -> bool:
     """Wait until the vehicle reports being on the ground and disarmed; ``on_poll`` runs
     while waiting."""
     return wait_until(lambda: is_down(vehicle.telemetry()), timeout_s, 0.01, on_poll=on_poll)

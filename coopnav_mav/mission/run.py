@@ -45,8 +45,9 @@ class RunError(UserError):
     """A mission that could not start or had to be aborted; one sentence for the user, the
     summary written to the mission log (if any) and the exit status it calls for."""
 
-    def __init__(self, message: str, summary: dict[str, Any] | None = None,
-                 exit_status: int = EXIT_ERROR) -> None:
+    def __init__(
+        self, message: str, summary: dict[str, Any] | None = None, exit_status: int = EXIT_ERROR
+    ) -> None:
         super().__init__(message)
         self.summary = summary
         self.exit_status = exit_status
@@ -71,8 +72,9 @@ def run_dir_for(config: MissionConfig, log_dir: str | Path | None = None) -> Pat
         path.mkdir(parents=True, exist_ok=False)
         (path / "mission.jsonl").touch()
     except OSError as exc:
-        raise RunError(f"cannot write the mission logs under {base}: "
-                       f"{exc.strerror or exc}") from None
+        raise RunError(
+            f"cannot write the mission logs under {base}: {exc.strerror or exc}"
+        ) from None
     return path
 
 
@@ -94,8 +96,9 @@ def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
     wall time at speedup 50) or ArduPilot's GCS failsafe; and the disarm-on-the-ground
     delays (10 s of vehicle time by default) stretched to ``GROUND_WAIT_S`` of wall time
     (the parameters: :meth:`Flavour.failsafe_params`)."""
-    return flavour_of(Autopilot(autopilot)).failsafe_params(JITTER_TOLERANCE_S * speedup,
-                                                            GROUND_WAIT_S * speedup)
+    return flavour_of(Autopilot(autopilot)).failsafe_params(
+        JITTER_TOLERANCE_S * speedup, GROUND_WAIT_S * speedup
+    )
 
 
 @contextlib.contextmanager
@@ -106,11 +109,18 @@ def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
 
     autopilot, speedup = config.vehicles.autopilot, config.ground_station.speedup
     world = config.world
-    with Fleet(count=2, autopilot=autopilot, speedup=speedup, home=world.home,
-               base_port=free_udp_port_block(2), max_speed_h=world.speed_m_s,
-               accel_m_s2=world.accel_m_s2, position_noise_m=world.position_noise_m,
-               params=mock_params(autopilot, speedup),
-               signing_key=signing_key(config)) as fleet:
+    with Fleet(
+        count=2,
+        autopilot=autopilot,
+        speedup=speedup,
+        home=world.home,
+        base_port=free_udp_port_block(2),
+        max_speed_h=world.speed_m_s,
+        accel_m_s2=world.accel_m_s2,
+        position_noise_m=world.position_noise_m,
+        params=mock_params(autopilot, speedup),
+        signing_key=signing_key(config),
+    ) as fleet:
         yield list(fleet.client_urls)
 
 
@@ -144,9 +154,13 @@ def signing_key(config: MissionConfig) -> bytes | None:
         raise RunError(str(exc)) from None
 
 
-def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path,
-            stack: contextlib.ExitStack,
-            geofences: dict[str, GeofenceInstaller] | None = None) -> dict[str, Vehicle]:
+def connect(
+    endpoints: dict[str, Endpoint],
+    config: MissionConfig,
+    run_dir: Path,
+    stack: contextlib.ExitStack,
+    geofences: dict[str, GeofenceInstaller] | None = None,
+) -> dict[str, Vehicle]:
     """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
     each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
     sharing a URL otherwise take its remaining system ids in order (low first). Into
@@ -159,32 +173,42 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
         e = endpoints[role]
         if e.url not in links:
             try:
-                link = MavlinkLink(e.url, heartbeat=e.backend == "pymavlink",
-                                   time_scale=e.time_scale, gcs_sysid=gs.gcs_sysid,
-                                   plausibility=Plausibility(gs.max_speed_m_s,
-                                                             gs.jump_margin_m),
-                                   signing=Signing(key, gs.require_signed) if key else None)
+                link = MavlinkLink(
+                    e.url,
+                    heartbeat=e.backend == "pymavlink",
+                    time_scale=e.time_scale,
+                    gcs_sysid=gs.gcs_sysid,
+                    plausibility=Plausibility(gs.max_speed_m_s, gs.jump_margin_m),
+                    signing=Signing(key, gs.require_signed) if key else None,
+                )
             except UrlError as exc:
                 raise RunError(f"[vehicles.{role}] url: {exc}") from None
             try:
                 links[e.url] = stack.enter_context(link)
             except OSError as exc:
-                raise RunError(f"cannot open {e.url} for the {role} vehicle: "
-                               f"{exc.strerror or exc} (is another ground station using "
-                               "it?)") from None
+                raise RunError(
+                    f"cannot open {e.url} for the {role} vehicle: "
+                    f"{exc.strerror or exc} (is another ground station using "
+                    "it?)"
+                ) from None
     taken: dict[str, int] = {}
     for url, link in links.items():
         roles = [r for r in ROLES if endpoints[r].url == url]
-        fixed = {r: getattr(config.vehicles, r).sysid for r in roles
-                 if getattr(config.vehicles, r).sysid is not None}
+        fixed = {
+            r: getattr(config.vehicles, r).sysid
+            for r in roles
+            if getattr(config.vehicles, r).sysid is not None
+        }
         seen = link.wait_vehicles(len(roles), gs.heartbeat_timeout_s, fixed.values())
         free = iter(s for s in seen if s not in fixed.values())
         for role in roles:
             sysid = fixed.get(role, next(free, None))
             if sysid is None or sysid not in seen:
                 which = f" (sysid {fixed[role]})" if role in fixed else ""
-                raise RunError(f"no heartbeat from the {role} vehicle{which} at {url} within "
-                               f"{gs.heartbeat_timeout_s:g} s{link.dropped_note()}")
+                raise RunError(
+                    f"no heartbeat from the {role} vehicle{which} at {url} within "
+                    f"{gs.heartbeat_timeout_s:g} s{link.dropped_note()}"
+                )
             if problem := link.signing_problem(sysid):
                 raise RunError(f"the {role} vehicle at {url} {problem}")
             taken[role] = sysid
@@ -194,16 +218,23 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
         link, sysid = links[e.url], taken[role]
         autopilot = Autopilot.from_heartbeat(link.state(sysid).autopilot_id)
         if autopilot is None:
-            raise RunError(f"the {role} vehicle at {e.url} (sysid {sysid}) is neither PX4 "
-                           "nor ArduPilot")
+            raise RunError(
+                f"the {role} vehicle at {e.url} (sysid {sysid}) is neither PX4 nor ArduPilot"
+            )
         tlog = TlogWriter(run_dir / f"{role}.tlog")
         stack.callback(tlog.close)
         link.add_tap(sysid, tlog)
         try:
-            vehicle = make_vehicle(e.backend, role, link, sysid, flavour_of(autopilot),
-                                   link_loss_timeout_s=gs.link_loss_timeout_s,
-                                   telemetry_timeout_s=gs.telemetry_timeout_s,
-                                   time_scale=e.time_scale)
+            vehicle = make_vehicle(
+                e.backend,
+                role,
+                link,
+                sysid,
+                flavour_of(autopilot),
+                link_loss_timeout_s=gs.link_loss_timeout_s,
+                telemetry_timeout_s=gs.telemetry_timeout_s,
+                time_scale=e.time_scale,
+            )
         except VehicleError as exc:
             raise RunError(str(exc)) from None
         stack.callback(vehicle.close)
@@ -228,10 +259,14 @@ def _where(summary: dict[str, Any]) -> tuple[str, int]:
     return "both vehicles are on the ground and disarmed", EXIT_ERROR
 
 
-def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
-                speedup: float | None = None,
-                progress: Callable[[dict[str, Any]], None] | None = None,
-                observers: Sequence[MissionObserver] = ()) -> dict[str, Any]:
+def run_mission(
+    config: MissionConfig,
+    *,
+    log_dir: str | Path | None = None,
+    speedup: float | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+    observers: Sequence[MissionObserver] = (),
+) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
     ``speedup`` tells how fast named vehicles run (a SITL's speedup). Raises ``RunError``
@@ -241,8 +276,9 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     sampler."""
     low, high = config.vehicles.low, config.vehicles.high
     if (low.url is None) != (high.url is None):
-        raise RunError("give a URL for both vehicles or for neither (neither starts the "
-                       "bundled mock vehicles)")
+        raise RunError(
+            "give a URL for both vehicles or for neither (neither starts the bundled mock vehicles)"
+        )
     run_dir = run_dir_for(config, log_dir)
     log = MissionLog(run_dir / "mission.jsonl")
     for observer in observers:
@@ -251,23 +287,43 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
             if low.url is None or high.url is None:  # neither (checked above): the mocks
                 if "mavsdk" in (low.backend, high.backend):
-                    config = config.replace(ground_station=dataclasses.replace(
-                        config.ground_station,
-                        speedup=min(config.ground_station.speedup, MAVSDK_MAX_SPEEDUP)))
+                    config = config.replace(
+                        ground_station=dataclasses.replace(
+                            config.ground_station,
+                            speedup=min(config.ground_station.speedup, MAVSDK_MAX_SPEEDUP),
+                        )
+                    )
                 urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
             else:
                 urls = [low.url, high.url]
                 scale = speedup or 1.0
-            endpoints = {role: Endpoint(url, v.backend, scale)
-                         for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
-            log.write("config", config=config.to_dict(),
-                      urls={r: e.url for r, e in endpoints.items()}, time_scale=scale)
+            endpoints = {
+                role: Endpoint(url, v.backend, scale)
+                for role, url, v in zip(ROLES, urls, (low, high), strict=True)
+            }
+            log.write(
+                "config",
+                config=config.to_dict(),
+                urls={r: e.url for r, e in endpoints.items()},
+                time_scale=scale,
+            )
             geofences: dict[str, GeofenceInstaller] = {}
-            vehicles = connect(endpoints, config, run_dir, stack,
-                               geofences if config.ground_station.autopilot_fence else None)
-            manager = MissionManager(config, vehicles["low"], vehicles["high"], log,
-                                     progress=progress, geofences=geofences)
+            vehicles = connect(
+                endpoints,
+                config,
+                run_dir,
+                stack,
+                geofences if config.ground_station.autopilot_fence else None,
+            )
+            manager = MissionManager(
+                config,
+                vehicles["low"],
+                vehicles["high"],
+                log,
+                progress=progress,
+                geofences=geofences,
+            )
             for observer in observers:
                 observer.on_vehicles(manager.vehicle_states)
             with signals_handled(manager.interrupt.set):
@@ -275,12 +331,16 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     except MissionAborted as exc:
         where, status = _where(exc.summary)
         when = "" if exc.took_off else " before take-off"
-        raise RunError(f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
-                       {**exc.summary, "run_dir": str(run_dir)}, status) from None
+        raise RunError(
+            f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
+            {**exc.summary, "run_dir": str(run_dir)},
+            status,
+        ) from None
     except (RunError, KeyboardInterrupt) as exc:
         reason = str(exc) if isinstance(exc, RunError) else "interrupted (Ctrl-C) before take-off"
-        record = log.write("summary", status="failed", reached=False, abort_reason=reason,
-                           reason=reason)
+        record = log.write(
+            "summary", status="failed", reached=False, abort_reason=reason, reason=reason
+        )
         summary = {k: v for k, v in record.items() if k not in ("type", "t")}
         raise RunError(reason, {**summary, "run_dir": str(run_dir)}) from None
     finally:
