@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coopnav_mav.config import ConfigError, MissionConfig, load_config
+from coopnav_mav.config import ConfigError, MissionConfig, load_config, validated
 from coopnav_mav.grid import GridMap, Obstacle
 from coopnav_mav.sim import GridMission, simulate
 
@@ -42,8 +42,9 @@ def random_map(size: int, density: float, seed: int) -> MissionConfig:
         taken[0, 0] = taken[-1, -1] = False
         kept = [o for o in obstacles if (1, 1) not in o.cells() and (size, size) not in o.cells()]
         try:
-            return MissionConfig(f"random{size}", GridMap.from_obstacles(size, size, kept),
-                                 (1, 1), (size, size))
+            return validated(MissionConfig(f"random{size}",
+                                           GridMap.from_obstacles(size, size, kept),
+                                           (1, 1), (size, size)))
         except ConfigError:
             seed += 1
             rng = np.random.default_rng(seed)

@@ -215,8 +215,8 @@ class GroundStationConfig:
 @dataclass(frozen=True)
 class MissionConfig:
     """A resolved mission: map, start, target, planner settings, vehicles. The ones
-    :func:`parse_config`, :func:`load_config` and :meth:`replace` hand out are validated
-    (built directly, one is not: call :func:`validate` and :func:`check_feasible`)."""
+    :func:`parse_config`, :func:`load_config` and :meth:`replace` hand out are validated;
+    one built directly is not until it passes :func:`validated`."""
 
     name: str
     grid: GridMap
@@ -427,6 +427,12 @@ def parse_config(
         geo=_geo(m),
         **mission,
     )
+    return validated(config)
+
+
+def validated(config: MissionConfig) -> MissionConfig:
+    """``config`` itself, once :func:`validate` and :func:`check_feasible` pass: how a
+    config built in code (``MissionConfig(...)`` does not check) becomes a checked one."""
     validate(config)
     check_feasible(config)
     return config

@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from coopnav_mav.config import ConfigError, MissionConfig
+from coopnav_mav.config import ConfigError, MissionConfig, validated
 from coopnav_mav.grid import Cell, GridMap
 from coopnav_mav.planning import Problem
 
@@ -33,9 +33,10 @@ def missions(draw: st.DrawFn) -> MissionConfig:
     start, target = draw(st.sampled_from(free)), draw(st.sampled_from(free))
     assume(start != target)
     try:
-        return MissionConfig("prop", grid, start, target, radius=draw(st.integers(1, 4)),
-                             free_space_threshold=draw(st.integers(1, 4)),
-                             graph=draw(st.sampled_from(MODES)))
+        return validated(MissionConfig("prop", grid, start, target,
+                                       radius=draw(st.integers(1, 4)),
+                                       free_space_threshold=draw(st.integers(1, 4)),
+                                       graph=draw(st.sampled_from(MODES))))
     except ConfigError:
         assume(False)
 

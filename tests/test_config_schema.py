@@ -26,7 +26,9 @@ from coopnav_mav.config import (
     load_config,
     parse_config,
     validate,
+    validated,
 )
+from coopnav_mav.grid import GridMap, Obstacle
 from coopnav_mav.planning import Weights
 
 INTEGER, NUMBER, STRING, BOOL = "an integer", "a number", "a string", "true or false"
@@ -105,6 +107,10 @@ TABLES = {
     "[vehicles.low]": (VehicleRoleConfig, None),
     "[ground_station]": (GroundStationConfig, None),
 }
+
+
+WALLED = GridMap.from_obstacles(8, 6, [Obstacle((6, 1), 1, 6)])
+"""GOOD's 8 x 6 map with a wall from bottom to top at x = 6: (1, 1) cannot reach (8, 6)."""
 
 
 def data() -> dict[str, typing.Any]:
@@ -258,16 +264,6 @@ def test_replace_still_validates_every_other_field(tmp_path, searches):
 
 def test_replace_searches_again_when_the_map_start_or_target_change(tmp_path, searches):
     c = load_config(write(tmp_path, GOOD))
-    walled = load_config(
-        write(
-            tmp_path,
-            GOOD.replace(
-                "[ { corner = [3, 2], length = 2, height = 2 } ]",
-                "[ { corner = [6, 1], length = 1, height = 6 } ]",
-            ).replace("target = [8, 6]", "target = [2, 6]"),
-            "walled.toml",
-        )
-    )
     searches.clear()
     assert c.replace(target=(2, 6)).target == (2, 6)
     assert c.replace(start=(8, 1)).start == (8, 1)
@@ -277,7 +273,7 @@ def test_replace_searches_again_when_the_map_start_or_target_change(tmp_path, se
         match=r"^no feasible path from start \[1, 1\] to target "
         r"\[8, 6\]",
     ):
-        c.replace(grid=walled.grid)
+        c.replace(grid=WALLED)
     assert len(searches) == 3
 
 
@@ -291,6 +287,16 @@ def test_construction_does_not_validate_and_validate_does_not_search(tmp_path, s
     assert searches == []
     check_feasible(bad)
     assert searches == [c.grid.index(c.start)]
+
+
+def test_a_config_built_in_code_is_checked_by_validated(tmp_path):
+    c = load_config(write(tmp_path, GOOD))
+    built = MissionConfig("built", c.grid, (1, 1), (8, 6), radius=2)
+    assert validated(built) is built
+    with pytest.raises(ConfigError, match=r"^\[mission\] target \[3, 3\] is inside an obstacle"):
+        validated(MissionConfig("built", c.grid, (1, 1), (3, 3)))
+    with pytest.raises(ConfigError, match=r"^no feasible path from start \[1, 1\]"):
+        validated(MissionConfig("sealed", WALLED, (1, 1), (8, 6)))
 
 
 def test_a_loaded_config_names_its_file_for_a_type_error(tmp_path):

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from coopnav_mav.config import ConfigError, MissionConfig, load_config
+from coopnav_mav.config import ConfigError, MissionConfig, load_config, validated
 from coopnav_mav.grid import Cell, GridMap
 from coopnav_mav.planning import edge_loops, edge_mask
 from coopnav_mav.sim import GridMission, simulate
@@ -57,9 +57,10 @@ def missions(draw):
     target = draw(st.sampled_from(free))
     assume(start != target)
     try:
-        return MissionConfig("prop", grid, start, target, radius=draw(st.integers(1, 5)),
-                             free_space_threshold=draw(st.integers(1, 5)),
-                             graph=draw(st.sampled_from(["known", "true-map"])))
+        return validated(MissionConfig("prop", grid, start, target,
+                                       radius=draw(st.integers(1, 5)),
+                                       free_space_threshold=draw(st.integers(1, 5)),
+                                       graph=draw(st.sampled_from(["known", "true-map"]))))
     except ConfigError:  # no feasible path between start and target
         assume(False)
 
