@@ -3,9 +3,6 @@ DENIED surfaced as an error; telemetry keyed by system id."""
 
 from __future__ import annotations
 
-import threading
-import time
-
 import pytest
 
 from coopnav_mav.mavlink import (
@@ -93,14 +90,17 @@ def test_arming_retries_with_back_off_until_the_vehicle_answers(connect, vehicle
     fleet, link = connect(speedup=5.0)
     v = vehicle_on(link, "pymavlink", "px4", 5.0)
     mock = fleet.vehicles[0]
-    mock.faults.loss_in = 1.0  # deaf for longer than one command's five sends (2.5 s)
-    healed = threading.Timer(3.2, lambda: setattr(mock.faults, "loss_in", 0.0))
-    healed.start()
-    started = time.monotonic()
-    arm_when_ready(v, 10.0)
-    assert time.monotonic() - started > 3.0
-    assert mock.armed
-    healed.join()
+    mock.faults.loss_in = 1.0  # deaf through the first arm command and all its sends
+    armed_before_heal: list[bool] = []
+
+    def heal() -> None:  # polled during the back-off, so only once the first arm timed out
+        if not armed_before_heal:
+            armed_before_heal.append(mock.armed)
+            mock.faults.loss_in = 0.0
+
+    arm_when_ready(v, 10.0, on_poll=heal)
+    assert armed_before_heal == [False]  # the first command went unanswered ...
+    assert mock.armed  # ... and the retry after the back-off armed
 
 
 @pytest.mark.timeout(30)
