@@ -153,7 +153,7 @@ def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, t
     def cut_high_link(fleet, record):
         fleets.append(fleet)
         if record["step"] == 3:
-            fleet.vehicles[1].faults.blackout_for(30.0 * fleet.speedup)
+            fleet.vehicles[1].faults.blackout_for(5.0 * fleet.speedup)  # 5 x the grace period
 
     with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):
         fly(config, progress=cut_high_link)
