@@ -170,15 +170,21 @@ def test_stray_acks_answer_nothing_and_the_mission_completes(fly, autopilot):
 @pytest.mark.timeout(90)
 def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_factory,
                                                                        tmp_path):
-    # 1 s of wall time without a link just as the high vehicle first enters OFFBOARD: PX4's
-    # offboard-loss failsafe takes it to POSCTL, a change the ground station never sees.
+    # 1 s of wall time without a link just after the high vehicle first enters OFFBOARD:
+    # PX4's offboard-loss failsafe takes it to POSCTL, a change the ground station never sees.
+    # The blackout starts once that entry's ACK is out (a step later), so no retry of the
+    # mode command is in flight to race the mock's wall-clock retry window.
     config = mission("simple_example", 3, step_timeout_s=8.0, link_grace_s=5.0)
-    fleet = fleet_factory(config, faults=[Faults(), Faults(blackout_on_mode=("OFFBOARD", 50.0))])
-    high = fleet.vehicles[1].faults
+    fleet = fleet_factory(config)
+    high = fleet.vehicles[1]
 
-    def once() -> None:  # the next entries into OFFBOARD keep their link
-        if wait_until(lambda: high.blackout is not None, 30.0):
-            high.blackout_on_mode = None
+    def entered_and_acked() -> bool:
+        entered_at, mode = high.mode_history[-1]
+        return mode == "OFFBOARD" and fleet.sim_time > entered_at
+
+    def once() -> None:  # the first entry only: the next ones keep their link
+        if wait_until(entered_and_acked, 30.0, period_s=0.0005):
+            high.faults.blackout_for(50.0)
     watcher = threading.Thread(target=once)
     watcher.start()
     try:
