@@ -17,6 +17,16 @@ def thesis_configs() -> Path:
     return CONFIGS / "thesis"
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Keep the tests of a module that share a module-scoped fixture (the browser, its live
+    run) on one xdist worker (``--dist loadgroup``), so the fixture is set up once."""
+    for item in items:
+        fixtures = getattr(item, "_fixtureinfo", None)
+        defs = fixtures.name2fixturedefs.values() if fixtures is not None else ()
+        if any(d and d[-1].scope == "module" for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+
+
 @pytest.fixture(autouse=True)
 def no_setpoint_leaves_the_fence(request: pytest.FixtureRequest) -> Iterator[None]:
     """After every test that kept its runs under ``tmp_path``: no non-finite setpoint and
