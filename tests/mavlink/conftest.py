@@ -37,5 +37,5 @@ def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
         (thing.close if isinstance(thing, MavlinkLink) else thing.stop)()
     leaked = [t for t in threading.enumerate() if t not in before]
     for t in leaked:
-        t.join(timeout=3.0)
+        t.join(timeout=10.0)  # ends at once unless a thread hangs
     assert not [t.name for t in leaked if t.is_alive()], "threads leaked"

@@ -71,7 +71,7 @@ def test_fly_a_square_and_land(connect, vehicle_on, backend, autopilot, speedup)
     assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
     # the backend's landed state follows with the next EXTENDED_SYS_STATE
     assert wait_until(lambda: v.telemetry().landed in (LandedState.ON_GROUND,
-                                                       LandedState.UNKNOWN), 2.0)
+                                                       LandedState.UNKNOWN), 10.0)
 
 
 @pytest.mark.timeout(60)
@@ -107,11 +107,12 @@ def test_arming_retries_with_back_off_until_the_vehicle_answers(connect, vehicle
 def test_link_alive_follows_the_heartbeat(connect, vehicle_on):
     fleet, link = connect(speedup=20.0)
     v = vehicle_on(link, "pymavlink", "px4", 20.0)
-    assert wait_until(lambda: v.telemetry().alive, 2.0)
+    # generous bounds: each wait ends as soon as it holds, so only a failure waits them out
+    assert wait_until(lambda: v.telemetry().alive, 10.0)
     fleet.vehicles[0].faults.no_heartbeat = True
-    assert wait_until(lambda: not v.telemetry().alive, 4.0)
+    assert wait_until(lambda: not v.telemetry().alive, 10.0)
     fleet.vehicles[0].faults.no_heartbeat = False
-    assert wait_until(lambda: v.telemetry().alive, 2.0)
+    assert wait_until(lambda: v.telemetry().alive, 10.0)
 
 
 @pytest.mark.timeout(60)

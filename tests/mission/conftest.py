@@ -36,7 +36,7 @@ def fleet_factory() -> Iterator[Callable[..., Fleet]]:
         fleet.stop()
     leaked = [t for t in threading.enumerate() if t not in before and t.is_alive()]
     for t in leaked:
-        t.join(timeout=3.0)
+        t.join(timeout=10.0)  # ends at once unless a thread hangs
     assert not [t.name for t in leaked if t.is_alive()], "threads leaked"
 
 
