@@ -18,13 +18,18 @@ def thesis_configs() -> Path:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Keep the tests of a module that share a module-scoped fixture (the browser, its live
-    run) on one xdist worker (``--dist loadgroup``), so the fixture is set up once."""
+    """Keep the tests of a module that share a module-scoped fixture (the browser and its
+    live run) on one xdist worker (``--dist loadgroup``), so the fixture is set up once, and
+    hand out those groups first: the longest unit of work should not start last."""
+    grouped = []
     for item in items:
         fixtures = getattr(item, "_fixtureinfo", None)
         defs = fixtures.name2fixturedefs.values() if fixtures is not None else ()
         if any(d and d[-1].scope == "module" for d in defs):
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+            grouped.append(item)
+    first = set(map(id, grouped))
+    items[:] = grouped + [item for item in items if id(item) not in first]
 
 
 @pytest.fixture(autouse=True)
