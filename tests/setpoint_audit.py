@@ -31,7 +31,7 @@ def sent_setpoints(path: Path) -> list[Any]:
     found: list[Any] = []
     at = 0
     while at + STAMP_LEN + HEADER_LEN <= len(data):
-        head = data[at + STAMP_LEN:at + STAMP_LEN + HEADER_LEN]
+        head = data[at + STAMP_LEN : at + STAMP_LEN + HEADER_LEN]
         if head[0] == STX_V2:
             size = HEADER_LEN + head[1] + CRC_LEN + (SIGNATURE_LEN if is_signed(head) else 0)
             msgid = frame_ids(head)[2]
@@ -40,9 +40,8 @@ def sent_setpoints(path: Path) -> list[Any]:
         else:
             return [m for m in read_tlog(path) if m.get_type() in SETPOINT_TYPES]
         if msgid in SETPOINT_IDS:
-            frame = data[at + STAMP_LEN:at + STAMP_LEN + size]
-            found += [m for m in parser.parse_buffer(frame) or []
-                      if m.get_type() in SETPOINT_TYPES]
+            frame = data[at + STAMP_LEN : at + STAMP_LEN + size]
+            found += [m for m in parser.parse_buffer(frame) or [] if m.get_type() in SETPOINT_TYPES]
         at += STAMP_LEN + size
     return found
 
@@ -82,5 +81,4 @@ def audit_run(run_dir: Path) -> list[str]:
 
 def audit_tree(root: Path) -> list[str]:
     """``audit_run`` over every run directory below ``root``."""
-    return [line for log in sorted(root.rglob("mission.jsonl"))
-            for line in audit_run(log.parent)]
+    return [line for log in sorted(root.rglob("mission.jsonl")) for line in audit_run(log.parent)]

@@ -21,8 +21,13 @@ def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
     opened: list[Any] = []
     before = set(threading.enumerate())
 
-    def make(count: int = 1, autopilot: str = "px4", speedup: float = 20.0,
-             url: str | None = None, **options: Any) -> tuple[Fleet, MavlinkLink]:
+    def make(
+        count: int = 1,
+        autopilot: str = "px4",
+        speedup: float = 20.0,
+        url: str | None = None,
+        **options: Any,
+    ) -> tuple[Fleet, MavlinkLink]:
         if "endpoints" not in options:
             options["base_port"] = free_udp_port_block(count)
         options.setdefault("params", mock_params(autopilot, speedup))

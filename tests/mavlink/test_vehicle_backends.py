@@ -24,8 +24,12 @@ from mock_vehicles import Faults
 pytestmark = pytest.mark.integration
 
 # MAVSDK streams offboard setpoints at 20 Hz of wall time, so it flies slower mocks.
-COMBOS = [("pymavlink", "px4", 20.0), ("pymavlink", "ardupilot", 20.0),
-          ("mavsdk", "px4", 5.0), ("mavsdk", "ardupilot", 5.0)]
+COMBOS = [
+    ("pymavlink", "px4", 20.0),
+    ("pymavlink", "ardupilot", 20.0),
+    ("mavsdk", "px4", 5.0),
+    ("mavsdk", "ardupilot", 5.0),
+]
 
 
 AREA = Fence((-50.0, 50.0), (-50.0, 50.0), (-20.0, 1.0))
@@ -40,8 +44,11 @@ def vehicle_on(connect):
 
     def make(link, backend: str, autopilot: str, speedup: float):
         link.wait_vehicles(1, 5.0)
-        made.append(make_vehicle(backend, "low", link, 1, flavour_of(Autopilot(autopilot)),
-                                 time_scale=speedup))
+        made.append(
+            make_vehicle(
+                backend, "low", link, 1, flavour_of(Autopilot(autopilot)), time_scale=speedup
+            )
+        )
         made[-1].set_fence(AREA)
         return made[-1]
 
@@ -70,8 +77,9 @@ def test_fly_a_square_and_land(connect, vehicle_on, backend, autopilot, speedup)
     assert wait_landed(v, 20.0)
     assert wait_until(lambda: not mock.armed, 5.0) and mock.landed
     # the backend's landed state follows with the next EXTENDED_SYS_STATE
-    assert wait_until(lambda: v.telemetry().landed in (LandedState.ON_GROUND,
-                                                       LandedState.UNKNOWN), 10.0)
+    assert wait_until(
+        lambda: v.telemetry().landed in (LandedState.ON_GROUND, LandedState.UNKNOWN), 10.0
+    )
 
 
 @pytest.mark.timeout(60)
@@ -79,8 +87,11 @@ def test_fly_a_square_and_land(connect, vehicle_on, backend, autopilot, speedup)
 def test_denied_arm_is_surfaced(connect, vehicle_on, backend):
     _, link = connect(speedup=5.0, faults=Faults(deny_commands={400}))
     v = vehicle_on(link, backend, "px4", 5.0)
-    with pytest.raises(CommandError, match=r"low vehicle \(sysid 1, .*\) refused to arm: "
-                                           r"DENIED") as caught:
+    with pytest.raises(
+        CommandError,
+        match=r"low vehicle \(sysid 1, .*\) refused to arm: "
+        r"DENIED",
+    ) as caught:
         arm_when_ready(v, 5.0)
     assert caught.value.result is CommandResult.DENIED
 
@@ -118,7 +129,8 @@ def test_link_alive_follows_the_heartbeat(connect, vehicle_on):
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
 def test_px4_refusing_to_arm_in_offboard_is_temporarily_rejected_on_both_backends(
-        connect, vehicle_on, backend):
+    connect, vehicle_on, backend
+):
     # PX4 after a landing: disarmed in OFFBOARD with no setpoints streaming. MAVSDK 4 calls
     # the answer COMMAND_DENIED; the vehicle's own ACK says TEMPORARILY_REJECTED.
     fleet, link = connect(autopilot="px4", speedup=5.0)

@@ -22,12 +22,19 @@ def fleet_factory() -> Iterator[Callable[..., Fleet]]:
     fleets: list[Fleet] = []
     before = set(threading.enumerate())
 
-    def make(config: MissionConfig, autopilot: str = "px4", speedup: float = 50.0,
-             **options: Any) -> Fleet:
+    def make(
+        config: MissionConfig, autopilot: str = "px4", speedup: float = 50.0, **options: Any
+    ) -> Fleet:
         options["params"] = {**mock_params(autopilot, speedup), **(options.get("params") or {})}
-        fleet = Fleet(count=2, autopilot=autopilot, speedup=speedup,
-                      base_port=free_udp_port_block(2), home=config.world.home,
-                      max_speed_h=config.world.speed_m_s, **options)
+        fleet = Fleet(
+            count=2,
+            autopilot=autopilot,
+            speedup=speedup,
+            base_port=free_udp_port_block(2),
+            home=config.world.home,
+            max_speed_h=config.world.speed_m_s,
+            **options,
+        )
         fleets.append(fleet.start())
         return fleet
 
@@ -44,16 +51,28 @@ Progress = Callable[[Fleet, dict[str, Any]], None]
 
 
 @pytest.fixture
-def fly(fleet_factory: Callable[..., Fleet], tmp_path: Path
-        ) -> Callable[..., tuple[dict[str, Any], Fleet]]:
+def fly(
+    fleet_factory: Callable[..., Fleet], tmp_path: Path
+) -> Callable[..., tuple[dict[str, Any], Fleet]]:
     """Fly ``config`` against a fresh fleet (``fleet_options`` go to ``Fleet``); the run's
     summary and the fleet. ``progress(fleet, step_record)`` runs after every step."""
-    def run(config: MissionConfig, autopilot: str = "px4", backend: str = "pymavlink",
-            speedup: float = 50.0, progress: Progress | None = None,
-            **fleet_options: Any) -> tuple[dict[str, Any], Fleet]:
+
+    def run(
+        config: MissionConfig,
+        autopilot: str = "px4",
+        backend: str = "pymavlink",
+        speedup: float = 50.0,
+        progress: Progress | None = None,
+        **fleet_options: Any,
+    ) -> tuple[dict[str, Any], Fleet]:
         fleet = fleet_factory(config, autopilot, speedup, **fleet_options)
         hook = None if progress is None else (lambda record: progress(fleet, record))
-        summary = run_mission(with_urls(config, fleet.client_urls, backend),
-                              log_dir=tmp_path, speedup=speedup, progress=hook)
+        summary = run_mission(
+            with_urls(config, fleet.client_urls, backend),
+            log_dir=tmp_path,
+            speedup=speedup,
+            progress=hook,
+        )
         return summary, fleet
+
     return run

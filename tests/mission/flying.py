@@ -20,6 +20,8 @@ def mission(name: str, radius: int | None = None, **ground_station: Any) -> Miss
 
 def with_urls(config: MissionConfig, urls: list[str], backend: str) -> MissionConfig:
     """``config`` flying the vehicles at ``urls`` (low, high) with ``backend``."""
-    low, high = (dataclasses.replace(v, url=u, backend=backend)
-                 for v, u in zip((config.vehicles.low, config.vehicles.high), urls, strict=True))
+    low, high = (
+        dataclasses.replace(v, url=u, backend=backend)
+        for v, u in zip((config.vehicles.low, config.vehicles.high), urls, strict=True)
+    )
     return config.replace(vehicles=dataclasses.replace(config.vehicles, low=low, high=high))

@@ -18,11 +18,18 @@ FAST_LANDING = {"px4": {"MPC_LAND_SPEED": 3.0}, "ardupilot": {"LAND_SPEED": 300.
 
 
 @pytest.mark.timeout(120)
-@pytest.mark.parametrize(("autopilot", "backend", "speedup"), [
-    ("px4", "pymavlink", 50.0), ("ardupilot", "pymavlink", 50.0),
-    ("px4", "mavsdk", 5.0), ("ardupilot", "mavsdk", 5.0)])
-def test_missions_in_a_row_on_one_running_fleet(fleet_factory, tmp_path, autopilot, backend,
-                                                speedup):
+@pytest.mark.parametrize(
+    ("autopilot", "backend", "speedup"),
+    [
+        ("px4", "pymavlink", 50.0),
+        ("ardupilot", "pymavlink", 50.0),
+        ("px4", "mavsdk", 5.0),
+        ("ardupilot", "mavsdk", 5.0),
+    ],
+)
+def test_missions_in_a_row_on_one_running_fleet(
+    fleet_factory, tmp_path, autopilot, backend, speedup
+):
     config = mission("simple_example", 1)
     expected = simulate(config).to_json()["path"]
     fleet = fleet_factory(config, autopilot, speedup, params=FAST_LANDING[autopilot])
