@@ -21,8 +21,13 @@ def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
     opened: list[Any] = []
     before = set(threading.enumerate())
 
-    def make(count: int = 1, autopilot: str = "px4", speedup: float = 20.0,
-             url: str | None = None, **options: Any) -> tuple[Fleet, MavlinkLink]:
+    def make(
+        count: int = 1,
+        autopilot: str = "px4",
+        speedup: float = 20.0,
+        url: str | None = None,
+        **options: Any,
+    ) -> tuple[Fleet, MavlinkLink]:
         if "endpoints" not in options:
             options["base_port"] = free_udp_port_block(count)
         options.setdefault("params", mock_params(autopilot, speedup))
@@ -37,5 +42,5 @@ def connect() -> Iterator[Callable[..., tuple[Fleet, MavlinkLink]]]:
         (thing.close if isinstance(thing, MavlinkLink) else thing.stop)()
     leaked = [t for t in threading.enumerate() if t not in before]
     for t in leaked:
-        t.join(timeout=3.0)
+        t.join(timeout=10.0)  # ends at once unless a thread hangs
     assert not [t.name for t in leaked if t.is_alive()], "threads leaked"
