@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from flying import mission
+from pymavlink import mavutil
 
 from coopnav_mav.cli import main
 from coopnav_mav.logs import read_records, read_tlog
@@ -139,10 +140,22 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
 def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly, backend):
-    _, fleet = fly(mission("simple_example", 3), "px4", backend, 5.0)
-    for vehicle in fleet.vehicles:  # on the vehicle's own clock
-        offboard_at = next(t for t, mode in vehicle.mode_history if mode == "OFFBOARD")
-        assert offboard_at - vehicle.first_setpoint_s >= 0.9 * PX4.setpoint_lead_in_s
+    speedup = 5.0
+    summary, fleet = fly(mission("simple_example", 3), "px4", backend, speedup)
+    offboard = PX4.set_mode_params("OFFBOARD")
+    for role in ("low", "high"):  # the ground station's own send times, from its tlog
+        frames = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
+        vehicle = next(m.get_srcSystem() for m in frames if m.get_type() == "HEARTBEAT")
+        sent = [m for m in frames if m.get_srcSystem() != vehicle]  # MAVSDK's id is its own
+        first_setpoint = next(m._timestamp for m in sent
+                              if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED")
+        mode_request = next(m._timestamp for m in sent if m.get_type() == "COMMAND_LONG"
+                            and m.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE
+                            and (m.param2, m.param3) == tuple(offboard[1:]))
+        assert (mode_request - first_setpoint) * speedup >= 0.9 * PX4.setpoint_lead_in_s
+    for mock in fleet.vehicles:  # and the vehicle saw setpoints before the switch
+        offboard_at = next(t for t, mode in mock.mode_history if mode == "OFFBOARD")
+        assert mock.first_setpoint_s <= offboard_at  # one select batch may stamp both
 
 
 @pytest.mark.timeout(120)
