@@ -14,7 +14,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from coopnav_mav.generate import write_maps
+from coopnav_mav.cli.generate import save_maps
+from coopnav_mav.generate import generate_maps
 from coopnav_mav.sweep import make_tasks, run_sweep
 
 MIX = (("simple", 10, 200), ("maze", 17, 100), ("maze", 33, 100), ("rects", 32, 150),
@@ -32,7 +33,7 @@ def main() -> None:
     args = p.parse_args()
     t0 = time.perf_counter()
     paths = [path for kind, size, count in MIX
-             for path in write_maps(kind, 1, count, size, args.work / "maps")]
+             for path in save_maps(generate_maps(kind, 1, count, size), args.work / "maps")]
     t1 = time.perf_counter()
     tasks = make_tasks(paths, RADII, [None], [None], [None], MAX_STEPS)
     out = args.work / "results.csv"

@@ -15,8 +15,9 @@ import itertools
 from collections import defaultdict
 from pathlib import Path
 
+from coopnav_mav.cli.generate import save_maps
 from coopnav_mav.config import load_config
-from coopnav_mav.generate import write_maps
+from coopnav_mav.generate import generate_maps
 from coopnav_mav.grid import KnownMap
 from coopnav_mav.planning import Problem, ThesisPlanner
 from coopnav_mav.sim import simulate
@@ -97,8 +98,8 @@ def main() -> None:
               f"{pois == FIG3_2}; extra {sorted(pois - FIG3_2)}, missing "
               f"{sorted(FIG3_2 - pois)}")
     simple = curves(THESIS_SIMPLE + GENERATED, range(3, 11), work / "simple.csv")
-    batch = curves(write_maps("simple", 1, 200, 10, work / "simple200"), range(3, 11),
-                   work / "simple200.csv")
+    simple200 = save_maps(generate_maps("simple", 1, 200, 10), work / "simple200")
+    batch = curves(simple200, range(3, 11), work / "simple200.csv")
     complex_ = curves([*COMPLEX, THESIS / "dead_end_2.toml"], range(3, 17),
                       work / "complex.csv")
     for graph, t in MODES:

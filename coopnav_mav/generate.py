@@ -3,18 +3,19 @@
 Every generator takes a ``random.Random`` seeded by the caller (Python's Mersenne Twister
 gives the same stream on every platform and version) and returns a mission TOML text
 that ``load_config`` reads. A map is redrawn until a feasible path joins start and
-target, so every generated map is solvable; the draws depend only on the seed.
+target, so every generated map is solvable; the draws depend only on the seed. The
+functions return maps (``GeneratedMap``); ``coopnav generate`` writes them to files.
 """
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import random
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from coopnav_mav.config import ConfigError, MissionConfig, parse_config
 from coopnav_mav.errors import UserError
@@ -320,31 +321,39 @@ FAMILIES = {f.name: f for f in (
 )}
 
 
-def family_map(family: str, seed: int) -> tuple[str, str]:
-    """The map of ``seed`` in ``family``: (a file stem, mission TOML text). Sizes cycle
+class GeneratedMap(NamedTuple):
+    """One generated map: the stem of the file it goes to, and its mission TOML text."""
+
+    stem: str
+    text: str
+
+
+def generate_maps(kind: str, seed: int, count: int, size: int,
+                  **options: float) -> list[GeneratedMap]:
+    """Maps of ``kind`` for seeds seed .. seed + count - 1, named ``<kind>_<size>_s<seed>``."""
+    return [GeneratedMap(f"{kind}_{size}_s{s:04d}", generate(kind, s, size, **options))
+            for s in range(seed, seed + count)]
+
+
+def family_maps(family: str, split: str) -> list[GeneratedMap]:
+    """Every map of one split (``dev`` or ``held-out``) of a family, in seed order."""
+    return [family_map(family, s) for s in _family(family).seeds(split)]
+
+
+def family_map(family: str, seed: int) -> GeneratedMap:
+    """The map of ``seed`` in ``family`` (a file stem, mission TOML text). Sizes cycle
     with the seed; the thesis family's seed indexes its maps in name order."""
     _family(family)
     if family == "thesis":
         names = _thesis_names()
         if not 0 <= seed < len(names):
             raise UserError(f"the thesis family has seeds 0 .. {len(names) - 1}, not {seed}")
-        return names[seed], (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8")
+        return GeneratedMap(names[seed],
+                            (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8"))
     sizes = {"boxes": (16, 20, 24, 28, 32), "uniform": (16, 20, 24, 28, 32),
              "maze": (16, 24, 32), "city": (24, 32, 40)}[family]
     size = sizes[seed % len(sizes)]
-    return f"{family}_{size}_s{seed:04d}", generate(family, seed, size)
-
-
-def write_family(family: str, split: str, out: Path) -> list[Path]:
-    """Write every map of one split of a family into ``out``; return their paths."""
-    maps = [family_map(family, s) for s in _family(family).seeds(split)]
-    _make_folder(out)
-    paths = []
-    for stem, text in maps:
-        path = out / f"{stem}.toml"
-        path.write_text(text, encoding="utf-8")
-        paths.append(path)
-    return paths
+    return GeneratedMap(f"{family}_{size}_s{seed:04d}", generate(family, seed, size))
 
 
 def _family(name: str) -> Family:
@@ -352,82 +361,3 @@ def _family(name: str) -> Family:
     if name not in FAMILIES:
         raise UserError(f"unknown family {name!r}; choose one of {', '.join(FAMILIES)}")
     return FAMILIES[name]
-
-
-def _make_folder(out: Path) -> None:
-    """Create ``out`` (and its parents), or say in one sentence why it cannot be."""
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"cannot create the folder --out {out}: {exc.strerror}") from None
-
-
-def write_maps(kind: str, seed: int, count: int, size: int, out: Path,
-               **options: float) -> list[Path]:
-    """Generate maps for seeds seed .. seed + count - 1 into ``out``; return their paths."""
-    _make_folder(out)
-    paths = []
-    for s in range(seed, seed + count):
-        path = out / f"{kind}_{size}_s{s:04d}.toml"
-        path.write_text(generate(kind, s, size, **options), encoding="utf-8")
-        paths.append(path)
-    return paths
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``coopnav generate KIND`` to the CLI."""
-    p = sub.add_parser("generate", help="write seeded random maps as mission configs")
-    kinds = p.add_subparsers(dest="kind", required=True)
-    defaults = {"simple": 10, "rects": 32, "boxes": 32, "uniform": 32, "maze": 33, "city": 34}
-    for kind, helptext in (("simple", "the thesis's rule: 10 x 10, five 1 x 1 obstacles"),
-                           ("rects", "random rectangles at a chosen density"),
-                           ("boxes", "4-10 rectangles with sides 1-9 (open maps)"),
-                           ("uniform", "scattered 1 x 1 obstacles at 10-30 %% density"),
-                           ("maze", "a maze with dead ends of chosen depth"),
-                           ("city", "a city-block street grid")):
-        k = kinds.add_parser(kind, help=helptext)
-        k.add_argument("--seed", type=int, required=True, help="first seed")
-        k.add_argument("--count", type=int, default=1, help="maps (seeds seed .. seed+N-1)")
-        k.add_argument("--size", type=int, default=defaults[kind],
-                       help=f"map width = height (default {defaults[kind]})")
-        k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
-        if kind == "rects":
-            k.add_argument("--density", type=float, default=0.2,
-                           help="obstacle cover fraction (default 0.2)")
-        if kind == "maze":
-            k.add_argument("--depth", type=int, default=3,
-                           help="dead-end branch length in maze cells (default 3)")
-            k.add_argument("--corridor", type=int, default=3,
-                           help="corridor width in cells (default 3)")
-        if kind == "city":
-            k.add_argument("--block", type=int, default=6, help="block side (default 6)")
-            k.add_argument("--street", type=int, default=2, help="street width (default 2)")
-            k.add_argument("--closed", type=float, default=0.25,
-                           help="fraction of street segments built over (default 0.25)")
-        k.set_defaults(func=cmd_generate)
-    k = kinds.add_parser("family", help="one split of an evaluation family "
-                         "(development or held-out seeds)")
-    k.add_argument("name", choices=list(FAMILIES), help="the family")
-    k.add_argument("--split", choices=SPLITS, required=True, help="which seeds")
-    k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
-    k.set_defaults(func=cmd_family)
-
-
-def cmd_generate(args: argparse.Namespace) -> int:
-    """Write the requested maps and print where they went."""
-    if args.count < 1:
-        raise UserError(f"--count must be >= 1, not {args.count}")
-    options = {k: getattr(args, k) for k in ("density", "depth", "corridor", "block",
-                                             "street", "closed") if hasattr(args, k)}
-    paths = write_maps(args.kind, args.seed, args.count, args.size, args.out, **options)
-    print(f"wrote {len(paths)} {args.kind} map(s) to {args.out}")
-    return 0
-
-
-def cmd_family(args: argparse.Namespace) -> int:
-    """Write one split of a family and print where it went."""
-    paths = write_family(args.name, args.split, args.out)
-    print(f"wrote {len(paths)} {args.name} {args.split} map(s) to {args.out}")
-    return 0

@@ -1,4 +1,4 @@
-"""``coopnav import``: real maps in, mission configs out.
+"""Real maps in, mission configs out (``coopnav import``).
 
 Two sources: an occupancy image (PNG or any format Pillow reads; dark pixels, grey level
 below ``threshold``, are obstacles; ``cell_px`` x ``cell_px`` pixels make one cell, an
@@ -12,12 +12,10 @@ would load it (start and target free, a feasible path between them) before it is
 
 from __future__ import annotations
 
-import argparse
 import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from coopnav_mav.config import MAX_MAP_SIDE, ConfigError, parse_config
 from coopnav_mav.errors import UserError
@@ -177,40 +175,3 @@ def import_maps(source: str | Path, out: str | Path, *, scen: str | Path | None 
             raise MapImportError(f"cannot write {path}: {exc.strerror or exc}") from None
         written.append(path)
     return written
-
-
-def register(sub: Any) -> None:
-    """Add ``coopnav import`` to ``coopnav``'s subparsers."""
-    from coopnav_mav.cli import parse_cell
-
-    p = sub.add_parser("import", help="mission configs from an occupancy image or a "
-                       "MovingAI .map (+ .scen)")
-    p.add_argument("source", help="occupancy image (PNG, ...) or MovingAI .map file")
-    p.add_argument("--out", required=True, metavar="PATH",
-                   help="the config file (a folder with --scen)")
-    p.add_argument("--scen", metavar="FILE", help="MovingAI .scen: one config per scenario")
-    p.add_argument("--count", type=int, default=DEFAULT_SCENARIOS, metavar="N",
-                   help=f"scenarios to import (default {DEFAULT_SCENARIOS})")
-    p.add_argument("--threshold", type=int, default=DEFAULT_THRESHOLD, metavar="T",
-                   help="grey level (0-255) below which a pixel is an obstacle (default 128)")
-    p.add_argument("--cell-px", type=int, default=1, metavar="N",
-                   help="image pixels per cell side (default 1)")
-    p.add_argument("--start", type=parse_cell, metavar="X,Y", help="start cell (default 1,1)")
-    p.add_argument("--target", type=parse_cell, metavar="X,Y",
-                   help="target cell (default: the top-right corner)")
-    p.set_defaults(func=cmd_import)
-
-
-def cmd_import(args: argparse.Namespace) -> int:
-    """Write the configs and name them."""
-    if not 0 <= args.threshold <= 256:
-        raise MapImportError(f"--threshold must be 0 .. 256, not {args.threshold}")
-    if args.cell_px < 1 or args.count < 1:
-        raise MapImportError("--cell-px and --count must be at least 1")
-    if args.scen and (args.start or args.target):
-        raise MapImportError("--start / --target take no --scen: the scenarios give them")
-    for path in import_maps(args.source, args.out, scen=args.scen, count=args.count,
-                            threshold=args.threshold, cell_px=args.cell_px, start=args.start,
-                            target=args.target):
-        print(path)
-    return 0

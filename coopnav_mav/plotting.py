@@ -23,10 +23,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from PIL import Image
 
-from coopnav_mav.cli import output_file, writing
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.outputs import output_file, writing
 from coopnav_mav.planning import Problem, ThesisPlanner, edge_loops, path_time
 from coopnav_mav.planning.graph import obstacle_free
 from coopnav_mav.sim import SimResult, simulate

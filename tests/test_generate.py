@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 
 from coopnav_mav.cli import main
+from coopnav_mav.cli.generate import save_maps
 from coopnav_mav.config import load_config
-from coopnav_mav.generate import FAMILIES, KINDS, _maze_links, write_family, write_maps
+from coopnav_mav.generate import FAMILIES, KINDS, _maze_links, family_maps, generate_maps
 from coopnav_mav.grid import Cell
 
 
 def test_simple_follows_the_thesis_rule(tmp_path: Path) -> None:
-    for path in write_maps("simple", 0, 20, 10, tmp_path):
+    for path in save_maps(generate_maps("simple", 0, 20, 10), tmp_path):
         c = load_config(path)
         obstacles = {(x + 1, y + 1) for y, x in zip(*np.nonzero(c.grid.types == Cell.OBSTACLE),
                                                     strict=True)}
@@ -29,8 +30,8 @@ def test_simple_follows_the_thesis_rule(tmp_path: Path) -> None:
 @pytest.mark.parametrize("kind", KINDS)
 def test_every_kind_is_feasible_seeded_and_loadable(tmp_path: Path, kind: str) -> None:
     size = 10 if kind == "simple" else 34
-    a = write_maps(kind, 5, 6, size, tmp_path / "a")
-    b = write_maps(kind, 5, 6, size, tmp_path / "b")
+    a = save_maps(generate_maps(kind, 5, 6, size), tmp_path / "a")
+    b = save_maps(generate_maps(kind, 5, 6, size), tmp_path / "b")
     texts = [p.read_text() for p in a]
     assert texts == [p.read_text() for p in b]
     assert len(set(texts)) == len(texts)
@@ -41,13 +42,13 @@ def test_every_kind_is_feasible_seeded_and_loadable(tmp_path: Path, kind: str) -
 
 
 def test_rectangles_reach_the_density(tmp_path: Path) -> None:
-    (path,) = write_maps("rects", 1, 1, 40, tmp_path, density=0.3)
+    (path,) = save_maps(generate_maps("rects", 1, 1, 40, density=0.3), tmp_path)
     types = load_config(path).grid.types
     assert np.count_nonzero(types == Cell.OBSTACLE) >= 0.3 * types.size
 
 
 def test_city_keeps_the_outer_streets_open(tmp_path: Path) -> None:
-    (path,) = write_maps("city", 2, 1, 50, tmp_path, block=6, street=2, closed=0.5)
+    (path,) = save_maps(generate_maps("city", 2, 1, 50, block=6, street=2, closed=0.5), tmp_path)
     types = load_config(path).grid.types
     assert not np.any(types[:2] == Cell.OBSTACLE) and not np.any(types[:, :2] == Cell.OBSTACLE)
     assert np.any(types == Cell.OBSTACLE)
@@ -96,7 +97,7 @@ def test_cli_writes_count_files_and_rejects_bad_input(tmp_path: Path,
 
 
 def test_boxes_follow_issue_13s_rule(tmp_path: Path) -> None:
-    for path in write_maps("boxes", 0, 12, 24, tmp_path):
+    for path in save_maps(generate_maps("boxes", 0, 12, 24), tmp_path):
         data = tomllib.loads(path.read_text())
         rects = data["map"]["obstacles"]
         assert 4 <= len(rects) <= 10
@@ -106,16 +107,16 @@ def test_boxes_follow_issue_13s_rule(tmp_path: Path) -> None:
 
 
 def test_uniform_density_lies_in_its_range(tmp_path: Path) -> None:
-    for path in write_maps("uniform", 0, 8, 32, tmp_path):
+    for path in save_maps(generate_maps("uniform", 0, 8, 32), tmp_path):
         types = load_config(path).grid.types
         assert 0.05 <= np.count_nonzero(types == Cell.OBSTACLE) / types.size <= 0.35
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_family_splits_are_disjoint_and_reproducible(tmp_path: Path, family: str) -> None:
-    dev = write_family(family, "dev", tmp_path / "dev")
-    held = write_family(family, "held-out", tmp_path / "held")
-    again = write_family(family, "held-out", tmp_path / "again")
+    dev = save_maps(family_maps(family, "dev"), tmp_path / "dev")
+    held = save_maps(family_maps(family, "held-out"), tmp_path / "held")
+    again = save_maps(family_maps(family, "held-out"), tmp_path / "again")
     assert [p.read_text() for p in held] == [p.read_text() for p in again]
     texts = {p.read_text() for p in dev}
     assert len(texts) == len(dev) and not texts & {p.read_text() for p in held}

@@ -10,8 +10,10 @@ import pytest
 
 from coopnav_mav import sweep
 from coopnav_mav.cli import main
+from coopnav_mav.cli.common import parse_radii
+from coopnav_mav.cli.generate import save_maps
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import write_maps
+from coopnav_mav.generate import generate_maps
 
 THESIS = Path(__file__).resolve().parents[1] / "mission_configs" / "thesis"
 COMPLEX = [str(THESIS / f"complex_{i:02d}.toml") for i in (1, 5, 9)]
@@ -41,8 +43,8 @@ def test_rows_match_coopnav_sim(tmp_path: Path, capsys: pytest.CaptureFixture) -
 
 
 def test_csv_is_identical_for_one_and_two_jobs(tmp_path: Path) -> None:
-    maps = write_maps("rects", 1, 3, 20, tmp_path / "maps") + write_maps(
-        "maze", 1, 2, 17, tmp_path / "maps")
+    maps = save_maps(generate_maps("rects", 1, 3, 20) + generate_maps("maze", 1, 2, 17),
+                     tmp_path / "maps")
     args = ["sweep", *COMPLEX[:2], str(tmp_path / "maps"), "--radius", "3,5,9", "--quiet"]
     assert main([*args, "--jobs", "1", "--out", str(tmp_path / "one.csv")]) == 0
     assert main([*args, "--jobs", "2", "--out", str(tmp_path / "two.csv")]) == 0
@@ -102,7 +104,7 @@ def test_timing_columns_only_on_request(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("text", "radii"), [("3:6", [3, 4, 5, 6]), ("3:16:5", [3, 8, 13]),
                                              ("4,2,9", [4, 2, 9])])
 def test_parse_radii(text: str, radii: list[int]) -> None:
-    assert sweep.parse_radii(text) == radii
+    assert parse_radii(text) == radii
 
 
 @pytest.mark.parametrize("argv", [["--radius", "6:3"], ["--radius", "x"],

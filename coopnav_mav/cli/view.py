@@ -7,7 +7,6 @@ import contextlib
 import sys
 import threading
 from collections.abc import Iterator
-from typing import Any
 
 from coopnav_mav.logs import MissionObserver
 from coopnav_mav.view.server import DEFAULT_HOST, parse_address
@@ -24,9 +23,8 @@ def add_view_options(p: argparse.ArgumentParser, help_text: str) -> None:
                    help="allow --view on an address other machines reach (no authentication)")
 
 
-def register(sub: Any) -> None:
-    """Add the ``view`` subcommand to ``coopnav``'s subparsers."""
-    p = sub.add_parser("view", help="replay a run in the browser (follows a run still flying)")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``coopnav view``."""
     p.add_argument("run_dir", help="a run directory written by coopnav run")
     add_view_options(p, "where to serve the page")
     p.set_defaults(func=cmd_view)

@@ -1,25 +1,21 @@
-"""`coopnav plot`: the thesis's step pictures and flown paths of one config.
-
-Kept apart from ``plotting`` so that building the CLI parser does not import matplotlib.
-"""
+"""``coopnav plot CONFIG``: the thesis's step pictures and flown paths of one config
+(``plotting``, and with it matplotlib, is imported only when the command runs)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from coopnav_mav.cli.common import add_mission_options, mission_config, parse_radii
 from coopnav_mav.errors import UserError
-from coopnav_mav.sweep import parse_radii
+from coopnav_mav.outputs import output_file
 
 MAX_PANELS = 16
 """Most flown-path panels ``--compare`` draws in one picture."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``coopnav plot`` to the CLI."""
-    from coopnav_mav.cli import add_mission_options
-
-    p = sub.add_parser("plot", help="draw the thesis's step pictures of a mission")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``coopnav plot``."""
     add_mission_options(p)
     p.add_argument("--compare", metavar="R,R,...",
                    help="instead of step panels, one flown-path panel per radius "
@@ -39,7 +35,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw step pictures (one radius) or flown paths (several radii) of a config."""
-    from coopnav_mav.cli import mission_config, output_file
     from coopnav_mav.plotting import (
         ANIMATION_FORMATS,
         animate,

@@ -1,4 +1,4 @@
-"""``coopnav run`` and ``coopnav report``: registered on the ``coopnav`` parser by cli.py."""
+"""``coopnav run CONFIG``: fly a mission with two vehicles (the bundled mocks by default)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,13 @@ import dataclasses
 import sys
 from typing import Any
 
-from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
+from coopnav_mav.cli.common import add_mission_options, mission_config, positive_float, print_json
+from coopnav_mav.cli.view import add_view_options, live_view
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
-from coopnav_mav.view.cli import add_view_options, live_view
 
 
-def register(sub: Any) -> None:
-    """Add the ``run`` and ``report`` subcommands to ``coopnav``'s subparsers."""
-    p = sub.add_parser("run", help="fly a mission with two vehicles (bundled mocks by default)")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``coopnav run``."""
     add_mission_options(p)
     p.add_argument("--low", metavar="URL", help="low vehicle's connection URL")
     p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
@@ -32,16 +31,6 @@ def register(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
-
-    p = sub.add_parser("report", help="summarise a flown mission from its run directory")
-    p.add_argument("run_dir", help="a run directory written by coopnav run")
-    p.add_argument("--plot", metavar="PNG", help="draw the true map, known map, POIs and path")
-    p.add_argument("--kml", metavar="FILE", help="write the flown mission as KML (Google Earth)")
-    p.add_argument("--geojson", metavar="FILE", help="write the flown mission as GeoJSON")
-    p.add_argument("--plan", metavar="FILE",
-                   help="write the flown path and fence as a QGroundControl .plan")
-    p.add_argument("--json", action="store_true", help="print the report as JSON")
-    p.set_defaults(func=cmd_report)
 
 
 def run_config(args: argparse.Namespace) -> MissionConfig:
@@ -106,21 +95,3 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"{versus}; logs in {summary['run_dir']}")
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
 
-
-def cmd_report(args: argparse.Namespace) -> int:
-    """Summarise a run directory (draw it with ``--plot``, export it with ``--kml``,
-    ``--geojson``, ``--plan``)."""
-    from coopnav_mav.mission.report import build_report, format_report, plot_report
-
-    report = build_report(args.run_dir)
-    if args.plot:
-        plot_report(args.run_dir, args.plot)
-    if args.kml or args.geojson or args.plan:
-        from coopnav_mav.mission.exports import export_run
-
-        export_run(args.run_dir, kml=args.kml, geojson=args.geojson, plan=args.plan)
-    if args.json:
-        print_json(report)
-    else:
-        print(format_report(report))
-    return 0

@@ -8,7 +8,6 @@ with the new key, or the command fails (run it again: SETUP_SIGNING has no answe
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from coopnav_mav.errors import UserError
 from coopnav_mav.mavlink.link import MavlinkLink
@@ -16,9 +15,8 @@ from coopnav_mav.mavlink.signing import Signing, SigningKeyError, now_timestamp,
 from coopnav_mav.mavlink.urls import UrlError
 
 
-def register(sub: Any) -> None:
-    """Add ``signing setup`` to ``coopnav``'s subparsers."""
-    p = sub.add_parser("signing", help="MAVLink 2 signing keys (docs/signing.md)")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The actions of ``coopnav signing`` (``setup``)."""
     actions = p.add_subparsers(dest="action", required=True)
     s = actions.add_parser("setup", help="send a signing key to the vehicles at URL")
     s.add_argument("url", help="a link you trust (cable, or loopback to a SITL)")

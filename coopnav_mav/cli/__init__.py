@@ -1,0 +1,120 @@
+"""``coopnav ...``: the command-line interface, one module per subcommand.
+
+Each command is a function over parsed arguments returning an exit status; errors a user
+can cause (``UserError``) print one sentence and exit 2, without a traceback. Only the
+parser of the command asked for is built (``COMMANDS`` names its module), so
+``coopnav --help`` imports no subcommand and none of the numeric or MAVLink libraries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import os
+import sys
+from collections.abc import Sequence
+
+from coopnav_mav.errors import UserError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "sim": ("sim", "run a mission on the grid (no vehicles)"),
+    "pois": ("pois", "points of interest of one planning step"),
+    "generate": ("generate", "write seeded random maps as mission configs"),
+    "sweep": ("sweep", "run configs x radii x options, in parallel, to CSV"),
+    "plot": ("plot", "draw the thesis's step pictures of a mission"),
+    "run": ("run", "fly a mission with two vehicles (bundled mocks by default)"),
+    "report": ("report", "summarise a flown mission from its run directory"),
+    "view": ("view", "replay a run in the browser (follows a run still flying)"),
+    "signing": ("signing", "MAVLink 2 signing keys (docs/signing.md)"),
+    "import": ("import_map", "mission configs from an occupancy image or a MovingAI .map "
+               "(+ .scen)"),
+}
+"""Subcommand -> (its module in ``coopnav_mav.cli``, its one-line help), in help order.
+Each module has ``add_arguments(parser)``, which sets ``func`` to the command."""
+
+OWN_LOGGERS = ("coopnav_mav", "mock_vehicles")
+"""Loggers of this project; every other logger's records show only with ``-vv``."""
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``coopnav`` argument parser: every subcommand listed, the flags of ``command``
+    (None: of every subcommand) added."""
+    parser = argparse.ArgumentParser(
+        prog="coopnav", description="Plan, simulate and fly cooperative two-vehicle missions "
+        "(the thesis planner, MAVLink vehicles, bundled mocks).")
+    parser.add_argument("-v", "--verbose", action="count", default=0, dest="log_verbose",
+                        help="log more: -v what the ground station does, -vv debug detail "
+                        "(dropped frames) and the libraries' own messages")
+    parser.add_argument("-q", "--quiet", action="store_true", dest="log_quiet",
+                        help="log errors only (no warnings, no progress bar)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text)
+        if command is None or command == name:
+            importlib.import_module(f"coopnav_mav.cli.{module}").add_arguments(p)
+    return parser
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names (its first word that is not an option: ``coopnav``'s own
+    options take no value), or None."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in COMMANDS else None
+
+
+class _Stderr(logging.Handler):
+    """Writes records to the ``sys.stderr`` of the moment (tests swap it per test)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:  # logging must never raise into the caller
+            self.handleError(record)
+
+
+_HANDLER = _Stderr()
+_HANDLER.setFormatter(logging.Formatter("coopnav: %(levelname)s: %(message)s"))
+
+
+def setup_logging(verbose: int = 0, quiet: bool = False) -> None:
+    """Log to stderr: warnings and errors of this project (``-q``: errors only, ``-v``: and
+    what it does, ``-vv``: debug detail and every library's records); idempotent."""
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[min(verbose, 1)]
+    if verbose >= 2:
+        level = logging.DEBUG
+    root = logging.getLogger()
+    if _HANDLER not in root.handlers:
+        root.addHandler(_HANDLER)
+    root.setLevel(logging.DEBUG if verbose >= 2 else logging.WARNING)
+    _HANDLER.setLevel(level)
+    _HANDLER.filters = [] if verbose >= 2 else [_own_records]
+    for name in OWN_LOGGERS:
+        logging.getLogger(name).setLevel(level)
+
+
+def _own_records(record: logging.LogRecord) -> bool:
+    """Whether a record comes from this project (others are third-party noise)."""
+    return record.name.split(".", 1)[0] in OWN_LOGGERS
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``coopnav`` console script."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(command_of(argv)).parse_args(argv)
+    setup_logging(args.log_verbose, args.log_quiet)
+    try:
+        from coopnav_mav.cli.common import check_flags
+
+        check_flags(args)
+        return int(args.func(args))
+    except UserError as exc:
+        print(f"coopnav: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("coopnav: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # e.g. `coopnav sim ... | head`: the reader left, nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

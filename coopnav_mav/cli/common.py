@@ -1,0 +1,166 @@
+"""What several subcommands share: the mission flags, flag checks, cell and number types,
+JSON and ASCII output."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from coopnav_mav.config import (
+    RANGES,
+    GroundStationConfig,
+    MissionConfig,
+    Range,
+    check_url,
+    load_config,
+)
+from coopnav_mav.errors import UserError
+from coopnav_mav.grid import Coord, GridMap, KnownMap
+from coopnav_mav.planning import GRAPH_MODES, PLANNERS
+
+MISSION_FLAGS = ("radius", "free_space_threshold", "graph", "planner")
+"""The ``[mission]`` fields a flag of the same name (``--free-space-threshold``) overrides."""
+
+
+def add_mission_options(p: argparse.ArgumentParser) -> None:
+    """The flags that override a config's ``[mission]`` table."""
+    p.add_argument("config", help="mission config (TOML)")
+    p.add_argument("--radius", type=int, help="radius of view r (cells)")
+    p.add_argument("--free-space-threshold", type=int, help="Algorithm 2's threshold")
+    p.add_argument("--graph", choices=GRAPH_MODES, help="plan on the known map or the true map")
+    p.add_argument("--planner", choices=sorted(PLANNERS), help="planner (default: thesis)")
+
+
+FLAG_RANGES: dict[str, Range] = {
+    "radius": RANGES[MissionConfig]["radius"],
+    "free_space_threshold": RANGES[MissionConfig]["free_space_threshold"],
+    "max_steps": RANGES[MissionConfig]["max_steps"],
+    "speedup": RANGES[GroundStationConfig]["speedup"],
+    "gcs_sysid": RANGES[GroundStationConfig]["gcs_sysid"],
+    "jobs": Range(1, 256, integer=True),
+}
+"""Numeric flags (by argparse dest) and the range of the config field each overrides (or,
+for ``--jobs``, its own: worker processes are forked up front)."""
+
+
+def flag_name(dest: str) -> str:
+    """``free_space_threshold`` -> ``--free-space-threshold``."""
+    return f"--{dest.replace('_', '-')}"
+
+
+def check_flag(dest: str, value: float, flag: str | None = None) -> None:
+    """Raise UserError naming ``flag`` (default ``--dest``) unless ``value`` is in the range
+    of ``dest``."""
+    rule = FLAG_RANGES[dest]
+    if not rule.contains(value):
+        raise UserError(f"{flag or flag_name(dest)} must be {rule.describe()}, not {value!r}")
+
+
+URL_FLAGS = ("low", "high")
+"""Flags (by argparse dest) holding a vehicle's connection URL."""
+
+
+def check_flags(args: argparse.Namespace) -> None:
+    """Every numeric and URL flag given, before a command reads any file. Flags holding
+    text (a sweep's comma-separated lists) are checked value by value where parsed."""
+    for dest in FLAG_RANGES:
+        value = getattr(args, dest, None)
+        if isinstance(value, int | float):
+            check_flag(dest, value)
+    for dest in URL_FLAGS:
+        if (url := getattr(args, dest, None)) is not None:
+            check_url(url, f"--{dest}")
+
+
+def with_flags(config: MissionConfig, source: object, **changes: object) -> MissionConfig:
+    """``config`` with the flags' values ``changes`` (by dest; None: not given) applied; a
+    value the config rejects is named as the flag, with the file it does not fit."""
+    given = {dest: value for dest, value in changes.items() if value is not None}
+    try:
+        return config.replace(**given)
+    except UserError as exc:
+        flags = " ".join(f"{flag_name(dest)} {value}" for dest, value in given.items())
+        raise UserError(f"{flags} does not fit {source}: {exc}") from None
+
+
+def mission_config(args: argparse.Namespace) -> MissionConfig:
+    """The config named on the command line with its flags applied."""
+    return with_flags(load_config(args.config), args.config,
+                      **{dest: getattr(args, dest) for dest in MISSION_FLAGS})
+
+
+def print_json(data: object) -> None:
+    """One JSON document on stdout, byte-identical for equal data."""
+    sys.stdout.write(json.dumps(data, separators=(", ", ": ")) + "\n")
+
+
+def render(grid: GridMap, known: KnownMap | None, marks: dict[Coord, str]) -> str:
+    """ASCII picture, top row first: ``#`` obstacle, ``+`` boundary, ``.`` free, ``:``
+    unknown, then the given marks on top."""
+    lines = []
+    for y in range(grid.height, 0, -1):
+        row = []
+        for x in range(1, grid.width + 1):
+            c = (x, y)
+            if c in marks:
+                row.append(marks[c])
+            elif known is not None and c not in known:
+                row.append(":")
+            else:
+                row.append(".+#"[grid[c]])
+        lines.append("".join(row))
+    return "\n".join(lines)
+
+
+def parse_cell(text: str) -> Coord:
+    """``X,Y`` -> (x, y)."""
+    try:
+        x, y = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y with integers, not {text!r}") from None
+    return (x, y)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a speedup, say)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, not {text!r}")
+    return value
+
+
+MAX_RADII = 1024
+"""Most radii one ``--radius`` (or ``plot --compare``) may name."""
+
+
+def parse_radii(text: str, flag: str = "--radius") -> list[int]:
+    """``3:16`` (inclusive), ``3:16:2`` or ``3,5,8`` -> the list of radii (each >= 1, at
+    most ``MAX_RADII`` of them); errors name ``flag``."""
+    try:
+        if ":" in text:
+            parts = [int(v) for v in text.split(":")]
+            if len(parts) not in (2, 3):
+                raise ValueError
+            lo, hi, step = (*parts, 1) if len(parts) == 2 else parts
+            if step < 1 or hi < lo:
+                raise ValueError
+            check_flag("radius", lo, flag)
+            count = (hi - lo) // step + 1
+            if count > MAX_RADII:
+                raise UserError(f"{flag} {text} names {count} radii; at most {MAX_RADII}")
+            radii = list(range(lo, hi + 1, step))
+        else:
+            radii = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise UserError(f"{flag} {text!r} must be LO:HI, LO:HI:STEP or R,R,... with "
+                        "integers, LO <= HI") from None
+    if len(radii) > MAX_RADII:
+        raise UserError(f"{flag} {text} names {len(radii)} radii; at most {MAX_RADII}")
+    for r in radii:
+        check_flag("radius", r, flag)
+    return radii
