@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import os
 import sys
 from collections.abc import Sequence
@@ -33,13 +32,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
 """Subcommand -> (its module in ``coopnav_mav.cli``, its one-line help), in help order.
 Each module has ``add_arguments(parser)``, which sets ``func`` to the command."""
 
-OWN_LOGGERS = ("coopnav_mav", "mock_vehicles")
-"""Loggers of this project; every other logger's records show only with ``-vv``."""
-
-
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The ``coopnav`` argument parser: every subcommand listed, the flags of ``command``
-    (None: of every subcommand) added."""
+    alone added (None: of none, enough for ``coopnav --help``)."""
     parser = argparse.ArgumentParser(
         prog="coopnav", description="Plan, simulate and fly cooperative two-vehicle missions "
         "(the thesis planner, MAVLink vehicles, bundled mocks).")
@@ -51,7 +46,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text)
-        if command is None or command == name:
+        if name == command:
             importlib.import_module(f"coopnav_mav.cli.{module}").add_arguments(p)
     return parser
 
@@ -63,46 +58,12 @@ def command_of(argv: Sequence[str]) -> str | None:
     return word if word in COMMANDS else None
 
 
-class _Stderr(logging.Handler):
-    """Writes records to the ``sys.stderr`` of the moment (tests swap it per test)."""
-
-    def emit(self, record: logging.LogRecord) -> None:
-        try:
-            sys.stderr.write(self.format(record) + "\n")
-            sys.stderr.flush()
-        except Exception:  # logging must never raise into the caller
-            self.handleError(record)
-
-
-_HANDLER = _Stderr()
-_HANDLER.setFormatter(logging.Formatter("coopnav: %(levelname)s: %(message)s"))
-
-
-def setup_logging(verbose: int = 0, quiet: bool = False) -> None:
-    """Log to stderr: warnings and errors of this project (``-q``: errors only, ``-v``: and
-    what it does, ``-vv``: debug detail and every library's records); idempotent."""
-    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[min(verbose, 1)]
-    if verbose >= 2:
-        level = logging.DEBUG
-    root = logging.getLogger()
-    if _HANDLER not in root.handlers:
-        root.addHandler(_HANDLER)
-    root.setLevel(logging.DEBUG if verbose >= 2 else logging.WARNING)
-    _HANDLER.setLevel(level)
-    _HANDLER.filters = [] if verbose >= 2 else [_own_records]
-    for name in OWN_LOGGERS:
-        logging.getLogger(name).setLevel(level)
-
-
-def _own_records(record: logging.LogRecord) -> bool:
-    """Whether a record comes from this project (others are third-party noise)."""
-    return record.name.split(".", 1)[0] in OWN_LOGGERS
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``coopnav`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(command_of(argv)).parse_args(argv)
+    from coopnav_mav.cli.log import setup_logging  # after parsing: --help needs no logging
+
     setup_logging(args.log_verbose, args.log_quiet)
     try:
         from coopnav_mav.cli.common import check_flags
