@@ -11,18 +11,18 @@ OWN_LOGGERS = ("coopnav_mav", "mock_vehicles")
 
 
 class _Stderr(logging.Handler):
-    """Writes records to the ``sys.stderr`` of the moment (tests swap it per test)."""
+    """Writes records to the ``sys.stderr`` of the moment (tests swap it per test), as
+    ``coopnav: warning: ...`` (the form of ``coopnav: error: ...``)."""
 
     def emit(self, record: logging.LogRecord) -> None:
         try:
-            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.write(f"coopnav: {record.levelname.lower()}: {self.format(record)}\n")
             sys.stderr.flush()
         except Exception:  # logging must never raise into the caller
             self.handleError(record)
 
 
 _HANDLER = _Stderr()
-_HANDLER.setFormatter(logging.Formatter("coopnav: %(levelname)s: %(message)s"))
 
 
 def setup_logging(verbose: int = 0, quiet: bool = False) -> None:

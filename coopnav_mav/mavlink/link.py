@@ -7,6 +7,7 @@ pymavlink's ``mavutil`` stays inside this module. One link may carry several veh
 from __future__ import annotations
 
 import contextlib
+import logging
 import queue
 import select
 import socket
@@ -26,6 +27,18 @@ from coopnav_mav.mavlink.types import CommandResult
 from coopnav_mav.mavlink.urls import normalize_url
 
 mavlink = mavutil.mavlink
+logger = logging.getLogger(__name__)
+_pymavlink_log = logging.getLogger("coopnav_mav.mavlink.pymavlink")
+
+
+def _pymavlink_print(*args: object, **_: object) -> None:
+    """pymavlink reports connection retries and reconnects with ``print`` (``[Errno 111]
+    Connection refused sleeping``); they go to the log (``coopnav -v``), not the user's
+    terminal, where our own error says what failed."""
+    _pymavlink_log.info(" ".join(map(str, args)))
+
+
+mavutil.print = _pymavlink_print  # module globals shadow the built-in for mavutil's calls
 
 GCS_SYSID = 255
 """Our default MAVLink system id (``[ground_station] gcs_sysid``)."""
@@ -103,6 +116,13 @@ def probe_udp_port(device: str) -> None:
         return
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind((host, int(port)))
+
+
+def _log_bad_data(url: str, msg: Message, address: tuple[str, int] | None = None) -> None:
+    """Log a dropped frame pymavlink could not parse (a bad CRC, an unknown message id)."""
+    came = f" from {address[0]}:{address[1]}" if address else ""
+    logger.debug("%s: dropped a frame%s that does not parse: %s", url, came,
+              getattr(msg, "reason", "bad data"))
 
 
 def _is_vehicle_heartbeat(msg: Message) -> bool:
@@ -186,8 +206,10 @@ class MavlinkLink:
             thread.join(timeout=2.0)
         self._threads.clear()
         if self._conn is not None:
-            with contextlib.suppress(OSError):
+            try:
                 self._conn.close()
+            except OSError as exc:
+                logger.debug("%s: closing the socket failed: %s", self.url, exc)
             self._conn = None
 
     def __enter__(self) -> MavlinkLink:
@@ -341,8 +363,10 @@ class MavlinkLink:
             known = self._addresses.get(target)
             addresses = {known} if known else set() if target else set(self._addresses.values())
         for address in addresses:
-            with contextlib.suppress(OSError):
+            try:
                 self._conn.port.sendto(frame, address)
+            except OSError as exc:
+                logger.debug("%s: sending to %s:%d failed: %s", self.url, *address, exc)
         return frame
 
     def command_long(self, sysid: int, command: int, params: list[float], *,
@@ -429,13 +453,23 @@ class MavlinkLink:
         if self._udpin:
             self._read_datagrams()
             return
+        failing = False
         while not self._stop.is_set():
             try:
                 msg = self._conn.recv_match(blocking=True, timeout=0.05)
-            except (OSError, ValueError):
+            except (OSError, ValueError) as exc:
+                (logger.debug if failing else logger.info)("%s: reading failed (%s); retrying",
+                                                     self.url, exc)
+                failing = True
                 time.sleep(0.05)  # a tcp link being re-established
                 continue
-            if msg is None or msg.get_type() == "BAD_DATA":
+            if failing and msg is not None:
+                logger.info("%s: reading again", self.url)
+                failing = False
+            if msg is None:
+                continue
+            if msg.get_type() == "BAD_DATA":
+                _log_bad_data(self.url, msg)
                 continue
             self._on_message(msg)
 
@@ -448,14 +482,17 @@ class MavlinkLink:
                 continue
             try:
                 data, address = conn.port.recvfrom(65535)
-            except OSError:
+            except OSError as exc:
+                logger.debug("%s: receiving failed: %s", self.url, exc)
                 continue
             if conn.first_byte:
                 conn.auto_mavlink_version(data)  # as mavutil's own reader does
             for msg in conn.mav.parse_buffer(data) or []:
-                if msg.get_type() != "BAD_DATA":
-                    conn.post_message(msg)
-                    self._on_message(msg, address)
+                if msg.get_type() == "BAD_DATA":
+                    _log_bad_data(self.url, msg, address)
+                    continue
+                conn.post_message(msg)
+                self._on_message(msg, address)
 
     def _on_message(self, msg: Message, address: tuple[str, int] | None = None) -> None:
         sysid = msg.get_srcSystem()
@@ -474,10 +511,15 @@ class MavlinkLink:
                     state.unsigned += 1
                 state.signing_reason = verdict.reason
                 if not verdict.ok:
+                    logger.debug("%s: dropped a %s from sysid %d: %s", self.url, kind, sysid,
+                              verdict.reason)
                     return
             hb = state.heartbeat
             armed = hb is not None and bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
             believed = self.guard.admit(sysid, msg, now, armed)
+            if not believed:
+                logger.debug("%s: the telemetry guard dropped a %s from sysid %d", self.url, kind,
+                          sysid)
             if believed:
                 state.messages[kind] = msg
                 if kind == "LOCAL_POSITION_NED":
@@ -520,6 +562,8 @@ class MavlinkLink:
         if (pending is None or pending.answered_at >= 0 or pending.result is not None
                 or msg.get_srcComponent() != pending.compid):
             state.stray_acks += 1
+            logger.debug("%s: stray COMMAND_ACK of command %d from sysid %d (result %d)", self.url,
+                      msg.command, state.sysid, msg.result)
             return
         pending.result = msg.result
 

@@ -6,6 +6,7 @@ import contextlib
 import dataclasses
 import datetime as dt
 import functools
+import logging
 import signal
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ from coopnav_mav.mavlink.signing import Signing, SigningKeyError, read_key
 from coopnav_mav.mission.manager import GeofenceInstaller, MissionAborted, MissionManager
 
 ROLES = ("low", "high")
+logger = logging.getLogger(__name__)
 
 EXIT_REACHED = 0
 """The target was reached and both vehicles were seen on the ground, disarmed."""
@@ -254,10 +256,13 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     try:
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
             if low.url is None:
-                if "mavsdk" in (low.backend, high.backend):
+                asked = config.ground_station.speedup
+                if "mavsdk" in (low.backend, high.backend) and asked > MAVSDK_MAX_SPEEDUP:
+                    logger.warning("the bundled mocks fly at speedup %g, not %g: the MAVSDK "
+                                "backend streams its setpoints at 20 Hz of wall time, too "
+                                "slowly for faster mocks", MAVSDK_MAX_SPEEDUP, asked)
                     config = config.replace(ground_station=dataclasses.replace(
-                        config.ground_station,
-                        speedup=min(config.ground_station.speedup, MAVSDK_MAX_SPEEDUP)))
+                        config.ground_station, speedup=MAVSDK_MAX_SPEEDUP))
                 urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
             else:
