@@ -68,14 +68,17 @@ def _choices(text: str | None, parse: Callable[[str], Any], allowed: Sequence[An
 
 
 def summary(runs: int, reached: int, ran: int, wall_s: float, out: Path) -> str:
-    """The sweep's one line: how many runs, how many reached the target, how many ran now
-    and how many were already in the CSV (a resumed sweep)."""
+    """The sweep's one line: how many runs, how many reached the target, and, for a resumed
+    sweep, how many ran now and how many were already in the CSV."""
+    outcome = f"{runs} runs ({reached} reached the target)"
+    if ran == runs:
+        return f"{outcome} in {wall_s:.1f} s -> {out}"
     if ran == 0:
         return (f"all {runs} runs were already in {out}, so nothing ran ({reached} reached "
                 "the target)")
-    done = (f"{ran} ran in {wall_s:.1f} s, {runs - ran} were already in the CSV"
-            if ran < runs else f"in {wall_s:.1f} s")
-    return f"{runs} runs ({reached} reached the target) {done} -> {out}"
+    before = runs - ran
+    return (f"{outcome}: {ran} ran in {wall_s:.1f} s, {before} "
+            f"{'was' if before == 1 else 'were'} already in {out}")
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

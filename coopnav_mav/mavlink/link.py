@@ -458,8 +458,8 @@ class MavlinkLink:
             try:
                 msg = self._conn.recv_match(blocking=True, timeout=0.05)
             except (OSError, ValueError) as exc:
-                (logger.debug if failing else logger.info)("%s: reading failed (%s); retrying",
-                                                     self.url, exc)
+                logger.log(logging.DEBUG if failing else logging.INFO,
+                           "%s: reading failed (%s); retrying", self.url, exc)
                 failing = True
                 time.sleep(0.05)  # a tcp link being re-established
                 continue
