@@ -33,12 +33,20 @@ def add_mission_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planner", choices=sorted(PLANNERS), help="planner (default: thesis)")
 
 
+def _range_of(section: type, key: str) -> Range:
+    """The range of one numeric config field (a scalar field, not a list such as home)."""
+    rule = RANGES[section][key]
+    if not isinstance(rule, Range):
+        raise TypeError(f"{section.__name__}.{key} is a list field; a flag overrides one number")
+    return rule
+
+
 FLAG_RANGES: dict[str, Range] = {
-    "radius": RANGES[MissionConfig]["radius"],
-    "free_space_threshold": RANGES[MissionConfig]["free_space_threshold"],
-    "max_steps": RANGES[MissionConfig]["max_steps"],
-    "speedup": RANGES[GroundStationConfig]["speedup"],
-    "gcs_sysid": RANGES[GroundStationConfig]["gcs_sysid"],
+    "radius": _range_of(MissionConfig, "radius"),
+    "free_space_threshold": _range_of(MissionConfig, "free_space_threshold"),
+    "max_steps": _range_of(MissionConfig, "max_steps"),
+    "speedup": _range_of(GroundStationConfig, "speedup"),
+    "gcs_sysid": _range_of(GroundStationConfig, "gcs_sysid"),
     "jobs": Range(1, 256, integer=True),
 }
 """Numeric flags (by argparse dest) and the range of the config field each overrides (or,

@@ -69,8 +69,11 @@ def cmd_setup(args: argparse.Namespace) -> int:
         link.signing = Signing(key)
         before = {s: link.state(s).heartbeats for s in sysids}
         for sysid in sysids:
-            if not link.wait_for(lambda s=sysid: link.state(s).heartbeats > before[s],
-                                 args.timeout):
+
+            def signed_heartbeat(s: int = sysid) -> bool:
+                return link.state(s).heartbeats > before[s]
+
+            if not link.wait_for(signed_heartbeat, args.timeout):
                 raise UserError(f"sysid {sysid} at {args.url} sent no heartbeat signed with "
                                 f"the new key within {args.timeout:g} s; is this a link it "
                                 "trusts, or does it need --current-key?")

@@ -40,7 +40,8 @@ def live_view(args: argparse.Namespace) -> Iterator[list[MissionObserver]]:
     from coopnav_mav.view.live import LiveView
 
     host, port = parse_address(args.view)
-    with LiveView(host, port, public=args.view_public) as view:
+    view = LiveView(host, port, public=args.view_public)
+    with view:
         print(f"live view: {view.url}", file=sys.stderr, flush=True)
         yield [view]
 
