@@ -6,14 +6,17 @@ thesis map, each the median wall time of several fresh processes minus the media
     python benchmarks/startup.py --runs 31 --config dead_end_2
 
 Goals (issue 14, on the 2-core machine): --help within 0.15 s, sim within 0.3 s. Runs of the
-three commands interleave, so drift on a shared machine hits all three alike. It also lists
-which of the heavy libraries each command imported (none for --help; numpy and scipy, which
-the planner needs, for sim).
+three commands interleave, so drift on a shared machine hits all three alike. The commands
+run as an installed ``coopnav`` does after its first run: with bytecode caches (written by
+the warm-up run even where ``PYTHONDONTWRITEBYTECODE`` is set). It also lists which of the
+heavy libraries each command imported (none for --help; numpy and scipy, which the planner
+needs, for sim).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -24,12 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "mission_configs" / "thesis"
 HEAVY = ("numpy", "scipy", "matplotlib", "networkx", "pymavlink", "mavsdk", "PIL", "tqdm")
 GOALS = {"--help": 0.15, "sim": 0.3}
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
 def wall(argv: list[str]) -> float:
     """Seconds from spawning ``argv`` to its exit (output discarded; it must succeed)."""
     t0 = time.perf_counter()
-    subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, env=ENV)
     return time.perf_counter() - t0
 
 
@@ -38,7 +42,7 @@ def imported(argv: list[str]) -> list[str]:
     imports, from ``python -X importtime``."""
     proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "coopnav_mav.cli", *argv],
                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                          text=True)
+                          text=True, env=ENV)
     names = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in proc.stderr.splitlines()}
     return [h for h in HEAVY if h in names]
 
@@ -52,9 +56,10 @@ def main() -> None:
     coopnav = [sys.executable, "-m", "coopnav_mav.cli"]
     commands = {"bare": [sys.executable, "-c", "pass"],
                 "--help": [*coopnav, "--help"],
-                "sim": [*coopnav, "sim", str(THESIS / f"{args.config}.toml")]}
+                "sim": [*coopnav, "sim", str(THESIS / f"{args.config}.toml")],
+                "libraries": [sys.executable, "-c", "import numpy, scipy.sparse.csgraph"]}
     for argv in commands.values():
-        wall(argv)  # warm the file cache
+        wall(argv)  # warm the file cache and write the bytecode caches
     times: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(args.runs):
         for name, argv in commands.items():
@@ -67,6 +72,9 @@ def main() -> None:
         heavy = imported(commands[name][3:]) or ["none"]
         print(f"coopnav {name}: {extra * 1000:.0f} ms over bare python ({verdict} the "
               f"{GOALS[name] * 1000:.0f} ms goal; imports {', '.join(heavy)})")
+    floor = statistics.median(times["libraries"]) - bare
+    print(f"of which the planner's libraries alone (import numpy, scipy.sparse.csgraph): "
+          f"{floor * 1000:.0f} ms")
 
 
 if __name__ == "__main__":
