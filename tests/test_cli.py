@@ -8,17 +8,26 @@ import logging
 import socket
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from coopnav_mav.cli import COMMANDS, main
+from coopnav_mav.cli.log import setup_logging
 from coopnav_mav.mavlink.link import MavlinkLink
 
 ROOT = Path(__file__).resolve().parent.parent
 THESIS = ROOT / "mission_configs" / "thesis"
 COMPLEX = str(THESIS / "complex_01.toml")
 HEAVY = ("numpy", "scipy", "matplotlib", "networkx", "pymavlink", "mavsdk", "PIL", "tqdm")
+
+
+@pytest.fixture(autouse=True)
+def default_logging() -> Iterator[None]:
+    """Leave the log level as a plain ``coopnav`` sets it, whatever ``-v`` a test gave."""
+    yield
+    setup_logging()
 
 
 def imported_after(code: str) -> set[str]:

@@ -39,8 +39,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         prog="coopnav", description="Plan, simulate and fly cooperative two-vehicle missions "
         "(the thesis planner, MAVLink vehicles, bundled mocks).")
     parser.add_argument("-v", "--verbose", action="count", default=0, dest="log_verbose",
-                        help="log more: -v what the ground station does, -vv debug detail "
-                        "(dropped frames) and the libraries' own messages")
+                        help="log more: -v link errors and pymavlink's retries, -vv debug "
+                        "detail (dropped frames) and the libraries' own records")
     parser.add_argument("-q", "--quiet", action="store_true", dest="log_quiet",
                         help="log errors only (no warnings, no progress bar)")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -62,12 +62,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``coopnav`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(command_of(argv)).parse_args(argv)
-    from coopnav_mav.cli.log import setup_logging  # after parsing: --help needs no logging
+    from coopnav_mav.cli.common import check_flags  # after parsing: not for --help
+    from coopnav_mav.cli.log import setup_logging
 
     setup_logging(args.log_verbose, args.log_quiet)
     try:
-        from coopnav_mav.cli.common import check_flags
-
         check_flags(args)
         return int(args.func(args))
     except UserError as exc:
