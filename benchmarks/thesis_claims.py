@@ -15,7 +15,7 @@ import itertools
 from collections import defaultdict
 from pathlib import Path
 
-from coopnav_mav.cli.generate import save_maps
+from coopnav_mav.cli.common import save_maps
 from coopnav_mav.config import load_config
 from coopnav_mav.generate import generate_maps
 from coopnav_mav.grid import KnownMap

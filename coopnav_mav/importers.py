@@ -19,6 +19,7 @@ from pathlib import Path
 
 from coopnav_mav.config import MAX_MAP_SIDE, ConfigError, parse_config
 from coopnav_mav.errors import UserError
+from coopnav_mav.generate import GeneratedMap
 from coopnav_mav.grid import Coord
 
 MOVINGAI_FREE = frozenset(".GS")
@@ -54,12 +55,12 @@ def rows_from_image(path: str | Path, threshold: int = DEFAULT_THRESHOLD, cell_p
         raise MapImportError(f"{path}: not an image Pillow can read ({exc})") from None
     width, height = math.ceil(grey.width / cell_px), math.ceil(grey.height / cell_px)
     _check_size(path, width, height)
-    pixels = grey.load()
+    levels = grey.tobytes()  # mode L: one grey level (0-255) a pixel, row by row
     rows = []
     for cy in range(height):
         row = []
         for cx in range(width):
-            dark = any(pixels[x, y] < threshold
+            dark = any(levels[y * grey.width + x] < threshold
                        for y in range(cy * cell_px, min((cy + 1) * cell_px, grey.height))
                        for x in range(cx * cell_px, min((cx + 1) * cell_px, grey.width)))
             row.append("#" if dark else ".")
@@ -141,14 +142,13 @@ def config_text(rows: list[str], scenario: Scenario, description: str,
     return text
 
 
-def import_maps(source: str | Path, out: str | Path, *, scen: str | Path | None = None,
-                count: int = DEFAULT_SCENARIOS, threshold: int = DEFAULT_THRESHOLD,
-                cell_px: int = 1, start: Coord | None = None, target: Coord | None = None
-                ) -> list[Path]:
-    """Write the configs of ``source`` (an image, or a MovingAI ``.map``): one at ``out``
-    (start and target given, or the corners (1, 1) and (width, height)), or, with a
-    ``.scen``, its first ``count`` scenarios as ``out/<map stem>_<k>.toml``. The files
-    written."""
+def import_configs(source: str | Path, *, scen: str | Path | None = None,
+                   count: int = DEFAULT_SCENARIOS, threshold: int = DEFAULT_THRESHOLD,
+                   cell_px: int = 1, start: Coord | None = None, target: Coord | None = None
+                   ) -> list[GeneratedMap]:
+    """The mission configs of ``source`` (an image, or a MovingAI ``.map``): one, named
+    after the source (start and target given, or the corners (1, 1) and (width, height)),
+    or, with a ``.scen``, one per scenario of its first ``count``, ``<map stem>_<k>``."""
     source = Path(source)
     movingai = source.suffix.lower() == ".map"
     rows = rows_from_movingai(source) if movingai else rows_from_image(source, threshold,
@@ -156,22 +156,16 @@ def import_maps(source: str | Path, out: str | Path, *, scen: str | Path | None 
     width, height = len(rows[0]), len(rows)
     what = "MovingAI map" if movingai else f"occupancy image (threshold {threshold})"
     if scen is None:
-        jobs = [(Path(out), Scenario(start or (1, 1), target or (width, height)))]
+        jobs = [(source.stem, Scenario(start or (1, 1), target or (width, height)))]
     else:
-        folder = Path(out)
-        jobs = [(folder / f"{source.stem}_{k + 1}.toml", s)
+        jobs = [(f"{source.stem}_{k + 1}", s)
                 for k, s in enumerate(scenarios(scen, width, height)[:count])]
-    written = []
-    for path, s in jobs:
+    configs = []
+    for stem, s in jobs:
         try:
             text = config_text(rows, s, f"{source.name} ({what}), {width} x {height}"
                                + (f", optimal length {s.optimal:g}" if s.optimal else ""))
         except ConfigError as exc:
             raise MapImportError(f"{source}: {exc}") from None
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
-        except OSError as exc:
-            raise MapImportError(f"cannot write {path}: {exc.strerror or exc}") from None
-        written.append(path)
-    return written
+        configs.append(GeneratedMap(stem, text))
+    return configs

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from coopnav_mav.cli import main
-from coopnav_mav.cli.generate import save_maps
+from coopnav_mav.cli.common import save_maps
 from coopnav_mav.config import load_config
 from coopnav_mav.generate import FAMILIES, KINDS, _maze_links, family_maps, generate_maps
 from coopnav_mav.grid import Cell

@@ -10,8 +10,7 @@ import pytest
 
 from coopnav_mav import sweep
 from coopnav_mav.cli import main
-from coopnav_mav.cli.common import parse_radii
-from coopnav_mav.cli.generate import save_maps
+from coopnav_mav.cli.common import parse_radii, save_maps
 from coopnav_mav.errors import UserError
 from coopnav_mav.generate import generate_maps
 

@@ -1,5 +1,5 @@
 """What several subcommands share: the mission flags, flag checks, cell and number types,
-JSON and ASCII output."""
+JSON and ASCII output, maps written to a folder."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
+from pathlib import Path
 
 from coopnav_mav.config import (
     RANGES,
@@ -17,7 +19,9 @@ from coopnav_mav.config import (
     load_config,
 )
 from coopnav_mav.errors import UserError
+from coopnav_mav.generate import GeneratedMap
 from coopnav_mav.grid import Coord, GridMap, KnownMap
+from coopnav_mav.outputs import writing
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 
 MISSION_FLAGS = ("radius", "free_space_threshold", "graph", "planner")
@@ -172,3 +176,20 @@ def parse_radii(text: str, flag: str = "--radius") -> list[int]:
     for r in radii:
         check_flag("radius", r, flag)
     return radii
+
+
+def save_maps(maps: Sequence[GeneratedMap], out: Path) -> list[Path]:
+    """Write each map to ``out/<stem>.toml`` (the folder created); the paths written."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"cannot create the folder --out {out}: {exc.strerror}") from None
+    paths = []
+    for m in maps:
+        path = out / f"{m.stem}.toml"
+        with writing(path, "--out"):
+            path.write_text(m.text, encoding="utf-8")
+        paths.append(path)
+    return paths

@@ -4,12 +4,11 @@ written as mission config files."""
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
 from pathlib import Path
 
+from coopnav_mav.cli.common import save_maps
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import FAMILIES, SPLITS, GeneratedMap, family_maps, generate_maps
-from coopnav_mav.outputs import writing
+from coopnav_mav.generate import FAMILIES, SPLITS, family_maps, generate_maps
 
 DEFAULT_SIZES = {"simple": 10, "rects": 32, "boxes": 32, "uniform": 32, "maze": 33, "city": 34}
 KIND_HELP = {"simple": "the thesis's rule: 10 x 10, five 1 x 1 obstacles",
@@ -52,23 +51,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     k.add_argument("--split", choices=SPLITS, required=True, help="which seeds")
     k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
     k.set_defaults(func=cmd_family)
-
-
-def save_maps(maps: Sequence[GeneratedMap], out: Path) -> list[Path]:
-    """Write each map to ``out/<stem>.toml`` (the folder created); the paths written."""
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"cannot create the folder --out {out}: {exc.strerror}") from None
-    paths = []
-    for m in maps:
-        path = out / f"{m.stem}.toml"
-        with writing(path, "--out"):
-            path.write_text(m.text, encoding="utf-8")
-        paths.append(path)
-    return paths
 
 
 def cmd_generate(args: argparse.Namespace) -> int:

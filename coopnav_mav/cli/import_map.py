@@ -4,20 +4,22 @@ MovingAI ``.map`` (+ ``.scen``); the reading is ``coopnav_mav.importers``."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from coopnav_mav.cli.common import parse_cell
+from coopnav_mav.cli.common import parse_cell, save_maps
 from coopnav_mav.importers import (
     DEFAULT_SCENARIOS,
     DEFAULT_THRESHOLD,
     MapImportError,
-    import_maps,
+    import_configs,
 )
+from coopnav_mav.outputs import output_file, writing
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav import``."""
     p.add_argument("source", help="occupancy image (PNG, ...) or MovingAI .map file")
-    p.add_argument("--out", required=True, metavar="PATH",
+    p.add_argument("--out", type=Path, required=True, metavar="PATH",
                    help="the config file (a folder with --scen)")
     p.add_argument("--scen", metavar="FILE", help="MovingAI .scen: one config per scenario")
     p.add_argument("--count", type=int, default=DEFAULT_SCENARIOS, metavar="N",
@@ -40,8 +42,17 @@ def cmd_import(args: argparse.Namespace) -> int:
         raise MapImportError("--cell-px and --count must be at least 1")
     if args.scen and (args.start or args.target):
         raise MapImportError("--start / --target take no --scen: the scenarios give them")
-    for path in import_maps(args.source, args.out, scen=args.scen, count=args.count,
-                            threshold=args.threshold, cell_px=args.cell_px, start=args.start,
-                            target=args.target):
+    configs = import_configs(args.source, scen=args.scen, count=args.count,
+                             threshold=args.threshold, cell_px=args.cell_px,
+                             start=args.start, target=args.target)
+    if args.scen:
+        paths = save_maps(configs, args.out)
+    else:
+        (config,) = configs
+        path = output_file(args.out, "--out")
+        with writing(path, "--out"):
+            path.write_text(config.text, encoding="utf-8")
+        paths = [path]
+    for path in paths:
         print(path)
     return 0
