@@ -40,9 +40,14 @@ def wall(argv: list[str]) -> float:
 def imported(argv: list[str]) -> list[str]:
     """The heavy libraries the ``coopnav`` command ``argv`` (after ``-m coopnav_mav.cli``)
     imports, from ``python -X importtime``."""
-    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "coopnav_mav.cli", *argv],
-                          check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                          text=True, env=ENV)
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "coopnav_mav.cli", *argv],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
     names = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in proc.stderr.splitlines()}
     return [h for h in HEAVY if h in names]
 
@@ -54,10 +59,12 @@ def main() -> None:
     parser.add_argument("--config", default="complex_01", help="a 16 x 16 thesis map")
     args = parser.parse_args()
     coopnav = [sys.executable, "-m", "coopnav_mav.cli"]
-    commands = {"bare": [sys.executable, "-c", "pass"],
-                "--help": [*coopnav, "--help"],
-                "sim": [*coopnav, "sim", str(THESIS / f"{args.config}.toml")],
-                "libraries": [sys.executable, "-c", "import numpy, scipy.sparse.csgraph"]}
+    commands = {
+        "bare": [sys.executable, "-c", "pass"],
+        "--help": [*coopnav, "--help"],
+        "sim": [*coopnav, "sim", str(THESIS / f"{args.config}.toml")],
+        "libraries": [sys.executable, "-c", "import numpy, scipy.sparse.csgraph"],
+    }
     for argv in commands.values():
         wall(argv)  # warm the file cache and write the bytecode caches
     times: dict[str, list[float]] = {name: [] for name in commands}
@@ -70,11 +77,15 @@ def main() -> None:
         extra = statistics.median(times[name]) - bare
         verdict = "within" if extra <= GOALS[name] else "ABOVE"
         heavy = imported(commands[name][3:]) or ["none"]
-        print(f"coopnav {name}: {extra * 1000:.0f} ms over bare python ({verdict} the "
-              f"{GOALS[name] * 1000:.0f} ms goal; imports {', '.join(heavy)})")
+        print(
+            f"coopnav {name}: {extra * 1000:.0f} ms over bare python ({verdict} the "
+            f"{GOALS[name] * 1000:.0f} ms goal; imports {', '.join(heavy)})"
+        )
     floor = statistics.median(times["libraries"]) - bare
-    print(f"of which the planner's libraries alone (import numpy, scipy.sparse.csgraph): "
-          f"{floor * 1000:.0f} ms")
+    print(
+        f"of which the planner's libraries alone (import numpy, scipy.sparse.csgraph): "
+        f"{floor * 1000:.0f} ms"
+    )
 
 
 if __name__ == "__main__":

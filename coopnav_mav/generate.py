@@ -30,8 +30,10 @@ def simple(rng: random.Random, size: int = 10, obstacles: int = 5) -> str:
     obstacles with x and y drawn uniformly from 3 .. size - 2, start (1, 1), target
     (size, size)."""
     if size < 5 or obstacles > (size - 4) ** 2:
-        raise UserError(f"a simple map of size {size} cannot hold {obstacles} distinct "
-                        f"obstacles in 3 .. {size - 2}")
+        raise UserError(
+            f"a simple map of size {size} cannot hold {obstacles} distinct "
+            f"obstacles in 3 .. {size - 2}"
+        )
 
     def draw() -> list[Rect]:
         cells: list[Coord] = []
@@ -41,12 +43,15 @@ def simple(rng: random.Random, size: int = 10, obstacles: int = 5) -> str:
                 cells.append(c)
         return [(x, y, 1, 1) for x, y in cells]
 
-    return _feasible(lambda: _rects_toml(size, size, draw()),
-                     f"simple environment {size} x {size}: five random 1 x 1 obstacles")
+    return _feasible(
+        lambda: _rects_toml(size, size, draw()),
+        f"simple environment {size} x {size}: five random 1 x 1 obstacles",
+    )
 
 
-def rectangles(rng: random.Random, width: int, height: int, density: float,
-               max_side: int | None = None) -> str:
+def rectangles(
+    rng: random.Random, width: int, height: int, density: float, max_side: int | None = None
+) -> str:
     """Random non-overlapping rectangles (sides 1 .. ``max_side``) until obstacles cover
     ``density`` of the map; start (1, 1), target (width, height) stay clear."""
     if not 0 <= density <= 0.6:
@@ -55,15 +60,23 @@ def rectangles(rng: random.Random, width: int, height: int, density: float,
     goal = density * width * height
 
     def draw() -> list[Rect]:
-        return _place(rng, width, height, (1, side), 50 * width * height,
-                      lambda covered, _: covered >= goal)
+        return _place(
+            rng, width, height, (1, side), 50 * width * height, lambda covered, _: covered >= goal
+        )
 
-    return _feasible(lambda: _rects_toml(width, height, draw()),
-                     f"random rectangles, {width} x {height}, density {density}")
+    return _feasible(
+        lambda: _rects_toml(width, height, draw()),
+        f"random rectangles, {width} x {height}, density {density}",
+    )
 
 
-def boxes(rng: random.Random, width: int, height: int, count: tuple[int, int] = (4, 10),
-          sides: tuple[int, int] = (1, 9)) -> str:
+def boxes(
+    rng: random.Random,
+    width: int,
+    height: int,
+    count: tuple[int, int] = (4, 10),
+    sides: tuple[int, int] = (1, 9),
+) -> str:
     """Open maps with a few large obstacles: ``count`` non-overlapping rectangles with
     sides drawn from ``sides``, free to touch each other and the border; start (1, 1) and
     target (width, height) stay clear; free-space threshold 4."""
@@ -74,13 +87,20 @@ def boxes(rng: random.Random, width: int, height: int, count: tuple[int, int] = 
         want = rng.randint(*count)
         return _place(rng, width, height, sides, 1000, lambda _, placed: placed == want)
 
-    return _feasible(lambda: _rects_toml(width, height, draw(), threshold=4),
-                     f"boxes {width} x {height}: {count[0]}-{count[1]} rectangles, sides "
-                     f"{sides[0]}-{sides[1]}")
+    return _feasible(
+        lambda: _rects_toml(width, height, draw(), threshold=4),
+        f"boxes {width} x {height}: {count[0]}-{count[1]} rectangles, sides {sides[0]}-{sides[1]}",
+    )
 
 
-def _place(rng: random.Random, width: int, height: int, sides: tuple[int, int], tries: int,
-           enough: Callable[[int, int], bool]) -> list[Rect]:
+def _place(
+    rng: random.Random,
+    width: int,
+    height: int,
+    sides: tuple[int, int],
+    tries: int,
+    enough: Callable[[int, int], bool],
+) -> list[Rect]:
     """Rectangles with sides drawn from ``sides`` (clipped to the map) at random places,
     skipping any that overlaps one already placed or covers start (1, 1) or target
     (width, height), until ``enough(cells covered, rectangles placed)`` or ``tries``."""
@@ -99,8 +119,9 @@ def _place(rng: random.Random, width: int, height: int, sides: tuple[int, int], 
     return rects
 
 
-def uniform(rng: random.Random, width: int, height: int, density: tuple[float, float] = (0.1, 0.3)
-            ) -> str:
+def uniform(
+    rng: random.Random, width: int, height: int, density: tuple[float, float] = (0.1, 0.3)
+) -> str:
     """Scattered obstacles: every cell but start (1, 1) and target (width, height) is an
     obstacle with probability p, p drawn once per map from ``density``; threshold 4."""
     if not 0 <= density[0] <= density[1] <= 0.6:
@@ -112,9 +133,11 @@ def uniform(rng: random.Random, width: int, height: int, density: tuple[float, f
         rows[0][0] = rows[-1][-1] = "."  # rows[0] is y = 1 here; reversed below
         return ["".join(r) for r in reversed(rows)]
 
-    return _feasible(lambda: _rows_toml(draw(), threshold=4),
-                     f"uniform {width} x {height}: each cell an obstacle with probability "
-                     f"{density[0]:g}-{density[1]:g}")
+    return _feasible(
+        lambda: _rows_toml(draw(), threshold=4),
+        f"uniform {width} x {height}: each cell an obstacle with probability "
+        f"{density[0]:g}-{density[1]:g}",
+    )
 
 
 def maze(rng: random.Random, width: int, height: int, depth: int, corridor: int = 3) -> str:
@@ -124,8 +147,10 @@ def maze(rng: random.Random, width: int, height: int, depth: int, corridor: int 
     pitch = corridor + 1
     nx, ny = (width + 1) // pitch, (height + 1) // pitch
     if nx < 2 or ny < 2 or depth < 1:
-        raise UserError(f"a {width} x {height} maze with corridor {corridor} needs width and "
-                        f"height >= {2 * pitch - 1} and --depth >= 1")
+        raise UserError(
+            f"a {width} x {height} maze with corridor {corridor} needs width and "
+            f"height >= {2 * pitch - 1} and --depth >= 1"
+        )
 
     def draw() -> list[str]:
         links = _maze_links(rng, nx, ny, depth)
@@ -135,30 +160,44 @@ def maze(rng: random.Random, width: int, height: int, depth: int, corridor: int 
             return range(i * pitch, size if i == n - 1 else i * pitch + corridor)
 
         for (i, j), (k, m) in links:
-            xs = range(min(span(i, nx, width).start, span(k, nx, width).start),
-                       max(span(i, nx, width).stop, span(k, nx, width).stop))
-            ys = range(min(span(j, ny, height).start, span(m, ny, height).start),
-                       max(span(j, ny, height).stop, span(m, ny, height).stop))
+            xs = range(
+                min(span(i, nx, width).start, span(k, nx, width).start),
+                max(span(i, nx, width).stop, span(k, nx, width).stop),
+            )
+            ys = range(
+                min(span(j, ny, height).start, span(m, ny, height).start),
+                max(span(j, ny, height).stop, span(m, ny, height).stop),
+            )
             for y in ys:
                 for x in xs:
                     open_[y][x] = True
         return ["".join("." if c else "#" for c in row) for row in reversed(open_)]
 
-    return _feasible(lambda: _rows_toml(draw()),
-                     f"maze {width} x {height}, corridors {corridor} wide, dead ends up to "
-                     f"{depth} maze cells deep")
+    return _feasible(
+        lambda: _rows_toml(draw()),
+        f"maze {width} x {height}, corridors {corridor} wide, dead ends up to "
+        f"{depth} maze cells deep",
+    )
 
 
-def city(rng: random.Random, width: int, height: int, block: int = 6, street: int = 2,
-         closed: float = 0.25) -> str:
+def city(
+    rng: random.Random,
+    width: int,
+    height: int,
+    block: int = 6,
+    street: int = 2,
+    closed: float = 0.25,
+) -> str:
     """A city-block street grid: blocks of about ``block`` cells (sizes jittered) between
     streets ``street`` cells wide, a fraction ``closed`` of street segments built over
     (closed streets make detours and dead ends); the outer ring of streets stays open."""
     pitch = block + street
     nx, ny = (width - street) // pitch, (height - street) // pitch
     if nx < 1 or ny < 1 or not 0 <= closed < 1:
-        raise UserError(f"a {width} x {height} city needs room for one {block}-cell block "
-                        f"between {street}-cell streets, and 0 <= --closed < 1")
+        raise UserError(
+            f"a {width} x {height} city needs room for one {block}-cell block "
+            f"between {street}-cell streets, and 0 <= --closed < 1"
+        )
 
     def draw() -> list[str]:
         solid = [[False] * width for _ in range(height)]
@@ -172,21 +211,21 @@ def city(rng: random.Random, width: int, height: int, block: int = 6, street: in
             for j in range(ny):
                 x0, y0 = street + i * pitch, street + j * pitch
                 shrink = [rng.randint(0, block // 4) for _ in range(4)]
-                fill(x0 + shrink[0], y0 + shrink[1], x0 + block - shrink[2],
-                     y0 + block - shrink[3])
+                fill(x0 + shrink[0], y0 + shrink[1], x0 + block - shrink[2], y0 + block - shrink[3])
                 if i + 1 < nx and rng.random() < closed:
                     fill(x0 + block, y0 + shrink[1], x0 + pitch, y0 + block - shrink[3])
                 if j + 1 < ny and rng.random() < closed:
                     fill(x0 + shrink[0], y0 + block, x0 + block - shrink[2], y0 + pitch)
         return ["".join("#" if c else "." for c in row) for row in reversed(solid)]
 
-    return _feasible(lambda: _rows_toml(draw()),
-                     f"city {width} x {height}: {block}-cell blocks, {street}-cell streets, "
-                     f"{closed:.0%} of street segments closed")
+    return _feasible(
+        lambda: _rows_toml(draw()),
+        f"city {width} x {height}: {block}-cell blocks, {street}-cell streets, "
+        f"{closed:.0%} of street segments closed",
+    )
 
 
-def _maze_links(rng: random.Random, nx: int, ny: int, depth: int
-                ) -> list[tuple[Coord, Coord]]:
+def _maze_links(rng: random.Random, nx: int, ny: int, depth: int) -> list[tuple[Coord, Coord]]:
     """Links between maze cells: a random self-avoiding route from (0, 0) to the far
     corner (depth-first search), then branches of up to ``depth`` cells grown off it
     into unused cells; branches never meet, so each ends in a dead end."""
@@ -242,8 +281,9 @@ def _parse(text: str) -> MissionConfig | None:
 
 def _rects_toml(width: int, height: int, rects: list[Rect], threshold: int = 1) -> str:
     lines = [f"[map]\nwidth = {width}\nheight = {height}\nobstacles = ["]
-    lines += [f"  {{ corner = [{x}, {y}], length = {lx}, height = {ly} }}," for x, y, lx, ly
-              in rects]
+    lines += [
+        f"  {{ corner = [{x}, {y}], length = {lx}, height = {ly} }}," for x, y, lx, ly in rects
+    ]
     lines.append("]")
     return "\n".join(lines) + "\n" + _mission_toml(width, height, threshold)
 
@@ -254,8 +294,10 @@ def _rows_toml(rows: list[str], threshold: int = 1) -> str:
 
 
 def _mission_toml(width: int, height: int, threshold: int) -> str:
-    return (f"\n[mission]\nstart = [1, 1]\ntarget = [{width}, {height}]\nradius = 3\n"
-            f"free_space_threshold = {threshold}\ngraph = \"known\"\n")
+    return (
+        f"\n[mission]\nstart = [1, 1]\ntarget = [{width}, {height}]\nradius = 3\n"
+        f'free_space_threshold = {threshold}\ngraph = "known"\n'
+    )
 
 
 KINDS = ("simple", "rects", "boxes", "uniform", "maze", "city")
@@ -273,11 +315,16 @@ def generate(kind: str, seed: int, size: int, **options: float) -> str:
     if kind == "uniform":
         return uniform(rng, size, size)
     if kind == "maze":
-        return maze(rng, size, size, int(options.get("depth", 3)),
-                    int(options.get("corridor", 3)))
+        return maze(rng, size, size, int(options.get("depth", 3)), int(options.get("corridor", 3)))
     if kind == "city":
-        return city(rng, size, size, int(options.get("block", 6)),
-                    int(options.get("street", 2)), options.get("closed", 0.25))
+        return city(
+            rng,
+            size,
+            size,
+            int(options.get("block", 6)),
+            int(options.get("street", 2)),
+            options.get("closed", 0.25),
+        )
     raise UserError(f"unknown map kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 
@@ -307,18 +354,42 @@ def _thesis_names() -> list[str]:
     return sorted(p.stem for p in THESIS_MAPS.glob("*.toml"))
 
 
-FAMILIES = {f.name: f for f in (
-    Family("boxes", "4-10 rectangles, sides 1-9, 16..32 square (issue 13's open maps)",
-           range(0, 60), range(1000, 1060)),
-    Family("uniform", "scattered 1 x 1 obstacles at 10-30 % density, 16..32 square",
-           range(0, 60), range(1000, 1060)),
-    Family("maze", "mazes, 3-cell corridors, dead ends up to 3 maze cells, 16..32",
-           range(0, 30), range(1000, 1030)),
-    Family("city", "city blocks, 2-cell streets, 25 % closed, 24..40",
-           range(0, 30), range(1000, 1030)),
-    Family("thesis", "the thesis's own maps (mission_configs/thesis), even / odd name order",
-           range(0, 17, 2), range(1, 17, 2), radii=(3, 5, 8)),
-)}
+FAMILIES = {
+    f.name: f
+    for f in (
+        Family(
+            "boxes",
+            "4-10 rectangles, sides 1-9, 16..32 square (issue 13's open maps)",
+            range(0, 60),
+            range(1000, 1060),
+        ),
+        Family(
+            "uniform",
+            "scattered 1 x 1 obstacles at 10-30 % density, 16..32 square",
+            range(0, 60),
+            range(1000, 1060),
+        ),
+        Family(
+            "maze",
+            "mazes, 3-cell corridors, dead ends up to 3 maze cells, 16..32",
+            range(0, 30),
+            range(1000, 1030),
+        ),
+        Family(
+            "city",
+            "city blocks, 2-cell streets, 25 % closed, 24..40",
+            range(0, 30),
+            range(1000, 1030),
+        ),
+        Family(
+            "thesis",
+            "the thesis's own maps (mission_configs/thesis), even / odd name order",
+            range(0, 17, 2),
+            range(1, 17, 2),
+            radii=(3, 5, 8),
+        ),
+    )
+}
 
 
 class GeneratedMap(NamedTuple):
@@ -328,11 +399,14 @@ class GeneratedMap(NamedTuple):
     text: str
 
 
-def generate_maps(kind: str, seed: int, count: int, size: int,
-                  **options: float) -> list[GeneratedMap]:
+def generate_maps(
+    kind: str, seed: int, count: int, size: int, **options: float
+) -> list[GeneratedMap]:
     """Maps of ``kind`` for seeds seed .. seed + count - 1, named ``<kind>_<size>_s<seed>``."""
-    return [GeneratedMap(f"{kind}_{size}_s{s:04d}", generate(kind, s, size, **options))
-            for s in range(seed, seed + count)]
+    return [
+        GeneratedMap(f"{kind}_{size}_s{s:04d}", generate(kind, s, size, **options))
+        for s in range(seed, seed + count)
+    ]
 
 
 def family_maps(family: str, split: str) -> list[GeneratedMap]:
@@ -348,10 +422,15 @@ def family_map(family: str, seed: int) -> GeneratedMap:
         names = _thesis_names()
         if not 0 <= seed < len(names):
             raise UserError(f"the thesis family has seeds 0 .. {len(names) - 1}, not {seed}")
-        return GeneratedMap(names[seed],
-                            (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8"))
-    sizes = {"boxes": (16, 20, 24, 28, 32), "uniform": (16, 20, 24, 28, 32),
-             "maze": (16, 24, 32), "city": (24, 32, 40)}[family]
+        return GeneratedMap(
+            names[seed], (THESIS_MAPS / f"{names[seed]}.toml").read_text(encoding="utf-8")
+        )
+    sizes = {
+        "boxes": (16, 20, 24, 28, 32),
+        "uniform": (16, 20, 24, 28, 32),
+        "maze": (16, 24, 32),
+        "city": (24, 32, 40),
+    }[family]
     size = sizes[seed % len(sizes)]
     return GeneratedMap(f"{family}_{size}_s{seed:04d}", generate(family, seed, size))
 

@@ -23,8 +23,9 @@ def output_file(path: str | Path, flag: str, suffixes: Collection[str] | None = 
     suffix = path.suffix.lower().lstrip(".")
     if suffixes is not None and suffix not in suffixes:
         named = f"suffix .{suffix}" if suffix else "no suffix"
-        raise UserError(f"{flag} {path} has {named}; use one of "
-                        + ", ".join(f".{s}" for s in sorted(suffixes)))
+        raise UserError(
+            f"{flag} {path} has {named}; use one of " + ", ".join(f".{s}" for s in sorted(suffixes))
+        )
     with writing(path, flag):
         path.parent.mkdir(parents=True, exist_ok=True)
         existed = path.exists()

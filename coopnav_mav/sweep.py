@@ -25,9 +25,22 @@ from coopnav_mav.errors import UserError
 from coopnav_mav.sim import simulate
 
 KEY = ("config", "planner", "graph", "free_space_threshold", "max_steps", "radius")
-COLUMNS = (*KEY, "width", "height", "reached", "status", "steps", "time", "cost",
-           "optimal_time", "optimal_cost", "shortest_time", "ratio", "revisits",
-           "back_and_forth")
+COLUMNS = (
+    *KEY,
+    "width",
+    "height",
+    "reached",
+    "status",
+    "steps",
+    "time",
+    "cost",
+    "optimal_time",
+    "optimal_cost",
+    "shortest_time",
+    "ratio",
+    "revisits",
+    "back_and_forth",
+)
 TIMING = ("wall_ms", "ms_per_step", "plan_ms_per_step")
 
 
@@ -42,8 +55,14 @@ class Task:
     def key(self) -> tuple[str, ...]:
         """The run's identity in the CSV (as strings, the way the CSV stores them)."""
         c = self.config
-        return (self.label, c.planner, c.graph, str(c.free_space_threshold), str(c.step_cap),
-                str(c.radius))
+        return (
+            self.label,
+            c.planner,
+            c.graph,
+            str(c.free_space_threshold),
+            str(c.step_cap),
+            str(c.radius),
+        )
 
 
 def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
@@ -53,15 +72,27 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     c = task.config
     row: dict[str, Any] = dict(zip(KEY, task.key, strict=True))
-    row.update(width=c.grid.width, height=c.grid.height, reached=r.reached, status=r.status,
-               steps=r.steps, time=r.time, cost=r.cost, optimal_time=r.reference.optimal_time,
-               optimal_cost=r.reference.optimal_cost, shortest_time=r.reference.shortest_time,
-               ratio=r.ratio,
-               revisits=r.revisits, back_and_forth=r.back_and_forth)
+    row.update(
+        width=c.grid.width,
+        height=c.grid.height,
+        reached=r.reached,
+        status=r.status,
+        steps=r.steps,
+        time=r.time,
+        cost=r.cost,
+        optimal_time=r.reference.optimal_time,
+        optimal_cost=r.reference.optimal_cost,
+        shortest_time=r.reference.shortest_time,
+        ratio=r.ratio,
+        revisits=r.revisits,
+        back_and_forth=r.back_and_forth,
+    )
     if timing:
-        row.update(wall_ms=round(wall * 1000, 3),
-                   ms_per_step=round(wall * 1000 / max(1, len(r.records)), 3),
-                   plan_ms_per_step=round(r.planning_s * 1000 / max(1, len(r.records)), 3))
+        row.update(
+            wall_ms=round(wall * 1000, 3),
+            ms_per_step=round(wall * 1000 / max(1, len(r.records)), 3),
+            plan_ms_per_step=round(r.planning_s * 1000 / max(1, len(r.records)), 3),
+        )
     return {k: str(v) for k, v in row.items()}
 
 
@@ -80,19 +111,29 @@ def expand_configs(paths: Iterable[str]) -> list[Path]:
     return out
 
 
-def make_tasks(paths: Sequence[Path], radii: Sequence[int], planners: Sequence[str | None],
-               graphs: Sequence[str | None], thresholds: Sequence[int | None],
-               max_steps: int | None = None) -> list[Task]:
+def make_tasks(
+    paths: Sequence[Path],
+    radii: Sequence[int],
+    planners: Sequence[str | None],
+    graphs: Sequence[str | None],
+    thresholds: Sequence[int | None],
+    max_steps: int | None = None,
+) -> list[Task]:
     """Every combination, in task order; ``None`` keeps the config's own setting."""
     tasks = []
     for path in paths:
         base = load_config(path)
-        for planner, graph, threshold, radius in itertools.product(planners, graphs,
-                                                                    thresholds, radii):
+        for planner, graph, threshold, radius in itertools.product(
+            planners, graphs, thresholds, radii
+        ):
             try:
-                config = base.replace(planner=planner, graph=graph,
-                                      free_space_threshold=threshold, radius=radius,
-                                      max_steps=max_steps)
+                config = base.replace(
+                    planner=planner,
+                    graph=graph,
+                    free_space_threshold=threshold,
+                    radius=radius,
+                    max_steps=max_steps,
+                )
             except UserError as exc:
                 raise UserError(f"{path}: {exc}") from None
             tasks.append(Task(path.as_posix(), config))
@@ -109,12 +150,13 @@ def read_rows(path: Path, columns: Sequence[str]) -> list[dict[str, str]]:
             if reader.fieldnames is None:
                 return []
             if tuple(reader.fieldnames) != tuple(columns):
-                raise UserError(f"{path} has columns {','.join(reader.fieldnames)}, not this "
-                                "sweep's; write to another --out or delete it")
+                raise UserError(
+                    f"{path} has columns {','.join(reader.fieldnames)}, not this "
+                    "sweep's; write to another --out or delete it"
+                )
             return list(reader)
     except (UnicodeDecodeError, csv.Error):
-        raise UserError(f"{path} is not a sweep CSV; write to another --out or delete "
-                        "it") from None
+        raise UserError(f"{path} is not a sweep CSV; write to another --out or delete it") from None
 
 
 def row_key(row: Mapping[str, str]) -> tuple[str, ...]:
@@ -133,8 +175,14 @@ def pending(tasks: Sequence[Task], out: Path, timing: bool = False) -> list[Task
     return [t for t in tasks if t.key not in done]
 
 
-def run_sweep(tasks: Sequence[Task], out: Path, jobs: int = 1, scheduler: str | None = None,
-              timing: bool = False, progress: bool = False) -> list[dict[str, str]]:
+def run_sweep(
+    tasks: Sequence[Task],
+    out: Path,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    timing: bool = False,
+    progress: bool = False,
+) -> list[dict[str, str]]:
     """Run the tasks not yet in ``out``, append each row as it finishes, then rewrite the
     CSV in task order (rows of other sweeps already in the file first); return the rows
     of ``tasks``."""
@@ -149,8 +197,9 @@ def run_sweep(tasks: Sequence[Task], out: Path, jobs: int = 1, scheduler: str | 
             f.seek(0)
             f.truncate()
             writer.writeheader()
-        bar = tqdm(total=len(todo), unit="run", disable=not progress, file=sys.stderr,
-                   smoothing=0.05)
+        bar = tqdm(
+            total=len(todo), unit="run", disable=not progress, file=sys.stderr, smoothing=0.05
+        )
         for row in _execute(todo, jobs, scheduler, timing):
             writer.writerow(row)
             f.flush()
@@ -169,8 +218,9 @@ def run_sweep(tasks: Sequence[Task], out: Path, jobs: int = 1, scheduler: str | 
     return rows
 
 
-def _execute(tasks: Sequence[Task], jobs: int, scheduler: str | None, timing: bool
-             ) -> Iterator[dict[str, str]]:
+def _execute(
+    tasks: Sequence[Task], jobs: int, scheduler: str | None, timing: bool
+) -> Iterator[dict[str, str]]:
     """Rows of the tasks in completion order: in-process, in a process pool, or on Dask."""
     if not tasks:
         return
@@ -192,8 +242,9 @@ def _on_dask(tasks: Sequence[Task], scheduler: str, timing: bool) -> Iterator[di
         from distributed import Client
         from distributed import as_completed as dask_completed
     except ImportError:
-        raise UserError("--scheduler needs dask.distributed: pip install "
-                        "'coopnav-mav[dask]'") from None
+        raise UserError(
+            "--scheduler needs dask.distributed: pip install 'coopnav-mav[dask]'"
+        ) from None
     try:
         client = Client(scheduler, timeout=10)
     except OSError as exc:

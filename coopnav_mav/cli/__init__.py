@@ -26,23 +26,39 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("report", "summarise a flown mission from its run directory"),
     "view": ("view", "replay a run in the browser (follows a run still flying)"),
     "signing": ("signing", "MAVLink 2 signing keys (docs/signing.md)"),
-    "import": ("import_map", "mission configs from an occupancy image or a MovingAI .map "
-               "(+ .scen)"),
+    "import": (
+        "import_map",
+        "mission configs from an occupancy image or a MovingAI .map (+ .scen)",
+    ),
 }
 """Subcommand -> (its module in ``coopnav_mav.cli``, its one-line help), in help order.
 Each module has ``add_arguments(parser)``, which sets ``func`` to the command."""
+
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The ``coopnav`` argument parser: every subcommand listed, the flags of ``command``
     alone added (None: of none, enough for ``coopnav --help``)."""
     parser = argparse.ArgumentParser(
-        prog="coopnav", description="Plan, simulate and fly cooperative two-vehicle missions "
-        "(the thesis planner, MAVLink vehicles, bundled mocks).")
-    parser.add_argument("-v", "--verbose", action="count", default=0, dest="log_verbose",
-                        help="log more: -v link errors and pymavlink's retries, -vv debug "
-                        "detail (dropped frames) and the libraries' own records")
-    parser.add_argument("-q", "--quiet", action="store_true", dest="log_quiet",
-                        help="log errors only (no warnings, no progress bar)")
+        prog="coopnav",
+        description="Plan, simulate and fly cooperative two-vehicle missions "
+        "(the thesis planner, MAVLink vehicles, bundled mocks).",
+    )
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        dest="log_verbose",
+        help="log more: -v link errors and pymavlink's retries, -vv debug "
+        "detail (dropped frames) and the libraries' own records",
+    )
+    parser.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        dest="log_quiet",
+        help="log errors only (no warnings, no progress bar)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text)

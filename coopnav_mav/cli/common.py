@@ -99,8 +99,11 @@ def with_flags(config: MissionConfig, source: object, **changes: object) -> Miss
 
 def mission_config(args: argparse.Namespace) -> MissionConfig:
     """The config named on the command line with its flags applied."""
-    return with_flags(load_config(args.config), args.config,
-                      **{dest: getattr(args, dest) for dest in MISSION_FLAGS})
+    return with_flags(
+        load_config(args.config),
+        args.config,
+        **{dest: getattr(args, dest) for dest in MISSION_FLAGS},
+    )
 
 
 def print_json(data: object) -> None:
@@ -169,8 +172,9 @@ def parse_radii(text: str, flag: str = "--radius") -> list[int]:
         else:
             radii = [int(v) for v in text.split(",")]
     except ValueError:
-        raise UserError(f"{flag} {text!r} must be LO:HI, LO:HI:STEP or R,R,... with "
-                        "integers, LO <= HI") from None
+        raise UserError(
+            f"{flag} {text!r} must be LO:HI, LO:HI:STEP or R,R,... with integers, LO <= HI"
+        ) from None
     if len(radii) > MAX_RADII:
         raise UserError(f"{flag} {text} names {len(radii)} radii; at most {MAX_RADII}")
     for r in radii:

@@ -19,18 +19,38 @@ from coopnav_mav.outputs import output_file, writing
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav import``."""
     p.add_argument("source", help="occupancy image (PNG, ...) or MovingAI .map file")
-    p.add_argument("--out", type=Path, required=True, metavar="PATH",
-                   help="the config file (a folder with --scen)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="PATH",
+        help="the config file (a folder with --scen)",
+    )
     p.add_argument("--scen", metavar="FILE", help="MovingAI .scen: one config per scenario")
-    p.add_argument("--count", type=int, default=DEFAULT_SCENARIOS, metavar="N",
-                   help=f"scenarios to import (default {DEFAULT_SCENARIOS})")
-    p.add_argument("--threshold", type=int, default=DEFAULT_THRESHOLD, metavar="T",
-                   help="grey level (0-255) below which a pixel is an obstacle (default 128)")
-    p.add_argument("--cell-px", type=int, default=1, metavar="N",
-                   help="image pixels per cell side (default 1)")
+    p.add_argument(
+        "--count",
+        type=int,
+        default=DEFAULT_SCENARIOS,
+        metavar="N",
+        help=f"scenarios to import (default {DEFAULT_SCENARIOS})",
+    )
+    p.add_argument(
+        "--threshold",
+        type=int,
+        default=DEFAULT_THRESHOLD,
+        metavar="T",
+        help="grey level (0-255) below which a pixel is an obstacle (default 128)",
+    )
+    p.add_argument(
+        "--cell-px", type=int, default=1, metavar="N", help="image pixels per cell side (default 1)"
+    )
     p.add_argument("--start", type=parse_cell, metavar="X,Y", help="start cell (default 1,1)")
-    p.add_argument("--target", type=parse_cell, metavar="X,Y",
-                   help="target cell (default: the top-right corner)")
+    p.add_argument(
+        "--target",
+        type=parse_cell,
+        metavar="X,Y",
+        help="target cell (default: the top-right corner)",
+    )
     p.set_defaults(func=cmd_import)
 
 
@@ -42,9 +62,15 @@ def cmd_import(args: argparse.Namespace) -> int:
         raise MapImportError("--cell-px and --count must be at least 1")
     if args.scen and (args.start or args.target):
         raise MapImportError("--start / --target take no --scen: the scenarios give them")
-    configs = import_configs(args.source, scen=args.scen, count=args.count,
-                             threshold=args.threshold, cell_px=args.cell_px,
-                             start=args.start, target=args.target)
+    configs = import_configs(
+        args.source,
+        scen=args.scen,
+        count=args.count,
+        threshold=args.threshold,
+        cell_px=args.cell_px,
+        start=args.start,
+        target=args.target,
+    )
     if args.scen:
         paths = save_maps(configs, args.out)
     else:

@@ -28,8 +28,9 @@ _HANDLER = _Stderr()
 def setup_logging(verbose: int = 0, quiet: bool = False) -> None:
     """Log to stderr: warnings and errors of this project (``-q``: errors only, ``-v``: and
     what it does, ``-vv``: debug detail, and every library's records); idempotent."""
-    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[
-        min(verbose, 2)]
+    level = (
+        logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    )
     everyone = level == logging.DEBUG
     root = logging.getLogger()
     if _HANDLER not in root.handlers:

@@ -17,19 +17,25 @@ MAX_PANELS = 16
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav plot``."""
     add_mission_options(p)
-    p.add_argument("--compare", metavar="R,R,...",
-                   help="instead of step panels, one flown-path panel per radius "
-                        "(Figs. 6.2, 6.3); same syntax as sweep --radius")
-    p.add_argument("--step", type=int,
-                   help="planning step drawn in the step panels (default 0)")
-    p.add_argument("--out", type=Path,
-                   help="write the picture here (PNG, or the format the suffix names: PDF, "
-                        "SVG, JPEG, ...); when neither --out nor --animate "
-                        "is given: <config stem>_r<R>.png in the current folder "
-                        "(<stem>_r<R>_s<K>.png with --step, <stem>_r<R1>-<R2>.png "
-                        "with --compare R1,R2)")
-    p.add_argument("--animate", type=Path, metavar="OUT.gif",
-                   help="also write a GIF of the whole mission")
+    p.add_argument(
+        "--compare",
+        metavar="R,R,...",
+        help="instead of step panels, one flown-path panel per radius "
+        "(Figs. 6.2, 6.3); same syntax as sweep --radius",
+    )
+    p.add_argument("--step", type=int, help="planning step drawn in the step panels (default 0)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        help="write the picture here (PNG, or the format the suffix names: PDF, "
+        "SVG, JPEG, ...); when neither --out nor --animate "
+        "is given: <config stem>_r<R>.png in the current folder "
+        "(<stem>_r<R>_s<K>.png with --step, <stem>_r<R1>-<R2>.png "
+        "with --compare R1,R2)",
+    )
+    p.add_argument(
+        "--animate", type=Path, metavar="OUT.gif", help="also write a GIF of the whole mission"
+    )
     p.set_defaults(func=cmd_plot)
 
 
@@ -47,12 +53,15 @@ def cmd_plot(args: argparse.Namespace) -> int:
     config = mission_config(args)
     radii = parse_radii(args.compare, "--compare") if args.compare else None
     if radii and len(radii) > MAX_PANELS:
-        raise UserError(f"--compare {args.compare} names {len(radii)} radii; one picture "
-                        f"draws at most {MAX_PANELS}")
+        raise UserError(
+            f"--compare {args.compare} names {len(radii)} radii; one picture "
+            f"draws at most {MAX_PANELS}"
+        )
     out = args.out
     if out is None and args.animate is None:
-        out = _default_out(Path(args.config), radii or [config.radius],
-                           None if radii else args.step)
+        out = _default_out(
+            Path(args.config), radii or [config.radius], None if radii else args.step
+        )
     if out is not None:
         figure_file(out, "--out")
     if args.animate is not None:

@@ -13,8 +13,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="PNG", help="draw the true map, known map, POIs and path")
     p.add_argument("--kml", metavar="FILE", help="write the flown mission as KML (Google Earth)")
     p.add_argument("--geojson", metavar="FILE", help="write the flown mission as GeoJSON")
-    p.add_argument("--plan", metavar="FILE",
-                   help="write the flown path and fence as a QGroundControl .plan")
+    p.add_argument(
+        "--plan", metavar="FILE", help="write the flown path and fence as a QGroundControl .plan"
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_report)
 

@@ -21,12 +21,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     s = actions.add_parser("setup", help="send a signing key to the vehicles at URL")
     s.add_argument("url", help="a link you trust (cable, or loopback to a SITL)")
     s.add_argument("--key", required=True, metavar="FILE", help="the new key file")
-    s.add_argument("--current-key", metavar="FILE",
-                   help="the key the vehicles have now (to replace it)")
-    s.add_argument("--sysid", type=_sysid, action="append", default=[],
-                   help="only this vehicle (repeatable; default: every vehicle heard)")
-    s.add_argument("--timeout", type=float, default=5.0, metavar="S",
-                   help="seconds to wait for heartbeats (default 5)")
+    s.add_argument(
+        "--current-key", metavar="FILE", help="the key the vehicles have now (to replace it)"
+    )
+    s.add_argument(
+        "--sysid",
+        type=_sysid,
+        action="append",
+        default=[],
+        help="only this vehicle (repeatable; default: every vehicle heard)",
+    )
+    s.add_argument(
+        "--timeout",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="seconds to wait for heartbeats (default 5)",
+    )
     s.set_defaults(func=cmd_setup)
 
 
@@ -62,8 +73,10 @@ def cmd_setup(args: argparse.Namespace) -> int:
         missing = sorted(set(sysids) - set(heard))
         if missing or not sysids:
             which = f" from sysid {', '.join(map(str, missing))}" if missing else ""
-            raise UserError(f"no vehicle heartbeat{which} at {args.url} within "
-                            f"{args.timeout:g} s{link.dropped_note()}")
+            raise UserError(
+                f"no vehicle heartbeat{which} at {args.url} within "
+                f"{args.timeout:g} s{link.dropped_note()}"
+            )
         for sysid in sysids:
             link.send(link.encoder().setup_signing_encode(sysid, 1, key, now_timestamp()))
         link.signing = Signing(key)
@@ -74,9 +87,11 @@ def cmd_setup(args: argparse.Namespace) -> int:
                 return link.state(s).heartbeats > before[s]
 
             if not link.wait_for(signed_heartbeat, args.timeout):
-                raise UserError(f"sysid {sysid} at {args.url} sent no heartbeat signed with "
-                                f"the new key within {args.timeout:g} s; is this a link it "
-                                "trusts, or does it need --current-key?")
+                raise UserError(
+                    f"sysid {sysid} at {args.url} sent no heartbeat signed with "
+                    f"the new key within {args.timeout:g} s; is this a link it "
+                    "trusts, or does it need --current-key?"
+                )
             print(f"sysid {sysid} at {args.url}: signing key set; its heartbeats verify with it")
     finally:
         link.close()

@@ -24,11 +24,15 @@ def cmd_sim(args: argparse.Namespace) -> int:
         print_json(result.to_json())
         return 0
     ref = result.reference
-    print(f"{config.name}: {result.status} in {result.steps} steps, time {result.time:.2f} "
-          f"(minimum {ref.optimal_time:.2f}, ratio {result.ratio:.3f}), "
-          f"cost {result.cost:.2f}")
-    print(f"radius {config.radius}, threshold {config.free_space_threshold}, graph "
-          f"{config.graph}, planner {config.planner}")
+    print(
+        f"{config.name}: {result.status} in {result.steps} steps, time {result.time:.2f} "
+        f"(minimum {ref.optimal_time:.2f}, ratio {result.ratio:.3f}), "
+        f"cost {result.cost:.2f}"
+    )
+    print(
+        f"radius {config.radius}, threshold {config.free_space_threshold}, graph "
+        f"{config.graph}, planner {config.planner}"
+    )
     known = KnownMap(config.grid.width, config.grid.height)
     for cell in result.path:
         known.reveal(cell, config.radius)

@@ -20,36 +20,61 @@ from coopnav_mav.sweep import expand_configs, make_tasks, pending, run_sweep
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav sweep``."""
-    p.add_argument("configs", nargs="+", metavar="CONFIG_OR_DIR",
-                   help="mission configs, or folders of them")
-    p.add_argument("--radius", required=True, help="radii: LO:HI (inclusive), LO:HI:STEP "
-                   "or R,R,...")
-    p.add_argument("--free-space-threshold", metavar="T[,T...]",
-                   help="Algorithm 2's threshold(s) (default: each config's)")
-    p.add_argument("--graph", metavar="MODE[,MODE]",
-                   help=f"graph mode(s): {', '.join(GRAPH_MODES)} (default: each config's)")
-    p.add_argument("--planner", metavar="NAME[,NAME...]",
-                   help="planner(s) (default: each config's)")
-    p.add_argument("--max-steps", type=int,
-                   help="end a run as step-cap after this many moves (default: each config's)")
-    p.add_argument("--jobs", type=int, default=min(os.cpu_count() or 1,
-                                                    int(FLAG_RANGES["jobs"].high)),
-                   help="worker processes (default: one per CPU)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="run on this dask.distributed scheduler instead of local processes")
+    p.add_argument(
+        "configs", nargs="+", metavar="CONFIG_OR_DIR", help="mission configs, or folders of them"
+    )
+    p.add_argument(
+        "--radius", required=True, help="radii: LO:HI (inclusive), LO:HI:STEP or R,R,..."
+    )
+    p.add_argument(
+        "--free-space-threshold",
+        metavar="T[,T...]",
+        help="Algorithm 2's threshold(s) (default: each config's)",
+    )
+    p.add_argument(
+        "--graph",
+        metavar="MODE[,MODE]",
+        help=f"graph mode(s): {', '.join(GRAPH_MODES)} (default: each config's)",
+    )
+    p.add_argument(
+        "--planner", metavar="NAME[,NAME...]", help="planner(s) (default: each config's)"
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        help="end a run as step-cap after this many moves (default: each config's)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=min(os.cpu_count() or 1, int(FLAG_RANGES["jobs"].high)),
+        help="worker processes (default: one per CPU)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run on this dask.distributed scheduler instead of local processes",
+    )
     p.add_argument("--out", type=Path, required=True, help="results CSV (resumed if present)")
-    p.add_argument("--plot", type=Path, metavar="CURVES.png",
-                   help="also draw time vs radius per environment (PNG, or the format "
-                   "the suffix names)")
-    p.add_argument("--timing", action="store_true",
-                   help="add wall_ms, ms_per_step (both of the whole simulation) and "
-                   "plan_ms_per_step (the planner alone) columns; these vary run to run")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        metavar="CURVES.png",
+        help="also draw time vs radius per environment (PNG, or the format the suffix names)",
+    )
+    p.add_argument(
+        "--timing",
+        action="store_true",
+        help="add wall_ms, ms_per_step (both of the whole simulation) and "
+        "plan_ms_per_step (the planner alone) columns; these vary run to run",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
 
-def _choices(text: str | None, parse: Callable[[str], Any], allowed: Sequence[Any] | None,
-             flag: str) -> list[Any]:
+def _choices(
+    text: str | None, parse: Callable[[str], Any], allowed: Sequence[Any] | None, flag: str
+) -> list[Any]:
     """A comma-separated option value as a list; [None] (the config's own) when absent."""
     if text is None:
         return [None]
@@ -74,11 +99,14 @@ def summary(runs: int, reached: int, ran: int, wall_s: float, out: Path) -> str:
     if ran == runs:
         return f"{outcome} in {wall_s:.1f} s -> {out}"
     if ran == 0:
-        return (f"all {runs} runs were already in {out}, so nothing ran ({reached} reached "
-                "the target)")
+        return (
+            f"all {runs} runs were already in {out}, so nothing ran ({reached} reached the target)"
+        )
     before = runs - ran
-    return (f"{outcome}: {ran} ran in {wall_s:.1f} s, {before} "
-            f"{'was' if before == 1 else 'were'} already in {out}")
+    return (
+        f"{outcome}: {ran} ran in {wall_s:.1f} s, {before} "
+        f"{'was' if before == 1 else 'were'} already in {out}"
+    )
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -89,16 +117,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
         figure_file(args.plot, "--plot")
     tasks = make_tasks(
-        expand_configs(args.configs), parse_radii(args.radius),
+        expand_configs(args.configs),
+        parse_radii(args.radius),
         _choices(args.planner, str, sorted(PLANNERS), "--planner"),
         _choices(args.graph, str, GRAPH_MODES, "--graph"),
         _choices(args.free_space_threshold, int, None, "--free-space-threshold"),
-        args.max_steps)
+        args.max_steps,
+    )
     t0 = time.perf_counter()
     with writing(args.out, "--out"):
         ran = len(pending(tasks, args.out, args.timing))
-        rows = run_sweep(tasks, args.out, args.jobs, args.scheduler, args.timing,
-                         progress=not (args.quiet or args.log_quiet) and sys.stderr.isatty())
+        rows = run_sweep(
+            tasks,
+            args.out,
+            args.jobs,
+            args.scheduler,
+            args.timing,
+            progress=not (args.quiet or args.log_quiet) and sys.stderr.isatty(),
+        )
     reached = sum(r["reached"] == "True" for r in rows)
     print(summary(len(rows), reached, ran, time.perf_counter() - t0, args.out))
     if args.plot is not None:

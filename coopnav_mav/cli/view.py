@@ -17,10 +17,18 @@ DEFAULT_ADDRESS = f"{DEFAULT_HOST}:0"
 def add_view_options(p: argparse.ArgumentParser, help_text: str) -> None:
     """``--view [HOST:PORT]`` (127.0.0.1 and a free port without a value) and
     ``--view-public``."""
-    p.add_argument("--view", nargs="?", const=DEFAULT_ADDRESS, metavar="HOST:PORT",
-                   help=f"{help_text} (default {DEFAULT_HOST}, a free port)")
-    p.add_argument("--view-public", action="store_true",
-                   help="allow --view on an address other machines reach (no authentication)")
+    p.add_argument(
+        "--view",
+        nargs="?",
+        const=DEFAULT_ADDRESS,
+        metavar="HOST:PORT",
+        help=f"{help_text} (default {DEFAULT_HOST}, a free port)",
+    )
+    p.add_argument(
+        "--view-public",
+        action="store_true",
+        help="allow --view on an address other machines reach (no authentication)",
+    )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,8 +60,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     host, port = parse_address(args.view or DEFAULT_ADDRESS)
     with replay_view(args.run_dir, host, port, public=args.view_public) as view:
-        print(f"view of {args.run_dir}: {view.url} (Ctrl-C to stop)", file=sys.stderr,
-              flush=True)
+        print(f"view of {args.run_dir}: {view.url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
         with contextlib.suppress(KeyboardInterrupt):
             threading.Event().wait()
     return 0
