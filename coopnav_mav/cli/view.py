@@ -7,7 +7,6 @@ import contextlib
 import sys
 import threading
 from collections.abc import Iterator
-from typing import Any
 
 from coopnav_mav.logs import MissionObserver
 from coopnav_mav.view.server import DEFAULT_HOST, parse_address
@@ -18,15 +17,22 @@ DEFAULT_ADDRESS = f"{DEFAULT_HOST}:0"
 def add_view_options(p: argparse.ArgumentParser, help_text: str) -> None:
     """``--view [HOST:PORT]`` (127.0.0.1 and a free port without a value) and
     ``--view-public``."""
-    p.add_argument("--view", nargs="?", const=DEFAULT_ADDRESS, metavar="HOST:PORT",
-                   help=f"{help_text} (default {DEFAULT_HOST}, a free port)")
-    p.add_argument("--view-public", action="store_true",
-                   help="allow --view on an address other machines reach (no authentication)")
+    p.add_argument(
+        "--view",
+        nargs="?",
+        const=DEFAULT_ADDRESS,
+        metavar="HOST:PORT",
+        help=f"{help_text} (default {DEFAULT_HOST}, a free port)",
+    )
+    p.add_argument(
+        "--view-public",
+        action="store_true",
+        help="allow --view on an address other machines reach (no authentication)",
+    )
 
 
-def register(sub: Any) -> None:
-    """Add the ``view`` subcommand to ``coopnav``'s subparsers."""
-    p = sub.add_parser("view", help="replay a run in the browser (follows a run still flying)")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``coopnav view``."""
     p.add_argument("run_dir", help="a run directory written by coopnav run")
     add_view_options(p, "where to serve the page")
     p.set_defaults(func=cmd_view)
@@ -42,7 +48,8 @@ def live_view(args: argparse.Namespace) -> Iterator[list[MissionObserver]]:
     from coopnav_mav.view.live import LiveView
 
     host, port = parse_address(args.view)
-    with LiveView(host, port, public=args.view_public) as view:
+    view = LiveView(host, port, public=args.view_public)
+    with view:
         print(f"live view: {view.url}", file=sys.stderr, flush=True)
         yield [view]
 
@@ -53,8 +60,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     host, port = parse_address(args.view or DEFAULT_ADDRESS)
     with replay_view(args.run_dir, host, port, public=args.view_public) as view:
-        print(f"view of {args.run_dir}: {view.url} (Ctrl-C to stop)", file=sys.stderr,
-              flush=True)
+        print(f"view of {args.run_dir}: {view.url} (Ctrl-C to stop)", file=sys.stderr, flush=True)
         with contextlib.suppress(KeyboardInterrupt):
             threading.Event().wait()
     return 0
