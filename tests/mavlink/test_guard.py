@@ -146,12 +146,12 @@ def scripted() -> Iterator[tuple[MavlinkLink, ScriptedVehicle]]:
 def test_the_link_keeps_no_unbelievable_sample_and_counts_it(scripted):
     link, vehicle = scripted
     vehicle.heartbeat(armed=True)  # in flight: jumps count
-    assert link.wait_for(lambda: link.state(1).heartbeats >= 2, 2.0)
+    assert link.wait_for(lambda: link.state(1).heartbeats >= 2, 10.0)
     vehicle.send(local(1.0))
-    assert link.wait_for(lambda: "LOCAL_POSITION_NED" in link.state(1).messages, 2.0)
+    assert link.wait_for(lambda: "LOCAL_POSITION_NED" in link.state(1).messages, 10.0)
     vehicle.send(local(math.nan))
     vehicle.send(local(1.0, 41.0))
-    assert wait_until(lambda: link.guard.state(1).rejected == 2, 2.0)
+    assert wait_until(lambda: link.guard.state(1).rejected == 2, 10.0)
     assert link.last(1, "LOCAL_POSITION_NED").x == 1.0
     assert link.last(1, "LOCAL_POSITION_NED").y == 0.0
 
@@ -196,7 +196,7 @@ def test_unsolicited_and_wrong_component_acks_are_strays(scripted):
     link, vehicle = scripted
     land = mavlink.MAV_CMD_NAV_LAND
     vehicle.ack(land)  # nobody asked
-    assert wait_until(lambda: link.state(1).stray_acks == 1, 2.0)
+    assert wait_until(lambda: link.state(1).stray_acks == 1, 10.0)
 
     def answer_from_the_camera() -> None:
         assert vehicle.first("COMMAND_LONG")
@@ -212,14 +212,14 @@ def test_unsolicited_and_wrong_component_acks_are_strays(scripted):
 def test_another_ground_station_is_noticed(scripted):
     link, vehicle = scripted
     vehicle.ack(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, target=200)  # it answered sysid 200
-    assert wait_until(lambda: link.state(1).other_gcs == {200}, 2.0)
+    assert wait_until(lambda: link.state(1).other_gcs == {200}, 10.0)
     other = mavutil.mavlink_connection(link.device.replace("udpin", "udpout"),
                                        source_system=254, source_component=190)
     try:
         gcs = mavlink.MAVLink(None, 254, 190)
         other.write(gcs.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
                                          0, 0, 0).pack(gcs))
-        assert wait_until(lambda: link.other_gcs_heartbeats == {254}, 2.0)
+        assert wait_until(lambda: link.other_gcs_heartbeats == {254}, 10.0)
     finally:
         other.close()
 

@@ -56,7 +56,8 @@ def test_a_short_burst_of_nan_positions_is_dropped_and_the_mission_completes(fly
 
     def burst(fleet):
         fleet.vehicles[1].faults.nan_position = True
-        time.sleep(0.2)  # 10 s of vehicle time, well inside the telemetry timeout (2 s wall)
+        start = fleet.sim_time  # 2 s of vehicle time: 0.04 s of wall, inside the 2 s timeout
+        assert wait_until(lambda: fleet.sim_time >= start + 2.0, 10.0, period_s=0.001)
         fleet.vehicles[1].faults.nan_position = False
 
     summary, fleet = fly(config, progress=at_step(3, burst))
