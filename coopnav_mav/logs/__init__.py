@@ -1,14 +1,31 @@
-"""Run logs: the mission log (JSON lines) and the MAVLink telemetry logs (.tlog)."""
+"""Run logs: the mission log (JSON lines of ``records``) and the MAVLink telemetry logs."""
 
 from coopnav_mav.logs.jsonl import (
     MissionLog,
     MissionObserver,
-    Record,
     RecordTail,
     VehicleSampler,
     read_records,
 )
+from coopnav_mav.logs.records import (
+    AutopilotFenceEvent,
+    ConfigRecord,
+    EventRecord,
+    FenceEvent,
+    FlownStepRecord,
+    FramesEvent,
+    MissionSetup,
+    Phases,
+    Record,
+    RecordError,
+    SummaryRecord,
+    VehicleOutcome,
+    record_from_json,
+)
 from coopnav_mav.logs.tlog import TlogWriter, read_tlog
 
-__all__ = ["MissionLog", "MissionObserver", "Record", "RecordTail", "TlogWriter",
-           "VehicleSampler", "read_records", "read_tlog"]
+__all__ = ["AutopilotFenceEvent", "ConfigRecord", "EventRecord", "FenceEvent",
+           "FlownStepRecord", "FramesEvent", "MissionLog", "MissionObserver", "MissionSetup",
+           "Phases", "Record", "RecordError", "RecordTail", "SummaryRecord", "TlogWriter",
+           "VehicleOutcome", "VehicleSampler", "read_records", "read_tlog",
+           "record_from_json"]

@@ -1,16 +1,17 @@
-"""The mission log: one JSON object per line, appended and flushed per record."""
+"""The mission log: one JSON object per line (a ``records`` record), appended and flushed
+per record."""
 
 from __future__ import annotations
 
 import json
 import threading
-import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
-Record = dict[str, Any]
+from coopnav_mav.logs.records import Record, RecordError, record_from_json
+
 Subscriber = Callable[[Record], None]
 VehicleSampler = Callable[[], dict[str, dict[str, Any]]]
 """Each vehicle's reported state right now: {name: {position (mission-frame NED, or None),
@@ -29,8 +30,8 @@ class MissionObserver(Protocol):
 
 
 class MissionLog:
-    """``mission.jsonl``: each record gets ``type`` and ``t`` (Unix time, s) and is flushed
-    to the OS at once, so a killed process leaves every record written so far.
+    """``mission.jsonl``: each record is written as its JSON object and flushed to the OS
+    at once, so a killed process leaves every record written so far.
 
     Observers (a live view) ``subscribe`` to get every record as it is written, in order.
     They are called on the writer's thread and must return at once (queue the record, never
@@ -54,10 +55,9 @@ class MissionLog:
                     self._subscribers.remove(subscriber)
         return unsubscribe
 
-    def write(self, kind: str, **fields: Any) -> Record:
-        """Append one record of type ``kind``; the record."""
-        record = {"type": kind, "t": round(time.time(), 6), **fields}
-        line = json.dumps(record, separators=(",", ":"), allow_nan=False) + "\n"
+    def write(self, record: Record) -> Record:
+        """Append one record; the record."""
+        line = json.dumps(record.to_json(), separators=(",", ":"), allow_nan=False) + "\n"
         with self._lock:
             if not self._file.closed:
                 self._file.write(line)
@@ -77,17 +77,26 @@ class MissionLog:
             self._file.close()
 
 
+class LineError(ValueError):
+    """A complete line of a mission log that is not JSON."""
+
+
 def _parse(line: str, path: str | Path, number: int) -> Record:
-    """One line of a mission log; ``ValueError`` naming the line if it is not JSON."""
+    """One line of a mission log; ``LineError`` naming the line if it is not JSON, else
+    ``RecordError`` naming it if it is not a record."""
     try:
-        return json.loads(line)
+        obj = json.loads(line)
     except json.JSONDecodeError:
-        raise ValueError(f"{path}: line {number} is not valid JSON") from None
+        raise LineError(f"{path}: line {number} is not valid JSON") from None
+    try:
+        return record_from_json(obj)
+    except RecordError as exc:
+        raise RecordError(f"{path}: line {number}: {exc}") from None
 
 
 def read_records(path: str | Path) -> tuple[list[Record], str | None]:
     """The records of a mission log and a warning if its last line is truncated (a line
-    that is not valid JSON anywhere else is an error)."""
+    that is not valid JSON anywhere else, or not a record, is an error)."""
     lines = Path(path).read_text(encoding="utf-8").splitlines()
     records: list[Record] = []
     for i, line in enumerate(lines):
@@ -95,7 +104,7 @@ def read_records(path: str | Path) -> tuple[list[Record], str | None]:
             continue
         try:
             records.append(_parse(line, path, i + 1))
-        except ValueError:
+        except LineError:
             if i == len(lines) - 1:
                 return records, f"{path}: the last line ({i + 1}) is truncated and was skipped"
             raise
@@ -113,7 +122,7 @@ class RecordTail:
 
     def read(self) -> list[Record]:
         """The records appended since the last call; ``ValueError`` for a line that is
-        complete but not JSON."""
+        complete but not a record."""
         with open(self.path, "rb") as f:
             f.seek(self._offset)
             data = f.read()

@@ -9,6 +9,7 @@ from typing import Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
+from coopnav_mav.logs import FlownStepRecord, SummaryRecord
 from coopnav_mav.view.cli import add_view_options, live_view
 
 
@@ -66,13 +67,12 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
     return config.replace(vehicles=vehicles, ground_station=gs)
 
 
-def _progress(record: dict[str, Any]) -> None:
+def _progress(record: FlownStepRecord) -> None:
     """One line per flown step."""
-    arrival = max(record["arrival_s"].values())
-    print(f"step {record['step'] + 1:3d}  {tuple(record['cell'])} -> {tuple(record['reached'])}"
-          f"  known {record['known_cells']:4d}  POIs {len(record['pois']):2d}"
-          f"  chosen {tuple(record['chosen']) if record['chosen'] else '-'}"
-          f"  arrived in {arrival:.2f} s", flush=True)
+    arrival = max(record.arrival_s.values())
+    print(f"step {record.step + 1:3d}  {record.cell} -> {record.reached}"
+          f"  known {record.known_cells:4d}  POIs {len(record.pois):2d}"
+          f"  chosen {record.chosen or '-'}  arrived in {arrival:.2f} s", flush=True)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -97,13 +97,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        ideal = summary["path_length_m"] / config.world.speed_m_s
-        steps_s = summary["phases"]["steps_s"]
+        s = SummaryRecord.from_summary(summary)
+        assert s.path_length_m is not None and s.phases is not None
+        ideal, steps_s = s.path_length_m / config.world.speed_m_s, s.phases.steps_s
         versus = f" ({steps_s / ideal:.2f} x ideal)" if ideal else ""
-        print(f"{config.name}: {summary['status']} in {summary['steps']} steps, grid time "
-              f"{summary['time']:.2f} (minimum {summary['optimal_time']:.2f}), flight "
-              f"{summary['flight_time_s']:.1f} s, steps {steps_s:.1f} s of vehicle time"
-              f"{versus}; logs in {summary['run_dir']}")
+        print(f"{config.name}: {s.status} in {s.steps} steps, grid time {s.time:.2f} (minimum "
+              f"{s.optimal_time:.2f}), flight {s.flight_time_s:.1f} s, steps {steps_s:.1f} s "
+              f"of vehicle time{versus}; logs in {summary['run_dir']}")
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
 
 

@@ -12,19 +12,21 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
-from coopnav_mav.grid import Cell, Coord, GridMap
+from coopnav_mav.grid import Cell, GridMap
+from coopnav_mav.logs import AutopilotFenceEvent, EventRecord, FenceEvent, FramesEvent
 from coopnav_mav.logs.tlog import read_tlog
 from coopnav_mav.mavlink.types import Ned
 from coopnav_mav.mission.frames import MissionFrame
 from coopnav_mav.mission.geo import GeoGrid, LatLon
-from coopnav_mav.mission.report import ReportError, load_run, map_of, well_formed
+from coopnav_mav.mission.report import ReportError, RunLog, load_run, map_of
 
 ROLES = ("low", "high")
+E = TypeVar("E", bound=EventRecord)
 KML_NS = "http://www.opengis.net/kml/2.2"
 MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND, MAV_CMD_NAV_RTL, MAV_CMD_NAV_TAKEOFF = 16, 21, 20, 22
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
@@ -88,7 +90,7 @@ def _runs(grid: GridMap, kind: Cell) -> Iterator[tuple[int, int, int]]:
 
 def flown_mission(run_dir: str | Path) -> FlownMission:
     """Read a run directory (``mission.jsonl`` and both tlogs) into WGS-84 geometry."""
-    records, _ = load_run(run_dir)
+    log, _ = load_run(run_dir)
     run = Path(run_dir)
     tracks, autopilots = {}, {}
     for role in ROLES:
@@ -98,47 +100,49 @@ def flown_mission(run_dir: str | Path) -> FlownMission:
     if not tracks["low"]:
         raise ReportError(f"{run / 'low.tlog'}: holds no GLOBAL_POSITION_INT, so the "
                           "mission cannot be placed on the earth")
-    with well_formed(run_dir):
-        return _geometry(records, tracks, autopilots["low"])
+    return _geometry(log, tracks, autopilots["low"])
 
 
-def _geometry(records: list[dict[str, Any]], tracks: dict[str, list[Fix]],
-              autopilot: int) -> FlownMission:
-    config = records[0]["config"]
-    m, mission, world = config["map"], config["mission"], config["world"]
-    size = world["cell_size_m"]
-    start: Coord = tuple(mission["start"])
-    if "origin" in m:
-        geo = GeoGrid(tuple(m["origin"]), m["heading_deg"], size)
+def _geometry(log: RunLog, tracks: dict[str, list[Fix]], autopilot: int) -> FlownMission:
+    setup = log.setup
+    size, start = setup.cell_size_m, setup.start
+    if setup.origin is not None:
+        geo = GeoGrid(setup.origin, setup.heading_deg, size)
     else:  # the low vehicle took off from the start cell's centre
         lat, lon, _ = tracks["low"][0]
         geo = GeoGrid.through(start, (lat, lon), 0.0, size)
     frame = MissionFrame(start, size, geo)
-    grid = map_of(config)
-    events = {r["event"]: r for r in records if r["type"] == "event"}
-    if "autopilot_fence" in events:
-        fence = [tuple(p) for p in events["autopilot_fence"]["polygon"]]
-    elif "fence" in events:
-        box = events["fence"]["mission"]
-        (s, n), (w, e) = box["north"], box["east"]
+    grid = map_of(setup)
+    autopilot_fence = _last(log.events, AutopilotFenceEvent)
+    mission_fence = _last(log.events, FenceEvent)
+    fence: Ring
+    if autopilot_fence is not None:
+        fence = list(autopilot_fence.polygon)
+    elif mission_fence is not None:
+        box = mission_fence.mission
+        (s, n), (w, e) = box.north, box.east
         fence = [frame.to_wgs84(Ned(a, b, 0.0)) for a, b in ((s, w), (s, e), (n, e), (n, w))]
     else:
         fence = []
-    path = [start] + [tuple(r["reached"]) for r in records if r["type"] == "step"]
-    altitudes = events.get("frames", {}).get("altitudes", {"low": 2.0})
+    frames = _last(log.events, FramesEvent)
+    low_altitude = frames.altitudes["low"] if frames is not None else 2.0
 
     def cells(kind: Cell) -> list[Ring]:
         return [geo.ring_wgs84(geo.corners(x0 - 1, y - 1, x1, y)) for y, x0, x1 in
                 _runs(grid, kind)]
 
     return FlownMission(
-        name=config["name"], tracks=tracks,
+        name=setup.name, tracks=tracks,
         boundary=geo.ring_wgs84(geo.corners(0, 0, grid.width, grid.height)),
         obstacles=cells(Cell.OBSTACLE), rings=cells(Cell.BOUNDARY), fence=fence,
-        start=geo.cell_wgs84(start), target=geo.cell_wgs84(tuple(mission["target"])),
-        path=[geo.cell_wgs84(c) for c in path], low_altitude_m=altitudes["low"],
-        end_action=mission.get("end_action", "land"), autopilot=autopilot,
-        home=tracks["low"][0])
+        start=geo.cell_wgs84(start), target=geo.cell_wgs84(setup.target),
+        path=[geo.cell_wgs84(c) for c in log.path], low_altitude_m=low_altitude,
+        end_action=setup.end_action, autopilot=autopilot, home=tracks["low"][0])
+
+
+def _last(events: Iterable[EventRecord], kind: type[E]) -> E | None:
+    """The last event of class ``kind`` (the one that held at the end)."""
+    return next((e for e in reversed(list(events)) if isinstance(e, kind)), None)
 
 
 def _closed(ring: Ring) -> list[list[float]]:

@@ -11,7 +11,18 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord
-from coopnav_mav.logs import MissionLog
+from coopnav_mav.logs import (
+    AutopilotFenceEvent,
+    EventRecord,
+    FenceEvent,
+    FlownStepRecord,
+    FramesEvent,
+    MissionLog,
+    Phases,
+    SummaryRecord,
+    VehicleOutcome,
+)
+from coopnav_mav.logs.records import Triple
 from coopnav_mav.mavlink.flavour import Flavour
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
@@ -65,18 +76,24 @@ def acceptance_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
                                                             for f in flavours)
 
 
+def _triple(p: Ned) -> Triple:
+    """A point as the log writes it: (north, east, down) rounded to the millimetre."""
+    north, east, down = p.to_list()
+    return (north, east, down)
+
+
 class MissionAborted(VehicleError):
     """The mission stopped before its end; ``summary`` says where each vehicle ended up."""
 
-    def __init__(self, reason: str, summary: dict[str, Any]) -> None:
+    def __init__(self, reason: str, summary: SummaryRecord) -> None:
         super().__init__(reason)
         self.summary = summary
 
     @property
     def took_off(self) -> bool:
         """Whether any vehicle had been armed by the mission."""
-        return self.summary.get("flight_time_s", 0.0) > 0 or any(
-            v["state"] != "down" for v in self.summary.get("vehicles", {}).values())
+        return (self.summary.flight_time_s or 0.0) > 0 or any(
+            v.state != "down" for v in (self.summary.vehicles or {}).values())
 
 
 class LinkLost(VehicleError):
@@ -106,7 +123,7 @@ class MissionManager:
 
     def __init__(self, config: MissionConfig, low: Vehicle, high: Vehicle, log: MissionLog,
                  sensor: WindowSensor | None = None,
-                 progress: Callable[[dict[str, Any]], None] | None = None,
+                 progress: Callable[[FlownStepRecord], None] | None = None,
                  geofences: Mapping[str, GeofenceInstaller] | None = None) -> None:
         self.config = config
         self.low, self.high = low, high
@@ -129,7 +146,7 @@ class MissionManager:
         self.launch: dict[str, Ned] = {}
         """Geo-referenced map: where each vehicle stood at take-off, in the mission frame."""
         self.mission = GridMission(config)
-        self.events: list[dict[str, Any]] = []
+        self.events: list[EventRecord] = []
         self.interrupt = threading.Event()
         """Set (by a signal handler, say) to abort the mission at the next safe point."""
         self._targets: dict[Vehicle, Ned] = {}
@@ -150,16 +167,18 @@ class MissionManager:
         flavours = tuple(v.flavour for v in self.vehicles)
         self.acceptance_m = acceptance_m(config, flavours)
         self.step_reach_m = step_reach_m(config, flavours)
-        self._outcome: dict[str, dict[str, Any]] = {}
+        self._outcome: dict[str, VehicleOutcome] = {}
 
     # -- events -----------------------------------------------------------------------
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None:
         """Log an event (heartbeat lost / back, mode change, arm, failsafe, abort, ...)."""
-        fields: dict[str, Any] = {"event": name, **detail}
-        if vehicle is not None:
-            fields["vehicle"] = vehicle.name
-        record = self.log.write("event", **fields)
-        self.events.append({k: v for k, v in record.items() if k != "type"})
+        self._log_event(EventRecord(event=name, vehicle=vehicle and vehicle.name,
+                                    detail=detail))
+
+    def _log_event(self, record: EventRecord) -> None:
+        """Write an event and keep it for the summary."""
+        self.log.write(record)
+        self.events.append(record)
 
     def _check_interrupt(self) -> None:
         """Raise KeyboardInterrupt here, at a safe point, once an interrupt was requested."""
@@ -374,13 +393,11 @@ class MissionManager:
                     f"fence ({self.gs.fence_margin_m:g} m around the map)")
             fences[v.name] = frame.local_fence(self.fence)
             v.set_fence(fences[v.name])
-        self.event("frames", origins={n: f.origin_in_mission.to_list()
-                                      for n, f in self.frames.items()},
-                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
-                   **({"launch": {n: p.to_list() for n, p in self.launch.items()}}
-                      if self.launch else {}))
-        self.event("fence", mission=self.fence.to_json(),
-                   local={n: f.to_json() for n, f in fences.items()})
+        self._log_event(FramesEvent(
+            origins={n: _triple(f.origin_in_mission) for n, f in self.frames.items()},
+            altitudes=self._altitudes(),
+            launch={n: _triple(p) for n, p in self.launch.items()} or None))
+        self._log_event(FenceEvent(mission=self.fence, local=fences))
         self._install_geofences()
 
     def _install_geofences(self) -> None:
@@ -399,9 +416,9 @@ class MissionManager:
                 self.geofences[v.name](polygon, ceiling)
             except VehicleError as exc:
                 raise VehicleError(f"{describe(v)} did not take the geofence: {exc}") from None
-            self.event("autopilot_fence", v, polygon=[[round(a, 8), round(b, 8)]
-                                                      for a, b in polygon],
-                       ceiling_m=round(ceiling, 3))
+            self._log_event(AutopilotFenceEvent(
+                vehicle=v.name, polygon=tuple((round(a, 8), round(b, 8)) for a, b in polygon),
+                ceiling_m=round(ceiling, 3)))
             self._poll()
 
     def _wgs84(self, point: Ned) -> tuple[float, float]:
@@ -493,13 +510,16 @@ class MissionManager:
                             (self.high, rec.high_next_cell or rec.next_cell)))
         self.mission.advance(reached, self._high_cell)
         self._marks["steps"] = time.monotonic()
-        record = self.log.write(
-            "step", **rec.to_json(), observed=list(high_cell), new_cells=new_cells,
-            reached=list(reached), plan_ms=round(plan_ms, 3),
-            trajectory=[list(c) for c in rec.trajectory],
-            setpoint_latency_ms=round(latency_ms, 3),
-            setpoints={v.name: t.to_list() for v, t in targets.items()},
-            arrival_s=arrivals)
+        record = FlownStepRecord(
+            step=rec.step, cell=rec.cell, next_cell=rec.next_cell,
+            high_cell=rec.high_cell or rec.cell,
+            high_next_cell=rec.high_next_cell or rec.next_cell, pois=rec.pois,
+            chosen=rec.chosen, chosen_cost=rec.chosen_cost, known_cells=rec.known_cells,
+            revisits=rec.revisits, back_and_forth=rec.back_and_forth, observed=high_cell,
+            new_cells=new_cells, reached=reached, plan_ms=round(plan_ms, 3),
+            trajectory=rec.trajectory, setpoint_latency_ms=round(latency_ms, 3),
+            setpoints={v.name: _triple(t) for v, t in targets.items()}, arrival_s=arrivals)
+        self.log.write(record)
         if self.progress is not None:
             self.progress(record)
         return True
@@ -532,7 +552,7 @@ class MissionManager:
                 if is_down(t):
                     if v.name in commanded_at and v.name not in self._outcome:
                         self.event("landed", v)
-                    self._outcome.setdefault(v.name, {"state": "down"})
+                    self._outcome.setdefault(v.name, VehicleOutcome("down"))
                     continue
                 waiting = True
                 if not t.heartbeat_ok:
@@ -556,9 +576,9 @@ class MissionManager:
             t = v.telemetry()
             if v.name not in self._outcome:
                 state = "airborne" if t.heartbeats and t.alive else "unknown"
-                self._outcome[v.name] = {"state": state, "armed": t.armed, "mode": t.mode,
-                                         "altitude_m": self._altitude(v, t)}
-                self.event("not_landed", v, **self._outcome[v.name])
+                self._outcome[v.name] = VehicleOutcome(state, t.armed, t.mode,
+                                                       self._altitude(v, t))
+                self.event("not_landed", v, **self._outcome[v.name].to_json())
         self._landed_time = time.monotonic()
 
     def _command(self, v: Vehicle, action: str) -> None:
@@ -585,7 +605,7 @@ class MissionManager:
         return states
 
     # -- the mission ------------------------------------------------------------------
-    def run(self) -> dict[str, Any]:
+    def run(self) -> SummaryRecord:
         """Fly the whole mission; the summary (also logged). Any failure, Ctrl-C or
         unexpected error brings both vehicles down before ``MissionAborted`` is raised
         with the reason and the summary."""
@@ -602,41 +622,52 @@ class MissionManager:
             self.event("abort", reason=reason, action=self.gs.abort_action)
         self._land(self.gs.abort_action if reason else self.config.end_action)
         summary = self.summary(reason)
-        self.log.write("summary", **summary)
+        self.log.write(summary)
         if reason is not None or not self.all_down:
             raise MissionAborted(reason or "a vehicle did not land", summary)
         return summary
 
-    def phases(self) -> dict[str, float]:
-        """Seconds of vehicle time each phase took (``preflight_s``, ``takeoff_s``,
-        ``steps_s``, ``landing_s``); a phase that never ran is 0."""
+    def phases(self) -> Phases:
+        """Seconds of vehicle time each phase took; a phase that never ran is 0."""
         m, scale = self._marks, self.low.time_scale
-        spans = {"preflight": ("start", "preflight"), "takeoff": ("preflight", "takeoff"),
-                 "steps": ("steps_start", "steps"), "landing": ("landing_start", "landing")}
-        return {f"{name}_s": round((m[end] - m[begin]) * scale, 3)
-                if begin in m and end in m else 0.0
-                for name, (begin, end) in spans.items()}
+
+        def span(begin: str, end: str) -> float:
+            return round((m[end] - m[begin]) * scale, 3) if begin in m and end in m else 0.0
+
+        return Phases(preflight_s=span("start", "preflight"),
+                      takeoff_s=span("preflight", "takeoff"),
+                      steps_s=span("steps_start", "steps"),
+                      landing_s=span("landing_start", "landing"))
 
     @property
     def all_down(self) -> bool:
         """Whether both vehicles were seen on the ground and disarmed at the end."""
-        return all(o["state"] == "down" for o in self._outcome.values()) and bool(self._outcome)
+        return all(o.state == "down" for o in self._outcome.values()) and bool(self._outcome)
 
-    def summary(self, abort_reason: str | None) -> dict[str, Any]:
-        """The ``coopnav run --json`` summary: the sim result's keys plus flight figures,
+    def _altitudes(self) -> dict[str, float]:
+        return {"low": self.altitudes.low, "high": self.altitudes.high}
+
+    def summary(self, abort_reason: str | None) -> SummaryRecord:
+        """The ``coopnav run --json`` summary: the sim result's fields plus flight figures,
         where each vehicle ended up, and ``status`` / ``reason`` of an abort."""
-        out = self.mission.result().to_json()
+        result = self.mission.result()
         flight = (self._landed_time - self._takeoff_time
                   if self._takeoff_time and self._landed_time else 0.0)
-        out.update(flight_time_s=round(flight, 3), phases=self.phases(),
-                   path_length_m=round(out["time"] * self.config.world.cell_size_m, 3),
-                   events=self.events,
-                   altitudes={"low": self.altitudes.low, "high": self.altitudes.high},
-                   vehicles={v.name: self._outcome.get(v.name, {"state": "unknown"})
-                             for v in self.vehicles})
+        status, reached, reason = result.status, result.reached, None
         if abort_reason is not None:
-            out.update(status="aborted", reached=False, abort_reason=abort_reason,
-                       reason=abort_reason)
+            status, reached, reason = "aborted", False, abort_reason
         elif not self.all_down:
-            out.update(status="not_landed", reason="a vehicle did not land")
-        return out
+            status, reason = "not_landed", "a vehicle did not land"
+        ref = result.reference
+        return SummaryRecord(
+            status=status, reached=reached, steps=result.steps, time=result.time,
+            cost=result.cost, path=result.path, first_pois=result.first_pois,
+            optimal_time=ref.optimal_time, optimal_cost=ref.optimal_cost,
+            shortest_time=ref.shortest_time, revisits=result.revisits,
+            back_and_forth=result.back_and_forth, high_path=result.high_path,
+            flight_time_s=round(flight, 3), phases=self.phases(),
+            path_length_m=round(result.time * self.config.world.cell_size_m, 3),
+            events=tuple(self.events), altitudes=self._altitudes(),
+            vehicles={v.name: self._outcome.get(v.name, VehicleOutcome("unknown"))
+                      for v in self.vehicles},
+            abort_reason=abort_reason, reason=reason)

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord, GridMap, KnownMap
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import (
+    ConfigRecord,
+    EventRecord,
+    FlownStepRecord,
+    MissionSetup,
+    Record,
+    RecordError,
+    SummaryRecord,
+    read_records,
+)
 from coopnav_mav.planning import path_time
 
 if TYPE_CHECKING:
@@ -23,7 +32,7 @@ class ReportError(UserError):
     """A run directory that holds no readable mission log."""
 
 
-def load_run(run_dir: str | Path) -> tuple[list[dict[str, Any]], str | None]:
+def load_run(run_dir: str | Path) -> tuple[RunLog, str | None]:
     """The records of ``RUN_DIR/mission.jsonl`` and a warning about a truncated last line."""
     path = Path(run_dir) / "mission.jsonl"
     if not path.is_file():
@@ -32,73 +41,89 @@ def load_run(run_dir: str | Path) -> tuple[list[dict[str, Any]], str | None]:
         records, warning = read_records(path)
     except UnicodeDecodeError:
         raise ReportError(f"{path}: not UTF-8 text, so not a mission log") from None
+    except RecordError as exc:
+        raise ReportError(f"{exc}; not a mission log this version of coopnav wrote") from None
     except ValueError as exc:
         raise ReportError(str(exc)) from None
     except OSError as exc:
         raise ReportError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if not all(isinstance(r, dict) for r in records):
-        raise ReportError(f"{path}: holds a line that is not a JSON object")
-    if not records or records[0].get("type") != "config":
+    if not records or not isinstance(records[0], ConfigRecord):
         raise ReportError(f"{path}: does not start with the config record")
-    return records, warning
+    return RunLog.of(records[0], records[1:]), warning
 
 
-def map_of(config: dict[str, Any]) -> GridMap:
+@dataclass(frozen=True)
+class RunLog:
+    """A mission log's records by kind: the config, the flown steps, the events and the
+    summary (None: the run was cut short)."""
+
+    config: ConfigRecord
+    steps: tuple[FlownStepRecord, ...]
+    events: tuple[EventRecord, ...]
+    summary: SummaryRecord | None
+
+    @classmethod
+    def of(cls, config: ConfigRecord, records: list[Record]) -> RunLog:
+        """Sort the records after the config ones by kind (the first summary counts)."""
+        return cls(config, tuple(r for r in records if isinstance(r, FlownStepRecord)),
+                   tuple(r for r in records if isinstance(r, EventRecord)),
+                   next((r for r in records if isinstance(r, SummaryRecord)), None))
+
+    @property
+    def setup(self) -> MissionSetup:
+        """The logged config's fields a reader needs."""
+        return self.config.setup
+
+    @property
+    def path(self) -> list[Coord]:
+        """The cells the low vehicle reached, from the start."""
+        return [self.setup.start, *(s.reached for s in self.steps)]
+
+
+def map_of(setup: MissionSetup) -> GridMap:
     """The true map from the logged rows (boundary rings are rebuilt from the obstacles)."""
-    return GridMap.from_rows([row.replace("+", ".") for row in config["map"]["rows"]])
-
-
-@contextlib.contextmanager
-def well_formed(run_dir: str | Path) -> Iterator[None]:
-    """A record lacking a field or holding the wrong kind of value is one sentence."""
-    try:
-        yield
-    except (KeyError, TypeError, IndexError, ValueError) as exc:
-        raise ReportError(f"{Path(run_dir) / 'mission.jsonl'}: a record is malformed "
-                          f"({type(exc).__name__}: {exc}); not a coopnav mission log") from None
+    return GridMap.from_rows([row.replace("+", ".") for row in setup.rows])
 
 
 def build_report(run_dir: str | Path) -> dict[str, Any]:
     """Reached, steps, grid time, flight time, optimal time and ratio, events, path, and
     whether the figures rebuilt from the step records match the run's own summary."""
-    records, warning = load_run(run_dir)
-    with well_formed(run_dir):
-        return _report(run_dir, records, warning)
+    run, warning = load_run(run_dir)
+    return _report(run_dir, run, warning)
 
 
-def _report(run_dir: str | Path, records: list[dict[str, Any]], warning: str | None
-            ) -> dict[str, Any]:
-    config = records[0]["config"]
-    mission = config["mission"]
-    steps = [r for r in records if r["type"] == "step"]
-    events = [r for r in records if r["type"] == "event"]
-    summary = next((r for r in records if r["type"] == "summary"), None)
-    path: list[Coord] = [tuple(mission["start"])] + [tuple(s["reached"]) for s in steps]
+def _report(run_dir: str | Path, run: RunLog, warning: str | None) -> dict[str, Any]:
+    setup, summary, path = run.setup, run.summary, run.path
+    time = path_time(path)
+    reached = path[-1] == setup.target and (summary is None or summary.status != "aborted")
     report: dict[str, Any] = {
-        "run_dir": str(run_dir), "name": config["name"], "radius": mission["radius"],
-        "reached": path[-1] == tuple(mission["target"]) and (
-            summary is None or summary.get("status") != "aborted"),
-        "steps": len(steps), "time": path_time(path), "path": [list(c) for c in path],
-        "status": summary["status"] if summary else "incomplete",
-        "flight_time_s": summary.get("flight_time_s") if summary else None,
-        "optimal_time": summary.get("optimal_time") if summary else None,
-        "events": [{k: v for k, v in e.items() if k != "type"} for e in events],
+        "run_dir": str(run_dir), "name": setup.name, "radius": setup.radius,
+        "reached": reached, "steps": len(run.steps), "time": time,
+        "path": [list(c) for c in path],
+        "status": summary.status if summary else "incomplete",
+        "flight_time_s": summary.flight_time_s if summary else None,
+        "optimal_time": summary.optimal_time if summary else None,
+        "events": [e.to_json(with_type=False) for e in run.events],
         "warnings": [warning] if warning else [],
     }
-    if summary is not None and "abort_reason" in summary:
-        report["abort_reason"] = summary["abort_reason"]
-    if summary is not None and "phases" in summary:
-        report["phases"] = summary["phases"]
-        report["path_length_m"] = report["time"] * config["world"]["cell_size_m"]
-        report["ideal_steps_s"] = report["path_length_m"] / config["world"]["speed_m_s"]
+    if summary is not None and summary.abort_reason is not None:
+        report["abort_reason"] = summary.abort_reason
+    if summary is not None and summary.phases is not None:
+        report["phases"] = dataclasses.asdict(summary.phases)
+        report["path_length_m"] = time * setup.cell_size_m
+        report["ideal_steps_s"] = report["path_length_m"] / setup.speed_m_s
     opt = report["optimal_time"]
-    report["ratio"] = report["time"] / opt if opt and report["reached"] else None
+    report["ratio"] = time / opt if opt and reached else None
     if summary is None:
         report["warnings"].append("no summary record: the run was cut short")
         report["matches_summary"] = None
     else:
-        report["matches_summary"] = all(
-            summary.get(k) == report[k] for k in COMPARED if k in summary)
+        rebuilt = {"reached": reached, "steps": len(run.steps), "time": time,
+                   "path": tuple(path)}
+        logged = {"reached": summary.reached, "steps": summary.steps, "time": summary.time,
+                  "path": summary.path}
+        report["matches_summary"] = all(logged[k] == rebuilt[k] for k in COMPARED
+                                        if logged[k] is not None)
     return report
 
 
@@ -131,33 +156,33 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def plot_report(run_dir: str | Path, out: str | Path) -> None:
-    """Draw the true map, the known map, the last POIs and the flown path (thesis Fig. 6.2)
-    into ``out`` (any format ``coopnav plot`` writes; a missing folder is created)."""
+    """Draw the true map, the known map, the last step's POIs and the flown path (thesis
+    Fig. 6.2) into ``out`` (any format ``coopnav plot`` writes; a missing folder is
+    created), titled with the outcome, the grid time and its ratio to the minimum."""
     from coopnav_mav.plotting import figure_file, save
 
     out = figure_file(out, "--plot")
-    records, _ = load_run(run_dir)
-    with well_formed(run_dir):
-        fig = _figure(records)
-    save(fig, out)
+    run, warning = load_run(run_dir)
+    save(report_figure(run, _report(run_dir, run, warning)), out)
 
 
-def _figure(records: list[dict[str, Any]]) -> Figure:
+def report_figure(run: RunLog, report: dict[str, Any]) -> Figure:
+    """The picture of a run and its report (``build_report``)."""
     from matplotlib.figure import Figure
 
-    from coopnav_mav.plotting import draw_mission
+    from coopnav_mav.plotting import draw_mission, outcome_text
 
-    config = records[0]["config"]
-    mission = config["mission"]
-    grid = map_of(config)
-    steps = [r for r in records if r["type"] == "step"]
-    path = [tuple(mission["start"])] + [tuple(s["reached"]) for s in steps]
+    setup, path = run.setup, run.path
+    grid = map_of(setup)
     known = KnownMap(grid.width, grid.height)
-    for cell in [tuple(s["observed"]) for s in steps] + [path[-1]]:
-        known.reveal(cell, mission["radius"])
-    pois = [tuple(p) for p in steps[-1]["pois"]] if steps else []
+    for cell in [s.observed for s in run.steps] + [path[-1]]:
+        known.reveal(cell, setup.radius)
+    last = run.steps[-1] if run.steps else None
     fig = Figure(figsize=(7.8, 5.6), layout="constrained")
-    draw_mission(fig.subplots(), grid, known.mask, pois, path, tuple(mission["target"]),
-                 start=tuple(mission["start"]), legend=True,
-                 title=f"{config['name']}, r = {mission['radius']} (flown)")
+    draw_mission(fig.subplots(), grid, known.mask, last.pois if last else (), path,
+                 setup.target, start=setup.start, legend=True,
+                 pois_label=f"point of interest (step {last.step})" if last else None,
+                 title=f"{setup.name}, r = {setup.radius} (flown): "
+                       + outcome_text(report["status"], report["time"],
+                                      report["optimal_time"]))
     return fig

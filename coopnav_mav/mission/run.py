@@ -14,7 +14,14 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.errors import UserError
-from coopnav_mav.logs import MissionLog, MissionObserver, TlogWriter
+from coopnav_mav.logs import (
+    ConfigRecord,
+    FlownStepRecord,
+    MissionLog,
+    MissionObserver,
+    SummaryRecord,
+    TlogWriter,
+)
 from coopnav_mav.mavlink import (
     Autopilot,
     MavlinkLink,
@@ -217,15 +224,15 @@ def connect(endpoints: dict[str, Endpoint], config: MissionConfig, run_dir: Path
     return vehicles
 
 
-def _where(summary: dict[str, Any]) -> tuple[str, int]:
+def _where(summary: SummaryRecord) -> tuple[str, int]:
     """Where the vehicles ended up, in words, and the exit status that follows."""
     up = []
-    for name, v in summary.get("vehicles", {}).items():
-        if v["state"] == "down":
+    for name, v in (summary.vehicles or {}).items():
+        if v.state == "down":
             continue
-        alt = v.get("altitude_m")
+        alt = v.altitude_m
         at = f"last altitude {alt:g} m" if alt is not None else "altitude unknown"
-        link = "no link" if v["state"] == "unknown" else f"mode {v.get('mode')}"
+        link = "no link" if v.state == "unknown" else f"mode {v.mode}"
         up.append(f"the {name} vehicle may still be in the air ({at}, {link})")
     if up:
         return "; ".join(up), EXIT_AIRBORNE
@@ -234,7 +241,7 @@ def _where(summary: dict[str, Any]) -> tuple[str, int]:
 
 def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 speedup: float | None = None,
-                progress: Callable[[dict[str, Any]], None] | None = None,
+                progress: Callable[[FlownStepRecord], None] | None = None,
                 observers: Sequence[MissionObserver] = ()) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
@@ -265,8 +272,9 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
                 scale = speedup or 1.0
             endpoints = {role: Endpoint(url, v.backend, scale)
                          for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
-            log.write("config", config=config.to_dict(),
-                      urls={r: e.url for r, e in endpoints.items()}, time_scale=scale)
+            log.write(ConfigRecord(config=config.to_dict(),
+                                   urls={r: e.url for r, e in endpoints.items()},
+                                   time_scale=scale))
             geofences: dict[str, GeofenceInstaller] = {}
             vehicles = connect(endpoints, config, run_dir, stack,
                                geofences if config.ground_station.autopilot_fence else None)
@@ -280,13 +288,13 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
         where, status = _where(exc.summary)
         when = "" if exc.took_off else " before take-off"
         raise RunError(f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
-                       {**exc.summary, "run_dir": str(run_dir)}, status) from None
+                       exc.summary.to_summary(str(run_dir)), status) from None
     except (RunError, KeyboardInterrupt) as exc:
         reason = str(exc) if isinstance(exc, RunError) else "interrupted (Ctrl-C) before take-off"
-        record = log.write("summary", status="failed", reached=False, abort_reason=reason,
-                           reason=reason)
-        summary = {k: v for k, v in record.items() if k not in ("type", "t")}
-        raise RunError(reason, {**summary, "run_dir": str(run_dir)}) from None
+        failed = SummaryRecord(status="failed", reached=False, abort_reason=reason,
+                               reason=reason)
+        log.write(failed)
+        raise RunError(reason, failed.to_summary(str(run_dir))) from None
     finally:
         log.close()
-    return {**summary, "run_dir": str(run_dir)}
+    return summary.to_summary(str(run_dir))
