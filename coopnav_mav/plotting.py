@@ -10,9 +10,10 @@ pyplot's global state is never touched.
 from __future__ import annotations
 
 import io
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, TypedDict
 
 import numpy as np
 from matplotlib import patheffects
@@ -21,6 +22,7 @@ from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.patheffects import AbstractPathEffect
 from PIL import Image
 
 from coopnav_mav.cli import output_file, writing
@@ -31,20 +33,41 @@ from coopnav_mav.planning import Problem, ThesisPlanner, edge_loops, path_time
 from coopnav_mav.planning.graph import obstacle_free
 from coopnav_mav.sim import SimResult, simulate
 
+
+class LineStyle(TypedDict, total=False):
+    """Keyword arguments that style a line (``Axes.plot``, ``Line2D``)."""
+
+    color: str
+    linewidth: float
+    linestyle: Literal["-", "none"] | tuple[float, tuple[float, ...]]
+    dash_joinstyle: Literal["miter", "round", "bevel"]
+    path_effects: list[AbstractPathEffect]
+    marker: str
+    markersize: float
+    markerfacecolor: str
+    markeredgecolor: str
+
+
 CELL_COLOURS = {Cell.FREE: "#4caf50", Cell.BOUNDARY: "#2f6fd6", Cell.OBSTACLE: "#d83a34"}
+CELL_NAMES = {Cell.FREE: "free", Cell.BOUNDARY: "boundary", Cell.OBSTACLE: "obstacle"}
 UNKNOWN_SHADE = 0.35
-EDGE_STYLE = {"color": "black", "linewidth": 2.0, "linestyle": (0, (4, 2)),
-              "dash_joinstyle": "miter"}
-PATH_STYLE = {"color": "black", "linewidth": 2.4,
-              "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")]}
+EDGE_STYLE: LineStyle = {"color": "black", "linewidth": 2.0, "linestyle": (0, (4, 2)),
+                         "dash_joinstyle": "miter"}
+PATH_STYLE: LineStyle = {
+    "color": "black", "linewidth": 2.4,
+    "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")]}
 TRAJECTORY_COLOUR = "#ffb300"
 CHOSEN_COLOUR = "#ff00d4"
 FIGURE_FORMATS = frozenset(FigureCanvasBase.get_supported_filetypes()) - {"pgf"}
 """File suffixes a figure can be saved as (pgf would need a LaTeX installation)."""
 ANIMATION_FORMATS = frozenset({"gif", "png", "apng", "webp"})
 """File suffixes an animation can be saved as (Pillow's multi-frame writers)."""
-POI_STYLE = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
-             "markeredgecolor": "black", "linestyle": "none"}
+POI_STYLE: LineStyle = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
+                        "markeredgecolor": "black", "linestyle": "none"}
+RADIUS_LABEL = "radius of view r (cells)"
+FRAME_MAP_BOX = (0.07, 0.08, 0.62, 0.82)
+"""Where an animation frame's map sits (left, bottom, width, height; figure fractions):
+the same in every frame, whatever its title and legend hold."""
 
 
 def cell_image(grid: GridMap, known_mask: np.ndarray | None = None) -> np.ndarray:
@@ -56,27 +79,36 @@ def cell_image(grid: GridMap, known_mask: np.ndarray | None = None) -> np.ndarra
     return img
 
 
+def cell_legend(grid: GridMap, known_mask: np.ndarray | None = None) -> list[Patch]:
+    """One legend swatch per colour ``cell_image`` draws: each kind of cell present in the
+    known part, then each present in the undiscovered part (darkened)."""
+    known = np.ones(grid.types.shape, bool) if known_mask is None else known_mask
+    swatches = []
+    for part, shade, suffix in ((known, 1.0, ""), (~known, UNKNOWN_SHADE, ", undiscovered")):
+        present = set(np.unique(grid.types[part]).tolist())
+        swatches += [Patch(color=tuple(_rgb(CELL_COLOURS[c]) * shade),
+                           label=CELL_NAMES[c] + suffix) for c in Cell if c in present]
+    return swatches
+
+
 def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
                  pois: Iterable[Coord] = (), path: Sequence[Coord] = (),
                  target: Coord | None = None, *, start: Coord | None = None,
                  trajectories: Iterable[Sequence[Coord]] = (),
                  chosen: Sequence[Coord] = (), edge: bool = True,
-                 title: str | None = None, legend: bool = False) -> list[Line2D | Patch]:
+                 title: str | None = None, legend: bool = False,
+                 pois_label: str | None = None) -> list[Line2D | Patch]:
     """Draw the true map (known part bright, unknown darkened), the discovered edge, the
     POIs, trajectories to them, the chosen one and the flown path, like thesis Fig. 6.2.
 
-    ``known_mask`` is indexed [y - 1, x - 1] (None: everything known). Returns the legend
-    handles of what was drawn, so a multi-panel figure can show one shared legend.
+    ``known_mask`` is indexed [y - 1, x - 1] (None: everything known); ``pois_label``
+    names the POIs in the legend (default "point of interest"). Returns the legend handles
+    of what was drawn, so a multi-panel figure can show one shared legend.
     """
     w, h = grid.width, grid.height
     ax.imshow(cell_image(grid, known_mask), origin="lower", interpolation="nearest",
               extent=(0.5, w + 0.5, 0.5, h + 0.5))
-    handles: list[Line2D | Patch] = [Patch(color=CELL_COLOURS[c], label=n) for c, n in
-                                     ((Cell.FREE, "free"), (Cell.BOUNDARY, "boundary"),
-                                      (Cell.OBSTACLE, "obstacle"))]
-    if known_mask is not None and not known_mask.all():
-        handles.append(Patch(color=_rgb(CELL_COLOURS[Cell.FREE]) * UNKNOWN_SHADE,
-                             label="undiscovered"))
+    handles: list[Line2D | Patch] = [*cell_legend(grid, known_mask)]
     if edge and known_mask is not None:
         for loop in edge_loops(known_mask):
             xs, ys = _xy([grid.coord(c) for c in (*loop.cells, loop.cells[0])])
@@ -99,7 +131,7 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
     pois = list(pois)
     if pois:
         ax.plot(*_xy(pois), **POI_STYLE)
-        handles.append(Line2D([], [], label="point of interest", **POI_STYLE))
+        handles.append(Line2D([], [], label=pois_label or "point of interest", **POI_STYLE))
     here = path[-1] if path else start
     if start is not None:
         ax.plot(*start, marker="s", markersize=9, color="white", markeredgecolor="black",
@@ -215,18 +247,21 @@ def paths_figure(configs: Sequence[MissionConfig]) -> Figure:
     return fig
 
 
-def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
-    """Write a GIF of the whole mission, one frame per planning step plus the arrival;
-    return the number of frames."""
+def mission_frames(config: MissionConfig) -> Iterator[Figure]:
+    """The frames of a mission's animation: one per planning step, then the arrival; the
+    map has the same place and size in every frame (``FRAME_MAP_BOX``)."""
     result = simulate(config)
-    frames = []
     for k in range(len(result.records)):
         view = step_view(config, result, k)
-        frames.append(_frame(config, view.known, view.pois, view.path, view.chosen,
-                             f"step {k}: {len(view.pois)} POIs, time "
-                             f"{path_time(list(view.path)):.2f}"))
-    frames.append(_frame(config, _seen(config, result.path), (), result.path, (),
-                         _outcome(result), edge=False))
+        yield _frame(config, view.known, view.pois, view.path, view.chosen,
+                     f"step {k}: {len(view.pois)} POIs, time {path_time(list(view.path)):.2f}")
+    yield _frame(config, _seen(config, result.path), (), result.path, (), _outcome(result),
+                 edge=False)
+
+
+def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
+    """Write a GIF of the whole mission (``mission_frames``); the number of frames."""
+    frames = [_image(fig) for fig in mission_frames(config)]
     out.parent.mkdir(parents=True, exist_ok=True)
     with writing(out):
         frames[0].save(out, save_all=True, append_images=frames[1:], duration=frame_ms,
@@ -237,7 +272,8 @@ def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
 def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
     """Time to reach the target vs radius of view, one line per environment and each
     environment's minimum time dashed in its colour (thesis Figs. 5.2, 6.4, 6.5); one
-    panel per (planner, graph, threshold) combination."""
+    panel per (planner, graph, threshold) combination, all on the same axes' scales so
+    they compare at a glance, in ``_panel_order`` (the thesis planner last)."""
     groups: dict[tuple[str, str, str], dict[str, list[dict[str, str]]]] = {}
     for row in rows:
         key = (row["planner"], row["graph"], row["free_space_threshold"])
@@ -247,11 +283,12 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
     n = len(groups)
     cols = min(n, 2)
     fig = Figure(figsize=(7.5 * cols, 5.2 * -(-n // cols) + 1.2), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(-(-n // cols), cols)).ravel()
+    axes = fig.subplots(-(-n // cols), cols, sharex=True, sharey=True, squeeze=False).ravel()
     names = sorted({r["config"] for r in rows})
     colours = _colours(len(names))
-    for ax, ((planner, graph, threshold), by_config) in zip(axes, sorted(groups.items()),
-                                                           strict=False):
+    for ax, (planner, graph, threshold) in zip(axes, sorted(groups, key=_panel_order),
+                                               strict=False):
+        by_config = groups[(planner, graph, threshold)]
         for name, runs in sorted(by_config.items()):
             colour = colours[names.index(name)]
             runs = sorted(runs, key=lambda r: int(r["radius"]))
@@ -265,12 +302,12 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
                         color=colour, linestyle="none")
             ax.axhline(float(runs[0]["optimal_time"]), color=colour, linestyle="--",
                        linewidth=1.1, alpha=0.9)
-        ax.set_xlabel("radius of view r (cells)")
+        ax.set_xlabel(RADIUS_LABEL)
         ax.set_ylabel("time to reach the target (cells travelled)")
         ax.set_title(f"planner {planner}, graph {graph}, threshold {threshold}")
         ax.grid(alpha=0.3)
-        radii = sorted({int(r["radius"]) for runs in by_config.values() for r in runs})
-        ax.set_xticks(radii)
+        ax.label_outer()
+    axes[0].set_xticks(sorted({int(r["radius"]) for r in rows}))
     handles = {name: Line2D([], [], color=colours[i], marker="o", markersize=4,
                             label=Path(name).stem) for i, name in enumerate(names)}
     extra = [Line2D([], [], color="grey", linestyle="--", label="minimum time")]
@@ -279,9 +316,19 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
                             label="not reached (time when stopped)"))
     fig.legend(handles=[*handles.values(), *extra], loc="outside lower center",
                ncol=min(5, len(handles) + len(extra)), fontsize=9)
-    for ax in axes[n:]:
+    for i, ax in enumerate(axes[n:], start=n):
         ax.set_visible(False)
+        above = axes[i - cols]  # the bottom panel of its column: it shows the x axis
+        above.xaxis.set_tick_params(labelbottom=True)
+        above.set_xlabel(RADIUS_LABEL)
     return fig
+
+
+def _panel_order(key: tuple[str, str, str]) -> tuple[bool, str, str, int]:
+    """Sweep panels by planner name, the thesis planner (the reference) last, then graph
+    mode and threshold."""
+    planner, graph, threshold = key
+    return (planner == "thesis", planner, graph, int(threshold))
 
 
 def figure_file(out: str | Path, flag: str) -> Path:
@@ -302,13 +349,17 @@ def save(fig: Figure, out: Path) -> None:
 
 def _frame(config: MissionConfig, known: np.ndarray, pois: Sequence[Coord],
            path: Sequence[Coord], chosen: Sequence[Coord], title: str, edge: bool = True
-           ) -> Image.Image:
-    """One animation frame as a palette image."""
-    fig = Figure(figsize=(7.8, 5.6), layout="constrained")
-    ax = fig.subplots()
-    draw_mission(ax, config.grid, known, pois, path, config.target, start=config.start,
-                 chosen=chosen, edge=edge, title=f"{config.name}, r = {config.radius}: {title}",
-                 legend=True)
+           ) -> Figure:
+    """One animation frame, its map in ``FRAME_MAP_BOX`` (no layout engine moves it)."""
+    fig = Figure(figsize=(7.8, 5.6))
+    draw_mission(fig.add_axes(FRAME_MAP_BOX), config.grid, known, pois, path, config.target,
+                 start=config.start, chosen=chosen, edge=edge,
+                 title=f"{config.name}, r = {config.radius}: {title}", legend=True)
+    return fig
+
+
+def _image(fig: Figure) -> Image.Image:
+    """A figure as a palette image (animation frames)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)
     buf.seek(0)
@@ -330,9 +381,17 @@ def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
     return known.mask
 
 
+def outcome_text(status: str, time: float, optimal_time: float | None,
+                 ratio: float | None) -> str:
+    """How a mission ended, its time and, where known, the minimum time and the ratio."""
+    minimum = "" if optimal_time is None else f"min {optimal_time:.2f}"
+    versus = "" if ratio is None else f"x{ratio:.2f}"
+    extra = ", ".join(t for t in (minimum, versus) if t)
+    return f"{status}, time {time:.2f}" + (f" ({extra})" if extra else "")
+
+
 def _outcome(result: SimResult) -> str:
-    text = (f"{result.status}, time {result.time:.2f} "
-            f"(min {result.optimal_time:.2f}, x{result.ratio:.2f})")
+    text = outcome_text(result.status, result.time, result.optimal_time, result.ratio)
     if result.revisits:
         text += f"\n{result.revisits} revisits, {result.back_and_forth} back-and-forth moves"
     return text

@@ -6,9 +6,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import ConfigRecord, FenceEvent, read_records
 from coopnav_mav.logs.tlog import read_tlog
-from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.link import GCS_SYSID
 from coopnav_mav.mavlink.mavsdk_vehicle import MAVSDK_SYSID
 
@@ -19,18 +18,16 @@ def audit_run(run_dir: Path) -> list[str]:
         records, _ = read_records(run_dir / "mission.jsonl")
     except ValueError:  # a log a test broke on purpose: no run of ours wrote it
         return []
-    if not all(isinstance(r, dict) for r in records):
-        return []
-    config = next((r for r in records if r.get("type") == "config"), {})
-    gs = config.get("config", {}).get("ground_station", {})
+    config = next((r for r in records if isinstance(r, ConfigRecord)), None)
+    gs = config.config.get("ground_station", {}) if config is not None else {}
     ours = {gs.get("gcs_sysid", GCS_SYSID), MAVSDK_SYSID}
-    fence = next((r for r in records if r.get("event") == "fence"), None)
+    fence = next((r for r in records if isinstance(r, FenceEvent)), None)
     bad = []
     for role in ("low", "high"):
         path = run_dir / f"{role}.tlog"
         if not path.exists():
             continue
-        box = None if fence is None else fence["local"][role]
+        box = None if fence is None else fence.local[role]
         for msg in read_tlog(path):
             if (msg.get_type() not in ("SET_POSITION_TARGET_LOCAL_NED",
                                        "SET_POSITION_TARGET_GLOBAL_INT")
@@ -40,11 +37,10 @@ def audit_run(run_dir: Path) -> list[str]:
                 bad.append(f"{path}: a {msg.get_type()} left without a fence")
                 continue
             values = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
-            fenced = Fence(tuple(box["north"]), tuple(box["east"]), tuple(box["down"]))
             if not all(math.isfinite(v) for v in values):
                 bad.append(f"{path}: a non-finite setpoint left: {values}")
-            elif msg.type_mask & 0x7 != 0x7 and fenced.check(msg) is not None:
-                bad.append(f"{path}: {fenced.check(msg)}")
+            elif msg.type_mask & 0x7 != 0x7 and box.check(msg) is not None:
+                bad.append(f"{path}: {box.check(msg)}")
     return bad
 
 

@@ -9,13 +9,12 @@ from pathlib import Path
 
 import pytest
 from PIL import Image
+from simulated_log import simulated_log, write_log
 from test_config import GOOD, write
 from test_inputs import refused
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
-from coopnav_mav.logs import MissionLog
-from coopnav_mav.sim import simulate
 
 MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?xml",
          "tiff": b"II*\x00", "webp": b"RIFF"}
@@ -28,18 +27,9 @@ def cfg(tmp_path: Path) -> Path:
 
 def run_dir(tmp_path: Path, cfg: Path) -> Path:
     """A run directory as ``coopnav run`` leaves it, from the simulated mission."""
-    config = load_config(cfg)
-    result = simulate(config)
     d = tmp_path / "run"
     d.mkdir()
-    log = MissionLog(d / "mission.jsonl")
-    log.write("config", config=config.to_dict())
-    for rec, reached in zip(result.records, result.path[1:], strict=False):
-        log.write("step", **rec.to_json(), observed=rec.to_json()["cell"], reached=list(reached))
-    log.write("summary", status="reached", reached=True, steps=result.steps, time=result.time,
-              path=[list(c) for c in result.path], optimal_time=result.reference.optimal_time,
-              flight_time_s=1.0)
-    log.close()
+    write_log(d / "mission.jsonl", simulated_log(load_config(cfg)))
     return d
 
 

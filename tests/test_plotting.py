@@ -9,6 +9,7 @@ import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 from PIL import Image
 
 from coopnav_mav import plotting
@@ -71,8 +72,9 @@ def test_draw_mission_draws_path_pois_and_an_edge_unlike_the_path() -> None:
     handles = draw_mission(ax, c.grid, view.known, view.pois, result.path, c.target,
                            start=c.start)
     labels = {h.get_label() for h in handles}
-    assert {"free", "boundary", "obstacle", "undiscovered", "discovered edge", "flown path",
-            "point of interest", "start", "target"} <= labels
+    assert {"free", "boundary", "obstacle", "free, undiscovered", "boundary, undiscovered",
+            "obstacle, undiscovered", "discovered edge", "flown path", "point of interest",
+            "start", "target"} <= labels
     path_line = next(ln for ln in ax.lines if len(ln.get_xdata()) == len(result.path))
     assert list(zip(path_line.get_xdata(), path_line.get_ydata(), strict=True)) == list(
         result.path)
@@ -83,6 +85,23 @@ def test_draw_mission_draws_path_pois_and_an_edge_unlike_the_path() -> None:
     loops = [ln for ln in ax.lines
              if len(ln.get_xdata()) > 2 and (ln.get_xydata()[0] == ln.get_xydata()[-1]).all()]
     assert loops and all(_look(ln) == edge for ln in loops)
+
+
+@pytest.mark.parametrize("step", [0, 5, None])
+def test_the_legend_has_one_swatch_per_cell_colour_drawn(step: int | None) -> None:
+    c = load_config(FIG3_1)
+    result = simulate(c)
+    known = None if step is None else step_view(c, result, step).known
+    ax = Figure().subplots()
+    handles = draw_mission(ax, c.grid, known, legend=True)
+    (image,) = ax.get_images()
+    drawn = {tuple(np.round(px, 6)) for px in np.asarray(image.get_array()).reshape(-1, 3)}
+    swatches = [h for h in handles if isinstance(h, Patch)]
+    shown = [tuple(np.round(h.get_facecolor()[:3], 6)) for h in swatches]
+    assert sorted(shown) == sorted(drawn)  # each colour drawn once, nothing else
+    legend = ax.get_legend()
+    assert {t.get_text() for t in legend.get_texts()} >= {h.get_label() for h in swatches}
+    assert any("undiscovered" in h.get_label() for h in swatches) == (step is not None)
 
 
 def _look(line: Line2D) -> tuple[object, str]:
@@ -105,6 +124,51 @@ def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None
     (legend,) = fig.legends
     assert {t.get_text() for t in legend.get_texts()} == {"env0", "env1", "env2",
                                                           "minimum time"}
+
+
+def test_sweep_panels_share_their_scales_and_put_the_thesis_planner_last() -> None:
+    rows = [{"config": "env", "planner": planner, "graph": graph,
+             "free_space_threshold": "1", "radius": str(r), "reached": "True",
+             "time": str(scale * (30 - r)), "optimal_time": "20"}
+            for planner, scale in (("thesis", 1), ("dstar-lite", 3), ("wavefront", 2))
+            for graph in ("known", "true-map") for r in range(3, 9)]
+    fig = sweep_figure(rows)  # a sweep CSV may name planners sorting after "thesis"
+    axes = [a for a in fig.axes if a.get_visible()]
+    assert [a.get_title() for a in axes] == [
+        f"planner {p}, graph {g}, threshold 1" for p in ("dstar-lite", "wavefront", "thesis")
+        for g in ("known", "true-map")]
+    assert len({a.get_ylim() for a in axes}) == len({a.get_xlim() for a in axes}) == 1
+    top = max(max(ln.get_ydata()) for a in axes for ln in a.lines)
+    assert axes[-1].get_ylim()[1] >= top  # the thesis panel's scale fits dstar-lite's curve
+    assert all(a.get_shared_y_axes().joined(axes[0], a) for a in axes)
+    assert [bool(a.get_xticklabels()[0].get_visible()) for a in axes[-2:]] == [True, True]
+
+
+def test_a_sweep_with_an_odd_number_of_panels_labels_every_column() -> None:
+    rows = [{"config": "env", "planner": p, "graph": "known", "free_space_threshold": "1",
+             "radius": str(r), "reached": "True", "time": "25", "optimal_time": "20"}
+            for p in ("thesis", "frontier", "oracle") for r in (3, 4)]
+    fig = sweep_figure(rows)
+    axes = [a for a in fig.axes if a.get_visible()]
+    assert axes[1].get_xlabel() == axes[2].get_xlabel() != ""
+    assert axes[1].xaxis.get_tick_params()["labelbottom"]
+
+
+def test_animation_frames_keep_the_map_in_one_place(tmp_path: Path) -> None:
+    config = load_config(THESIS / "complex_01.toml").replace(radius=5)
+    boxes = []
+    for fig in plotting.mission_frames(config):
+        fig.draw_without_rendering()
+        (ax,) = fig.axes
+        boxes.append(tuple(np.round(ax.get_position(original=False).bounds, 6)))
+    assert len(boxes) == simulate(config).steps + 1 and len(set(boxes)) == 1
+    assert plotting.animate(config, tmp_path / "a.gif") == len(boxes)
+    with Image.open(tmp_path / "a.gif") as gif:
+        sizes = set()
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            sizes.add(gif.convert("RGB").size)
+    assert sizes == {(624, 448)}
 
 
 def test_cli_writes_png_and_gif(tmp_path: Path) -> None:

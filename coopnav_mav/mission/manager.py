@@ -172,7 +172,7 @@ class MissionManager:
     # -- events -----------------------------------------------------------------------
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None:
         """Log an event (heartbeat lost / back, mode change, arm, failsafe, abort, ...)."""
-        self._log_event(EventRecord(event=name, vehicle=vehicle and vehicle.name,
+        self._log_event(EventRecord(event=name, vehicle=vehicle.name if vehicle else None,
                                     detail=detail))
 
     def _log_event(self, record: EventRecord) -> None:

@@ -184,5 +184,5 @@ def report_figure(run: RunLog, report: dict[str, Any]) -> Figure:
                  pois_label=f"point of interest (step {last.step})" if last else None,
                  title=f"{setup.name}, r = {setup.radius} (flown): "
                        + outcome_text(report["status"], report["time"],
-                                      report["optimal_time"]))
+                                      report["optimal_time"], report["ratio"]))
     return fig

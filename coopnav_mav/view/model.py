@@ -13,12 +13,22 @@ from typing import Any
 import numpy as np
 
 from coopnav_mav.grid import GridMap, KnownMap
-from coopnav_mav.logs import Record
+from coopnav_mav.logs import (
+    ConfigRecord,
+    EventRecord,
+    FlownStepRecord,
+    FramesEvent,
+    Record,
+    SummaryRecord,
+)
 from coopnav_mav.mission.geo import unrotate
 from coopnav_mav.planning import edge_loops
 from coopnav_mav.plotting import CELL_COLOURS, CHOSEN_COLOUR, UNKNOWN_SHADE
 
 Json = dict[str, Any]
+FRAME_FIELDS = ("step", "cell", "next_cell", "reached", "observed", "pois", "chosen",
+                "chosen_cost", "known_cells", "plan_ms", "setpoint_latency_ms", "trajectory")
+"""The step record's fields a frame carries as they are logged (coordinates as lists)."""
 
 
 def palette() -> Json:
@@ -60,25 +70,25 @@ class ViewModel:
         self.vehicles: Json | None = None
         self._grid: GridMap | None = None
         self._known: KnownMap | None = None
-        self._origins: dict[str, list[float]] = {}
+        self._origins: dict[str, tuple[float, float, float]] = {}
 
     def add(self, record: Record) -> None:
         """Take one mission log record (config, step, event or summary); records come from
         one thread at a time, in the order they were written."""
-        kind = record.get("type")
-        frame = self._frame(record) if kind == "step" and self._grid is not None else None
+        frame = (self._frame(record) if isinstance(record, FlownStepRecord)
+                 and self._grid is not None else None)
         with self.lock:
-            if kind == "config":
+            if isinstance(record, ConfigRecord):
                 self._start(record)
             elif frame is not None:
                 self.frames.append(frame)
-            elif kind == "event":
-                if record.get("event") == "frames":
-                    self._origins = record.get("origins", {})
-                self.events.append({**{k: v for k, v in record.items() if k != "type"},
+            elif isinstance(record, EventRecord):
+                if isinstance(record, FramesEvent):
+                    self._origins = record.origins
+                self.events.append({**record.to_json(with_type=False),
                                     "at_step": len(self.frames)})
-            elif kind == "summary":
-                self.summary = {k: v for k, v in record.items() if k != "type"}
+            elif isinstance(record, SummaryRecord):
+                self.summary = record.to_json(with_type=False)
             else:
                 return
             self._changed()
@@ -120,30 +130,26 @@ class ViewModel:
         self.version += 1
         self.lock.notify_all()
 
-    def _start(self, record: Record) -> None:
-        config = record["config"]
-        mission, world = config["mission"], config["world"]
-        rows = config["map"]["rows"]
+    def _start(self, record: ConfigRecord) -> None:
+        setup = record.setup
+        rows = list(setup.rows)
         self._grid = GridMap.from_rows([row.replace("+", ".") for row in rows])
         self._known = KnownMap(self._grid.width, self._grid.height)
-        self.world = {"name": config["name"], "width": self._grid.width,
-                      "height": self._grid.height, "rows": rows, "start": mission["start"],
-                      "target": mission["target"], "radius": mission["radius"],
-                      "cell_size_m": world["cell_size_m"], "planner": mission["planner"],
-                      "heading_deg": config["map"].get("heading_deg") or 0.0,
-                      "t0": record["t"], "palette": palette()}
+        self.world = {"name": setup.name, "width": self._grid.width,
+                      "height": self._grid.height, "rows": rows, "start": list(setup.start),
+                      "target": list(setup.target), "radius": setup.radius,
+                      "cell_size_m": setup.cell_size_m, "planner": setup.planner,
+                      "heading_deg": setup.heading_deg, "t0": record.t, "palette": palette()}
         self.frames, self.events, self.summary, self.vehicles = [], [], None, None
 
-    def _frame(self, step: Record) -> Json:
+    def _frame(self, step: FlownStepRecord) -> Json:
         """One step record as a frame (called off the model's lock: edge loops take time)."""
         assert self._grid is not None and self._known is not None and self.world is not None
         grid, known = self._grid, self._known
-        known.reveal(tuple(step["observed"]), self.world["radius"])
+        known.reveal(step.observed, self.world["radius"])
         mask = known.mask
-        frame = {k: step.get(k) for k in ("step", "cell", "next_cell", "reached", "observed",
-                                          "pois", "chosen", "chosen_cost", "known_cells",
-                                          "plan_ms", "setpoint_latency_ms")}
-        frame["trajectory"] = step.get("trajectory") or []
+        json = step.to_json(with_type=False)
+        frame = {k: json[k] for k in FRAME_FIELDS}
         frame["known"] = (mask.ravel().astype(np.uint8) + ord("0")).tobytes().decode()
         frame["known_count"] = int(np.count_nonzero(mask))
         frame["edge"] = [[list(grid.coord(c)) for c in loop.cells] for loop in edge_loops(mask)]
@@ -151,5 +157,5 @@ class ViewModel:
             name: cell_position([a + b for a, b in zip(sp, self._origins[name], strict=True)],
                                 self.world["start"], self.world["cell_size_m"],
                                 self.world["heading_deg"])
-            for name, sp in (step.get("setpoints") or {}).items() if name in self._origins}
+            for name, sp in step.setpoints.items() if name in self._origins}
         return frame

@@ -20,7 +20,15 @@ from pymavlink import mavutil
 from setpoint_audit import audit_run
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import MissionLog, TlogWriter, read_records
+from coopnav_mav.logs import (
+    ConfigRecord,
+    FenceEvent,
+    MissionLog,
+    SummaryRecord,
+    TlogWriter,
+    read_records,
+)
+from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.vehicle import wait_until
 from coopnav_mav.mission.run import EXIT_AIRBORNE, EXIT_ERROR, RunError, run_mission
 from coopnav_mav.sim import simulate
@@ -291,7 +299,7 @@ def test_ctrl_c_while_waiting_for_heartbeats_exits_2_with_a_summary(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in err
     assert json.loads(out)["reason"] == "interrupted (Ctrl-C) before take-off"
     records, _ = read_records(next(log_dir.glob("*/mission.jsonl")))
-    assert records[-1]["type"] == "summary" and records[-1]["status"] == "failed"
+    assert isinstance(records[-1], SummaryRecord) and records[-1].status == "failed"
 
 
 def test_a_taken_port_is_one_clear_error(tmp_path, capsys):
@@ -321,10 +329,10 @@ def test_a_log_folder_that_cannot_be_written_is_one_clear_error(tmp_path, capsys
 def test_the_setpoint_audit_flags_what_should_never_have_left(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("fabricated")  # not a run the suite-wide audit reads
     log = MissionLog(tmp_path / "mission.jsonl")
-    log.write("config", config=mission("simple_example").to_dict())
-    log.write("event", event="fence", mission={}, local={
-        "low": {"north": [-5, 5], "east": [-5, 5], "down": [-20, 1]},
-        "high": {"north": [-5, 5], "east": [-5, 5], "down": [-20, 1]}})
+    log.write(ConfigRecord(config=mission("simple_example").to_dict(), urls={},
+                           time_scale=1.0))
+    box = Fence((-5.0, 5.0), (-5.0, 5.0), (-20.0, 1.0))
+    log.write(FenceEvent(mission=box, local={"low": box, "high": box}))
     log.close()
     from pymavlink.dialects.v20 import ardupilotmega as mavlink
     enc = mavlink.MAVLink(None, 255, 190)

@@ -10,9 +10,9 @@ import pytest
 from flying import mission
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import read_records, read_tlog
+from coopnav_mav.logs import read_tlog
 from coopnav_mav.mavlink.flavour import PX4
-from coopnav_mav.mission.report import build_report
+from coopnav_mav.mission.report import build_report, load_run
 from coopnav_mav.sim import simulate
 
 pytestmark = pytest.mark.integration
@@ -48,15 +48,15 @@ def test_flown_path_equals_simulated_path(fly, name, radius, autopilot, backend,
 def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
     summary, _ = fly(mission("simple_example", 3))
     run = Path(summary["run_dir"])
-    records, warning = read_records(run / "mission.jsonl")
+    log, warning = load_run(run)
     assert warning is None
-    steps = [r for r in records if r["type"] == "step"]
+    steps = log.steps
     for role, sysid in (("low", 1), ("high", 2)):
         messages = read_tlog(run / f"{role}.tlog")
         sent = {(round(m.x, 3), round(m.y, 3), round(m.z, 3)) for m in messages
                 if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.target_system == sysid}
         for step in steps:
-            assert tuple(step["setpoints"][role]) in sent
+            assert step.setpoints[role] in sent
         positions = [m for m in messages if m.get_type() == "LOCAL_POSITION_NED"]
         assert positions and all(m.get_srcSystem() == sysid for m in positions)
         assert any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 255 for m in messages)
@@ -67,8 +67,8 @@ def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
         assert messages[first_request].command == 511  # SET_MESSAGE_INTERVAL comes first
         stamps = [m._timestamp for m in messages]
         assert stamps == sorted(stamps)
-    assert records[-1]["type"] == "summary"
-    assert records[-1]["path"] == summary["path"]
+    assert log.summary is not None and log.summary.path is not None
+    assert [list(c) for c in log.summary.path] == summary["path"]
 
 
 @pytest.mark.timeout(120)

@@ -4,12 +4,11 @@ with each autopilot's parameters, read back, and enforced by a mock that breache
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 from test_geo_flight import geo_mission, offset
 
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import AutopilotFenceEvent
 from coopnav_mav.mavlink import MavlinkLink, flavour_of
 from coopnav_mav.mavlink.flavour import Autopilot
 from coopnav_mav.mavlink.guard import Fence
@@ -23,6 +22,7 @@ from coopnav_mav.mavlink.mission_protocol import (
 from coopnav_mav.mavlink.pymavlink_vehicle import PymavlinkVehicle
 from coopnav_mav.mavlink.types import Ned
 from coopnav_mav.mavlink.vehicle import arm_when_ready, wait_until
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import RunError, mock_params
 from mock_vehicles import Fleet, free_udp_port_block
 
@@ -106,17 +106,16 @@ def test_a_geo_referenced_run_installs_the_fence_before_arming(fly):
     config = geo_mission(30.0)
     summary, fleet = fly(config, "ardupilot", speedup=25.0)
     assert summary["reached"]
-    records = read_records(Path(summary["run_dir"]) / "mission.jsonl")[0]
-    events = [r for r in records if r["type"] == "event"]
-    names = [e["event"] for e in events]
-    fenced = [e for e in events if e["event"] == "autopilot_fence"]
-    assert {e["vehicle"] for e in fenced} == {"low", "high"}
+    events = load_run(summary["run_dir"])[0].events
+    names = [e.event for e in events]
+    fenced = [e for e in events if isinstance(e, AutopilotFenceEvent)]
+    assert {e.vehicle for e in fenced} == {"low", "high"}
     assert max(names.index("autopilot_fence"), len(names) - 1 - names[::-1].index(
         "autopilot_fence")) < names.index("armed")
     for v in fleet.vehicles:
         assert v.params.get("fence_enable") == 1
         assert not any(mode in ("BRAKE", "RTL") for _, mode in v.mode_history)
-    polygon = fenced[0]["polygon"]
+    polygon = fenced[0].polygon
     assert len(polygon) >= 4 and all(math.isfinite(x) for p in polygon for x in p)
 
 

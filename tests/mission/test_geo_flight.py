@@ -13,8 +13,9 @@ import pytest
 from flying import mission
 
 from coopnav_mav.config import GeoReference
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import FramesEvent
 from coopnav_mav.logs.tlog import read_tlog
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import RunError
 from coopnav_mav.sim import simulate
 
@@ -101,11 +102,11 @@ def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(fly, autopilot
     assert metres(fixes[0][1], home) < 0.1  # the low vehicle took off where it stood,
     assert metres(home, start) > 10.0  # well away from the start cell
     assert metres(home, start) == pytest.approx(math.hypot(*where.get("away", (12, 9))), rel=0.1)
-    steps = [r for r in read_records(run / "mission.jsonl")[0] if r["type"] == "step"]
+    steps = load_run(run)[0].steps
     assert len(steps) == summary["steps"] > 5
     for record in steps:
-        last = [p for t, p in fixes if t <= record["t"]][-1]
-        cell = tuple(record["reached"])
+        last = [p for t, p in fixes if t <= record.t][-1]
+        cell = record.reached
         assert metres(last, centre(config.geo, size, cell)) <= capture, cell
     target = centre(config.geo, size, config.target)
     assert metres(fixes[-1][1], target) <= capture  # landed at the target
@@ -126,9 +127,9 @@ def test_end_action_rtl_brings_both_vehicles_back_to_their_launch_points(fly):
         lat, lon, _ = v.global_position
         assert metres((lat, lon), (v.home.lat, v.home.lon)) < 1.5
         assert v.landed and not v.armed
-    launch = next(e for e in read_records(run / "mission.jsonl")[0]
-                  if e["type"] == "event" and e["event"] == "frames")["launch"]
-    assert math.hypot(*launch["low"][:2]) > 10.0  # the low vehicle stood off the start cell
+    frames = next(e for e in load_run(run)[0].events if isinstance(e, FramesEvent))
+    assert frames.launch is not None
+    assert math.hypot(*frames.launch["low"][:2]) > 10.0  # the low vehicle stood off the start cell
 
 
 

@@ -12,7 +12,7 @@ import pytest
 from flying import CONFIGS, mission, with_urls
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import SummaryRecord, read_records
 from coopnav_mav.mission.run import RunError, run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import Faults
@@ -41,8 +41,8 @@ def last_summary(log_dir: Path) -> dict:
     (run,) = log_dir.iterdir()
     records, warning = read_records(run / "mission.jsonl")
     assert warning is None
-    assert records[-1]["type"] == "summary"
-    return records[-1]
+    assert isinstance(records[-1], SummaryRecord)
+    return records[-1].to_json(with_type=False)
 
 
 @pytest.mark.timeout(60)

@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 from flying import mission, with_urls
 
-from coopnav_mav.logs import read_records
 from coopnav_mav.logs.tlog import read_tlog
 from coopnav_mav.mavlink.flavour import PX4
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 
@@ -60,8 +60,8 @@ def test_setpoints_carry_the_cruise_velocity_along_the_trajectory(fly):
     assert speeds == {config.world.speed_m_s}
     # the last setpoint, over the target, stops there: position only
     assert low[-1].type_mask == PX4.position_type_mask
-    steps = [r for r in read_records(run / "mission.jsonl")[0] if r["type"] == "step"]
-    assert [s["reached"] for s in steps] == [s["next_cell"] for s in steps]
+    steps = load_run(run)[0].steps
+    assert [s.reached for s in steps] == [s.next_cell for s in steps]
 
 
 @pytest.mark.timeout(90)

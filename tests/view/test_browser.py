@@ -12,7 +12,7 @@ import pytest
 from page import dom_state, screenshot, wait_for
 
 from coopnav_mav.config import load_config
-from coopnav_mav.logs import read_records
+from coopnav_mav.mission.report import RunLog, load_run
 from coopnav_mav.mission.run import run_mission
 from coopnav_mav.view.live import LiveView, replay_view
 
@@ -28,7 +28,7 @@ class LiveRun:
     """What the page showed while a mock mission flew with the view attached."""
 
     run_dir: Path
-    records: list[dict[str, Any]]
+    log: RunLog
     seen: dict[str, set[tuple[float, float, float]]]
     before_reload: dict[str, Any]
     after_reload: dict[str, Any]
@@ -73,29 +73,27 @@ def live_run(browser: Any, tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
         "return performance.getEntriesByType('resource').map((e) => e.name)")
     assert reload is not None, "the mission ended before the page could be reloaded"
     run_dir = Path(summary["run_dir"])
-    records, warning = read_records(run_dir / "mission.jsonl")
+    log, warning = load_run(run_dir)
     assert warning is None
-    return LiveRun(run_dir, records, seen, *reload, final, fetched, view.url)
+    return LiveRun(run_dir, log, seen, *reload, final, fetched, view.url)
 
 
-def _of(records: list[dict[str, Any]], kind: str) -> list[dict[str, Any]]:
-    return [r for r in records if r["type"] == kind]
+def _lists(cells: Any) -> list[list[int]]:
+    return [list(c) for c in cells]
 
 
-def assert_shows_the_end(state: dict[str, Any], records: list[dict[str, Any]]) -> None:
+def assert_shows_the_end(state: dict[str, Any], log: RunLog) -> None:
     """The page's state is the log's last step and summary."""
-    config = records[0]["config"]["mission"]
-    steps, summary = _of(records, "step"), _of(records, "summary")[-1]
-    last = steps[-1]
+    steps, summary, last = log.steps, log.summary, log.steps[-1]
+    assert summary is not None and summary.path is not None
     assert state["steps"] == len(steps) and state["index"] == len(steps) - 1
-    assert state["path"] == [config["start"]] + [s["reached"] for s in steps]
-    assert state["path"] == summary["path"]
-    assert sorted(state["pois"]) == sorted(last["pois"])
-    assert state["trajectory"] == last["trajectory"]
-    assert len(state["known"]) == last["known_cells"]
+    assert state["path"] == _lists(log.path) == _lists(summary.path)
+    assert sorted(state["pois"]) == sorted(_lists(last.pois))
+    assert state["trajectory"] == _lists(last.trajectory)
+    assert len(state["known"]) == last.known_cells
     assert state["edges"] >= 1
-    assert state["status"] == summary["status"] == "reached"
-    assert state["events"] == [e["event"] for e in _of(records, "event")]
+    assert state["status"] == summary.status == "reached"
+    assert state["events"] == [e.event for e in log.events]
 
 
 def test_page_shows_both_vehicles_moving(live_run: LiveRun) -> None:
@@ -123,17 +121,18 @@ def test_page_survives_a_reload_mid_mission(live_run: LiveRun) -> None:
 
 
 def test_final_page_equals_the_mission_log(live_run: LiveRun) -> None:
-    assert_shows_the_end(live_run.final, live_run.records)
-    target = live_run.records[0]["config"]["mission"]["target"]
-    altitudes = _of(live_run.records, "summary")[-1]["altitudes"]
+    assert_shows_the_end(live_run.final, live_run.log)
+    target = live_run.log.setup.target
+    assert live_run.log.summary is not None
+    altitudes = live_run.log.summary.altitudes or {}
     for name, v in live_run.final["vehicles"].items():  # commanded, over the target
-        assert [round(v["x"]), round(v["y"])] == target
+        assert (round(v["x"]), round(v["y"])) == target
         assert v["alt"] == pytest.approx(altitudes[name], abs=0.01)
 
 
 def test_replay_plays_to_the_last_step(browser: Any, live_run: LiveRun) -> None:
-    steps = _of(live_run.records, "step")
-    start = live_run.records[0]["config"]["mission"]["start"]
+    steps = live_run.log.steps
+    start = list(live_run.log.setup.start)
     with replay_view(live_run.run_dir) as view:
         browser.get(view.url)
         wait_for(browser, lambda s: s["connection"] == "live" and s["steps"] == len(steps),
@@ -141,13 +140,13 @@ def test_replay_plays_to_the_last_step(browser: Any, live_run: LiveRun) -> None:
         browser.execute_script("const s = document.getElementById('slider');"
                                "s.value = 0; s.dispatchEvent(new Event('input'));")
         first = wait_for(browser, lambda s: s["index"] == 0, "the first step")
-        assert first["path"] == [start, steps[0]["reached"]]
-        assert sorted(first["pois"]) == sorted(steps[0]["pois"])
+        assert first["path"] == [start, list(steps[0].reached)]
+        assert sorted(first["pois"]) == sorted(_lists(steps[0].pois))
         browser.find_element("id", "play").click()
         wait_for(browser, lambda s: s["index"] >= len(steps) // 2, "the middle of the replay")
         screenshot(browser, "replay")
         end = wait_for(browser, lambda s: s["index"] == len(steps) - 1, "the last step")
-        assert_shows_the_end(end, live_run.records)
+        assert_shows_the_end(end, live_run.log)
 
 
 def test_replay_follows_a_log_still_being_written(browser: Any, live_run: LiveRun,
@@ -163,5 +162,5 @@ def test_replay_follows_a_log_still_being_written(browser: Any, live_run: LiveRu
         with open(log, "a") as f:
             f.write("".join(lines[first_steps:]))
         end = wait_for(browser, lambda s: s["status"] is not None, "the rest of the log")
-        assert_shows_the_end(end, live_run.records)
+        assert_shows_the_end(end, live_run.log)
 

@@ -7,6 +7,7 @@ import pytest
 from records import simulated_records
 
 from coopnav_mav.grid import KnownMap
+from coopnav_mav.logs import EventRecord, FlownStepRecord, FramesEvent
 from coopnav_mav.planning import edge_loops
 from coopnav_mav.sim import simulate
 from coopnav_mav.view.model import ViewModel, cell_position
@@ -17,30 +18,32 @@ def test_frames_hold_the_planners_known_map_edge_pois_and_trajectory():
     model = ViewModel()
     for r in records:
         model.add(r)
-    steps = [r for r in records if r["type"] == "step"]
+    steps = [r for r in records if isinstance(r, FlownStepRecord)]
     assert len(model.frames) == len(steps) == simulate(config).steps
     known = KnownMap(config.grid.width, config.grid.height)
     for frame, step in zip(model.frames, steps, strict=True):
-        known.reveal(tuple(step["observed"]), config.radius)
-        assert frame["known_count"] == step["known_cells"]
+        known.reveal(step.observed, config.radius)
+        assert frame["known_count"] == step.known_cells
         mask = np.array([c == "1" for c in frame["known"]]).reshape(known.mask.shape)
         assert (mask == known.mask).all()
         assert frame["edge"] == [[list(config.grid.coord(c)) for c in loop.cells]
                                  for loop in edge_loops(known.mask)]
-        assert (frame["pois"], frame["trajectory"]) == (step["pois"], step["trajectory"])
-    assert model.summary["path"] == [list(config.start)] + [s["reached"] for s in steps]
+        assert frame["pois"] == [list(p) for p in step.pois]
+        assert frame["trajectory"] == [list(c) for c in step.trajectory]
+    assert model.summary["path"] == [list(config.start)] + [list(s.reached) for s in steps]
 
 
 def test_commanded_positions_are_setpoints_in_grid_coordinates():
     _, records = simulated_records()
-    records[1]["origins"]["high"] = [2.0, -4.0, 0.0]  # high's local origin 1 cell north, 2 west
-    step = records[2]
-    north, east, _ = step["setpoints"]["high"]
-    step["setpoints"]["high"] = [north - 2.0, east + 4.0, -6.0]  # the same place, own frame
+    frames, step = records[1], records[2]
+    assert isinstance(frames, FramesEvent) and isinstance(step, FlownStepRecord)
+    frames.origins["high"] = (2.0, -4.0, 0.0)  # high's local origin 1 cell north, 2 west
+    north, east, _ = step.setpoints["high"]
+    step.setpoints["high"] = (north - 2.0, east + 4.0, -6.0)  # the same place, own frame
     model = ViewModel()
     for r in records[:3]:
         model.add(r)
-    x, y = step["reached"]
+    x, y = step.reached
     assert model.frames[0]["commanded"] == {"high": {"x": x, "y": y, "alt": 6.0},
                                             "low": {"x": x, "y": y, "alt": 2.0}}
 
@@ -50,7 +53,7 @@ def test_events_know_how_many_steps_came_before_them():
     model = ViewModel()
     for r in records[:4]:
         model.add(r)
-    model.add({"type": "event", "t": 105.0, "event": "failsafe", "vehicle": "low"})
+    model.add(EventRecord(t=105.0, event="failsafe", vehicle="low"))
     assert [(e["event"], e["at_step"]) for e in model.events] == [("frames", 0),
                                                                   ("failsafe", 2)]
 
@@ -80,7 +83,7 @@ def test_since_gives_only_what_a_client_has_not_seen():
     seen = model.snapshot()
     model.add(records[4])
     delta = model.since(len(seen["frames"]), len(seen["events"]))
-    assert [f["step"] for f in delta["frames"]] == [records[4]["step"]]
+    assert [f["step"] for f in delta["frames"]] == [getattr(records[4], "step", None)]
     assert delta["events"] == [] and delta["version"] == seen["version"] + 1
 
 

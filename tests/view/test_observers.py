@@ -13,28 +13,30 @@ import pytest
 from records import CONFIGS, simulated_records
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import MissionLog, RecordTail
+from coopnav_mav.logs import FlownStepRecord, MissionLog, RecordTail
 from coopnav_mav.view.live import LiveView
 
 
 def test_observers_get_every_record_in_order_once_it_is_on_disk(tmp_path):
+    _, records = simulated_records()
     path = tmp_path / "mission.jsonl"
     log = MissionLog(path)
     seen = []
 
     def observer(record):
         on_disk = [json.loads(line) for line in path.read_text().splitlines()]
-        seen.append((record, on_disk[-1] == record))
+        seen.append((record, on_disk[-1] == record.to_json()))
 
     unsubscribe = log.subscribe(observer)
-    written = [log.write("config", config={}), log.write("step", step=0)]
+    written = [log.write(records[0]), log.write(records[2])]
     unsubscribe()
-    log.write("summary")
+    log.write(records[-1])
     log.close()
     assert seen == [(r, True) for r in written]
 
 
 def test_an_observer_that_raises_is_dropped_and_the_log_goes_on(tmp_path):
+    _, records = simulated_records()
     log = MissionLog(tmp_path / "mission.jsonl")
     good = []
 
@@ -44,21 +46,23 @@ def test_an_observer_that_raises_is_dropped_and_the_log_goes_on(tmp_path):
     log.subscribe(bad)
     log.subscribe(good.append)
     with pytest.warns(RuntimeWarning, match="dropped: boom"):
-        log.write("step", step=0)
-    log.write("step", step=1)
+        log.write(records[2])
+    log.write(records[3])
     log.close()
-    assert [r["step"] for r in good] == [0, 1]
+    assert [r.step for r in good] == [0, 1]
     assert len((tmp_path / "mission.jsonl").read_text().splitlines()) == 2
 
 
 def test_the_tail_returns_complete_lines_only(tmp_path):
+    _, records = simulated_records()
+    config, step = (json.dumps(records[i].to_json()) for i in (0, 2))
     path = tmp_path / "mission.jsonl"
-    path.write_text('{"type": "config"}\n{"type": "st')
+    path.write_text(f"{config}\n{step[:20]}")
     tail = RecordTail(path)
-    assert tail.read() == [{"type": "config"}]
+    assert tail.read() == [records[0]]
     assert tail.read() == []
     with open(path, "a") as f:
-        f.write('ep", "step": 0}\n\nnot json\n')
+        f.write(f"{step[20:]}\n\nnot json\n")
     with pytest.raises(ValueError, match="line 4 is not valid JSON"):
         tail.read()
 
@@ -69,7 +73,7 @@ def test_the_live_view_takes_the_records_queued_right_before_close():
     for r in records:
         view.on_record(r)
     view.close()
-    assert len(view.model.frames) == len([r for r in records if r["type"] == "step"])
+    assert len(view.model.frames) == len([r for r in records if isinstance(r, FlownStepRecord)])
     assert view.model.summary is not None
 
 

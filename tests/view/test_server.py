@@ -12,12 +12,13 @@ from typing import Any
 import pytest
 from records import simulated_records
 
+from coopnav_mav.logs import FlownStepRecord, Record
 from coopnav_mav.view.model import ViewModel
 from coopnav_mav.view.server import ViewError, ViewServer, is_loopback, parse_address
 
 
 @pytest.fixture
-def served() -> Iterator[tuple[ViewModel, ViewServer, list[dict[str, Any]]]]:
+def served() -> Iterator[tuple[ViewModel, ViewServer, list[Record]]]:
     """A model holding the first two steps of a mission, served on a free loopback port."""
     _, records = simulated_records()
     model = ViewModel()
@@ -84,7 +85,7 @@ def test_a_stream_starts_with_the_state_then_sends_coalesced_updates(served):
     events = _events(response)
     name, state = next(events)
     assert name == "state" and [f["step"] for f in state["frames"]] == [0, 1]
-    steps = [r for r in records if r["type"] == "step"][2:]
+    steps = [r for r in records if isinstance(r, FlownStepRecord)][2:]
     for r in steps:  # a burst, far faster than the stream's rate limit
         model.add(r)
     frames, updates = list(state["frames"]), 0

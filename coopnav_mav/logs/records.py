@@ -1,0 +1,384 @@
+"""The records of ``mission.jsonl`` as dataclasses: the one place that knows their fields.
+
+Each record is one JSON object: ``type`` and ``t`` (Unix seconds) beside the record's own
+fields (coordinates as lists). ``record_from_json`` reads one back and turns a missing or
+unknown field, or a value of the wrong kind, into a ``RecordError`` that names it, so a
+renamed field fails loudly instead of reading as nothing. A field that is None and
+optional (it has a default) is left out of the JSON.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any, ClassVar, TypeVar, Union, cast, get_args, get_origin, get_type_hints
+
+from coopnav_mav.grid import Coord
+from coopnav_mav.mavlink.guard import Fence
+
+Triple = tuple[float, float, float]
+"""A mission-frame or local NED point (north, east, down), metres."""
+
+
+class RecordError(ValueError):
+    """A mission log record that lacks a field of its type, has one it does not know, or
+    holds a value of the wrong kind."""
+
+
+def _now() -> float:
+    return round(time.time(), 6)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LogRecord:
+    """What every record has: its ``type`` (``TYPE``) and ``t``, when it was made."""
+
+    TYPE: ClassVar[str]
+    t: float = field(default_factory=_now)
+
+    def to_json(self, with_type: bool = True) -> dict[str, Any]:
+        """The record as a JSON object (without ``type`` when nested in another record)."""
+        out = {"type": self.TYPE} if with_type else {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.init and not (value is None and _optional(f)):
+                out[f.name] = _to_json(value)
+        return out
+
+
+@dataclass(frozen=True)
+class MissionSetup:
+    """The parts of the logged config that reading a run needs."""
+
+    name: str
+    rows: tuple[str, ...]
+    """The map's rows, y = 1 first: ``.`` free, ``+`` obstacle boundary, ``#`` obstacle."""
+    start: Coord
+    target: Coord
+    radius: int
+    planner: str
+    cell_size_m: float
+    speed_m_s: float
+    end_action: str = "land"
+    heading_deg: float = 0.0
+    origin: tuple[float, float] | None = None
+    """The start cell's centre (lat, lon) on a geo-referenced map; None: not referenced."""
+
+
+SETUP_KEYS = {"name": ("name",), "rows": ("map", "rows"), "start": ("mission", "start"),
+              "target": ("mission", "target"), "radius": ("mission", "radius"),
+              "planner": ("mission", "planner"), "cell_size_m": ("world", "cell_size_m"),
+              "speed_m_s": ("world", "speed_m_s"), "end_action": ("mission", "end_action"),
+              "heading_deg": ("map", "heading_deg"), "origin": ("map", "origin")}
+"""Where each ``MissionSetup`` field sits in ``MissionConfig.to_dict()``."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConfigRecord(LogRecord):
+    """The first record: the resolved config (``MissionConfig.to_dict()``), each vehicle's
+    URL and how fast the vehicles' clocks run."""
+
+    TYPE: ClassVar[str] = "config"
+    config: dict[str, Any]
+    urls: dict[str, str]
+    time_scale: float
+    setup: MissionSetup = field(init=False, repr=False, compare=False)
+    """The config's fields a reader of the run needs, checked when the record is made."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "config", json.loads(json.dumps(self.config)))  # as read
+        found: dict[str, Any] = {}
+        for name, path in SETUP_KEYS.items():
+            value: Any = self.config
+            for key in path:
+                value = value.get(key) if isinstance(value, dict) else None
+            if value is not None:
+                found[name] = value
+        setup = MissionSetup(**_parse_fields(MissionSetup, found, "the logged config"))
+        object.__setattr__(self, "setup", setup)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FlownStepRecord(LogRecord):
+    """One flown step: the planner's decision (``sim.StepRecord``) and what the vehicles
+    did with it."""
+
+    TYPE: ClassVar[str] = "step"
+    step: int
+    cell: Coord
+    next_cell: Coord | None
+    high_cell: Coord
+    high_next_cell: Coord | None
+    pois: tuple[Coord, ...]
+    chosen: Coord | None
+    chosen_cost: float | None
+    known_cells: int
+    revisits: int
+    back_and_forth: int
+    observed: Coord
+    """The cell the high vehicle was over when the window was observed."""
+    new_cells: int
+    reached: Coord
+    """The cell the low vehicle was captured over."""
+    plan_ms: float
+    trajectory: tuple[Coord, ...]
+    setpoint_latency_ms: float
+    """Plan decision to both setpoints on the wire."""
+    setpoints: dict[str, Triple]
+    """Each vehicle's setpoint in its local NED frame."""
+    arrival_s: dict[str, float]
+    """Wall seconds each vehicle took to arrive."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class EventRecord(LogRecord):
+    """Something that happened: ``event`` names it, ``vehicle`` the vehicle (None: the
+    mission), ``detail`` its other fields. The events a reader relies on have their own
+    class (``FramesEvent``, ``FenceEvent``, ``AutopilotFenceEvent``)."""
+
+    TYPE: ClassVar[str] = "event"
+    EVENT: ClassVar[str | None] = None
+    event: str
+    vehicle: str | None = None
+    detail: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.EVENT is not None and (self.event != self.EVENT or self.detail):
+            raise RecordError(f"a {self.EVENT} event takes its own fields only")
+
+    def to_json(self, with_type: bool = True) -> dict[str, Any]:
+        """The event as a JSON object, its ``detail`` beside the other fields."""
+        out = super().to_json(with_type)
+        return {**out, **_to_json(out.pop("detail", {}))}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FramesEvent(EventRecord):
+    """Where each vehicle's local origin lies in the mission frame, the two flight
+    altitudes (m above the start cell) and, on a geo-referenced map, where each vehicle
+    stood at take-off."""
+
+    EVENT: ClassVar[str | None] = "frames"
+    event: str = "frames"
+    origins: dict[str, Triple]
+    altitudes: dict[str, float]
+    launch: dict[str, Triple] | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class FenceEvent(EventRecord):
+    """The mission fence in the mission frame and each vehicle's in its local frame."""
+
+    EVENT: ClassVar[str | None] = "fence"
+    event: str = "fence"
+    mission: Fence
+    local: dict[str, Fence]
+
+
+@dataclass(frozen=True, kw_only=True)
+class AutopilotFenceEvent(EventRecord):
+    """The geofence put on one vehicle's autopilot: (lat, lon) vertices and a ceiling (m
+    above its home)."""
+
+    EVENT: ClassVar[str | None] = "autopilot_fence"
+    event: str = "autopilot_fence"
+    polygon: tuple[tuple[float, float], ...]
+    ceiling_m: float
+
+
+EVENTS: dict[str, type[EventRecord]] = {
+    c.EVENT: c for c in (FramesEvent, FenceEvent, AutopilotFenceEvent) if c.EVENT}
+
+
+@dataclass(frozen=True)
+class VehicleOutcome:
+    """Where one vehicle ended up: ``state`` ``down``, ``airborne`` or ``unknown``; for a
+    vehicle not seen down, its last arming, mode and altitude (m above the start cell)."""
+
+    state: str
+    armed: bool | None = None
+    mode: str | None = None
+    altitude_m: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The outcome, its unknown fields left out."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+
+
+@dataclass(frozen=True)
+class Phases:
+    """Vehicle seconds (wall time times the speedup) each phase of a mission took; a
+    phase that never ran is 0."""
+
+    preflight_s: float
+    takeoff_s: float
+    steps_s: float
+    landing_s: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class SummaryRecord(LogRecord):
+    """The last record, also ``coopnav run --json``: the sim result's fields, the flight's
+    figures, where each vehicle ended up, and on an abort ``status`` ``aborted`` with its
+    reason. A run that failed before it flew has only ``status``, ``reached`` and the
+    reason."""
+
+    TYPE: ClassVar[str] = "summary"
+    status: str
+    reached: bool
+    steps: int | None = None
+    time: float | None = None
+    cost: float | None = None
+    path: tuple[Coord, ...] | None = None
+    first_pois: tuple[Coord, ...] | None = None
+    optimal_time: float | None = None
+    optimal_cost: float | None = None
+    shortest_time: float | None = None
+    revisits: int | None = None
+    back_and_forth: int | None = None
+    high_path: tuple[Coord, ...] | None = None
+    flight_time_s: float | None = None
+    """First arming to both landed, wall seconds."""
+    phases: Phases | None = None
+    path_length_m: float | None = None
+    events: tuple[EventRecord, ...] | None = None
+    altitudes: dict[str, float] | None = None
+    vehicles: dict[str, VehicleOutcome] | None = None
+    abort_reason: str | None = None
+    reason: str | None = None
+
+    def to_summary(self, run_dir: str) -> dict[str, Any]:
+        """The ``--json`` summary: the record's fields without ``type`` and ``t``, and the
+        run directory."""
+        out = self.to_json(with_type=False)
+        del out["t"]
+        return {**out, "run_dir": run_dir}
+
+    @classmethod
+    def from_summary(cls, summary: Mapping[str, Any]) -> SummaryRecord:
+        """The record of a ``--json`` summary (``to_summary``)."""
+        return _record_of(cls, {k: v for k, v in summary.items() if k != "run_dir"})
+
+
+Record = ConfigRecord | FlownStepRecord | EventRecord | SummaryRecord
+R = TypeVar("R", bound=LogRecord)
+RECORDS: dict[str, type[LogRecord]] = {
+    c.TYPE: c for c in (ConfigRecord, FlownStepRecord, EventRecord, SummaryRecord)}
+
+
+def record_from_json(obj: object) -> Record:
+    """The record of one parsed JSON line; ``RecordError`` for anything else."""
+    if not isinstance(obj, dict):
+        raise RecordError("not a JSON object")
+    kind = obj.get("type")
+    cls = RECORDS.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise RecordError(f"unknown record type {kind!r}")
+    record = _record_of(cls, {k: v for k, v in obj.items() if k != "type"})
+    assert isinstance(record, Record)
+    return record
+
+
+def _record_of(cls: type[R], obj: Mapping[str, Any]) -> R:
+    """The record of one JSON object's fields (``type`` already checked or absent); an
+    event of a kind with its own class is of that class, any other keeps its fields other
+    than ``t``, ``event`` and ``vehicle`` as ``detail``."""
+    if not issubclass(cls, EventRecord):
+        return cls(**_parse_fields(cls, obj, _what(cls)))
+    event = obj.get("event")
+    kind = EVENTS.get(event) if isinstance(event, str) else None
+    if kind is not None:
+        return cast(R, kind(**_parse_fields(kind, obj, f"a {event} event")))
+    known = {"t", "event", "vehicle"}
+    fields = _parse_fields(EventRecord, {k: v for k, v in obj.items() if k in known},
+                           "an event record")
+    return cls(**fields, detail={k: v for k, v in obj.items() if k not in known})
+
+
+# -- conversion -------------------------------------------------------------------------
+def _what(cls: type) -> str:
+    kind = getattr(cls, "TYPE", None)
+    return f"a {kind} record" if kind else f"a {cls.__name__}"
+
+
+def _optional(f: dataclasses.Field[Any]) -> bool:
+    return f.default is None
+
+
+def _to_json(value: Any) -> Any:
+    if isinstance(value, LogRecord):
+        return value.to_json(with_type=False)
+    if hasattr(value, "to_json"):
+        return value.to_json()
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, tuple | list):
+        return [_to_json(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _to_json(v) for k, v in value.items()}
+    return value
+
+
+@cache
+def _hints(cls: type) -> dict[str, Any]:
+    return get_type_hints(cls)
+
+
+def _parse_fields(cls: type, obj: Mapping[str, Any], what: str) -> dict[str, Any]:
+    """The keyword arguments of dataclass ``cls`` from a JSON object's fields."""
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(obj) - set(fields))
+    if unknown:
+        raise RecordError(f"{what} has an unknown field {unknown[0]!r}")
+    hints = _hints(cls)
+    out = {}
+    for name, f in fields.items():
+        if name in obj:
+            out[name] = _convert(obj[name], hints[name], f"field {name!r} of {what}")
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise RecordError(f"{what} has no field {name!r}")
+    return out
+
+
+def _convert(value: Any, hint: Any, where: str) -> Any:
+    """``value`` read as type ``hint`` (lists become tuples, objects dataclasses)."""
+    origin, args = get_origin(hint), get_args(hint)
+    if hint is Any:
+        return value
+    if origin in (Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        for arg in (a for a in args if a is not type(None)):
+            try:
+                return _convert(value, arg, where)
+            except RecordError:
+                continue
+        raise RecordError(f"{where} is {value!r}, not a {hint}")
+    if origin is tuple:
+        if not isinstance(value, list) or (
+                not (len(args) == 2 and args[1] is Ellipsis) and len(value) != len(args)):
+            raise RecordError(f"{where} is {value!r}, not a list of {len(args)}")
+        kinds = [args[0]] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
+        return tuple(_convert(v, k, where) for v, k in zip(value, kinds, strict=True))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise RecordError(f"{where} is {value!r}, not an object")
+        return {k: _convert(v, args[1], f"{where}[{k!r}]") for k, v in value.items()}
+    if isinstance(hint, type) and issubclass(hint, LogRecord):
+        if not isinstance(value, dict):
+            raise RecordError(f"{where} is {value!r}, not an object")
+        return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
+    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
+        if not isinstance(value, dict):
+            raise RecordError(f"{where} is {value!r}, not an object")
+        return hint(**_parse_fields(hint, value, where))
+    if hint is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if hint in (int, str, bool) and type(value) is hint:
+        return value
+    raise RecordError(f"{where} is {value!r}, not a {getattr(hint, '__name__', hint)}")
