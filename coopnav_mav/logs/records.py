@@ -154,7 +154,8 @@ class EventRecord(LogRecord):
     def to_json(self, with_type: bool = True) -> dict[str, Any]:
         """The event as a JSON object, its ``detail`` beside the other fields."""
         out = super().to_json(with_type)
-        return {**out, **_to_json(out.pop("detail", {}))}
+        detail = out.pop("detail", {})
+        return {**out, **detail}
 
 
 @dataclass(frozen=True, kw_only=True)
