@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from coopnav_mav.config import MAX_MAP_SIDE, ConfigError, parse_config
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord
@@ -56,12 +58,12 @@ def rows_from_image(path: str | Path, threshold: int = DEFAULT_THRESHOLD, cell_p
         raise MapImportError(f"{path}: not an image Pillow can read ({exc})") from None
     width, height = math.ceil(grey.width / cell_px), math.ceil(grey.height / cell_px)
     _check_size(path, width, height)
-    pixels = grey.load()
+    pixels = np.asarray(grey)  # [y, x], 0 (black) .. 255
     rows = []
     for cy in range(height):
         row = []
         for cx in range(width):
-            dark = any(pixels[x, y] < threshold
+            dark = any(pixels[y, x] < threshold
                        for y in range(cy * cell_px, min((cy + 1) * cell_px, grey.height))
                        for x in range(cx * cell_px, min((cx + 1) * cell_px, grey.width)))
             row.append("#" if dark else ".")

@@ -86,8 +86,8 @@ def to_networkx(grid: GridMap, weights: Weights = Weights(), mask: np.ndarray | 
 def _neighbours(width: int, height: int) -> np.ndarray:
     """(N + 1, 8) flat indices of each cell's neighbour per move; N (a sentinel) off-map."""
     n = width * height
-    xs, ys = np.meshgrid(np.arange(width), np.arange(height))
-    xs, ys = xs.ravel(), ys.ravel()
+    grid_x, grid_y = np.meshgrid(np.arange(width), np.arange(height))
+    xs, ys = grid_x.ravel(), grid_y.ravel()
     out = np.full((n + 1, 8), n, dtype=np.int64)
     for k, (dx, dy) in enumerate(MOVES):
         nx_, ny_ = xs + dx, ys + dy

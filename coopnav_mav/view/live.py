@@ -7,6 +7,7 @@ import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
+from typing import Self
 
 from coopnav_mav.logs import Record, RecordTail, VehicleSampler
 from coopnav_mav.mission.report import load_run
@@ -39,7 +40,7 @@ class View:
         """The page's address."""
         return self.server.url
 
-    def start(self) -> View:
+    def start(self) -> Self:
         """Serve the page and start feeding the model; the view."""
         self.server.start()
         self._thread.start()
@@ -52,7 +53,7 @@ class View:
             self._thread.join()
         self.server.close()
 
-    def __enter__(self) -> View:
+    def __enter__(self) -> Self:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:

@@ -168,8 +168,10 @@ class _Handler(BaseHTTPRequestHandler):
             version, frames, events = state["version"], len(state["frames"]), len(state["events"])
             while True:
                 with model.lock:
-                    model.lock.wait_for(lambda v=version: model.version != v or view.stopping(),
-                                        KEEPALIVE_S)
+                    def moved_on(seen: int = version) -> bool:
+                        return model.version != seen or view.stopping()
+
+                    model.lock.wait_for(moved_on, KEEPALIVE_S)
                     stopping = view.stopping()
                 if model.version != version:
                     delta = model.since(frames, events)
