@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from coopnav_mav.config import MissionConfig, load_config
-from coopnav_mav.logs import read_records
 from coopnav_mav.mavlink import Autopilot, flavour_of
 from coopnav_mav.mission.manager import step_reach_m
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import free_udp_port_block
 
@@ -59,19 +59,18 @@ def fly_external(config: MissionConfig, speedup: float, log_dir: Path) -> dict[s
     finally:
         mocks.terminate()
         mocks.wait(timeout=10)
-    records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
-    steps = [r for r in records if r["type"] == "step"]
+    steps = load_run(summary["run_dir"])[0].steps
     # the time the vehicles need to come within reach of the next cell, at cruise speed
     accept = step_reach_m(config, (flavour_of(Autopilot.PX4),))
-    ideal = [(config.world.cell_size_m * (math.sqrt(2) if r["cell"][0] != r["reached"][0]
-              and r["cell"][1] != r["reached"][1] else 1) - accept)
+    ideal = [(config.world.cell_size_m * (math.sqrt(2) if r.cell[0] != r.reached[0]
+              and r.cell[1] != r.reached[1] else 1) - accept)
              / config.world.speed_m_s / speedup for r in steps]
-    arrival = [max(r["arrival_s"].values()) for r in steps]
+    arrival = [max(r.arrival_s.values()) for r in steps]
     return {
         "speedup": speedup, "reached": summary["reached"], "steps": summary["steps"],
         "wall_s": wall, "cpu_per_vehicle": cpu / wall / 2,
-        "latency_ms": [r["setpoint_latency_ms"] for r in steps],
-        "plan_ms": [r["plan_ms"] for r in steps],
+        "latency_ms": [r.setpoint_latency_ms for r in steps],
+        "plan_ms": [r.plan_ms for r in steps],
         "step_overhead_ms": [(a - i) * 1e3 for a, i in zip(arrival, ideal, strict=True)],
     }
 

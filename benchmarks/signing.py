@@ -27,8 +27,8 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.config import MissionConfig, load_config
-from coopnav_mav.logs import read_records
 from coopnav_mav.mavlink.signing import Signing, passphrase_key
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import free_udp_port_block
 
@@ -63,9 +63,8 @@ def fly(config: MissionConfig, speedup: float, log_dir: Path, key_file: Path | N
         cpu, wall = time.process_time(), time.perf_counter()
         summary = run_mission(config, log_dir=log_dir, speedup=speedup)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
-    records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
-    return {"setpoint_latency_ms": [r["setpoint_latency_ms"] for r in records
-                                    if r["type"] == "step"],
+    steps = load_run(summary["run_dir"])[0].steps
+    return {"setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
             "cpu_percent_per_vehicle": [100 * cpu / wall / 2], "mission_wall_s": [wall]}
 
 

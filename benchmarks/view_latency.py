@@ -24,7 +24,8 @@ from pathlib import Path
 from typing import Any
 
 from coopnav_mav.config import load_config
-from coopnav_mav.logs import MissionLog, read_records
+from coopnav_mav.logs import FlownStepRecord, MissionLog
+from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import run_mission
 from coopnav_mav.view.live import LiveView
 
@@ -62,11 +63,10 @@ def fly(config: Any, log_dir: Path, view: bool) -> dict[str, list[float]]:
             o.close()
     if page is not None:
         page.join(timeout=10)
-    records, _ = read_records(Path(summary["run_dir"]) / "mission.jsonl")
-    steps = [r for r in records if r["type"] == "step"]
-    t = [r["t"] for r in steps]
-    return {"plan_ms": [r["plan_ms"] for r in steps],
-            "setpoint_latency_ms": [r["setpoint_latency_ms"] for r in steps],
+    steps = load_run(summary["run_dir"])[0].steps
+    t = [r.t for r in steps]
+    return {"plan_ms": [r.plan_ms for r in steps],
+            "setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
             "step_period_ms": [(b - a) * 1e3 for a, b in itertools.pairwise(t)],
             "steps_per_s": [(len(t) - 1) / (t[-1] - t[0])],
             "page_kib": [page.bytes / 1024] if page is not None else []}
@@ -79,10 +79,16 @@ def write_cost_us(subscribed: bool, n: int = 20000) -> float:
         view = LiveView() if subscribed else None  # not started: on_record only queues
         if view is not None:
             log.subscribe(view.on_record)
-        fields = {"step": 1, "cell": [3, 4], "pois": [[1, 2]] * 12, "known_cells": 80}
+        step = FlownStepRecord(
+            step=1, cell=(3, 4), next_cell=(4, 4), high_cell=(3, 4), high_next_cell=(4, 4),
+            pois=((1, 2),) * 12, chosen=(1, 2), chosen_cost=3.0, known_cells=80, revisits=0,
+            back_and_forth=0, observed=(3, 4), new_cells=7, reached=(4, 4), plan_ms=0.5,
+            trajectory=((3, 4), (4, 4), (5, 4)), setpoint_latency_ms=0.1,
+            setpoints={"low": (2.0, 4.0, -2.0), "high": (2.0, 4.0, -6.0)},
+            arrival_s={"low": 0.05, "high": 0.05})
         t0 = time.perf_counter()
         for _ in range(n):
-            log.write("step", **fields)
+            log.write(step)
         cost = (time.perf_counter() - t0) / n * 1e6
         log.close()
         if view is not None:

@@ -13,7 +13,7 @@ import dataclasses
 import json
 import time
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any, ClassVar, TypeVar, Union, cast, get_args, get_origin, get_type_hints
@@ -43,11 +43,11 @@ class LogRecord:
 
     def to_json(self, with_type: bool = True) -> dict[str, Any]:
         """The record as a JSON object (without ``type`` when nested in another record)."""
-        out = {"type": self.TYPE} if with_type else {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.init and not (value is None and _optional(f)):
-                out[f.name] = _to_json(value)
+        out: dict[str, Any] = {"type": self.TYPE} if with_type else {}
+        for name, optional in _written(type(self)):
+            value = getattr(self, name)
+            if not (value is None and optional):
+                out[name] = _to_json(value)
         return out
 
 
@@ -302,84 +302,148 @@ def _record_of(cls: type[R], obj: Mapping[str, Any]) -> R:
 
 
 # -- conversion -------------------------------------------------------------------------
+Reader = Callable[[Any], Any]
+"""Reads one JSON value as a field's type; raises ``Mismatch`` (or ``RecordError``)."""
+PLAIN = frozenset({int, float, str, bool, type(None)})
+
+
 def _what(cls: type) -> str:
     kind = getattr(cls, "TYPE", None)
     return f"a {kind} record" if kind else f"a {cls.__name__}"
 
 
-def _optional(f: dataclasses.Field[Any]) -> bool:
-    return f.default is None
+@cache
+def _written(cls: type) -> tuple[tuple[str, bool], ...]:
+    """The fields a record writes: (name, whether it is left out when None)."""
+    return tuple((f.name, f.default is None) for f in dataclasses.fields(cls) if f.init)
 
 
 def _to_json(value: Any) -> Any:
+    if type(value) in PLAIN:
+        return value
+    if isinstance(value, tuple | list):
+        return [_to_json(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _to_json(v) for k, v in value.items()}
     if isinstance(value, LogRecord):
         return value.to_json(with_type=False)
     if hasattr(value, "to_json"):
         return value.to_json()
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: _to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, tuple | list):
-        return [_to_json(v) for v in value]
-    if isinstance(value, Mapping):
-        return {k: _to_json(v) for k, v in value.items()}
     return value
 
 
 @cache
-def _hints(cls: type) -> dict[str, Any]:
-    return get_type_hints(cls)
+def _fields(cls: type) -> dict[str, tuple[Reader, bool]]:
+    """Each field a dataclass reads: its reader and whether the JSON must hold it."""
+    hints = get_type_hints(cls)
+    return {f.name: (_reader(hints[f.name]), f.default is dataclasses.MISSING
+                     and f.default_factory is dataclasses.MISSING)
+            for f in dataclasses.fields(cls) if f.init}
 
 
 def _parse_fields(cls: type, obj: Mapping[str, Any], what: str) -> dict[str, Any]:
     """The keyword arguments of dataclass ``cls`` from a JSON object's fields."""
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    fields = _fields(cls)
     unknown = sorted(set(obj) - set(fields))
     if unknown:
         raise RecordError(f"{what} has an unknown field {unknown[0]!r}")
-    hints = _hints(cls)
     out = {}
-    for name, f in fields.items():
+    for name, (read, required) in fields.items():
         if name in obj:
-            out[name] = _convert(obj[name], hints[name], f"field {name!r} of {what}")
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            try:
+                out[name] = read(obj[name])
+            except Mismatch as exc:
+                verb = "is" if exc.value is obj[name] else "holds"
+                raise RecordError(f"field {name!r} of {what} {verb} {exc.value!r}, not a "
+                                  f"{getattr(exc.kind, '__name__', exc.kind)}") from None
+        elif required:
             raise RecordError(f"{what} has no field {name!r}")
     return out
 
 
-def _convert(value: Any, hint: Any, where: str) -> Any:
-    """``value`` read as type ``hint`` (lists become tuples, objects dataclasses)."""
+class Mismatch(Exception):
+    """A JSON value that is not of the kind a field holds (``_parse_fields`` says where)."""
+
+    def __init__(self, value: Any, kind: object) -> None:
+        super().__init__(value, kind)
+        self.value, self.kind = value, kind
+
+
+@cache
+def _reader(hint: Any) -> Reader:
+    """How to read a JSON value as type ``hint`` (lists become tuples, objects
+    dataclasses); each hint's reader is made once."""
     origin, args = get_origin(hint), get_args(hint)
     if hint is Any:
-        return value
+        return lambda value: value
     if origin in (Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        for arg in (a for a in args if a is not type(None)):
-            try:
-                return _convert(value, arg, where)
-            except RecordError:
-                continue
-        raise RecordError(f"{where} is {value!r}, not a {hint}")
+        nullable = type(None) in args
+        options = [_reader(a) for a in args if a is not type(None)]
+
+        def union(value: Any) -> Any:
+            if value is None and nullable:
+                return None
+            for read in options:
+                try:
+                    return read(value)
+                except (Mismatch, RecordError):
+                    continue
+            raise Mismatch(value, hint)
+        return union
     if origin is tuple:
-        if not isinstance(value, list) or (
-                not (len(args) == 2 and args[1] is Ellipsis) and len(value) != len(args)):
-            raise RecordError(f"{where} is {value!r}, not a list of {len(args)}")
-        kinds = [args[0]] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
-        return tuple(_convert(v, k, where) for v, k in zip(value, kinds, strict=True))
+        if len(args) == 2 and args[1] is Ellipsis:
+            item = _reader(args[0])
+
+            def sequence(value: Any) -> Any:
+                if not isinstance(value, list):
+                    raise Mismatch(value, hint)
+                return tuple(item(v) for v in value)
+            return sequence
+        if len(set(args)) == 1 and args[0] in (int, float):  # a cell, a point: fast
+            n, kinds = len(args), (int,) if args[0] is int else (int, float)
+
+            def numbers(value: Any) -> Any:
+                if not (isinstance(value, list) and len(value) == n
+                        and all(type(v) in kinds for v in value)):
+                    raise Mismatch(value, hint)
+                return tuple(value) if args[0] is int else tuple(map(float, value))
+            return numbers
+        items = [_reader(a) for a in args]
+
+        def fixed(value: Any) -> Any:
+            if not isinstance(value, list) or len(value) != len(items):
+                raise Mismatch(value, hint)
+            return tuple(read(v) for read, v in zip(items, value, strict=True))
+        return fixed
     if origin is dict:
-        if not isinstance(value, dict):
-            raise RecordError(f"{where} is {value!r}, not an object")
-        return {k: _convert(v, args[1], f"{where}[{k!r}]") for k, v in value.items()}
-    if isinstance(hint, type) and issubclass(hint, LogRecord):
-        if not isinstance(value, dict):
-            raise RecordError(f"{where} is {value!r}, not an object")
-        return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
-    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
-        if not isinstance(value, dict):
-            raise RecordError(f"{where} is {value!r}, not an object")
-        return hint(**_parse_fields(hint, value, where))
-    if hint is float and isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
-    if hint in (int, str, bool) and type(value) is hint:
+        entry = _reader(args[1])
+
+        def mapping(value: Any) -> Any:
+            if not isinstance(value, dict):
+                raise Mismatch(value, hint)
+            return {k: entry(v) for k, v in value.items()}
+        return mapping
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        record = issubclass(hint, LogRecord)
+
+        def nested(value: Any) -> Any:
+            if not isinstance(value, dict):
+                raise Mismatch(value, hint)
+            if record:
+                return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
+            return hint(**_parse_fields(hint, value, _what(hint)))
+        return nested
+    if hint is float:
+        def number(value: Any) -> Any:
+            if type(value) not in (int, float):
+                raise Mismatch(value, hint)
+            return float(value)
+        return number
+
+    def plain(value: Any) -> Any:
+        if type(value) is not hint:
+            raise Mismatch(value, hint)
         return value
-    raise RecordError(f"{where} is {value!r}, not a {getattr(hint, '__name__', hint)}")
+    return plain
