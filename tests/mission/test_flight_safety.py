@@ -52,7 +52,7 @@ def all_down(fleet) -> bool:
 def at_step(step: int, act):
     """A progress hook that calls ``act(fleet)`` after step ``step``."""
     def hook(fleet, record):
-        if record["step"] == step:
+        if record.step == step:
             act(fleet)
     return hook
 
@@ -255,7 +255,7 @@ def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
 @pytest.mark.timeout(60)
 def test_an_unexpected_error_inside_the_step_cycle_lands_both(fly):
     def broken(fleet, record):
-        if record["step"] == 2:
+        if record.step == 2:
             raise ZeroDivisionError("a bug")
 
     with pytest.raises(RunError, match="internal error: ZeroDivisionError: a bug") as raised:

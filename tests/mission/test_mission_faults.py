@@ -135,7 +135,7 @@ def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopi
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
 
     def cut_high_link(fleet, record):
-        if record["step"] == 3:
+        if record.step == 3:
             fleet.vehicles[1].faults.blackout_for(1.0 * fleet.speedup)  # one wall second
 
     summary, fleet = fly(config, autopilot, progress=cut_high_link, params=params)
@@ -152,7 +152,7 @@ def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, t
 
     def cut_high_link(fleet, record):
         fleets.append(fleet)
-        if record["step"] == 3:
+        if record.step == 3:
             fleet.vehicles[1].faults.blackout_for(30.0 * fleet.speedup)
 
     with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):

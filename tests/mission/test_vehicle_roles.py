@@ -47,7 +47,7 @@ def drop_out_of_offboard_at(step: int):
     """A progress hook that, after ``step``, cuts the low vehicle's incoming link until its
     autopilot leaves OFFBOARD by its setpoint-loss failsafe, then restores the link."""
     def hook(fleet, record):
-        if record["step"] == step:
+        if record.step == step:
             low = fleet.vehicles[0]
             low.faults.loss_in = 1.0
             assert wait_until(lambda: low.mode_name != "OFFBOARD", 10.0)
