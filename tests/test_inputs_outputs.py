@@ -129,10 +129,14 @@ def test_sweep_into_a_file_that_is_not_a_csv_is_one_sentence(tmp_path, cfg, caps
 
 
 @pytest.mark.parametrize(("content", "message"), [
-    (b'{"type": "config", "config": {"name": "x"}}\n', "a record is malformed (KeyError: 'mission')"),
-    (b'[1, 2]\n{"type": "config"}\n', "holds a line that is not a JSON object"),
+    (b'{"type": "config", "config": {"name": "x"}}\n', "line 1: a config record has no field "
+                                                     "'urls'; not a mission log this version"),
+    (b'{"type": "config", "config": {"name": "x"}, "urls": {}, "time_scale": 1}\n',
+     "line 1: the logged config has no field 'rows'"),
+    (b'[1, 2]\n{"type": "config"}\n', "line 1: not a JSON object"),
     (b'\xff\xfe{"type": "config"}\n', "not UTF-8 text, so not a mission log"),
-    (b'{"type": "config", "config": {"name": "x", "mission": {"start": 5}}}\n', "a record is malformed"),
+    (b'{"type": "config", "config": {"name": "x", "map": {"rows": ["."]}, "mission": {"start": 5}},'
+     b' "urls": {}, "time_scale": 1}\n', "line 1: field 'start' of the logged config is 5, not a"),
 ])
 def test_a_mangled_mission_log_is_one_sentence(tmp_path, content, message, capsys):
     d = tmp_path / "run"
