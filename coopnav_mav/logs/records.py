@@ -150,6 +150,8 @@ class EventRecord(LogRecord):
     def __post_init__(self) -> None:
         if self.EVENT is not None and (self.event != self.EVENT or self.detail):
             raise RecordError(f"a {self.EVENT} event takes its own fields only")
+        if self.EVENT is None and self.event in EVENTS:
+            raise RecordError(f"a {self.event} event is a {EVENTS[self.event].__name__}")
 
     def to_json(self, with_type: bool = True) -> dict[str, Any]:
         """The event as a JSON object, its ``detail`` beside the other fields."""
@@ -312,10 +314,15 @@ def _what(cls: type) -> str:
     return f"a {kind} record" if kind else f"a {cls.__name__}"
 
 
-@cache
+WRITTEN: dict[type, tuple[tuple[str, bool], ...]] = {}
+"""Each record class's fields as it writes them: (name, whether left out when None)."""
+
+
 def _written(cls: type) -> tuple[tuple[str, bool], ...]:
-    """The fields a record writes: (name, whether it is left out when None)."""
-    return tuple((f.name, f.default is None) for f in dataclasses.fields(cls) if f.init)
+    if cls not in WRITTEN:
+        WRITTEN[cls] = tuple((f.name, f.default is None) for f in dataclasses.fields(cls)
+                             if f.init)
+    return WRITTEN[cls]
 
 
 def _to_json(value: Any) -> Any:
@@ -426,12 +433,10 @@ def _reader(hint: Any) -> Reader:
             return {k: entry(v) for k, v in value.items()}
         return mapping
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-        record = issubclass(hint, LogRecord)
-
         def nested(value: Any) -> Any:
             if not isinstance(value, dict):
                 raise Mismatch(value, hint)
-            if record:
+            if issubclass(hint, LogRecord):
                 return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
             return hint(**_parse_fields(hint, value, _what(hint)))
         return nested

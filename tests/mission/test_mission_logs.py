@@ -180,3 +180,8 @@ def test_tlog_framing_reads_back_with_pymavlink(tmp_path):
     assert [m.get_type() for m in back] == ["HEARTBEAT", "SET_POSITION_TARGET_LOCAL_NED"]
     assert (back[1].x, back[1].y, back[1].z) == (2.0, 4.0, -2.0)
     assert abs(back[0]._timestamp - os.path.getmtime(tmp_path / "low.tlog")) < 60
+
+
+def test_an_event_with_its_own_class_is_made_as_one():
+    with pytest.raises(RecordError, match="a frames event is a FramesEvent"):
+        EventRecord(event="frames", detail={"origins": {}})
