@@ -51,19 +51,30 @@ class LineStyle(TypedDict, total=False):
 CELL_COLOURS = {Cell.FREE: "#4caf50", Cell.BOUNDARY: "#2f6fd6", Cell.OBSTACLE: "#d83a34"}
 CELL_NAMES = {Cell.FREE: "free", Cell.BOUNDARY: "boundary", Cell.OBSTACLE: "obstacle"}
 UNKNOWN_SHADE = 0.35
-EDGE_STYLE: LineStyle = {"color": "black", "linewidth": 2.0, "linestyle": (0, (4, 2)),
-                         "dash_joinstyle": "miter"}
+EDGE_STYLE: LineStyle = {
+    "color": "black",
+    "linewidth": 2.0,
+    "linestyle": (0, (4, 2)),
+    "dash_joinstyle": "miter",
+}
 PATH_STYLE: LineStyle = {
-    "color": "black", "linewidth": 2.4,
-    "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")]}
+    "color": "black",
+    "linewidth": 2.4,
+    "path_effects": [patheffects.withStroke(linewidth=5, foreground="white")],
+}
 TRAJECTORY_COLOUR = "#ffb300"
 CHOSEN_COLOUR = "#ff00d4"
 FIGURE_FORMATS = frozenset(FigureCanvasBase.get_supported_filetypes()) - {"pgf"}
 """File suffixes a figure can be saved as (pgf would need a LaTeX installation)."""
 ANIMATION_FORMATS = frozenset({"gif", "png", "apng", "webp"})
 """File suffixes an animation can be saved as (Pillow's multi-frame writers)."""
-POI_STYLE: LineStyle = {"marker": "o", "markersize": 7, "markerfacecolor": "white",
-                        "markeredgecolor": "black", "linestyle": "none"}
+POI_STYLE: LineStyle = {
+    "marker": "o",
+    "markersize": 7,
+    "markerfacecolor": "white",
+    "markeredgecolor": "black",
+    "linestyle": "none",
+}
 RADIUS_LABEL = "radius of view r (cells)"
 FRAME_MAP_BOX = (0.07, 0.08, 0.62, 0.82)
 """Where an animation frame's map sits (left, bottom, width, height; figure fractions):
@@ -86,18 +97,30 @@ def cell_legend(grid: GridMap, known_mask: np.ndarray | None = None) -> list[Pat
     swatches = []
     for part, shade, suffix in ((known, 1.0, ""), (~known, UNKNOWN_SHADE, ", undiscovered")):
         present = set(np.unique(grid.types[part]).tolist())
-        swatches += [Patch(color=tuple(_rgb(CELL_COLOURS[c]) * shade),
-                           label=CELL_NAMES[c] + suffix) for c in Cell if c in present]
+        swatches += [
+            Patch(color=tuple(_rgb(CELL_COLOURS[c]) * shade), label=CELL_NAMES[c] + suffix)
+            for c in Cell
+            if c in present
+        ]
     return swatches
 
 
-def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
-                 pois: Iterable[Coord] = (), path: Sequence[Coord] = (),
-                 target: Coord | None = None, *, start: Coord | None = None,
-                 trajectories: Iterable[Sequence[Coord]] = (),
-                 chosen: Sequence[Coord] = (), edge: bool = True,
-                 title: str | None = None, legend: bool = False,
-                 pois_label: str | None = None) -> list[Line2D | Patch]:
+def draw_mission(
+    ax: Axes,
+    grid: GridMap,
+    known_mask: np.ndarray | None,
+    pois: Iterable[Coord] = (),
+    path: Sequence[Coord] = (),
+    target: Coord | None = None,
+    *,
+    start: Coord | None = None,
+    trajectories: Iterable[Sequence[Coord]] = (),
+    chosen: Sequence[Coord] = (),
+    edge: bool = True,
+    title: str | None = None,
+    legend: bool = False,
+    pois_label: str | None = None,
+) -> list[Line2D | Patch]:
     """Draw the true map (known part bright, unknown darkened), the discovered edge, the
     POIs, trajectories to them, the chosen one and the flown path, like thesis Fig. 6.2.
 
@@ -106,8 +129,12 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
     of what was drawn, so a multi-panel figure can show one shared legend.
     """
     w, h = grid.width, grid.height
-    ax.imshow(cell_image(grid, known_mask), origin="lower", interpolation="nearest",
-              extent=(0.5, w + 0.5, 0.5, h + 0.5))
+    ax.imshow(
+        cell_image(grid, known_mask),
+        origin="lower",
+        interpolation="nearest",
+        extent=(0.5, w + 0.5, 0.5, h + 0.5),
+    )
     handles: list[Line2D | Patch] = [*cell_legend(grid, known_mask)]
     if edge and known_mask is not None:
         for loop in edge_loops(known_mask):
@@ -119,12 +146,14 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
         ax.plot(*_xy(t), color=TRAJECTORY_COLOUR, linewidth=1.6, alpha=0.9)
         drawn = True
     if drawn:
-        handles.append(Line2D([], [], color=TRAJECTORY_COLOUR, linewidth=1.6,
-                              label="trajectories to POIs"))
+        handles.append(
+            Line2D([], [], color=TRAJECTORY_COLOUR, linewidth=1.6, label="trajectories to POIs")
+        )
     if chosen:
         ax.plot(*_xy(chosen), color=CHOSEN_COLOUR, linewidth=2.6)
-        handles.append(Line2D([], [], color=CHOSEN_COLOUR, linewidth=2.6,
-                              label="chosen trajectory"))
+        handles.append(
+            Line2D([], [], color=CHOSEN_COLOUR, linewidth=2.6, label="chosen trajectory")
+        )
     if len(path) > 1:
         ax.plot(*_xy(path), **PATH_STYLE)
         handles.append(Line2D([], [], label="flown path", **PATH_STYLE))
@@ -134,19 +163,54 @@ def draw_mission(ax: Axes, grid: GridMap, known_mask: np.ndarray | None,
         handles.append(Line2D([], [], label=pois_label or "point of interest", **POI_STYLE))
     here = path[-1] if path else start
     if start is not None:
-        ax.plot(*start, marker="s", markersize=9, color="white", markeredgecolor="black",
-                linestyle="none")
-        handles.append(Line2D([], [], marker="s", markersize=9, color="white",
-                              markeredgecolor="black", linestyle="none", label="start"))
+        ax.plot(
+            *start,
+            marker="s",
+            markersize=9,
+            color="white",
+            markeredgecolor="black",
+            linestyle="none",
+        )
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="s",
+                markersize=9,
+                color="white",
+                markeredgecolor="black",
+                linestyle="none",
+                label="start",
+            )
+        )
     if here is not None and here not in (start, target):
         ax.plot(*here, marker="o", markersize=10, color="black", linestyle="none")
-        handles.append(Line2D([], [], marker="o", markersize=10, color="black",
-                              linestyle="none", label="vehicles"))
+        handles.append(
+            Line2D(
+                [], [], marker="o", markersize=10, color="black", linestyle="none", label="vehicles"
+            )
+        )
     if target is not None:
-        ax.plot(*target, marker="*", markersize=16, color="gold", markeredgecolor="black",
-                linestyle="none")
-        handles.append(Line2D([], [], marker="*", markersize=16, color="gold",
-                              markeredgecolor="black", linestyle="none", label="target"))
+        ax.plot(
+            *target,
+            marker="*",
+            markersize=16,
+            color="gold",
+            markeredgecolor="black",
+            linestyle="none",
+        )
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="*",
+                markersize=16,
+                color="gold",
+                markeredgecolor="black",
+                linestyle="none",
+                label="target",
+            )
+        )
     ax.set_xlim(0.5, w + 0.5)
     ax.set_ylim(0.5, h + 0.5)
     ax.set_aspect("equal")
@@ -179,13 +243,23 @@ def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
     POIs, the shortest trajectories to them (Dijkstra on the config's graph, the thesis's
     tie rule) and the trajectory the mission's planner chose."""
     if not 0 <= step < len(result.records):
-        raise UserError(f"--step {step} is out of range: the mission at r = {config.radius} "
-                        f"has planning steps 0 .. {len(result.records) - 1}")
+        raise UserError(
+            f"--step {step} is out of range: the mission at r = {config.radius} "
+            f"has planning steps 0 .. {len(result.records) - 1}"
+        )
     rec = result.records[step]
     known = KnownMap(config.grid.width, config.grid.height)
     known.mask[...] = _seen(config, result.path[: step + 1])
-    planner = ThesisPlanner(Problem(config.grid, config.start, config.target,
-                                    config.free_space_threshold, config.graph, config.weights))
+    planner = ThesisPlanner(
+        Problem(
+            config.grid,
+            config.start,
+            config.target,
+            config.free_space_threshold,
+            config.graph,
+            config.weights,
+        )
+    )
     graph = planner.graph(known)
     src = config.grid.index(rec.cell)
     dist = graph.distances(src)
@@ -194,8 +268,14 @@ def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
         cells = graph.trace(dist, src, config.grid.index(p))
         if cells is not None and len(cells) > 1 and obstacle_free(config.grid, cells):
             trajectories[p] = tuple(config.grid.coord(c) for c in cells)
-    return StepView(step, known.mask, rec.pois, tuple(trajectories.values()), rec.trajectory,
-                    result.path[: step + 1])
+    return StepView(
+        step,
+        known.mask,
+        rec.pois,
+        tuple(trajectories.values()),
+        rec.trajectory,
+        result.path[: step + 1],
+    )
 
 
 def step_figure(config: MissionConfig, step: int = 0) -> Figure:
@@ -208,19 +288,54 @@ def step_figure(config: MissionConfig, step: int = 0) -> Figure:
     fig = Figure(figsize=(13, 12), layout="constrained")
     axes = fig.subplots(2, 2).ravel()
     at = view.path[-1]
-    draw_mission(axes[0], g, view.known, path=view.path, start=config.start,
-                 target=config.target, title=f"Known map and discovered edge, step {step}")
-    draw_mission(axes[1], g, view.known, view.pois, view.path, config.target,
-                 start=config.start, title=f"Points of interest at {at}: {len(view.pois)}")
-    handles = draw_mission(axes[2], g, view.known, view.pois, view.path, config.target,
-                           start=config.start, trajectories=view.trajectories,
-                           chosen=view.chosen, title="Trajectories to the POIs")
-    handles += draw_mission(axes[3], g, _seen(config, result.path), (), result.path,
-                            config.target, start=config.start, edge=False,
-                            title=f"Flown path: {_outcome(result)}")
-    fig.suptitle(f"{config.name}: r = {config.radius}, threshold "
-                 f"{config.free_space_threshold}, graph {config.graph}, "
-                 f"planner {config.planner}", fontsize=14)
+    draw_mission(
+        axes[0],
+        g,
+        view.known,
+        path=view.path,
+        start=config.start,
+        target=config.target,
+        title=f"Known map and discovered edge, step {step}",
+    )
+    draw_mission(
+        axes[1],
+        g,
+        view.known,
+        view.pois,
+        view.path,
+        config.target,
+        start=config.start,
+        title=f"Points of interest at {at}: {len(view.pois)}",
+    )
+    handles = draw_mission(
+        axes[2],
+        g,
+        view.known,
+        view.pois,
+        view.path,
+        config.target,
+        start=config.start,
+        trajectories=view.trajectories,
+        chosen=view.chosen,
+        title="Trajectories to the POIs",
+    )
+    handles += draw_mission(
+        axes[3],
+        g,
+        _seen(config, result.path),
+        (),
+        result.path,
+        config.target,
+        start=config.start,
+        edge=False,
+        title=f"Flown path: {_outcome(result)}",
+    )
+    fig.suptitle(
+        f"{config.name}: r = {config.radius}, threshold "
+        f"{config.free_space_threshold}, graph {config.graph}, "
+        f"planner {config.planner}",
+        fontsize=14,
+    )
     _figure_legend(fig, handles)
     return fig
 
@@ -235,14 +350,24 @@ def paths_figure(configs: Sequence[MissionConfig]) -> Figure:
     handles: list[Line2D | Patch] = []
     for ax, c in zip(axes, configs, strict=False):
         result = simulate(c)
-        handles += draw_mission(ax, c.grid, _seen(c, result.path), (), result.path, c.target,
-                                start=c.start, edge=False,
-                                title=f"r = {c.radius}: {_outcome(result)}")
+        handles += draw_mission(
+            ax,
+            c.grid,
+            _seen(c, result.path),
+            (),
+            result.path,
+            c.target,
+            start=c.start,
+            edge=False,
+            title=f"r = {c.radius}: {_outcome(result)}",
+        )
     for ax in axes[n:]:
         ax.set_visible(False)
     c = configs[0]
-    fig.suptitle(f"{c.name}: threshold {c.free_space_threshold}, graph {c.graph}, "
-                 f"planner {c.planner}", fontsize=13)
+    fig.suptitle(
+        f"{c.name}: threshold {c.free_space_threshold}, graph {c.graph}, planner {c.planner}",
+        fontsize=13,
+    )
     _figure_legend(fig, handles)
     return fig
 
@@ -253,10 +378,17 @@ def mission_frames(config: MissionConfig) -> Iterator[Figure]:
     result = simulate(config)
     for k in range(len(result.records)):
         view = step_view(config, result, k)
-        yield _frame(config, view.known, view.pois, view.path, view.chosen,
-                     f"step {k}: {len(view.pois)} POIs, time {path_time(list(view.path)):.2f}")
-    yield _frame(config, _seen(config, result.path), (), result.path, (), _outcome(result),
-                 edge=False)
+        yield _frame(
+            config,
+            view.known,
+            view.pois,
+            view.path,
+            view.chosen,
+            f"step {k}: {len(view.pois)} POIs, time {path_time(list(view.path)):.2f}",
+        )
+    yield _frame(
+        config, _seen(config, result.path), (), result.path, (), _outcome(result), edge=False
+    )
 
 
 def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
@@ -264,8 +396,9 @@ def animate(config: MissionConfig, out: Path, frame_ms: int = 400) -> int:
     frames = [_image(fig) for fig in mission_frames(config)]
     out.parent.mkdir(parents=True, exist_ok=True)
     with writing(out):
-        frames[0].save(out, save_all=True, append_images=frames[1:], duration=frame_ms,
-                       loop=0, optimize=False)
+        frames[0].save(
+            out, save_all=True, append_images=frames[1:], duration=frame_ms, loop=0, optimize=False
+        )
     return len(frames)
 
 
@@ -286,36 +419,66 @@ def sweep_figure(rows: Sequence[dict[str, str]]) -> Figure:
     axes = fig.subplots(-(-n // cols), cols, sharex=True, sharey=True, squeeze=False).ravel()
     names = sorted({r["config"] for r in rows})
     colours = _colours(len(names))
-    for ax, (planner, graph, threshold) in zip(axes, sorted(groups, key=_panel_order),
-                                               strict=False):
+    for ax, (planner, graph, threshold) in zip(
+        axes, sorted(groups, key=_panel_order), strict=False
+    ):
         by_config = groups[(planner, graph, threshold)]
         for name, runs in sorted(by_config.items()):
             colour = colours[names.index(name)]
             runs = sorted(runs, key=lambda r: int(r["radius"]))
             ok = [r for r in runs if r["reached"] == "True"]
-            ax.plot([int(r["radius"]) for r in ok], [float(r["time"]) for r in ok],
-                    marker="o", markersize=4, color=colour)
+            ax.plot(
+                [int(r["radius"]) for r in ok],
+                [float(r["time"]) for r in ok],
+                marker="o",
+                markersize=4,
+                color=colour,
+            )
             failed = [r for r in runs if r["reached"] != "True"]
             if failed:
-                ax.plot([int(r["radius"]) for r in failed],
-                        [float(r["time"]) for r in failed], marker="x", markersize=8,
-                        color=colour, linestyle="none")
-            ax.axhline(float(runs[0]["optimal_time"]), color=colour, linestyle="--",
-                       linewidth=1.1, alpha=0.9)
+                ax.plot(
+                    [int(r["radius"]) for r in failed],
+                    [float(r["time"]) for r in failed],
+                    marker="x",
+                    markersize=8,
+                    color=colour,
+                    linestyle="none",
+                )
+            ax.axhline(
+                float(runs[0]["optimal_time"]),
+                color=colour,
+                linestyle="--",
+                linewidth=1.1,
+                alpha=0.9,
+            )
         ax.set_xlabel(RADIUS_LABEL)
         ax.set_ylabel("time to reach the target (cells travelled)")
         ax.set_title(f"planner {planner}, graph {graph}, threshold {threshold}")
         ax.grid(alpha=0.3)
         ax.label_outer()
     axes[0].set_xticks(sorted({int(r["radius"]) for r in rows}))
-    handles = {name: Line2D([], [], color=colours[i], marker="o", markersize=4,
-                            label=Path(name).stem) for i, name in enumerate(names)}
+    handles = {
+        name: Line2D([], [], color=colours[i], marker="o", markersize=4, label=Path(name).stem)
+        for i, name in enumerate(names)
+    }
     extra = [Line2D([], [], color="grey", linestyle="--", label="minimum time")]
     if any(r["reached"] != "True" for r in rows):
-        extra.append(Line2D([], [], color="grey", marker="x", linestyle="none",
-                            label="not reached (time when stopped)"))
-    fig.legend(handles=[*handles.values(), *extra], loc="outside lower center",
-               ncol=min(5, len(handles) + len(extra)), fontsize=9)
+        extra.append(
+            Line2D(
+                [],
+                [],
+                color="grey",
+                marker="x",
+                linestyle="none",
+                label="not reached (time when stopped)",
+            )
+        )
+    fig.legend(
+        handles=[*handles.values(), *extra],
+        loc="outside lower center",
+        ncol=min(5, len(handles) + len(extra)),
+        fontsize=9,
+    )
     for i, ax in enumerate(axes[n:], start=n):
         ax.set_visible(False)
         above = axes[i - cols]  # the bottom panel of its column: it shows the x axis
@@ -343,18 +506,33 @@ def save(fig: Figure, out: Path) -> None:
     fmt = out.suffix.lower().lstrip(".")
     out.parent.mkdir(parents=True, exist_ok=True)
     with writing(out):
-        fig.savefig(out, dpi=110, format=fmt,
-                    metadata={"Software": None} if fmt == "png" else None)
+        fig.savefig(out, dpi=110, format=fmt, metadata={"Software": None} if fmt == "png" else None)
 
 
-def _frame(config: MissionConfig, known: np.ndarray, pois: Sequence[Coord],
-           path: Sequence[Coord], chosen: Sequence[Coord], title: str, edge: bool = True
-           ) -> Figure:
+def _frame(
+    config: MissionConfig,
+    known: np.ndarray,
+    pois: Sequence[Coord],
+    path: Sequence[Coord],
+    chosen: Sequence[Coord],
+    title: str,
+    edge: bool = True,
+) -> Figure:
     """One animation frame, its map in ``FRAME_MAP_BOX`` (no layout engine moves it)."""
     fig = Figure(figsize=(7.8, 5.6))
-    draw_mission(fig.add_axes(FRAME_MAP_BOX), config.grid, known, pois, path, config.target,
-                 start=config.start, chosen=chosen, edge=edge,
-                 title=f"{config.name}, r = {config.radius}: {title}", legend=True)
+    draw_mission(
+        fig.add_axes(FRAME_MAP_BOX),
+        config.grid,
+        known,
+        pois,
+        path,
+        config.target,
+        start=config.start,
+        chosen=chosen,
+        edge=edge,
+        title=f"{config.name}, r = {config.radius}: {title}",
+        legend=True,
+    )
     return fig
 
 
@@ -369,8 +547,12 @@ def _image(fig: Figure) -> Image.Image:
 def _figure_legend(fig: Figure, handles: Sequence[Line2D | Patch]) -> None:
     """One legend below the panels, each label once."""
     unique = {h.get_label(): h for h in handles}
-    fig.legend(handles=list(unique.values()), loc="outside lower center",
-               ncol=min(len(unique), 6), fontsize=10)
+    fig.legend(
+        handles=list(unique.values()),
+        loc="outside lower center",
+        ncol=min(len(unique), 6),
+        fontsize=10,
+    )
 
 
 def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
@@ -381,8 +563,7 @@ def _seen(config: MissionConfig, path: Sequence[Coord]) -> np.ndarray:
     return known.mask
 
 
-def outcome_text(status: str, time: float, optimal_time: float | None,
-                 ratio: float | None) -> str:
+def outcome_text(status: str, time: float, optimal_time: float | None, ratio: float | None) -> str:
     """How a mission ended, its time and, where known, the minimum time and the ratio."""
     minimum = "" if optimal_time is None else f"min {optimal_time:.2f}"
     versus = "" if ratio is None else f"x{ratio:.2f}"

@@ -24,20 +24,38 @@ def simulated_log(config: MissionConfig) -> list[Record]:
     cs = config.world.cell_size_m
     records: list[Record] = [
         ConfigRecord(t=100.0, config=config.to_dict(), urls={}, time_scale=1.0),
-        FramesEvent(t=101.0, origins={"low": (0.0, 0.0, 0.0), "high": (0.0, 0.0, 0.0)},
-                    altitudes={"low": 2.0, "high": 6.0}),
+        FramesEvent(
+            t=101.0,
+            origins={"low": (0.0, 0.0, 0.0), "high": (0.0, 0.0, 0.0)},
+            altitudes={"low": 2.0, "high": 6.0},
+        ),
     ]
     for rec, reached in zip(result.records, result.path[1:], strict=False):
         north, east = (reached[1] - config.start[1]) * cs, (reached[0] - config.start[0]) * cs
-        records.append(FlownStepRecord(
-            t=102.0 + rec.step, step=rec.step, cell=rec.cell, next_cell=rec.next_cell,
-            high_cell=rec.cell, high_next_cell=rec.next_cell, pois=rec.pois,
-            chosen=rec.chosen, chosen_cost=rec.chosen_cost, known_cells=rec.known_cells,
-            revisits=rec.revisits, back_and_forth=rec.back_and_forth, observed=rec.cell,
-            new_cells=0, reached=reached, plan_ms=1.0, trajectory=rec.trajectory,
-            setpoint_latency_ms=0.1,
-            setpoints={"high": (north, east, -6.0), "low": (north, east, -2.0)},
-            arrival_s={"high": 1.0, "low": 1.0}))
+        records.append(
+            FlownStepRecord(
+                t=102.0 + rec.step,
+                step=rec.step,
+                cell=rec.cell,
+                next_cell=rec.next_cell,
+                high_cell=rec.cell,
+                high_next_cell=rec.next_cell,
+                pois=rec.pois,
+                chosen=rec.chosen,
+                chosen_cost=rec.chosen_cost,
+                known_cells=rec.known_cells,
+                revisits=rec.revisits,
+                back_and_forth=rec.back_and_forth,
+                observed=rec.cell,
+                new_cells=0,
+                reached=reached,
+                plan_ms=1.0,
+                trajectory=rec.trajectory,
+                setpoint_latency_ms=0.1,
+                setpoints={"high": (north, east, -6.0), "low": (north, east, -2.0)},
+                arrival_s={"high": 1.0, "low": 1.0},
+            )
+        )
     summary = SummaryRecord.from_summary(result.to_json())  # the sim's fields only
     records.append(dataclasses.replace(summary, t=200.0, flight_time_s=1.0))
     return records

@@ -69,21 +69,32 @@ def test_draw_mission_draws_path_pois_and_an_edge_unlike_the_path() -> None:
     result = simulate(c)
     view = step_view(c, result, 0)
     ax = Figure().subplots()
-    handles = draw_mission(ax, c.grid, view.known, view.pois, result.path, c.target,
-                           start=c.start)
+    handles = draw_mission(ax, c.grid, view.known, view.pois, result.path, c.target, start=c.start)
     labels = {h.get_label() for h in handles}
-    assert {"free", "boundary", "obstacle", "free, undiscovered", "boundary, undiscovered",
-            "obstacle, undiscovered", "discovered edge", "flown path", "point of interest",
-            "start", "target"} <= labels
+    assert {
+        "free",
+        "boundary",
+        "obstacle",
+        "free, undiscovered",
+        "boundary, undiscovered",
+        "obstacle, undiscovered",
+        "discovered edge",
+        "flown path",
+        "point of interest",
+        "start",
+        "target",
+    } <= labels
     path_line = next(ln for ln in ax.lines if len(ln.get_xdata()) == len(result.path))
-    assert list(zip(path_line.get_xdata(), path_line.get_ydata(), strict=True)) == list(
-        result.path)
+    assert list(zip(path_line.get_xdata(), path_line.get_ydata(), strict=True)) == list(result.path)
     by_label = {h.get_label(): h for h in handles}
     edge, path = _look(by_label["discovered edge"]), _look(by_label["flown path"])
     assert edge != path
     assert _look(path_line) == path
-    loops = [ln for ln in ax.lines
-             if len(ln.get_xdata()) > 2 and (ln.get_xydata()[0] == ln.get_xydata()[-1]).all()]
+    loops = [
+        ln
+        for ln in ax.lines
+        if len(ln.get_xdata()) > 2 and (ln.get_xydata()[0] == ln.get_xydata()[-1]).all()
+    ]
     assert loops and all(_look(ln) == edge for ln in loops)
 
 
@@ -110,10 +121,20 @@ def _look(line: Line2D) -> tuple[object, str]:
 
 
 def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None:
-    rows = [{"config": f"env{e}", "planner": "thesis", "graph": "known",
-             "free_space_threshold": "1", "radius": str(r), "reached": "True",
-             "time": str(30 - r + e), "optimal_time": str(20 + e)}
-            for e in range(3) for r in range(3, 9)]
+    rows = [
+        {
+            "config": f"env{e}",
+            "planner": "thesis",
+            "graph": "known",
+            "free_space_threshold": "1",
+            "radius": str(r),
+            "reached": "True",
+            "time": str(30 - r + e),
+            "optimal_time": str(20 + e),
+        }
+        for e in range(3)
+        for r in range(3, 9)
+    ]
     fig = sweep_figure(rows)
     (ax,) = [a for a in fig.axes if a.get_visible()]
     curves = [ln for ln in ax.lines if ln.get_linestyle() == "-"]
@@ -122,21 +143,32 @@ def test_sweep_figure_has_a_curve_and_a_dashed_minimum_per_environment() -> None
     assert sorted(ln.get_ydata()[0] for ln in dashed) == [20.0, 21.0, 22.0]
     assert ax.get_xlabel() and ax.get_ylabel()
     (legend,) = fig.legends
-    assert {t.get_text() for t in legend.get_texts()} == {"env0", "env1", "env2",
-                                                          "minimum time"}
+    assert {t.get_text() for t in legend.get_texts()} == {"env0", "env1", "env2", "minimum time"}
 
 
 def test_sweep_panels_share_their_scales_and_put_the_thesis_planner_last() -> None:
-    rows = [{"config": "env", "planner": planner, "graph": graph,
-             "free_space_threshold": "1", "radius": str(r), "reached": "True",
-             "time": str(scale * (30 - r)), "optimal_time": "20"}
-            for planner, scale in (("thesis", 1), ("dstar-lite", 3), ("wavefront", 2))
-            for graph in ("known", "true-map") for r in range(3, 9)]
+    rows = [
+        {
+            "config": "env",
+            "planner": planner,
+            "graph": graph,
+            "free_space_threshold": "1",
+            "radius": str(r),
+            "reached": "True",
+            "time": str(scale * (30 - r)),
+            "optimal_time": "20",
+        }
+        for planner, scale in (("thesis", 1), ("dstar-lite", 3), ("wavefront", 2))
+        for graph in ("known", "true-map")
+        for r in range(3, 9)
+    ]
     fig = sweep_figure(rows)  # a sweep CSV may name planners sorting after "thesis"
     axes = [a for a in fig.axes if a.get_visible()]
     assert [a.get_title() for a in axes] == [
-        f"planner {p}, graph {g}, threshold 1" for p in ("dstar-lite", "wavefront", "thesis")
-        for g in ("known", "true-map")]
+        f"planner {p}, graph {g}, threshold 1"
+        for p in ("dstar-lite", "wavefront", "thesis")
+        for g in ("known", "true-map")
+    ]
     assert len({a.get_ylim() for a in axes}) == len({a.get_xlim() for a in axes}) == 1
     top = max(max(ln.get_ydata()) for a in axes for ln in a.lines)
     assert axes[-1].get_ylim()[1] >= top  # the thesis panel's scale fits dstar-lite's curve
@@ -145,9 +177,20 @@ def test_sweep_panels_share_their_scales_and_put_the_thesis_planner_last() -> No
 
 
 def test_a_sweep_with_an_odd_number_of_panels_labels_every_column() -> None:
-    rows = [{"config": "env", "planner": p, "graph": "known", "free_space_threshold": "1",
-             "radius": str(r), "reached": "True", "time": "25", "optimal_time": "20"}
-            for p in ("thesis", "frontier", "oracle") for r in (3, 4)]
+    rows = [
+        {
+            "config": "env",
+            "planner": p,
+            "graph": "known",
+            "free_space_threshold": "1",
+            "radius": str(r),
+            "reached": "True",
+            "time": "25",
+            "optimal_time": "20",
+        }
+        for p in ("thesis", "frontier", "oracle")
+        for r in (3, 4)
+    ]
     fig = sweep_figure(rows)
     axes = [a for a in fig.axes if a.get_visible()]
     assert axes[1].get_xlabel() == axes[2].get_xlabel() != ""
@@ -173,8 +216,23 @@ def test_animation_frames_keep_the_map_in_one_place(tmp_path: Path) -> None:
 
 def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
     config = THESIS / "complex_01.toml"
-    assert main(["plot", str(config), "--radius", "5", "--step", "3",
-                 "--out", str(tmp_path / "s.png"), "--animate", str(tmp_path / "a.gif")]) == 0
+    assert (
+        main(
+            [
+                "plot",
+                str(config),
+                "--radius",
+                "5",
+                "--step",
+                "3",
+                "--out",
+                str(tmp_path / "s.png"),
+                "--animate",
+                str(tmp_path / "a.gif"),
+            ]
+        )
+        == 0
+    )
     assert main(["plot", str(config), "--compare", "5,8", "--out", str(tmp_path / "p.png")]) == 0
     steps = simulate(load_config(config).replace(radius=5)).steps
     with Image.open(tmp_path / "a.gif") as gif:
@@ -184,13 +242,21 @@ def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
             assert png.format == "PNG" and min(png.size) > 400
 
 
-@pytest.mark.parametrize(("argv", "name"), [(["--radius", "5"], "complex_01_r5.png"),
-                                           (["--radius", "5", "--step", "3"],
-                                            "complex_01_r5_s3.png"),
-                                           (["--compare", "5,8"], "complex_01_r5-8.png")])
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["--radius", "5"], "complex_01_r5.png"),
+        (["--radius", "5", "--step", "3"], "complex_01_r5_s3.png"),
+        (["--compare", "5,8"], "complex_01_r5-8.png"),
+    ],
+)
 def test_cli_without_out_writes_a_png_named_after_the_config(
-        argv: list[str], name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-        capsys: pytest.CaptureFixture) -> None:
+    argv: list[str],
+    name: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture,
+) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(["plot", str(THESIS / "complex_01.toml"), *argv]) == 0
     assert capsys.readouterr().out == f"wrote {name}\n"
@@ -199,23 +265,23 @@ def test_cli_without_out_writes_a_png_named_after_the_config(
         assert png.format == "PNG" and min(png.size) > 400
 
 
-def test_cli_with_animate_alone_writes_no_png(tmp_path: Path,
-                                              monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_with_animate_alone_writes_no_png(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(plotting, "animate", lambda config, out: 0)
-    assert main(["plot", str(THESIS / "complex_01.toml"), "--radius", "5",
-                 "--animate", "a.gif"]) == 0
+    assert (
+        main(["plot", str(THESIS / "complex_01.toml"), "--radius", "5", "--animate", "a.gif"]) == 0
+    )
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv", [["--radius", "5", "--step", "999"],
-                                  ["--compare", "8:5"]])
-def test_cli_bad_input_exits_2(argv: list[str], tmp_path: Path,
-                               monkeypatch: pytest.MonkeyPatch,
-                               capsys: pytest.CaptureFixture) -> None:
+@pytest.mark.parametrize("argv", [["--radius", "5", "--step", "999"], ["--compare", "8:5"]])
+def test_cli_bad_input_exits_2(
+    argv: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(["plot", str(THESIS / "complex_01.toml"), *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
-

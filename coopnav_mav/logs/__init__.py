@@ -24,8 +24,25 @@ from coopnav_mav.logs.records import (
 )
 from coopnav_mav.logs.tlog import TlogWriter, read_tlog
 
-__all__ = ["AutopilotFenceEvent", "ConfigRecord", "EventRecord", "FenceEvent",
-           "FlownStepRecord", "FramesEvent", "MissionLog", "MissionObserver", "MissionSetup",
-           "Phases", "Record", "RecordError", "RecordTail", "SummaryRecord", "TlogWriter",
-           "VehicleOutcome", "VehicleSampler", "read_records", "read_tlog",
-           "record_from_json"]
+__all__ = [
+    "AutopilotFenceEvent",
+    "ConfigRecord",
+    "EventRecord",
+    "FenceEvent",
+    "FlownStepRecord",
+    "FramesEvent",
+    "MissionLog",
+    "MissionObserver",
+    "MissionSetup",
+    "Phases",
+    "Record",
+    "RecordError",
+    "RecordTail",
+    "SummaryRecord",
+    "TlogWriter",
+    "VehicleOutcome",
+    "VehicleSampler",
+    "read_records",
+    "read_tlog",
+    "record_from_json",
+]

@@ -53,6 +53,7 @@ class MissionLog:
             with self._lock:
                 if subscriber in self._subscribers:
                     self._subscribers.remove(subscriber)
+
         return unsubscribe
 
     def write(self, record: Record) -> Record:
@@ -67,8 +68,11 @@ class MissionLog:
                     subscriber(record)
                 except Exception as exc:  # an observer never stops the mission
                     self._subscribers.remove(subscriber)
-                    warnings.warn(f"mission log observer {subscriber!r} dropped: {exc}",
-                                  RuntimeWarning, stacklevel=2)
+                    warnings.warn(
+                        f"mission log observer {subscriber!r} dropped: {exc}",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
         return record
 
     def close(self) -> None:

@@ -70,11 +70,19 @@ class MissionSetup:
     """The start cell's centre (lat, lon) on a geo-referenced map; None: not referenced."""
 
 
-SETUP_KEYS = {"name": ("name",), "rows": ("map", "rows"), "start": ("mission", "start"),
-              "target": ("mission", "target"), "radius": ("mission", "radius"),
-              "planner": ("mission", "planner"), "cell_size_m": ("world", "cell_size_m"),
-              "speed_m_s": ("world", "speed_m_s"), "end_action": ("mission", "end_action"),
-              "heading_deg": ("map", "heading_deg"), "origin": ("map", "origin")}
+SETUP_KEYS = {
+    "name": ("name",),
+    "rows": ("map", "rows"),
+    "start": ("mission", "start"),
+    "target": ("mission", "target"),
+    "radius": ("mission", "radius"),
+    "planner": ("mission", "planner"),
+    "cell_size_m": ("world", "cell_size_m"),
+    "speed_m_s": ("world", "speed_m_s"),
+    "end_action": ("mission", "end_action"),
+    "heading_deg": ("map", "heading_deg"),
+    "origin": ("map", "origin"),
+}
 """Where each ``MissionSetup`` field sits in ``MissionConfig.to_dict()``."""
 
 
@@ -195,7 +203,8 @@ class AutopilotFenceEvent(EventRecord):
 
 
 EVENTS: dict[str, type[EventRecord]] = {
-    c.EVENT: c for c in (FramesEvent, FenceEvent, AutopilotFenceEvent) if c.EVENT}
+    c.EVENT: c for c in (FramesEvent, FenceEvent, AutopilotFenceEvent) if c.EVENT
+}
 
 
 @dataclass(frozen=True)
@@ -271,7 +280,8 @@ class SummaryRecord(LogRecord):
 Record = ConfigRecord | FlownStepRecord | EventRecord | SummaryRecord
 R = TypeVar("R", bound=LogRecord)
 RECORDS: dict[str, type[LogRecord]] = {
-    c.TYPE: c for c in (ConfigRecord, FlownStepRecord, EventRecord, SummaryRecord)}
+    c.TYPE: c for c in (ConfigRecord, FlownStepRecord, EventRecord, SummaryRecord)
+}
 
 
 def record_from_json(obj: object) -> Record:
@@ -298,8 +308,9 @@ def _record_of(cls: type[R], obj: Mapping[str, Any]) -> R:
     if kind is not None:
         return cast(R, kind(**_parse_fields(kind, obj, f"a {event} event")))
     known = {"t", "event", "vehicle"}
-    fields = _parse_fields(EventRecord, {k: v for k, v in obj.items() if k in known},
-                           "an event record")
+    fields = _parse_fields(
+        EventRecord, {k: v for k, v in obj.items() if k in known}, "an event record"
+    )
     return cls(**fields, detail={k: v for k, v in obj.items() if k not in known})
 
 
@@ -320,8 +331,7 @@ WRITTEN: dict[type, tuple[tuple[str, bool], ...]] = {}
 
 def _written(cls: type) -> tuple[tuple[str, bool], ...]:
     if cls not in WRITTEN:
-        WRITTEN[cls] = tuple((f.name, f.default is None) for f in dataclasses.fields(cls)
-                             if f.init)
+        WRITTEN[cls] = tuple((f.name, f.default is None) for f in dataclasses.fields(cls) if f.init)
     return WRITTEN[cls]
 
 
@@ -345,9 +355,14 @@ def _to_json(value: Any) -> Any:
 def _fields(cls: type) -> dict[str, tuple[Reader, bool]]:
     """Each field a dataclass reads: its reader and whether the JSON must hold it."""
     hints = get_type_hints(cls)
-    return {f.name: (_reader(hints[f.name]), f.default is dataclasses.MISSING
-                     and f.default_factory is dataclasses.MISSING)
-            for f in dataclasses.fields(cls) if f.init}
+    return {
+        f.name: (
+            _reader(hints[f.name]),
+            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
+        )
+        for f in dataclasses.fields(cls)
+        if f.init
+    }
 
 
 def _parse_fields(cls: type, obj: Mapping[str, Any], what: str) -> dict[str, Any]:
@@ -363,8 +378,10 @@ def _parse_fields(cls: type, obj: Mapping[str, Any], what: str) -> dict[str, Any
                 out[name] = read(obj[name])
             except Mismatch as exc:
                 verb = "is" if exc.value is obj[name] else "holds"
-                raise RecordError(f"field {name!r} of {what} {verb} {exc.value!r}, not a "
-                                  f"{getattr(exc.kind, '__name__', exc.kind)}") from None
+                raise RecordError(
+                    f"field {name!r} of {what} {verb} {exc.value!r}, not a "
+                    f"{getattr(exc.kind, '__name__', exc.kind)}"
+                ) from None
         elif required:
             raise RecordError(f"{what} has no field {name!r}")
     return out
@@ -398,6 +415,7 @@ def _reader(hint: Any) -> Reader:
                 except (Mismatch, RecordError):
                     continue
             raise Mismatch(value, hint)
+
         return union
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
@@ -407,15 +425,20 @@ def _reader(hint: Any) -> Reader:
                 if not isinstance(value, list):
                     raise Mismatch(value, hint)
                 return tuple(item(v) for v in value)
+
             return sequence
         if len(set(args)) == 1 and args[0] in (int, float):  # a cell, a point: fast
             n, kinds = len(args), (int,) if args[0] is int else (int, float)
 
             def numbers(value: Any) -> Any:
-                if not (isinstance(value, list) and len(value) == n
-                        and all(type(v) in kinds for v in value)):
+                if not (
+                    isinstance(value, list)
+                    and len(value) == n
+                    and all(type(v) in kinds for v in value)
+                ):
                     raise Mismatch(value, hint)
                 return tuple(value) if args[0] is int else tuple(map(float, value))
+
             return numbers
         items = [_reader(a) for a in args]
 
@@ -423,6 +446,7 @@ def _reader(hint: Any) -> Reader:
             if not isinstance(value, list) or len(value) != len(items):
                 raise Mismatch(value, hint)
             return tuple(read(v) for read, v in zip(items, value, strict=True))
+
         return fixed
     if origin is dict:
         entry = _reader(args[1])
@@ -431,24 +455,30 @@ def _reader(hint: Any) -> Reader:
             if not isinstance(value, dict):
                 raise Mismatch(value, hint)
             return {k: entry(v) for k, v in value.items()}
+
         return mapping
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+
         def nested(value: Any) -> Any:
             if not isinstance(value, dict):
                 raise Mismatch(value, hint)
             if issubclass(hint, LogRecord):
                 return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
             return hint(**_parse_fields(hint, value, _what(hint)))
+
         return nested
     if hint is float:
+
         def number(value: Any) -> Any:
             if type(value) not in (int, float):
                 raise Mismatch(value, hint)
             return float(value)
+
         return number
 
     def plain(value: Any) -> Any:
         if type(value) is not hint:
             raise Mismatch(value, hint)
         return value
+
     return plain

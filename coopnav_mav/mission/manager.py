@@ -72,8 +72,7 @@ def step_reach_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
 def acceptance_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
     """Where a vehicle counts as having stopped at a setpoint: ``acceptance_radius_m``, or
     the largest hold tolerance of the autopilots flying."""
-    return config.ground_station.acceptance_radius_m or max(f.hold_tolerance_m
-                                                            for f in flavours)
+    return config.ground_station.acceptance_radius_m or max(f.hold_tolerance_m for f in flavours)
 
 
 def _triple(p: Ned) -> Triple:
@@ -93,7 +92,8 @@ class MissionAborted(VehicleError):
     def took_off(self) -> bool:
         """Whether any vehicle had been armed by the mission."""
         return (self.summary.flight_time_s or 0.0) > 0 or any(
-            v.state != "down" for v in (self.summary.vehicles or {}).values())
+            v.state != "down" for v in (self.summary.vehicles or {}).values()
+        )
 
 
 class LinkLost(VehicleError):
@@ -113,18 +113,25 @@ class Altitudes:
         below the low altitude plus ``separation_m``."""
         v, gs = config.vehicles, config.ground_station
         low = v.low.altitude_m or DEFAULT_LOW_ALTITUDE_M
-        high = v.high.altitude_m or high_altitude(config.radius, config.world.cell_size_m,
-                                                  v.high.fov_deg, low, gs.separation_m)
+        high = v.high.altitude_m or high_altitude(
+            config.radius, config.world.cell_size_m, v.high.fov_deg, low, gs.separation_m
+        )
         return cls(low, max(high, low + gs.separation_m))
 
 
 class MissionManager:
     """Flies one mission with a low and a high vehicle, logging every step and event."""
 
-    def __init__(self, config: MissionConfig, low: Vehicle, high: Vehicle, log: MissionLog,
-                 sensor: WindowSensor | None = None,
-                 progress: Callable[[FlownStepRecord], None] | None = None,
-                 geofences: Mapping[str, GeofenceInstaller] | None = None) -> None:
+    def __init__(
+        self,
+        config: MissionConfig,
+        low: Vehicle,
+        high: Vehicle,
+        log: MissionLog,
+        sensor: WindowSensor | None = None,
+        progress: Callable[[FlownStepRecord], None] | None = None,
+        geofences: Mapping[str, GeofenceInstaller] | None = None,
+    ) -> None:
         self.config = config
         self.low, self.high = low, high
         self.vehicles = (high, low)  # take-off order: the high vehicle first
@@ -137,11 +144,15 @@ class MissionManager:
         self.gs = config.ground_station
         self.altitudes = Altitudes.of(config)
         self.grid_frame = MissionFrame(
-            config.start, config.world.cell_size_m,
+            config.start,
+            config.world.cell_size_m,
             GeoGrid(config.geo.origin, config.geo.heading_deg, config.world.cell_size_m)
-            if config.geo is not None else None)
-        self.fence = self.grid_frame.fence(config.grid.width, config.grid.height,
-                                           self.gs.fence_margin_m, self.gs.max_altitude_m)
+            if config.geo is not None
+            else None,
+        )
+        self.fence = self.grid_frame.fence(
+            config.grid.width, config.grid.height, self.gs.fence_margin_m, self.gs.max_altitude_m
+        )
         self.frames: dict[str, VehicleFrame] = {}
         self.launch: dict[str, Ned] = {}
         """Geo-referenced map: where each vehicle stood at take-off, in the mission frame."""
@@ -172,8 +183,9 @@ class MissionManager:
     # -- events -----------------------------------------------------------------------
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None:
         """Log an event (heartbeat lost / back, mode change, arm, failsafe, abort, ...)."""
-        self._log_event(EventRecord(event=name, vehicle=vehicle.name if vehicle else None,
-                                    detail=detail))
+        self._log_event(
+            EventRecord(event=name, vehicle=vehicle.name if vehicle else None, detail=detail)
+        )
 
     def _log_event(self, record: EventRecord) -> None:
         """Write an event and keep it for the summary."""
@@ -185,8 +197,9 @@ class MissionManager:
         if self.interrupt.is_set():
             raise KeyboardInterrupt
 
-    def _log_changes(self, vehicles: tuple[Vehicle, ...] | None = None
-                     ) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
+    def _log_changes(
+        self, vehicles: tuple[Vehicle, ...] | None = None
+    ) -> list[tuple[Vehicle, Telemetry, Telemetry]]:
         """Log every mode and arming change of ``vehicles`` (default: both) since the last
         look, and what the link dropped (rate-limited); (vehicle, before, now) for each
         vehicle seen before."""
@@ -209,9 +222,11 @@ class MissionManager:
         """Log samples the guard dropped, stray ACKs and frames without a valid signature,
         each as the count since the last such event, at most once a ``REPORT_PERIOD_S``."""
         r = v.link_report()
-        counts = {"telemetry_rejected": (r.rejected, r.rejection),
-                  "stray_acks": (r.stray_acks, None),
-                  "signature_rejected": (r.unsigned + r.badly_signed, r.signing_reason)}
+        counts = {
+            "telemetry_rejected": (r.rejected, r.rejection),
+            "stray_acks": (r.stray_acks, None),
+            "signature_rejected": (r.unsigned + r.badly_signed, r.signing_reason),
+        }
         at, before = self._reported.get(v.name, (0.0, dict.fromkeys(counts, 0)))
         now = time.monotonic()
         if all(counts[k][0] == before[k] for k in counts) or now - at < REPORT_PERIOD_S:
@@ -227,13 +242,14 @@ class MissionManager:
         commands it (unless ``allow_other_gcs``)."""
         r = v.link_report()
         if r.blocked:
-            raise VehicleError(f"a setpoint for the {describe(v)} was not sent: "
-                               f"{r.blocked_reason}")
+            raise VehicleError(f"a setpoint for the {describe(v)} was not sent: {r.blocked_reason}")
         if r.other_gcs and not self.gs.allow_other_gcs:
             ids = ", ".join(str(i) for i in sorted(r.other_gcs))
-            raise VehicleError(f"another ground station (sysid {ids}) is on the link of the "
-                               f"{describe(v)}; stop it, or set [ground_station] "
-                               "allow_other_gcs = true to fly beside it")
+            raise VehicleError(
+                f"another ground station (sysid {ids}) is on the link of the "
+                f"{describe(v)}; stop it, or set [ground_station] "
+                "allow_other_gcs = true to fly beside it"
+            )
 
     def _poll(self) -> None:
         """Between commands on the ground: act on an interrupt request, log changes, check
@@ -266,8 +282,12 @@ class MissionManager:
         """Whether an engaged vehicle's heartbeats, well after the mode command, show
         another mode (a failsafe, a pilot, or a change we never saw happen)."""
         engaged = self._engaged.get(v.name)
-        return (self._airborne and engaged is not None and t.mode != v.flavour.setpoint_mode
-                and t.heartbeats >= engaged + MODE_SETTLE_HEARTBEATS)
+        return (
+            self._airborne
+            and engaged is not None
+            and t.mode != v.flavour.setpoint_mode
+            and t.heartbeats >= engaged + MODE_SETTLE_HEARTBEATS
+        )
 
     def _reengage(self, v: Vehicle, mode: str) -> None:
         """The vehicle left the setpoint mode on its own: switch back, at most
@@ -275,8 +295,10 @@ class MissionManager:
         self._reengaged[v.name] = self._reengaged.get(v.name, 0) + 1
         self.event("failsafe", v, mode=mode, reengage=self._reengaged[v.name])
         if self._reengaged[v.name] > self.gs.reengage_attempts:
-            raise VehicleError(f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
-                               f"{self._reengaged[v.name]} times")
+            raise VehicleError(
+                f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
+                f"{self._reengaged[v.name]} times"
+            )
         v.resume()
         self._engage(v)
         self.event("reengaged", v, mode=v.flavour.setpoint_mode)
@@ -289,25 +311,38 @@ class MissionManager:
         for v in self.vehicles:
             if v is not lost and v.telemetry().position is not None:
                 v.hold()
-        if not wait_until(lambda: lost.telemetry().alive, self.gs.link_grace_s, 0.01,
-                          on_poll=self._check_interrupt):
+        if not wait_until(
+            lambda: lost.telemetry().alive,
+            self.gs.link_grace_s,
+            0.01,
+            on_poll=self._check_interrupt,
+        ):
             why = lost.telemetry().stale_reason or why
-            raise LinkLost(f"lost the {describe(lost)} for longer than the "
-                           f"{self.gs.link_grace_s:g} s grace period ({why})")
+            raise LinkLost(
+                f"lost the {describe(lost)} for longer than the "
+                f"{self.gs.link_grace_s:g} s grace period ({why})"
+            )
         self.event("heartbeat_back", lost)
         self._log_changes((lost,))
         t = self._seen[lost.name]
         if was_armed and not t.armed:
-            raise VehicleError(f"{describe(lost)} came back landed and disarmed (its own "
-                               f"failsafe, mode {t.mode}) after the link loss")
+            raise VehicleError(
+                f"{describe(lost)} came back landed and disarmed (its own "
+                f"failsafe, mode {t.mode}) after the link loss"
+            )
         if self._airborne and t.mode != lost.flavour.setpoint_mode:
             self._reengage(lost, t.mode)
         send_targets(self._targets, self._velocities)
 
     # -- flying -----------------------------------------------------------------------
-    def _fly(self, targets: dict[Vehicle, Ned], velocities: dict[Vehicle, Ned] | None = None,
-             send: bool = True, passing: bool = False, extra_s: float = 0.0
-             ) -> tuple[dict[str, Arrival], float]:
+    def _fly(
+        self,
+        targets: dict[Vehicle, Ned],
+        velocities: dict[Vehicle, Ned] | None = None,
+        send: bool = True,
+        passing: bool = False,
+        extra_s: float = 0.0,
+    ) -> tuple[dict[str, Arrival], float]:
         """Stream the targets (unless ``send`` is False), with feed-forward ``velocities``,
         and wait for every arrival (up to ``step_timeout_s`` plus ``extra_s``): within the
         capture distance horizontally when ``passing`` through, else within the acceptance
@@ -321,8 +356,14 @@ class MissionManager:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
         radius = self.step_reach_m if passing else self.acceptance_m
-        arrivals = wait_arrival(targets, radius, self.gs.step_timeout_s + extra_s, self._watch,
-                                horizontal=passing, headings=velocities)
+        arrivals = wait_arrival(
+            targets,
+            radius,
+            self.gs.step_timeout_s + extra_s,
+            self._watch,
+            horizontal=passing,
+            headings=velocities,
+        )
         return arrivals, latency_ms
 
     def _feed_forward(self, rec: StepRecord) -> dict[Vehicle, Ned] | None:
@@ -353,9 +394,12 @@ class MissionManager:
         """Each vehicle over its cell (the same one unless the high vehicle scouts), at its
         own altitude."""
         cells = {"low": low_cell, "high": high_cell}
-        return {v: self.frames[v.name].to_local(
-                    self.grid_frame.cell_center(cells[v.name], self.frames[v.name].altitude_m))
-                for v in self.vehicles}
+        return {
+            v: self.frames[v.name].to_local(
+                self.grid_frame.cell_center(cells[v.name], self.frames[v.name].altitude_m)
+            )
+            for v in self.vehicles
+        }
 
     def _align(self) -> None:
         """Frames of both vehicles from their ground positions and geodetic origins; each
@@ -364,24 +408,31 @@ class MissionManager:
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
-            "low": self.grid_frame.align(takeoff, low_t.origin, low_t.origin,
-                                         self.altitudes.low),
-            "high": self.grid_frame.align(takeoff, low_t.origin, high_t.origin,
-                                          self.altitudes.high),
+            "low": self.grid_frame.align(takeoff, low_t.origin, low_t.origin, self.altitudes.low),
+            "high": self.grid_frame.align(
+                takeoff, low_t.origin, high_t.origin, self.altitudes.high
+            ),
         }
         if self.grid_frame.geo is not None:
-            self.launch = {v.name: self.frames[v.name].to_mission(self._position(v))
-                           for v in self.vehicles}
+            self.launch = {
+                v.name: self.frames[v.name].to_mission(self._position(v)) for v in self.vehicles
+            }
             for v in self.vehicles:
                 away = math.hypot(self.launch[v.name].north, self.launch[v.name].east)
                 if away > self.gs.max_transit_m:
                     raise VehicleError(
                         f"{describe(v)} stands {away:.0f} m from the start cell, farther than "
                         f"[ground_station] max_transit_m {self.gs.max_transit_m:g} m: check "
-                        "[map] origin and heading_deg")
+                        "[map] origin and heading_deg"
+                    )
             g = self.config.grid
-            self.fence = self.grid_frame.fence(g.width, g.height, self.gs.fence_margin_m,
-                                               self.gs.max_altitude_m, self.launch.values())
+            self.fence = self.grid_frame.fence(
+                g.width,
+                g.height,
+                self.gs.fence_margin_m,
+                self.gs.max_altitude_m,
+                self.launch.values(),
+            )
         fences = {}
         for v in self.vehicles:
             frame = self.frames[v.name]
@@ -390,13 +441,17 @@ class MissionManager:
                 raise VehicleError(
                     f"{describe(v)} stands {abs(here.north):.0f} m north / "
                     f"{abs(here.east):.0f} m east of the start cell, outside the mission "
-                    f"fence ({self.gs.fence_margin_m:g} m around the map)")
+                    f"fence ({self.gs.fence_margin_m:g} m around the map)"
+                )
             fences[v.name] = frame.local_fence(self.fence)
             v.set_fence(fences[v.name])
-        self._log_event(FramesEvent(
-            origins={n: _triple(f.origin_in_mission) for n, f in self.frames.items()},
-            altitudes=self._altitudes(),
-            launch={n: _triple(p) for n, p in self.launch.items()} or None))
+        self._log_event(
+            FramesEvent(
+                origins={n: _triple(f.origin_in_mission) for n, f in self.frames.items()},
+                altitudes=self._altitudes(),
+                launch={n: _triple(p) for n, p in self.launch.items()} or None,
+            )
+        )
         self._log_event(FenceEvent(mission=self.fence, local=fences))
         self._install_geofences()
 
@@ -407,8 +462,9 @@ class MissionManager:
         if not self.geofences:
             return
         g = self.config.grid
-        ring = self.grid_frame.fence_ring(g.width, g.height, self.gs.fence_margin_m,
-                                          self.launch.values())
+        ring = self.grid_frame.fence_ring(
+            g.width, g.height, self.gs.fence_margin_m, self.launch.values()
+        )
         polygon = [self._wgs84(Ned(n, e, 0.0)) for n, e in ring]
         for v in self.vehicles:
             ceiling = self.gs.max_altitude_m + self.frames[v.name].origin_in_mission.down
@@ -416,9 +472,13 @@ class MissionManager:
                 self.geofences[v.name](polygon, ceiling)
             except VehicleError as exc:
                 raise VehicleError(f"{describe(v)} did not take the geofence: {exc}") from None
-            self._log_event(AutopilotFenceEvent(
-                vehicle=v.name, polygon=tuple((round(a, 8), round(b, 8)) for a, b in polygon),
-                ceiling_m=round(ceiling, 3)))
+            self._log_event(
+                AutopilotFenceEvent(
+                    vehicle=v.name,
+                    polygon=tuple((round(a, 8), round(b, 8)) for a, b in polygon),
+                    ceiling_m=round(ceiling, 3),
+                )
+            )
             self._poll()
 
     def _wgs84(self, point: Ned) -> tuple[float, float]:
@@ -438,12 +498,16 @@ class MissionManager:
         reports a usable position estimate (a booting autopilot's EKF has none yet)."""
         self._poll()
         for v in self.vehicles:
+
             def ready(v: Vehicle = v) -> bool:
                 t = v.telemetry()
                 return t.position_ok and t.position is not None and t.origin is not None
+
             if not wait_until(ready, self.gs.preflight_timeout_s, 0.01, on_poll=self._poll):
-                raise VehicleError(f"{describe(v)} has no position estimate after the "
-                                   f"pre-flight timeout of {self.gs.preflight_timeout_s:g} s")
+                raise VehicleError(
+                    f"{describe(v)} has no position estimate after the "
+                    f"pre-flight timeout of {self.gs.preflight_timeout_s:g} s"
+                )
             self.event("position_ok", v)
 
     def _take_off(self) -> None:
@@ -453,8 +517,11 @@ class MissionManager:
         self._align()
         self._marks["preflight"] = time.monotonic()
         for v in self.vehicles:
-            arm_when_ready(v, self.gs.preflight_timeout_s,
-                           on_poll=self._watch if self._airborne else self._poll)
+            arm_when_ready(
+                v,
+                self.gs.preflight_timeout_s,
+                on_poll=self._watch if self._airborne else self._poll,
+            )
             self._airborne = True
             self._takeoff_time = self._takeoff_time or time.monotonic()
             self._log_changes()  # the arming, unless a poll caught it already
@@ -463,29 +530,35 @@ class MissionManager:
             v.takeoff(altitude)
             self._engage(v)
             self.event("takeoff", v, altitude_m=altitude)
-            clear = (altitude if v is self.low
-                     else min(altitude, self.altitudes.low + self.gs.separation_m))
+            clear = (
+                altitude
+                if v is self.low
+                else min(altitude, self.altitudes.low + self.gs.separation_m)
+            )
             self._climb(v, here.down - clear)
-        self._fly(self._targets_for(self.config.start, self.config.start),
-                  extra_s=self._transit_s())
+        self._fly(
+            self._targets_for(self.config.start, self.config.start), extra_s=self._transit_s()
+        )
         self._marks["takeoff"] = time.monotonic()
 
     def _transit_s(self) -> float:
         """Wall seconds the flight from the farthest launch point to the start cell takes at
         cruise speed (0 without a geo-reference: the vehicles took off over it)."""
-        farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()),
-                       default=0.0)
+        farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()), default=0.0)
         return farthest / self.config.world.speed_m_s / self.low.time_scale
 
     def _climb(self, v: Vehicle, down: float) -> None:
         """Wait, watching both vehicles, until ``v`` climbed to ``down`` of its local frame
         (within the acceptance radius)."""
+
         def high_enough() -> bool:
             p = v.telemetry().position
             return p is not None and p.down <= down + self.acceptance_m
+
         if not wait_until(high_enough, self.gs.step_timeout_s, 0.002, on_poll=self._watch):
-            raise VehicleError(f"{describe(v)} did not climb to its altitude within "
-                               f"{self.gs.step_timeout_s:g} s")
+            raise VehicleError(
+                f"{describe(v)} did not climb to its altitude within {self.gs.step_timeout_s:g} s"
+            )
 
     def _step(self) -> bool:
         """One observe -> plan -> fly -> log cycle; False once the planner stops. The cells
@@ -500,25 +573,39 @@ class MissionManager:
             return False
         self._marks.setdefault("steps_start", time.monotonic())
         targets = self._targets_for(rec.next_cell, rec.high_next_cell or rec.next_cell)
-        at, latency_ms = self._fly(targets, self._feed_forward(rec),
-                                   passing=self.gs.pass_through)
+        at, latency_ms = self._fly(targets, self._feed_forward(rec), passing=self.gs.pass_through)
         arrivals = {name: a.seconds for name, a in at.items()}
         # a vehicle seen past its cell's centre along its heading flew through that cell
         reached, self._high_cell = (
             cell if at[v.name].passed else self._cell_of(v, at[v.name].position)
-            for v, cell in ((self.low, rec.next_cell),
-                            (self.high, rec.high_next_cell or rec.next_cell)))
+            for v, cell in (
+                (self.low, rec.next_cell),
+                (self.high, rec.high_next_cell or rec.next_cell),
+            )
+        )
         self.mission.advance(reached, self._high_cell)
         self._marks["steps"] = time.monotonic()
         record = FlownStepRecord(
-            step=rec.step, cell=rec.cell, next_cell=rec.next_cell,
+            step=rec.step,
+            cell=rec.cell,
+            next_cell=rec.next_cell,
             high_cell=rec.high_cell or rec.cell,
-            high_next_cell=rec.high_next_cell or rec.next_cell, pois=rec.pois,
-            chosen=rec.chosen, chosen_cost=rec.chosen_cost, known_cells=rec.known_cells,
-            revisits=rec.revisits, back_and_forth=rec.back_and_forth, observed=high_cell,
-            new_cells=new_cells, reached=reached, plan_ms=round(plan_ms, 3),
-            trajectory=rec.trajectory, setpoint_latency_ms=round(latency_ms, 3),
-            setpoints={v.name: _triple(t) for v, t in targets.items()}, arrival_s=arrivals)
+            high_next_cell=rec.high_next_cell or rec.next_cell,
+            pois=rec.pois,
+            chosen=rec.chosen,
+            chosen_cost=rec.chosen_cost,
+            known_cells=rec.known_cells,
+            revisits=rec.revisits,
+            back_and_forth=rec.back_and_forth,
+            observed=high_cell,
+            new_cells=new_cells,
+            reached=reached,
+            plan_ms=round(plan_ms, 3),
+            trajectory=rec.trajectory,
+            setpoint_latency_ms=round(latency_ms, 3),
+            setpoints={v.name: _triple(t) for v, t in targets.items()},
+            arrival_s=arrivals,
+        )
         self.log.write(record)
         if self.progress is not None:
             self.progress(record)
@@ -557,8 +644,10 @@ class MissionManager:
                 waiting = True
                 if not t.heartbeat_ok:
                     continue  # no command reaches it; wait for the link to come back
-                if t.heartbeats < commanded_at.get(v.name, -MODE_SETTLE_HEARTBEATS) + \
-                        MODE_SETTLE_HEARTBEATS:
+                if (
+                    t.heartbeats
+                    < commanded_at.get(v.name, -MODE_SETTLE_HEARTBEATS) + MODE_SETTLE_HEARTBEATS
+                ):
                     continue  # the last command may not show in its heartbeat yet
                 commanded_at[v.name] = t.heartbeats
                 if t.landed is LandedState.ON_GROUND:
@@ -576,8 +665,7 @@ class MissionManager:
             t = v.telemetry()
             if v.name not in self._outcome:
                 state = "airborne" if t.heartbeats and t.alive else "unknown"
-                self._outcome[v.name] = VehicleOutcome(state, t.armed, t.mode,
-                                                       self._altitude(v, t))
+                self._outcome[v.name] = VehicleOutcome(state, t.armed, t.mode, self._altitude(v, t))
                 self.event("not_landed", v, **self._outcome[v.name].to_json())
         self._landed_time = time.monotonic()
 
@@ -598,10 +686,17 @@ class MissionManager:
         states = {}
         for v in self.vehicles:
             t, frame = v.telemetry(), self.frames.get(v.name)
-            position = (frame.to_mission(t.position).to_list()
-                        if frame is not None and t.position is not None else None)
-            states[v.name] = {"position": position, "mode": t.mode, "armed": t.armed,
-                              "alive": t.alive}
+            position = (
+                frame.to_mission(t.position).to_list()
+                if frame is not None and t.position is not None
+                else None
+            )
+            states[v.name] = {
+                "position": position,
+                "mode": t.mode,
+                "armed": t.armed,
+                "alive": t.alive,
+            }
         return states
 
     # -- the mission ------------------------------------------------------------------
@@ -634,10 +729,12 @@ class MissionManager:
         def span(begin: str, end: str) -> float:
             return round((m[end] - m[begin]) * scale, 3) if begin in m and end in m else 0.0
 
-        return Phases(preflight_s=span("start", "preflight"),
-                      takeoff_s=span("preflight", "takeoff"),
-                      steps_s=span("steps_start", "steps"),
-                      landing_s=span("landing_start", "landing"))
+        return Phases(
+            preflight_s=span("start", "preflight"),
+            takeoff_s=span("preflight", "takeoff"),
+            steps_s=span("steps_start", "steps"),
+            landing_s=span("landing_start", "landing"),
+        )
 
     @property
     def all_down(self) -> bool:
@@ -651,8 +748,11 @@ class MissionManager:
         """The ``coopnav run --json`` summary: the sim result's fields plus flight figures,
         where each vehicle ended up, and ``status`` / ``reason`` of an abort."""
         result = self.mission.result()
-        flight = (self._landed_time - self._takeoff_time
-                  if self._takeoff_time and self._landed_time else 0.0)
+        flight = (
+            self._landed_time - self._takeoff_time
+            if self._takeoff_time and self._landed_time
+            else 0.0
+        )
         status, reached, reason = result.status, result.reached, None
         if abort_reason is not None:
             status, reached, reason = "aborted", False, abort_reason
@@ -660,14 +760,27 @@ class MissionManager:
             status, reason = "not_landed", "a vehicle did not land"
         ref = result.reference
         return SummaryRecord(
-            status=status, reached=reached, steps=result.steps, time=result.time,
-            cost=result.cost, path=result.path, first_pois=result.first_pois,
-            optimal_time=ref.optimal_time, optimal_cost=ref.optimal_cost,
-            shortest_time=ref.shortest_time, revisits=result.revisits,
-            back_and_forth=result.back_and_forth, high_path=result.high_path,
-            flight_time_s=round(flight, 3), phases=self.phases(),
+            status=status,
+            reached=reached,
+            steps=result.steps,
+            time=result.time,
+            cost=result.cost,
+            path=result.path,
+            first_pois=result.first_pois,
+            optimal_time=ref.optimal_time,
+            optimal_cost=ref.optimal_cost,
+            shortest_time=ref.shortest_time,
+            revisits=result.revisits,
+            back_and_forth=result.back_and_forth,
+            high_path=result.high_path,
+            flight_time_s=round(flight, 3),
+            phases=self.phases(),
             path_length_m=round(result.time * self.config.world.cell_size_m, 3),
-            events=tuple(self.events), altitudes=self._altitudes(),
-            vehicles={v.name: self._outcome.get(v.name, VehicleOutcome("unknown"))
-                      for v in self.vehicles},
-            abort_reason=abort_reason, reason=reason)
+            events=tuple(self.events),
+            altitudes=self._altitudes(),
+            vehicles={
+                v.name: self._outcome.get(v.name, VehicleOutcome("unknown")) for v in self.vehicles
+            },
+            abort_reason=abort_reason,
+            reason=reason,
+        )

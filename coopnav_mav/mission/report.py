@@ -65,9 +65,12 @@ class RunLog:
     @classmethod
     def of(cls, config: ConfigRecord, records: list[Record]) -> RunLog:
         """Sort the records after the config ones by kind (the first summary counts)."""
-        return cls(config, tuple(r for r in records if isinstance(r, FlownStepRecord)),
-                   tuple(r for r in records if isinstance(r, EventRecord)),
-                   next((r for r in records if isinstance(r, SummaryRecord)), None))
+        return cls(
+            config,
+            tuple(r for r in records if isinstance(r, FlownStepRecord)),
+            tuple(r for r in records if isinstance(r, EventRecord)),
+            next((r for r in records if isinstance(r, SummaryRecord)), None),
+        )
 
     @property
     def setup(self) -> MissionSetup:
@@ -97,8 +100,12 @@ def _report(run_dir: str | Path, run: RunLog, warning: str | None) -> dict[str, 
     time = path_time(path)
     reached = path[-1] == setup.target and (summary is None or summary.status != "aborted")
     report: dict[str, Any] = {
-        "run_dir": str(run_dir), "name": setup.name, "radius": setup.radius,
-        "reached": reached, "steps": len(run.steps), "time": time,
+        "run_dir": str(run_dir),
+        "name": setup.name,
+        "radius": setup.radius,
+        "reached": reached,
+        "steps": len(run.steps),
+        "time": time,
         "path": [list(c) for c in path],
         "status": summary.status if summary else "incomplete",
         "flight_time_s": summary.flight_time_s if summary else None,
@@ -118,12 +125,16 @@ def _report(run_dir: str | Path, run: RunLog, warning: str | None) -> dict[str, 
         report["warnings"].append("no summary record: the run was cut short")
         report["matches_summary"] = None
     else:
-        rebuilt = {"reached": reached, "steps": len(run.steps), "time": time,
-                   "path": tuple(path)}
-        logged = {"reached": summary.reached, "steps": summary.steps, "time": summary.time,
-                  "path": summary.path}
-        report["matches_summary"] = all(logged[k] == rebuilt[k] for k in COMPARED
-                                        if logged[k] is not None)
+        rebuilt = {"reached": reached, "steps": len(run.steps), "time": time, "path": tuple(path)}
+        logged = {
+            "reached": summary.reached,
+            "steps": summary.steps,
+            "time": summary.time,
+            "path": summary.path,
+        }
+        report["matches_summary"] = all(
+            logged[k] == rebuilt[k] for k in COMPARED if logged[k] is not None
+        )
     return report
 
 
@@ -134,21 +145,31 @@ def format_report(report: dict[str, Any]) -> str:
         f"{report['name']} (r = {report['radius']}): {report['status']} after "
         f"{report['steps']} steps, target {'reached' if report['reached'] else 'not reached'}",
         f"grid time {report['time']:.2f}"
-        + (f", optimal {opt:.2f}" if opt else "") + (f", ratio {ratio:.3f}" if ratio else "")
-        + (f"; flight time {report['flight_time_s']:.1f} s"
-           if report["flight_time_s"] is not None else ""),
+        + (f", optimal {opt:.2f}" if opt else "")
+        + (f", ratio {ratio:.3f}" if ratio else "")
+        + (
+            f"; flight time {report['flight_time_s']:.1f} s"
+            if report["flight_time_s"] is not None
+            else ""
+        ),
     ]
     if "phases" in report:
         p, ideal = report["phases"], report["ideal_steps_s"]
         against = f" ({p['steps_s'] / ideal:.2f} x ideal {ideal:.1f} s)" if ideal else ""
-        lines.append(f"vehicle time: pre-flight {p['preflight_s']:.1f} s, take-off "
-                     f"{p['takeoff_s']:.1f} s, steps {p['steps_s']:.1f} s{against}, landing "
-                     f"{p['landing_s']:.1f} s; path {report['path_length_m']:.1f} m")
+        lines.append(
+            f"vehicle time: pre-flight {p['preflight_s']:.1f} s, take-off "
+            f"{p['takeoff_s']:.1f} s, steps {p['steps_s']:.1f} s{against}, landing "
+            f"{p['landing_s']:.1f} s; path {report['path_length_m']:.1f} m"
+        )
     if "abort_reason" in report:
         lines.append(f"aborted: {report['abort_reason']}")
     notable = [e for e in report["events"] if e["event"] not in ("frames", "mode")]
-    lines.append("events: " + ", ".join(
-        f"{e['event']}" + (f" ({e['vehicle']})" if "vehicle" in e else "") for e in notable))
+    lines.append(
+        "events: "
+        + ", ".join(
+            f"{e['event']}" + (f" ({e['vehicle']})" if "vehicle" in e else "") for e in notable
+        )
+    )
     if report["matches_summary"] is False:
         lines.append("warning: the step records do not match the run's summary")
     lines += [f"warning: {w}" for w in report["warnings"]]
@@ -179,10 +200,17 @@ def report_figure(run: RunLog, report: dict[str, Any]) -> Figure:
         known.reveal(cell, setup.radius)
     last = run.steps[-1] if run.steps else None
     fig = Figure(figsize=(7.8, 5.6), layout="constrained")
-    draw_mission(fig.subplots(), grid, known.mask, last.pois if last else (), path,
-                 setup.target, start=setup.start, legend=True,
-                 pois_label=f"point of interest (step {last.step})" if last else None,
-                 title=f"{setup.name}, r = {setup.radius} (flown): "
-                       + outcome_text(report["status"], report["time"],
-                                      report["optimal_time"], report["ratio"]))
+    draw_mission(
+        fig.subplots(),
+        grid,
+        known.mask,
+        last.pois if last else (),
+        path,
+        setup.target,
+        start=setup.start,
+        legend=True,
+        pois_label=f"point of interest (step {last.step})" if last else None,
+        title=f"{setup.name}, r = {setup.radius} (flown): "
+        + outcome_text(report["status"], report["time"], report["optimal_time"], report["ratio"]),
+    )
     return fig

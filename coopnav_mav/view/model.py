@@ -26,8 +26,20 @@ from coopnav_mav.planning import edge_loops
 from coopnav_mav.plotting import CELL_COLOURS, CHOSEN_COLOUR, UNKNOWN_SHADE
 
 Json = dict[str, Any]
-FRAME_FIELDS = ("step", "cell", "next_cell", "reached", "observed", "pois", "chosen",
-                "chosen_cost", "known_cells", "plan_ms", "setpoint_latency_ms", "trajectory")
+FRAME_FIELDS = (
+    "step",
+    "cell",
+    "next_cell",
+    "reached",
+    "observed",
+    "pois",
+    "chosen",
+    "chosen_cost",
+    "known_cells",
+    "plan_ms",
+    "setpoint_latency_ms",
+    "trajectory",
+)
 """The step record's fields a frame carries as they are logged (coordinates as lists)."""
 
 
@@ -35,19 +47,29 @@ def palette() -> Json:
     """The thesis colours (``plotting``) keyed by the map rows' characters."""
     from coopnav_mav.grid import Cell
 
-    return {"cells": {".": CELL_COLOURS[Cell.FREE], "+": CELL_COLOURS[Cell.BOUNDARY],
-                      "#": CELL_COLOURS[Cell.OBSTACLE]},
-            "unknown_shade": UNKNOWN_SHADE, "chosen": CHOSEN_COLOUR}
+    return {
+        "cells": {
+            ".": CELL_COLOURS[Cell.FREE],
+            "+": CELL_COLOURS[Cell.BOUNDARY],
+            "#": CELL_COLOURS[Cell.OBSTACLE],
+        },
+        "unknown_shade": UNKNOWN_SHADE,
+        "chosen": CHOSEN_COLOUR,
+    }
 
 
-def cell_position(mission_ned: list[float], start: list[int], cell_size_m: float,
-                  heading_deg: float = 0.0) -> Json:
+def cell_position(
+    mission_ned: list[float], start: list[int], cell_size_m: float, heading_deg: float = 0.0
+) -> Json:
     """A mission-frame NED point as fractional grid coordinates and altitude (m); the grid's
     axes are turned ``heading_deg`` from north on a geo-referenced map."""
     north, east, down = mission_ned
     u, v = unrotate(north, east, heading_deg)
-    return {"x": round(start[0] + u / cell_size_m, 3),
-            "y": round(start[1] + v / cell_size_m, 3), "alt": round(-down, 2)}
+    return {
+        "x": round(start[0] + u / cell_size_m, 3),
+        "y": round(start[1] + v / cell_size_m, 3),
+        "alt": round(-down, 2),
+    }
 
 
 class ViewModel:
@@ -75,8 +97,11 @@ class ViewModel:
     def add(self, record: Record) -> None:
         """Take one mission log record (config, step, event or summary); records come from
         one thread at a time, in the order they were written."""
-        frame = (self._frame(record) if isinstance(record, FlownStepRecord)
-                 and self._grid is not None else None)
+        frame = (
+            self._frame(record)
+            if isinstance(record, FlownStepRecord) and self._grid is not None
+            else None
+        )
         with self.lock:
             if isinstance(record, ConfigRecord):
                 self._start(record)
@@ -85,8 +110,7 @@ class ViewModel:
             elif isinstance(record, EventRecord):
                 if isinstance(record, FramesEvent):
                     self._origins = record.origins
-                self.events.append({**record.to_json(with_type=False),
-                                    "at_step": len(self.frames)})
+                self.events.append({**record.to_json(with_type=False), "at_step": len(self.frames)})
             elif isinstance(record, SummaryRecord):
                 self.summary = record.to_json(with_type=False)
             else:
@@ -102,8 +126,14 @@ class ViewModel:
         for name, s in states.items():
             v = {k: s[k] for k in ("mode", "armed", "alive")}
             if s.get("position") is not None:
-                v.update(cell_position(s["position"], self.world["start"],
-                                       self.world["cell_size_m"], self.world["heading_deg"]))
+                v.update(
+                    cell_position(
+                        s["position"],
+                        self.world["start"],
+                        self.world["cell_size_m"],
+                        self.world["heading_deg"],
+                    )
+                )
             vehicles[name] = v
         with self.lock:
             if vehicles != self.vehicles:
@@ -113,17 +143,26 @@ class ViewModel:
     def snapshot(self) -> Json:
         """Everything the page needs to draw any step (sent on every (re)connection)."""
         with self.lock:
-            return {"version": self.version, "world": self.world, "frames": list(self.frames),
-                    "events": list(self.events), "summary": self.summary,
-                    "vehicles": self.vehicles}
+            return {
+                "version": self.version,
+                "world": self.world,
+                "frames": list(self.frames),
+                "events": list(self.events),
+                "summary": self.summary,
+                "vehicles": self.vehicles,
+            }
 
     def since(self, frames: int, events: int) -> Json:
         """What changed for a client that has ``frames`` frames and ``events`` events."""
         with self.lock:
-            return {"version": self.version, "world": self.world,
-                    "frames": self.frames[frames:],
-                    "events": self.events[events:], "summary": self.summary,
-                    "vehicles": self.vehicles}
+            return {
+                "version": self.version,
+                "world": self.world,
+                "frames": self.frames[frames:],
+                "events": self.events[events:],
+                "summary": self.summary,
+                "vehicles": self.vehicles,
+            }
 
     # -- building ---------------------------------------------------------------------
     def _changed(self) -> None:
@@ -135,11 +174,20 @@ class ViewModel:
         rows = list(setup.rows)
         self._grid = GridMap.from_rows([row.replace("+", ".") for row in rows])
         self._known = KnownMap(self._grid.width, self._grid.height)
-        self.world = {"name": setup.name, "width": self._grid.width,
-                      "height": self._grid.height, "rows": rows, "start": list(setup.start),
-                      "target": list(setup.target), "radius": setup.radius,
-                      "cell_size_m": setup.cell_size_m, "planner": setup.planner,
-                      "heading_deg": setup.heading_deg, "t0": record.t, "palette": palette()}
+        self.world = {
+            "name": setup.name,
+            "width": self._grid.width,
+            "height": self._grid.height,
+            "rows": rows,
+            "start": list(setup.start),
+            "target": list(setup.target),
+            "radius": setup.radius,
+            "cell_size_m": setup.cell_size_m,
+            "planner": setup.planner,
+            "heading_deg": setup.heading_deg,
+            "t0": record.t,
+            "palette": palette(),
+        }
         self.frames, self.events, self.summary, self.vehicles = [], [], None, None
 
     def _frame(self, step: FlownStepRecord) -> Json:
@@ -154,8 +202,13 @@ class ViewModel:
         frame["known_count"] = int(np.count_nonzero(mask))
         frame["edge"] = [[list(grid.coord(c)) for c in loop.cells] for loop in edge_loops(mask)]
         frame["commanded"] = {
-            name: cell_position([a + b for a, b in zip(sp, self._origins[name], strict=True)],
-                                self.world["start"], self.world["cell_size_m"],
-                                self.world["heading_deg"])
-            for name, sp in step.setpoints.items() if name in self._origins}
+            name: cell_position(
+                [a + b for a, b in zip(sp, self._origins[name], strict=True)],
+                self.world["start"],
+                self.world["cell_size_m"],
+                self.world["heading_deg"],
+            )
+            for name, sp in step.setpoints.items()
+            if name in self._origins
+        }
         return frame

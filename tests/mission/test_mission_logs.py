@@ -48,23 +48,29 @@ def test_records_are_on_disk_as_soon_as_written(tmp_path):
 
 def test_a_killed_writer_leaves_every_record_it_wrote(tmp_path):
     path = tmp_path / "mission.jsonl"
-    script = (f"from coopnav_mav.logs import EventRecord, MissionLog\nimport os\n"
-              f"log = MissionLog({str(path)!r})\nfor i in range(5): "
-              "log.write(EventRecord(event='mode', detail={'step': i}))\n"
-              "os.kill(os.getpid(), 9)\n")
+    script = (
+        f"from coopnav_mav.logs import EventRecord, MissionLog\nimport os\n"
+        f"log = MissionLog({str(path)!r})\nfor i in range(5): "
+        "log.write(EventRecord(event='mode', detail={'step': i}))\n"
+        "os.kill(os.getpid(), 9)\n"
+    )
     subprocess.run([sys.executable, "-c", script], check=False)
     records, warning = read_records(path)
     assert [r.detail["step"] for r in records] == list(range(5)) and warning is None
 
 
 def test_every_record_reads_back_as_written(tmp_path):
-    records = [*simulated_log(load_config(SIMPLE)),
-               FenceEvent(mission=BOX, local={"low": BOX, "high": BOX}),
-               AutopilotFenceEvent(vehicle="low", polygon=((45.0, 7.0), (45.1, 7.0),
-                                                           (45.1, 7.1)), ceiling_m=40.0),
-               EventRecord(event="not_landed", vehicle="high",
-                           detail={"state": "airborne", "mode": "LOITER"}),
-               SummaryRecord(status="failed", reached=False, reason="no heartbeat")]
+    records = [
+        *simulated_log(load_config(SIMPLE)),
+        FenceEvent(mission=BOX, local={"low": BOX, "high": BOX}),
+        AutopilotFenceEvent(
+            vehicle="low", polygon=((45.0, 7.0), (45.1, 7.0), (45.1, 7.1)), ceiling_m=40.0
+        ),
+        EventRecord(
+            event="not_landed", vehicle="high", detail={"state": "airborne", "mode": "LOITER"}
+        ),
+        SummaryRecord(status="failed", reached=False, reason="no heartbeat"),
+    ]
     path = write_log(tmp_path / "mission.jsonl", records)
     assert read_records(path) == (records, None)
 
@@ -74,30 +80,63 @@ def test_the_json_is_the_format_existing_logs_have():
     typed still read (and a renamed dataclass field fails here)."""
     config, frames, step, *_, summary = simulated_log(load_config(SIMPLE))
     assert set(step.to_json()) == {
-        "type", "t", "step", "cell", "next_cell", "high_cell", "high_next_cell", "pois",
-        "chosen", "chosen_cost", "known_cells", "revisits", "back_and_forth", "observed",
-        "new_cells", "reached", "plan_ms", "trajectory", "setpoint_latency_ms",
-        "setpoints", "arrival_s"}
+        "type",
+        "t",
+        "step",
+        "cell",
+        "next_cell",
+        "high_cell",
+        "high_next_cell",
+        "pois",
+        "chosen",
+        "chosen_cost",
+        "known_cells",
+        "revisits",
+        "back_and_forth",
+        "observed",
+        "new_cells",
+        "reached",
+        "plan_ms",
+        "trajectory",
+        "setpoint_latency_ms",
+        "setpoints",
+        "arrival_s",
+    }
     assert set(config.to_json()) == {"type", "t", "config", "urls", "time_scale"}
-    assert frames.to_json() == {"type": "event", "t": 101.0, "event": "frames",
-                                "origins": {"low": [0.0, 0.0, 0.0], "high": [0.0, 0.0, 0.0]},
-                                "altitudes": {"low": 2.0, "high": 6.0}}
+    assert frames.to_json() == {
+        "type": "event",
+        "t": 101.0,
+        "event": "frames",
+        "origins": {"low": [0.0, 0.0, 0.0], "high": [0.0, 0.0, 0.0]},
+        "altitudes": {"low": 2.0, "high": 6.0},
+    }
     result = simulate(load_config(SIMPLE))
     assert set(result.to_json()) <= set(summary.to_json())  # run --json has sim --json's keys
     event = EventRecord(event="mode", vehicle="low", detail={"mode": "HOLD"}, t=1.0)
-    assert event.to_json() == {"type": "event", "t": 1.0, "event": "mode", "vehicle": "low",
-                               "mode": "HOLD"}
+    assert event.to_json() == {
+        "type": "event",
+        "t": 1.0,
+        "event": "mode",
+        "vehicle": "low",
+        "mode": "HOLD",
+    }
 
 
-@pytest.mark.parametrize(("change", "message"), [
-    (lambda r: r.pop("reached"), "line 3: a step record has no field 'reached'"),
-    (lambda r: r.update(reachd=r.pop("reached")), "line 3: a step record has an unknown "
-                                                  "field 'reachd'"),
-    (lambda r: r.update(cell="1,1"), "line 3: field 'cell' of a step record is '1,1'"),
-    (lambda r: r.update(type="stepp"), "line 3: unknown record type 'stepp'"),
-])
-def test_a_record_with_a_field_renamed_or_missing_is_one_clear_error(tmp_path, capsys,
-                                                                     change, message):
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda r: r.pop("reached"), "line 3: a step record has no field 'reached'"),
+        (
+            lambda r: r.update(reachd=r.pop("reached")),
+            "line 3: a step record has an unknown field 'reachd'",
+        ),
+        (lambda r: r.update(cell="1,1"), "line 3: field 'cell' of a step record is '1,1'"),
+        (lambda r: r.update(type="stepp"), "line 3: unknown record type 'stepp'"),
+    ],
+)
+def test_a_record_with_a_field_renamed_or_missing_is_one_clear_error(
+    tmp_path, capsys, change, message
+):
     path = write_log(tmp_path / "mission.jsonl", simulated_log(load_config(SIMPLE)))
     lines = path.read_text().splitlines()
     step = json.loads(lines[2])
@@ -149,14 +188,20 @@ def test_the_report_plot_says_how_the_run_ended_and_whose_pois_it_shows(tmp_path
     fig = report_figure(run, report)
     (ax,) = fig.axes
     result = simulate(config)
-    assert ax.get_title() == (f"simple_example, r = 3 (flown): reached, time "
-                              f"{result.time:.2f} (min {result.optimal_time:.2f}, "
-                              f"x{result.ratio:.2f})")
+    assert ax.get_title() == (
+        f"simple_example, r = 3 (flown): reached, time "
+        f"{result.time:.2f} (min {result.optimal_time:.2f}, "
+        f"x{result.ratio:.2f})"
+    )
     last = result.records[-1]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert f"point of interest (step {last.step})" in labels
-    pois = next(ln for ln in ax.lines if ln.get_label() == "_child" or (ln.get_marker() == "o"
-                and ln.get_markerfacecolor() == "white"))
+    pois = next(
+        ln
+        for ln in ax.lines
+        if ln.get_label() == "_child"
+        or (ln.get_marker() == "o" and ln.get_markerfacecolor() == "white")
+    )
     assert sorted(zip(pois.get_xdata(), pois.get_ydata(), strict=True)) == sorted(last.pois)
 
 
@@ -168,9 +213,12 @@ def test_report_of_a_directory_without_a_log_is_one_clear_error(tmp_path):
 def test_tlog_framing_reads_back_with_pymavlink(tmp_path):
     mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     tlog = TlogWriter(tmp_path / "low.tlog")
-    sent = [mav.heartbeat_encode(6, 8, 0, 0, 4),
-            mav.set_position_target_local_ned_encode(0, 1, 1, 1, 0x0DF8, 2.0, 4.0, -2.0,
-                                                     0, 0, 0, 0, 0, 0, 0, 0)]
+    sent = [
+        mav.heartbeat_encode(6, 8, 0, 0, 4),
+        mav.set_position_target_local_ned_encode(
+            0, 1, 1, 1, 0x0DF8, 2.0, 4.0, -2.0, 0, 0, 0, 0, 0, 0, 0, 0
+        ),
+    ]
     for msg in sent:
         tlog.write_frame(msg.pack(mav))
     tlog.close()
