@@ -33,24 +33,13 @@ def simulated_log(config: MissionConfig) -> list[Record]:
     for rec, reached in zip(result.records, result.path[1:], strict=False):
         north, east = (reached[1] - config.start[1]) * cs, (reached[0] - config.start[0]) * cs
         records.append(
-            FlownStepRecord(
+            FlownStepRecord.of(
+                rec,
                 t=102.0 + rec.step,
-                step=rec.step,
-                cell=rec.cell,
-                next_cell=rec.next_cell,
-                high_cell=rec.cell,
-                high_next_cell=rec.next_cell,
-                pois=rec.pois,
-                chosen=rec.chosen,
-                chosen_cost=rec.chosen_cost,
-                known_cells=rec.known_cells,
-                revisits=rec.revisits,
-                back_and_forth=rec.back_and_forth,
                 observed=rec.cell,
                 new_cells=0,
                 reached=reached,
                 plan_ms=1.0,
-                trajectory=rec.trajectory,
                 setpoint_latency_ms=0.1,
                 setpoints={"high": (north, east, -6.0), "low": (north, east, -2.0)},
                 arrival_s={"high": 1.0, "low": 1.0},

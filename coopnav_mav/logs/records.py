@@ -16,10 +16,23 @@ import types
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any, ClassVar, TypeVar, Union, cast, get_args, get_origin, get_type_hints
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    ClassVar,
+    TypeVar,
+    Union,
+    cast,
+    get_args,
+    get_origin,
+    get_type_hints,
+)
 
 from coopnav_mav.grid import Coord
 from coopnav_mav.mavlink.guard import Fence
+
+if TYPE_CHECKING:
+    from coopnav_mav.sim import StepRecord
 
 Triple = tuple[float, float, float]
 """A mission-frame or local NED point (north, east, down), metres."""
@@ -141,6 +154,46 @@ class FlownStepRecord(LogRecord):
     """Each vehicle's setpoint in its local NED frame."""
     arrival_s: dict[str, float]
     """Wall seconds each vehicle took to arrive."""
+
+    @classmethod
+    def of(
+        cls,
+        decision: StepRecord,
+        *,
+        observed: Coord,
+        new_cells: int,
+        reached: Coord,
+        plan_ms: float,
+        setpoint_latency_ms: float,
+        setpoints: dict[str, Triple],
+        arrival_s: dict[str, float],
+        t: float | None = None,
+    ) -> FlownStepRecord:
+        """The record of one planner decision and what the vehicles did with it (the high
+        vehicle's cells default to the low one's, as the planner means them)."""
+        d = decision
+        return cls(
+            step=d.step,
+            cell=d.cell,
+            next_cell=d.next_cell,
+            high_cell=d.high_cell or d.cell,
+            high_next_cell=d.high_next_cell or d.next_cell,
+            pois=d.pois,
+            chosen=d.chosen,
+            chosen_cost=d.chosen_cost,
+            known_cells=d.known_cells,
+            revisits=d.revisits,
+            back_and_forth=d.back_and_forth,
+            trajectory=d.trajectory,
+            observed=observed,
+            new_cells=new_cells,
+            reached=reached,
+            plan_ms=plan_ms,
+            setpoint_latency_ms=setpoint_latency_ms,
+            setpoints=setpoints,
+            arrival_s=arrival_s,
+            t=_now() if t is None else t,
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

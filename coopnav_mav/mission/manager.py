@@ -585,23 +585,12 @@ class MissionManager:
         )
         self.mission.advance(reached, self._high_cell)
         self._marks["steps"] = time.monotonic()
-        record = FlownStepRecord(
-            step=rec.step,
-            cell=rec.cell,
-            next_cell=rec.next_cell,
-            high_cell=rec.high_cell or rec.cell,
-            high_next_cell=rec.high_next_cell or rec.next_cell,
-            pois=rec.pois,
-            chosen=rec.chosen,
-            chosen_cost=rec.chosen_cost,
-            known_cells=rec.known_cells,
-            revisits=rec.revisits,
-            back_and_forth=rec.back_and_forth,
+        record = FlownStepRecord.of(
+            rec,
             observed=high_cell,
             new_cells=new_cells,
             reached=reached,
             plan_ms=round(plan_ms, 3),
-            trajectory=rec.trajectory,
             setpoint_latency_ms=round(latency_ms, 3),
             setpoints={v.name: _triple(t) for v, t in targets.items()},
             arrival_s=arrivals,
