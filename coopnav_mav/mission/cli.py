@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from coopnav_mav.cli import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
-from coopnav_mav.logs import FlownStepRecord, SummaryRecord
 from coopnav_mav.view.cli import add_view_options, live_view
+
+if TYPE_CHECKING:
+    from coopnav_mav.logs import FlownStepRecord
 
 
 def register(sub: Any) -> None:
@@ -79,6 +81,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     """Fly a mission and print its summary; the exit status says how it ended (``run.EXIT_*``:
     0 reached, 1 stopped short, 2 error or abort with both vehicles down, 3 a vehicle may
     still be in the air), and ``--json`` prints the summary in every case."""
+    from coopnav_mav.logs import SummaryRecord
     from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
 
     config = run_config(args)
