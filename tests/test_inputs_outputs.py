@@ -9,13 +9,12 @@ from pathlib import Path
 
 import pytest
 from PIL import Image
+from simulated_log import simulated_log, write_log
 from test_config import GOOD, write
 from test_inputs import refused
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
-from coopnav_mav.logs import MissionLog
-from coopnav_mav.sim import simulate
 
 MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?xml",
          "tiff": b"II*\x00", "webp": b"RIFF"}
@@ -28,18 +27,9 @@ def cfg(tmp_path: Path) -> Path:
 
 def run_dir(tmp_path: Path, cfg: Path) -> Path:
     """A run directory as ``coopnav run`` leaves it, from the simulated mission."""
-    config = load_config(cfg)
-    result = simulate(config)
     d = tmp_path / "run"
     d.mkdir()
-    log = MissionLog(d / "mission.jsonl")
-    log.write("config", config=config.to_dict())
-    for rec, reached in zip(result.records, result.path[1:], strict=False):
-        log.write("step", **rec.to_json(), observed=rec.to_json()["cell"], reached=list(reached))
-    log.write("summary", status="reached", reached=True, steps=result.steps, time=result.time,
-              path=[list(c) for c in result.path], optimal_time=result.reference.optimal_time,
-              flight_time_s=1.0)
-    log.close()
+    write_log(d / "mission.jsonl", simulated_log(load_config(cfg)))
     return d
 
 
@@ -139,10 +129,14 @@ def test_sweep_into_a_file_that_is_not_a_csv_is_one_sentence(tmp_path, cfg, caps
 
 
 @pytest.mark.parametrize(("content", "message"), [
-    (b'{"type": "config", "config": {"name": "x"}}\n', "a record is malformed (KeyError: 'mission')"),
-    (b'[1, 2]\n{"type": "config"}\n', "holds a line that is not a JSON object"),
+    (b'{"type": "config", "config": {"name": "x"}}\n', "line 1: a config record has no field "
+                                                     "'urls'; not a mission log this version"),
+    (b'{"type": "config", "config": {"name": "x"}, "urls": {}, "time_scale": 1}\n',
+     "line 1: the logged config has no field 'rows'"),
+    (b'[1, 2]\n{"type": "config"}\n', "line 1: not a JSON object"),
     (b'\xff\xfe{"type": "config"}\n', "not UTF-8 text, so not a mission log"),
-    (b'{"type": "config", "config": {"name": "x", "mission": {"start": 5}}}\n', "a record is malformed"),
+    (b'{"type": "config", "config": {"name": "x", "map": {"rows": ["."]}, "mission": {"start": 5}},'
+     b' "urls": {}, "time_scale": 1}\n', "line 1: field 'start' of the logged config is 5, not a"),
 ])
 def test_a_mangled_mission_log_is_one_sentence(tmp_path, content, message, capsys):
     d = tmp_path / "run"

@@ -12,7 +12,7 @@ import pytest
 from flying import CONFIGS, mission, with_urls
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import read_records
+from coopnav_mav.logs import SummaryRecord, read_records
 from coopnav_mav.mission.run import RunError, run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import Faults
@@ -41,8 +41,8 @@ def last_summary(log_dir: Path) -> dict:
     (run,) = log_dir.iterdir()
     records, warning = read_records(run / "mission.jsonl")
     assert warning is None
-    assert records[-1]["type"] == "summary"
-    return records[-1]
+    assert isinstance(records[-1], SummaryRecord)
+    return records[-1].to_json(with_type=False)
 
 
 @pytest.mark.timeout(60)
@@ -135,7 +135,7 @@ def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopi
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
 
     def cut_high_link(fleet, record):
-        if record["step"] == 3:
+        if record.step == 3:
             fleet.vehicles[1].faults.blackout_for(1.0 * fleet.speedup)  # one wall second
 
     summary, fleet = fly(config, autopilot, progress=cut_high_link, params=params)
@@ -152,7 +152,7 @@ def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, t
 
     def cut_high_link(fleet, record):
         fleets.append(fleet)
-        if record["step"] == 3:
+        if record.step == 3:
             fleet.vehicles[1].faults.blackout_for(5.0 * fleet.speedup)  # 5 x the grace period
 
     with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):
