@@ -84,6 +84,8 @@ class Upload:
     kind: int
     count: int
     items: list[Item] = field(default_factory=list)
+    last_sent: float = 0.0  # the newest MISSION_REQUEST_INT
+    last_heard: float = 0.0  # the newest item taken (or the MISSION_COUNT)
 
 
 @dataclass
@@ -131,12 +133,30 @@ class MissionProtocol:
             self._store(msg.mission_type, [])
             self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
             return
-        self._upload = Upload(self._to(msg), msg.mission_type, msg.count)
+        self._upload = Upload(self._to(msg), msg.mission_type, msg.count, last_heard=self._now)
         self._request_item(0)
 
     def _request_item(self: Any, seq: int) -> None:
         up = self._upload
+        up.last_sent = self._now
         self._emit(self.mav.mission_request_int_encode(*up.source, seq, up.kind))
+
+    def _mission_transfer_step(self: Any) -> None:
+        """Ask again for an item that did not come within the autopilot's retry time (PX4
+        250 ms, ArduPilot 1 s); give the upload up after its timeout (PX4 5 s: "Operation
+        timeout", ArduPilot 8 s: MISSION_ACK OPERATION_CANCELLED) with no item."""
+        up, p = self._upload, self.personality
+        if up is None:
+            return
+        if self._now - up.last_heard > p.mission_timeout_s:
+            self._upload = None
+            if p.mission_timeout_text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, p.mission_timeout_text)
+            if p.mission_timeout_ack is not None:
+                self._emit(self.mav.mission_ack_encode(*up.source, p.mission_timeout_ack, up.kind))
+        elif self._now - up.last_sent > p.mission_retry_s:
+            self._counters["mission_retries"] += 1
+            self._request_item(len(up.items))
 
     def _on_mission_item(self: Any, msg: Any) -> None:
         up = self._upload
@@ -146,6 +166,7 @@ class MissionProtocol:
             self._request_item(len(up.items))
             return
         up.items.append(Item.from_message(msg))
+        up.last_heard = self._now
         if len(up.items) < up.count:
             self._request_item(len(up.items))
             return

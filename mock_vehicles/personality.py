@@ -82,6 +82,10 @@ class Personality:
     mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
     mission_needs_takeoff: str | None  # refusal text: armed on the ground, next item no take-off
     mission_reports_do_items: bool  # MISSION_ITEM_REACHED for DO_ items too (PX4 navigator)
+    mission_retry_s: float  # upload: MISSION_REQUEST_INT again after this long without the item
+    mission_timeout_s: float  # upload: given up after this long without an item
+    mission_timeout_text: str | None  # STATUSTEXT (critical) when an upload is given up
+    mission_timeout_ack: int | None  # MISSION_ACK result sent when an upload is given up
     fence_type_bits: dict[str, int] | None  # which fence_type bits enable "alt", "circle",
     # "zones"; None: each limit is on when its parameter is positive, the zones always
     fence_actions: dict[int, str]  # fence_action parameter value -> the mode a breach selects
@@ -187,6 +191,10 @@ PX4 = Personality(
     mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
     mission_needs_takeoff=None,  # PX4 takes off to the first item's altitude by itself
     mission_reports_do_items=True,
+    mission_retry_s=0.25,  # MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT
+    mission_timeout_s=5.0,  # MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
+    mission_timeout_text="Operation timeout",
+    mission_timeout_ack=None,
     fence_type_bits=None,  # GF_MAX_HOR_DIST / GF_MAX_VER_DIST 0 = off; fence items always
     fence_actions={2: "LOITER", 3: "RTL", 5: "LAND"},  # GF_ACTION: 0 none, 1 warn, 4 terminate
     default_home=Home(47.397742, 8.545594, 488.0),
@@ -250,6 +258,10 @@ ARDUPILOT = Personality(
     mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
     mission_needs_takeoff="Auto: Missing Takeoff Cmd",
     mission_reports_do_items=False,
+    mission_retry_s=1.0,  # MissionItemProtocol: 1 s (+ stream slowdown) between requests
+    mission_timeout_s=8.0,  # MissionItemProtocol upload_timeout_ms
+    mission_timeout_text=None,
+    mission_timeout_ack=mavlink.MAV_MISSION_OPERATION_CANCELLED,
     fence_type_bits={"alt": 1, "circle": 2, "zones": 4},  # FENCE_TYPE, with FENCE_ENABLE
     fence_actions={1: "RTL", 2: "LAND", 3: "RTL", 4: "BRAKE", 5: "RTL"},  # FENCE_ACTION
     default_home=Home(-35.363261, 149.165230, 584.0),

@@ -63,6 +63,7 @@ COUNTER_NAMES = (
     "dropped_out",
     "unknown_params",
     "silenced",
+    "mission_retries",
 )
 
 
@@ -271,6 +272,7 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._now, self._wall = now, wall
         for msg, origin in self._inbox.pop_due(now):
             self._handle(msg, origin)
+        self._mission_transfer_step()
         self._battery_step(dt)
         self._check_failsafes()
         self._fly(dt)

@@ -4,12 +4,14 @@ AUTO, with pymavlink as a ground station uploads and downloads."""
 from __future__ import annotations
 
 import math
+import time
+from typing import Any
 
 import pytest
 from mockgcs import near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles import Home
+from mock_vehicles import Faults, Home
 from mock_vehicles.fence import Limits, breached
 from mock_vehicles.mission import Item
 
@@ -229,3 +231,85 @@ def test_px4_altitude_limit_breach_returns(one_vehicle):
     assert gcs.enter_offboard(1, (0, 0, -12)) == ACCEPTED
     wait_until(lambda: vehicle.mode_name == "RTL", 10)  # GF_ACTION 3 above 8 m
     assert [m for _, m in vehicle.mode_history][-2:] == ["OFFBOARD", "RTL"]
+
+
+def answer_requests(gcs, items: list[tuple], kind: int, skip: set[int], until_s: float) -> Any:
+    """Answer MISSION_REQUEST_INTs with `items`, never resending by ourselves and leaving the
+    first request for each seq in `skip` unanswered (as if that item were lost); the
+    MISSION_ACK, or None if none came within `until_s` wall seconds."""
+    skipped: set[int] = set()
+    deadline = time.monotonic() + until_s
+    while time.monotonic() < deadline:
+        msg = gcs.conn.recv_match(
+            type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=0.05
+        )
+        if msg is None or msg.get_srcSystem() != 1:
+            continue
+        if msg.get_type() == "MISSION_ACK":
+            return msg
+        if msg.seq in skip and msg.seq not in skipped:
+            skipped.add(msg.seq)
+            continue
+        frame, command, params, x, y, z = items[msg.seq]
+        gcs.send2(
+            gcs.mav2.mission_item_int_encode(1, 1, msg.seq, frame, command, 0, 1, *params, x, y,
+                                             z, kind)
+        )
+    return None
+
+
+@pytest.mark.parametrize(("autopilot", "retry_s"), [("px4", 0.25), ("ardupilot", 1.0)])
+def test_a_lost_item_is_requested_again(one_vehicle, autopilot, retry_s):
+    # The ground station answers requests only: without the vehicle's re-request the upload
+    # would stall at the item that was lost.
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=5.0)
+    items = [_item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (10.0 * i, 0, -5)) for i in range(5)]
+    gcs.send2(gcs.mav2.mission_count_encode(1, 1, len(items), 0))
+    ack = answer_requests(gcs, items, 0, skip={0, 2, 4}, until_s=20)
+    assert ack is not None and ack.type == mavlink.MAV_MISSION_ACCEPTED
+    assert vehicle.counters["mission_retries"] >= 3
+    back = download(gcs)
+    assert [m.x for m in back][-4:] == [x for _, _, _, x, _, _ in items][-4:]
+
+
+def test_an_upload_under_packet_loss_completes(one_vehicle):
+    # 30 % of the frames lost each way; the ground station repeats only its MISSION_COUNT
+    # until the first request comes, then answers requests: the vehicle's re-requests do
+    # the rest.
+    faults = Faults(loss_in=0.3, loss_out=0.3)
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=5.0, faults=faults, seed=7)
+    items = [_item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (5.0 * i, 0, -5)) for i in range(20)]
+    gcs.conn.recv_match(type="MISSION_REQUEST_INT", blocking=False)
+
+    def requested() -> bool:
+        gcs.send2(gcs.mav2.mission_count_encode(1, 1, len(items), 0))
+        return gcs.conn.recv_match(type="MISSION_REQUEST_INT", blocking=True, timeout=0.2)
+
+    first_request = wait_until(requested, 20)
+    frame, command, params, x, y, z = items[first_request.seq]
+    gcs.send2(gcs.mav2.mission_item_int_encode(1, 1, first_request.seq, frame, command, 0, 1,
+                                               *params, x, y, z, 0))
+    ack = answer_requests(gcs, items, 0, skip=set(), until_s=30)
+    assert ack is not None and ack.type == mavlink.MAV_MISSION_ACCEPTED
+    assert vehicle.counters["mission_retries"] > 0 and vehicle.counters["dropped_in"] > 0
+    assert vehicle.has_mission()
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_an_upload_left_unanswered_is_given_up(one_vehicle, autopilot):
+    # PX4: "Operation timeout" after 5 s without an item; ArduPilot: OPERATION_CANCELLED after 8 s.
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
+    gcs.send2(gcs.mav2.mission_count_encode(1, 1, 3, 0))
+    gcs.recv("MISSION_REQUEST_INT", 1)
+    if autopilot == "px4":
+        text = gcs.recv("STATUSTEXT", 1, timeout=10, where=lambda m: "timeout" in m.text)
+        assert (text.text, text.severity) == ("Operation timeout", mavlink.MAV_SEVERITY_CRITICAL)
+        assert vehicle.sim_time >= 5.0
+    else:
+        ack = gcs.recv("MISSION_ACK", 1, timeout=10)
+        assert ack.type == mavlink.MAV_MISSION_OPERATION_CANCELLED and vehicle.sim_time >= 8.0
+    retries = vehicle.counters["mission_retries"]
+    idle_until = vehicle.sim_time + 2.0
+    wait_until(lambda: gcs.drain() or vehicle.sim_time >= idle_until, 10)
+    assert vehicle.counters["mission_retries"] == retries  # no more requests once given up
+    assert not vehicle.has_mission()
