@@ -90,9 +90,10 @@ class CommandHandlers:
         custom = self.personality.custom_from_command(
             as_int(cmd.params[1]), as_int(cmd.params[2])
         )
-        if self._request_mode(self.personality.mode_for_custom(custom)):
+        mode = self.personality.mode_for_custom(custom)
+        if self._request_mode(mode):
             return mavlink.MAV_RESULT_ACCEPTED
-        return self._refuse("mode_change")
+        return self._refuse("mode_change", mode)
 
     def _cmd_reposition(self, cmd: Command) -> int:
         """Goto: fly to the point in the personality's reposition mode (PX4 Hold, ArduPilot
@@ -103,7 +104,7 @@ class CommandHandlers:
         if target is None or (not change and self._mode != mode):
             return mavlink.MAV_RESULT_DENIED
         if self._mode != mode and not self._request_mode(mode):
-            return self._refuse("mode_change")
+            return self._refuse("mode_change", mode)
         speed = requested_speed(cmd.params[0])
         if speed is not None:
             self._speed_overrides["speed_h"] = speed

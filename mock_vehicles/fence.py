@@ -26,16 +26,35 @@ class Limits:
     max_distance: float | None = None
 
 
-def breached(pos: Vec3, home: Home, items: Sequence[Any], limits: Limits, zones: bool) -> bool:
-    """Whether `pos` (local NED from `home`) is outside the fence: above `max_alt`, farther
-    than `max_distance`, or (when `zones`) inside no inclusion zone while there are some, or
-    inside an exclusion zone. Polygons are runs of vertex items of param1 vertices."""
+KINDS = ("alt", "distance", "zones")  # the fences `breached` names, in ArduPilot's order
+
+
+def breached(
+    pos: Vec3, home: Home, items: Sequence[Any], limits: Limits, zones: bool
+) -> frozenset[str]:
+    """Which fences `pos` (local NED from `home`) breaks (empty: none): "alt" above
+    `max_alt`, "distance" farther than `max_distance`, "zones" (when `zones`) inside no
+    inclusion zone while there are some, or inside an exclusion zone. Polygons are runs of
+    vertex items of param1 vertices."""
+    out = set()
     if limits.max_alt is not None and -pos[2] > limits.max_alt:
-        return True
+        out.add("alt")
     if limits.max_distance is not None and math.hypot(pos[0], pos[1]) > limits.max_distance:
-        return True
-    if not zones:
-        return False
+        out.add("distance")
+    if zones and _outside_zones(pos, home, items):
+        out.add("zones")
+    return frozenset(out)
+
+
+def describe(kinds: frozenset[str], names: dict[str, str]) -> str:
+    """ArduPilot's words for a set of fences: "Max Alt fence", "Max Alt and Circle fences"."""
+    words = [names[kind] for kind in KINDS if kind in kinds]
+    listed = words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+    return f"{listed} fence" + ("s" if len(words) > 1 else "")
+
+
+def _outside_zones(pos: Vec3, home: Home, items: Sequence[Any]) -> bool:
+    """Inside an exclusion zone, or inside no inclusion zone while there are some."""
     inclusions, inside_any = 0, False
     for command, shape in _zones(items, home):
         inside = _inside(pos, shape)

@@ -10,7 +10,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
-from mock_vehicles.fence import Limits, breached
+from mock_vehicles.fence import Limits, breached, describe
 from mock_vehicles.navigation import SPEED_TYPES, requested_speed
 from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
 
@@ -104,6 +104,7 @@ class MissionProtocol:
         self._upload: Upload | None = None
         self._run = Run(self._first_seq())
         self.fence_breached = False
+        self._fence_kinds: frozenset[str] = frozenset()
 
     def _first_seq(self: Any) -> int:
         return 1 if self.personality.mission_home_item else 0
@@ -225,9 +226,9 @@ class MissionProtocol:
         if first and not self._set_current(first):
             return mavlink.MAV_RESULT_DENIED
         mode = self.personality.mode(self.personality.mission_mode)
-        return mavlink.MAV_RESULT_ACCEPTED if self._request_mode(mode) else self._refuse(
-            "mode_change"
-        )
+        if self._request_mode(mode):
+            return mavlink.MAV_RESULT_ACCEPTED
+        return self._refuse("mode_change", mode)
 
     def _mission_startable(self: Any) -> bool:
         """Whether the mission can start now: ArduPilot refuses AUTO armed on the ground
@@ -264,14 +265,25 @@ class MissionProtocol:
         return limits, zones
 
     def _check_fence(self: Any) -> None:
-        """A breach while armed and airborne selects the fence action's mode, once per breach."""
-        fence = self.fence()
-        out = fence is not None and breached(self._pos, self.home, self._lists[FENCE], *fence)
-        if out and not self.fence_breached and self._armed and not self.landed:
-            action = self.personality.fence_actions.get(int(self.params.get("fence_action")))
-            if action is not None and self._mode.name != action:
-                self._set_mode(self.personality.mode(action))
-        self.fence_breached = out
+        """A breach while armed and airborne selects the fence action's mode, once per breach,
+        with the autopilot's texts: ArduPilot names each fence newly breached ("Circle fence
+        breached") and says when the breach clears; PX4's failsafe says "Failsafe activated"."""
+        p, fence = self.personality, self.fence()
+        kinds = breached(self._pos, self.home, self._lists[FENCE], *fence) if fence else frozenset()
+        if self._armed and not self.landed:
+            new = kinds - self._fence_kinds
+            if new and p.fence_names is not None:
+                self._statustext(mavlink.MAV_SEVERITY_NOTICE,
+                                 f"{describe(new, p.fence_names)} breached")
+            if kinds and not self.fence_breached:
+                action = p.fence_actions.get(int(self.params.get("fence_action")))
+                if action is not None and self._mode.name != action:
+                    self._failsafe_text()
+                    self._set_mode(p.mode(action))
+            elif not kinds and self.fence_breached and p.fence_cleared_text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_NOTICE, p.fence_cleared_text)
+        self._fence_kinds = kinds
+        self.fence_breached = bool(kinds)
 
     def has_mission(self: Any) -> bool:
         """Whether a mission with at least one item to fly is stored."""

@@ -20,6 +20,7 @@ class Behaviour(Enum):
     RTL = "rtl"
     SETPOINT = "setpoint"
     MISSION = "mission"
+    ORBIT = "orbit"
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,12 @@ class Mode:
     behaviour: Behaviour
     arming: bool
     needs_setpoints: bool = False
+    display: str | None = None  # the autopilot's own name in its texts, if not `name`
+
+    @property
+    def label(self) -> str:
+        """The name the autopilot's STATUSTEXTs give the mode (PX4: "Hold" for LOITER)."""
+        return self.display or self.name
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,12 @@ class Personality:
     fence_type_bits: dict[str, int] | None  # which fence_type bits enable "alt", "circle",
     # "zones"; None: each limit is on when its parameter is positive, the zones always
     fence_actions: dict[int, str]  # fence_action parameter value -> the mode a breach selects
+    fence_names: dict[str, str] | None  # STATUSTEXT names of the breached fences (ArduPilot)
+    fence_cleared_text: str | None  # STATUSTEXT (notice) when a breach clears in flight
+    failsafe_text: str | None  # STATUSTEXT (critical) when a failsafe switches modes at once
+    failsafe_hold_text: str | None  # ... when it holds for {seconds} first (PX4 COM_FAIL_ACT_T)
+    gcs_failsafe_text: str | None  # STATUSTEXT (warning) of the GCS failsafe; in flight
+    gcs_failsafe_disarm_text: str | None  # ... and on the ground, where it disarms
     default_home: Home
     params: tuple[ParamSpec, ...]
     offboard_loss_actions: dict[int, str]
@@ -145,17 +158,19 @@ PX4 = Personality(
     name="px4",
     autopilot=mavlink.MAV_AUTOPILOT_PX4,
     modes=(
-        Mode("MANUAL", _px4_mode(1), B.HOLD, True),
-        Mode("ALTCTL", _px4_mode(2), B.HOLD, True),
-        Mode("POSCTL", _px4_mode(3), B.HOLD, True),
-        Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True),
-        Mode("LOITER", _px4_mode(4, 3), B.HOLD, True),
-        Mode("MISSION", _px4_mode(4, 4), B.MISSION, True),
-        Mode("RTL", _px4_mode(4, 5), B.RTL, False),
-        Mode("LAND", _px4_mode(4, 6), B.LAND, False),
-        Mode("ACRO", _px4_mode(5), B.HOLD, True),
-        Mode("OFFBOARD", _px4_mode(6), B.SETPOINT, True, needs_setpoints=True),
-        Mode("STABILIZED", _px4_mode(7), B.HOLD, True),
+        # pymavlink's names (mavutil.px4_map); `display` is PX4's own (commander's texts).
+        Mode("MANUAL", _px4_mode(1), B.HOLD, True, display="Manual"),
+        Mode("ALTCTL", _px4_mode(2), B.HOLD, True, display="Altitude"),
+        Mode("POSCTL", _px4_mode(3), B.HOLD, True, display="Position"),
+        Mode("ORBIT", _px4_mode(3, 1), B.ORBIT, False, display="Orbit"),
+        Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True, display="Takeoff"),
+        Mode("LOITER", _px4_mode(4, 3), B.HOLD, True, display="Hold"),
+        Mode("MISSION", _px4_mode(4, 4), B.MISSION, True, display="Mission"),
+        Mode("RTL", _px4_mode(4, 5), B.RTL, False, display="Return"),
+        Mode("LAND", _px4_mode(4, 6), B.LAND, False, display="Land"),
+        Mode("ACRO", _px4_mode(5), B.HOLD, True, display="Acro"),
+        Mode("OFFBOARD", _px4_mode(6), B.SETPOINT, True, needs_setpoints=True, display="Offboard"),
+        Mode("STABILIZED", _px4_mode(7), B.HOLD, True, display="Stabilized"),
     ),
     boot_mode="LOITER",
     setpoint_mode="OFFBOARD",
@@ -172,7 +187,8 @@ PX4 = Personality(
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(_TEMP, _PX4_HEALTH_TEXT),
         "arm_without_position": Refusal(_TEMP, _PX4_HEALTH_TEXT),
-        "mode_change": Refusal(_TEMP),
+        # Commander::printRejectMode
+        "mode_change": Refusal(_TEMP, "Switching to {mode} is currently not available"),
     },
     mode_checks_disarmed=False,  # UserModeIntention: any mode change is allowed disarmed
     disarm_on_touchdown=frozenset(),
@@ -197,6 +213,12 @@ PX4 = Personality(
     mission_timeout_ack=None,
     fence_type_bits=None,  # GF_MAX_HOR_DIST / GF_MAX_VER_DIST 0 = off; fence items always
     fence_actions={2: "LOITER", 3: "RTL", 5: "LAND"},  # GF_ACTION: 0 none, 1 warn, 4 terminate
+    fence_names=None,  # PX4's breach is a failsafe: failsafe_text
+    fence_cleared_text=None,
+    failsafe_text="Failsafe activated",  # failsafe framework's notifyUser
+    failsafe_hold_text="Failsafe activated: entering Hold for {seconds} seconds",
+    gcs_failsafe_text=None,
+    gcs_failsafe_disarm_text=None,
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
@@ -221,7 +243,7 @@ ARDUPILOT = Personality(
         Mode("SPORT", 13, B.HOLD, True),
         Mode("POSHOLD", 16, B.HOLD, True),
         Mode("BRAKE", 17, B.HOLD, False),
-        Mode("SMART_RTL", 21, B.RTL, False),
+        Mode("SMART_RTL", 21, B.RTL, False, display="SMARTRTL"),  # as ModeSmartRTL::name()
     ),
     boot_mode="STABILIZE",
     setpoint_mode="GUIDED",
@@ -238,7 +260,10 @@ ARDUPILOT = Personality(
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_position": Refusal(_FAILED, "PreArm: Need Position Estimate"),
-        "mode_change": Refusal(_FAILED),
+        # Copter::mode_change_failed after the mode's init() refused (AUTO: no mission to fly)
+        "mode_change": Refusal(
+            _FAILED, "Mode change to {mode} failed: init failed", mavlink.MAV_SEVERITY_WARNING
+        ),
     },
     mode_checks_disarmed=True,
     # ModeLand and an AUTO land disarm when they detect the landing
@@ -264,6 +289,12 @@ ARDUPILOT = Personality(
     mission_timeout_ack=mavlink.MAV_MISSION_OPERATION_CANCELLED,
     fence_type_bits={"alt": 1, "circle": 2, "zones": 4},  # FENCE_TYPE, with FENCE_ENABLE
     fence_actions={1: "RTL", 2: "LAND", 3: "RTL", 4: "BRAKE", 5: "RTL"},  # FENCE_ACTION
+    fence_names={"alt": "Max Alt", "distance": "Circle", "zones": "Polygon"},  # AC_Fence
+    fence_cleared_text="Fence breach cleared",
+    failsafe_text=None,
+    failsafe_hold_text=None,
+    gcs_failsafe_text="GCS Failsafe",  # Copter::announce_failsafe
+    gcs_failsafe_disarm_text="GCS Failsafe - Disarming",
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},

@@ -399,11 +399,12 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._emit(ack)
         return ack
 
-    def _refuse(self, reason: str) -> int:
-        """The personality's answer to a refused request: its STATUSTEXT now, its MAV_RESULT."""
+    def _refuse(self, reason: str, mode: Mode | None = None) -> int:
+        """The personality's answer to a refused request: its STATUSTEXT now (naming `mode`,
+        the mode asked for; none for a mode it does not know), its MAV_RESULT."""
         refusal = self.personality.refusals[reason]
-        if refusal.text is not None:
-            self._statustext(refusal.severity, refusal.text)
+        if refusal.text is not None and (mode is not None or "{mode}" not in refusal.text):
+            self._statustext(refusal.severity, refusal.text.format(mode=mode and mode.label))
         return refusal.result
 
     def _statustext(self, severity: int, text: str) -> None:
@@ -412,11 +413,13 @@ class MockVehicle(CommandHandlers, MissionProtocol):
             self._emit(msg)
 
     def _on_set_mode(self, msg: Any) -> None:
-        ok = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self._request_mode(
-            self.personality.mode_for_custom(msg.custom_mode)
-        )
+        mode = self.personality.mode_for_custom(msg.custom_mode)
+        custom = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+        if custom and self._request_mode(mode):
+            result = mavlink.MAV_RESULT_ACCEPTED
+        else:
+            result = self._refuse("mode_change", mode if custom else None)
         if self.personality.acks_set_mode:
-            result = mavlink.MAV_RESULT_ACCEPTED if ok else self._refuse("mode_change")
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
     def _on_set_position_target_local_ned(self, msg: Any) -> None:
@@ -528,9 +531,11 @@ class MockVehicle(CommandHandlers, MissionProtocol):
             last = self._setpoint.time if self._setpoint else -math.inf
             if self._now - last > self.params.get("offboard_loss_timeout"):
                 action = p.offboard_loss_actions.get(int(self.params.get("offboard_loss_action")))
+                delay = self.params.get("failsafe_delay")
+                self._failsafe_text(delay if action and action != "LOITER" else 0.0)
                 self._set_mode(p.mode("LOITER"))
                 if action and action != "LOITER":
-                    self._failsafe_action = (self._now + self.params.get("failsafe_delay"), action)
+                    self._failsafe_action = (self._now + delay, action)
         if self._failsafe_action and self._now >= self._failsafe_action[0]:
             self._set_mode(p.mode(self._failsafe_action[1]))
         if (
@@ -543,10 +548,20 @@ class MockVehicle(CommandHandlers, MissionProtocol):
             action = p.gcs_failsafe_actions.get(int(self.params.get("gcs_action")))
             if action:
                 self._gcs_failsafe = True
+                text = p.gcs_failsafe_disarm_text if self.landed else p.gcs_failsafe_text
+                if text is not None:
+                    self._statustext(mavlink.MAV_SEVERITY_WARNING, text)
                 if self.landed:
                     self._disarm()
                 else:
                     self._set_mode(p.mode(action))
+
+    def _failsafe_text(self, hold_s: float = 0.0) -> None:
+        """The autopilot's words for a failsafe taking over (PX4: holding `hold_s` first)."""
+        p = self.personality
+        text = p.failsafe_hold_text if hold_s > 0 else p.failsafe_text
+        if text is not None:
+            self._statustext(mavlink.MAV_SEVERITY_CRITICAL, text.format(seconds=round(hold_s)))
 
     def _battery_step(self, dt: float) -> None:
         """Drain the battery; once it turns low, warn and take the low-battery action

@@ -72,6 +72,22 @@ class Gcs:
                 return msg
         pytest.fail(f"no {kind} from sysid {sysid} within {timeout} s")
 
+    def texts_until(
+        self, predicate: Callable[[], Any], timeout: float = 10.0
+    ) -> list[tuple[str, int]]:
+        """Read the socket until `predicate` holds (a full receive buffer drops datagrams);
+        the (text, severity) of each STATUSTEXT that came meanwhile."""
+        texts: list[tuple[str, int]] = []
+
+        def done() -> Any:
+            msg = self.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.02)
+            if msg is not None:
+                texts.append((msg.text, msg.severity))
+            return predicate()
+
+        wait_until(done, timeout, interval=0)
+        return texts
+
     def drain(self) -> None:
         """Discard everything already received (e.g. ACKs provoked by a fuzzer using our ids)."""
         while self.conn.recv_match(blocking=False) is not None:

@@ -10,6 +10,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
 SPEEDUP = 5.0  # setpoints and heartbeats stream in wall time: keep 1 s simulated >= 0.2 s
 
 
@@ -34,7 +35,9 @@ def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
     last_setpoint = vehicle.sim_time  # read after the last send: not later than its arrival
     assert vehicle.mode_name == "OFFBOARD"
 
-    wait_until(lambda: _mode_entered(vehicle, "LAND", last_setpoint), 10)
+    texts = gcs.texts_until(lambda: _mode_entered(vehicle, "LAND", last_setpoint))
+    # COM_FAIL_ACT_T: PX4's failsafe framework says so as it takes over
+    assert texts == [("Failsafe activated: entering Hold for 5 seconds", CRITICAL)]
     hold = _mode_entered(vehicle, "LOITER", last_setpoint)
     land = _mode_entered(vehicle, "LAND", last_setpoint)
     assert 1.0 < hold - last_setpoint <= 1.0 + 0.3  # COM_OF_LOSS_T
@@ -76,7 +79,8 @@ def test_ardupilot_gcs_loss_returns_home(make_fleet, gcs_factory):
     last_heartbeat = watched.sim_time
     assert watched.mode_name == "GUIDED"
 
-    wait_until(lambda: _mode_entered(watched, "RTL", last_heartbeat), 10)
+    texts = gcs.texts_until(lambda: _mode_entered(watched, "RTL", last_heartbeat))
+    assert texts == [("GCS Failsafe", mavlink.MAV_SEVERITY_WARNING)]  # announce_failsafe
     assert 5.0 < _mode_entered(watched, "RTL", last_heartbeat) - last_heartbeat <= 5.0 + 0.3
     wait_until(lambda: watched.landed and not watched.armed, 20)
     assert near(watched.position_ned, (0, 0, 0))

@@ -11,8 +11,8 @@ import pytest
 from mockgcs import near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles import Faults, Home
-from mock_vehicles.fence import Limits, breached
+from mock_vehicles import ARDUPILOT, Faults, Home
+from mock_vehicles.fence import KINDS, Limits, breached, describe
 from mock_vehicles.mission import Item
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
@@ -193,11 +193,16 @@ def test_fence_geometry():
         ((5, 7.5, -5), False),
         ((-9.9, 9.9, 0), False),
     ]:
-        assert breached(pos, home, fence, Limits(), True) is out, pos
+        assert breached(pos, home, fence, Limits(), True) == ({"zones"} if out else set()), pos
     assert not breached((50, 0, -5), home, fence, Limits(), False)  # zones off
-    assert breached((0, 0, -31), home, [], Limits(max_alt=30.0), True)
-    assert breached((30, 40, -1), home, [], Limits(max_distance=49.0), True)
+    assert breached((0, 0, -31), home, [], Limits(max_alt=30.0), True) == {"alt"}
+    assert breached((30, 40, -31), home, [], Limits(30.0, 49.0), True) == {"alt", "distance"}
+    assert breached((30, 40, -1), home, [], Limits(max_distance=49.0), True) == {"distance"}
     assert not breached((30, 40, -1), home, [], Limits(max_distance=51.0), True)
+    names = ARDUPILOT.fence_names
+    assert describe(frozenset({"zones"}), names) == "Polygon fence"
+    assert describe(frozenset({"zones", "alt"}), names) == "Max Alt and Polygon fences"
+    assert describe(frozenset(KINDS), names) == "Max Alt, Circle and Polygon fences"
 
 
 def test_ardupilot_inclusion_circle_breach_lands(one_vehicle):
@@ -214,8 +219,10 @@ def test_ardupilot_inclusion_circle_breach_lands(one_vehicle):
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
     wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-5.0), 10)
     gcs.setpoint(1, 30.0, 0.0, -5.0)
-    wait_until(lambda: vehicle.mode_name == "LAND", 10)  # FENCE_ACTION 2
+    texts = gcs.texts_until(lambda: vehicle.mode_name == "LAND")  # FENCE_ACTION 2
     assert vehicle.position_ned[0] == pytest.approx(15.0, abs=0.25)  # one step past the edge
+    # AC_Fence's words: a fence item (circle or polygon) belongs to its "Polygon" fence
+    assert texts == [("Polygon fence breached", mavlink.MAV_SEVERITY_NOTICE)]
     breach = gcs.recv(
         "SYS_STATUS", 1, where=lambda m: not m.onboard_control_sensors_health & geofence
     )
@@ -229,8 +236,27 @@ def test_px4_altitude_limit_breach_returns(one_vehicle):
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7) == ACCEPTED
     wait_until(lambda: vehicle.mode_name == "LOITER", 10)
     assert gcs.enter_offboard(1, (0, 0, -12)) == ACCEPTED
-    wait_until(lambda: vehicle.mode_name == "RTL", 10)  # GF_ACTION 3 above 8 m
+    texts = gcs.texts_until(lambda: vehicle.mode_name == "RTL")  # GF_ACTION 3 above 8 m
     assert [m for _, m in vehicle.mode_history][-2:] == ["OFFBOARD", "RTL"]
+    assert texts == [("Failsafe activated", mavlink.MAV_SEVERITY_CRITICAL)]
+
+
+def test_ardupilot_breach_and_clear_texts(one_vehicle):
+    # FENCE_ACTION 0 (report only): ArduPilot still names the breach, then its clearing.
+    params = {"FENCE_ENABLE": 1, "FENCE_TYPE": 3, "FENCE_ACTION": 0, "FENCE_ALT_MAX": 10}
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0, params=params)
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 5) == ACCEPTED
+    wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-5.0), 10)
+    gcs.setpoint(1, 0.0, 0.0, -12.0)
+    texts = gcs.texts_until(lambda: vehicle.fence_breached)
+    gcs.setpoint(1, 0.0, 0.0, -5.0)
+    texts += gcs.texts_until(lambda: not vehicle.fence_breached)
+    texts += gcs.texts_until(lambda: vehicle.position_ned[2] > -6.0)
+    notice = mavlink.MAV_SEVERITY_NOTICE
+    assert texts == [("Max Alt fence breached", notice), ("Fence breach cleared", notice)]
+    assert vehicle.mode_name == "GUIDED"
 
 
 def answer_requests(gcs, items: list[tuple], kind: int, skip: set[int], until_s: float) -> Any:

@@ -64,7 +64,9 @@ def test_px4_offboard_entry_and_arming_rules(one_vehicle):
 
     assert gcs.set_mode(1, "px4", "LOITER") == ACCEPTED
     idle(gcs, vehicle, 1.5)
-    assert gcs.set_mode(1, "px4", "OFFBOARD") == REJECTED  # armed, newest setpoint too old
+    # armed, newest setpoint too old: refused with Commander::printRejectMode's words
+    refused = command_with_texts(gcs, 1, SET_MODE, FLAG, *PX4_MODES["OFFBOARD"])
+    assert refused == (REJECTED, ["Switching to Offboard is currently not available"])
     assert vehicle.mode_name == "LOITER"
     gcs.setpoint(1, *point)
     assert gcs.set_mode(1, "px4", "OFFBOARD") == ACCEPTED  # armed: ONE setpoint is enough
@@ -169,3 +171,14 @@ def test_do_set_mode_ack_count(one_vehicle, autopilot, acks):
         elif msg.command == SET_MODE:
             results.append(msg.result)
     assert results == [ACCEPTED] * acks
+
+
+def test_ardupilot_refused_mode_change_texts(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0)
+    assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
+    assert gcs.command(1, ARM, 1) == ACCEPTED
+    # Armed on the ground with no mission: ModeAuto::init refuses, Copter::mode_change_failed
+    # says so (severity warning).
+    result, texts = command_with_texts(gcs, 1, SET_MODE, FLAG, 3)
+    assert (result, texts) == (mavlink.MAV_RESULT_FAILED, ["Mode change to AUTO failed: init failed"])
+    assert vehicle.mode_name == "GUIDED"
