@@ -10,7 +10,13 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.mission import MissionProtocol
-from mock_vehicles.navigation import SPEED_TYPES, reposition_target, requested_speed
+from mock_vehicles.navigation import (
+    INT32_MAX,
+    SPEED_TYPES,
+    Orbit,
+    reposition_target,
+    requested_speed,
+)
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import ABSURD_M, AMSL_FRAMES, Setpoint
 from mock_vehicles.telemetry import BUILDERS
@@ -114,6 +120,33 @@ class CommandHandlers:
             self._hold = target
         return mavlink.MAV_RESULT_ACCEPTED
 
+    def _cmd_orbit(self, cmd: Command) -> int:
+        """PX4's DO_ORBIT: select Orbit (refused as any mode change would be) and fly the
+        circle; the centre (lat / lon, AMSL altitude: PX4 ignores COMMAND_INT's frame) and
+        each parameter left NaN / unset keep the orbit's, or the default orbit's on entry."""
+        p = self.personality
+        if p.orbit_mode is None:
+            return mavlink.MAV_RESULT_UNSUPPORTED
+        mode = p.mode(p.orbit_mode)
+        lat, lon = cmd.params[4], cmd.params[5]
+        unset = INT32_MAX in (lat, lon) if cmd.frame is not None else not (
+            math.isfinite(lat) and math.isfinite(lon)
+        )
+        frame = None if cmd.frame is None else mavlink.MAV_FRAME_GLOBAL_INT
+        centre = reposition_target(cmd.params, frame, self.home, self._pos)
+        if centre is None:
+            return mavlink.MAV_RESULT_DENIED
+        current = self._orbit if self._mode == mode else None
+        if self._mode != mode and not self._request_mode(mode):
+            return self._refuse("mode_change", mode)
+        base = current or Orbit.default(self._pos, self._yaw)
+        if unset and not math.isfinite(cmd.params[6]):
+            centre = None
+        elif unset:
+            centre = (*base.centre, centre[2])
+        self._orbit = base.commanded(cmd.params, centre, self.params.get("speed_h"), self._yaw)
+        return mavlink.MAV_RESULT_ACCEPTED
+
     def _cmd_change_speed(self, cmd: Command) -> int:
         role = SPEED_TYPES.get(as_int(cmd.params[0], -1))
         if role is None:
@@ -167,6 +200,7 @@ COMMAND_HANDLERS: dict[int, Callable[[Any, Command], int]] = {
     mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: CommandHandlers._cmd_autopilot_capabilities,
     mavlink.MAV_CMD_DO_REPOSITION: CommandHandlers._cmd_reposition,
     mavlink.MAV_CMD_DO_CHANGE_SPEED: CommandHandlers._cmd_change_speed,
+    mavlink.MAV_CMD_DO_ORBIT: CommandHandlers._cmd_orbit,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: CommandHandlers._cmd_get_message_interval,
     mavlink.MAV_CMD_MISSION_START: MissionProtocol._cmd_mission_start,
     mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: MissionProtocol._cmd_set_mission_current,

@@ -58,6 +58,7 @@ PX4_PARAMS = (
     # modelled
     ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
     ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h", low=0.01),
+    ParamSpec("MPC_XY_CRUISE", 5.0, "cruise_speed", low=0.01),  # orbit approach
     ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up", low=0.01),
     ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down", low=0.01),
     ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed", low=0.01),
@@ -83,7 +84,6 @@ PX4_PARAMS = (
     _i("MAV_COMP_ID", 1),
     _i("MAV_TYPE", 2),
     _i("SYS_AUTOSTART", 10040),
-    _f("MPC_XY_CRUISE", 5.0),
     _f("MPC_ACC_HOR", 3.0),
     _f("MPC_ACC_HOR_MAX", 5.0),
     _f("MPC_ACC_UP_MAX", 4.0),

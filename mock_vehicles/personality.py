@@ -79,6 +79,7 @@ class Personality:
     returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
     unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
     reposition_mode: str  # the mode DO_REPOSITION flies in (its CHANGE_MODE flag selects it)
+    orbit_mode: str | None  # the mode DO_ORBIT selects (None: DO_ORBIT is UNSUPPORTED)
     flight_sw_version: int  # AUTOPILOT_VERSION: major << 24 | minor << 16 | patch << 8 | type
     battery_cells: int
     low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
@@ -197,6 +198,7 @@ PX4 = Personality(
     returns_to_user_mode=True,
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
+    orbit_mode="ORBIT",  # commander: NAVIGATION_STATE_ORBIT, FlightTaskOrbit flies it
     flight_sw_version=0x010F00FF,  # v1.15.0, FIRMWARE_VERSION_TYPE_OFFICIAL
     battery_cells=3,
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
@@ -273,6 +275,7 @@ ARDUPILOT = Personality(
     returns_to_user_mode=False,
     unknown_param_set_text=None,  # ArduPilot ignores it
     reposition_mode="GUIDED",
+    orbit_mode=None,  # ArduCopter has no DO_ORBIT handler (its CIRCLE mode is set by mode)
     flight_sw_version=0x040507FF,  # Copter 4.5.7, official
     battery_cells=3,
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT

@@ -23,6 +23,7 @@ from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.mission import MISSION, MissionProtocol
 from mock_vehicles.navigation import (
     MANUAL_TIMEOUT_S,
+    Orbit,
     manual_velocity,
 )
 from mock_vehicles.params import ParamTable
@@ -144,6 +145,7 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._repeat_acks: list[mavlink.MAVLink_message] = []  # sent again next step
         self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
         self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
+        self._orbit: Orbit | None = None  # the circle PX4's Orbit flies
         self._mission_init()
         self.battery = Battery(self.personality.battery_cells)
         """The battery (charge, voltage, current); drains while armed."""
@@ -517,6 +519,7 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._speed_overrides.clear()
         self._failsafe_action = None
         self._guided_takeoff = None
+        self._orbit = None
         if mode.behaviour is Behaviour.RTL:
             self._rtl_alt = max(-self._pos[2], self.params.get("rtl_alt"))
         if mode.behaviour is Behaviour.SETPOINT and not mode.needs_setpoints:
@@ -648,6 +651,13 @@ class MockVehicle(CommandHandlers, MissionProtocol):
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
         if behaviour is Behaviour.MISSION:
             return self._mission_velocity(limits, dt)
+        if behaviour is Behaviour.ORBIT:
+            if self._orbit is None:  # entered by mode: PX4's default orbit
+                self._orbit = Orbit.default(pos, self._yaw)
+            cruise = self.params.get("cruise_speed")
+            self._orbit, vel = self._orbit.step(pos, limits, cruise, dt)
+            self._yaw = self._orbit.yaw(pos, self._yaw)
+            return vel, False
         manual = self._manual_velocity(limits)
         if manual is not None:
             self._hold = pos  # centred sticks hold where the vehicle is

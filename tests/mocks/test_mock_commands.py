@@ -186,3 +186,61 @@ def test_attitude_targets_fly_offboard_as_velocity_approximations(one_vehicle):
     before = vehicle.counters["rejected_setpoints"]
     gcs.mav.set_attitude_target_send(0, 1, 1, 0x07, [0, 0, 0, 0], 0, 0, 0, 0.5)  # no rotation
     wait_until(lambda: vehicle.counters["rejected_setpoints"] == before + 1, 5)
+
+
+def _orbit(gcs, vehicle, centre_ned: tuple[float, float, float], radius: float, speed: float,
+           yaw_behaviour: int = 0) -> int:
+    """DO_ORBIT as COMMAND_INT (lat / lon degE7, AMSL z), as MAVSDK's do_orbit sends it."""
+    lat, lon, alt = vehicle.home.to_global(centre_ned)
+    gcs.mav.command_int_send(
+        1, 1, mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_CMD_DO_ORBIT, 0, 0,
+        radius, speed, yaw_behaviour, math.nan, round(lat * 1e7), round(lon * 1e7), alt,
+    )
+    return gcs.recv("COMMAND_ACK", 1, where=gcs.acks(mavlink.MAV_CMD_DO_ORBIT)).result
+
+
+def test_px4_orbit_flies_the_circle(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0)
+    _airborne(gcs, vehicle, "px4")
+    centre = (20.0, 0.0, -8.0)
+    assert _orbit(gcs, vehicle, centre, 10.0, 2.0) == ACCEPTED
+    assert vehicle.mode_name == "ORBIT"
+    heartbeat = gcs.recv("HEARTBEAT", 1, where=lambda m: m.custom_mode == (3 << 16 | 1 << 24))
+    assert heartbeat.custom_mode == 0x01030000  # POSCTL, sub mode ORBIT
+
+    def offset() -> tuple[float, float]:
+        n, e, _ = vehicle.position_ned
+        return n - centre[0], e - centre[1]
+
+    # straight to the nearest point of the circle (10 m south of the centre), then around it
+    wait_until(lambda: near(vehicle.position_ned, (10.0, 0.0, -8.0), 0.06), 20)
+    start = vehicle.sim_time
+    bearings = []
+    while vehicle.sim_time < start + 10.0:  # 20 m of the 63 m circle at 2 m/s
+        dn, de = offset()
+        assert math.hypot(dn, de) == pytest.approx(10.0, abs=0.1)
+        assert vehicle.position_ned[2] == pytest.approx(-8.0, abs=1e-3)
+        bearings.append(math.atan2(de, dn))
+        # front to the centre (ORBIT_YAW_BEHAVIOUR 0)
+        assert math.cos(vehicle.yaw - math.atan2(-de, -dn)) == pytest.approx(1.0, abs=1e-3)
+        wait_until(lambda t=vehicle.sim_time: vehicle.sim_time > t + 0.5, 5)
+    turned = math.remainder(bearings[-1] - bearings[0], 2 * math.pi)
+    # clockwise seen from above: the bearing from the centre grows, from south toward west
+    assert turned == pytest.approx(2.0, abs=0.15)
+    assert math.hypot(*vehicle.velocity_ned[:2]) == pytest.approx(2.0, abs=0.05)
+
+    # a negative radius turns the other way; the centre and altitude are kept when unset
+    gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_DO_ORBIT, 0, -10.0, math.nan, math.nan,
+                              math.nan, math.nan, math.nan, math.nan)
+    assert gcs.recv("COMMAND_ACK", 1, where=gcs.acks(mavlink.MAV_CMD_DO_ORBIT)).result == ACCEPTED
+    before = math.atan2(*reversed(offset()))
+    wait_until(lambda t=vehicle.sim_time: vehicle.sim_time > t + 3.0, 10)
+    assert math.remainder(math.atan2(*reversed(offset())) - before, 2 * math.pi) < -0.4
+    assert math.hypot(*offset()) == pytest.approx(10.0, abs=0.1)
+
+
+def test_ardupilot_has_no_orbit_command(one_vehicle):
+    _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0)
+    _airborne(gcs, vehicle, "ardupilot")
+    assert _orbit(gcs, vehicle, (20.0, 0.0, -5.0), 10.0, 2.0) == mavlink.MAV_RESULT_UNSUPPORTED
+    assert vehicle.mode_name == "GUIDED"
