@@ -116,3 +116,8 @@ def rotate_by_yaw(north_fwd: float, east_right: float, yaw: float) -> tuple[floa
     """Body forward/right components turned into north/east by heading `yaw` (rad)."""
     c, s = math.cos(yaw), math.sin(yaw)
     return north_fwd * c - east_right * s, north_fwd * s + east_right * c
+
+
+def wrap_pi(angle: float) -> float:
+    """The angle (rad) in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi

@@ -22,6 +22,7 @@ def _ignore_bits(*fields: str) -> int:
 POS_IGNORE = _ignore_bits("X", "Y", "Z")
 VEL_IGNORE = _ignore_bits("VX", "VY", "VZ")
 YAW_IGNORE = _ignore_bits("YAW")
+YAW_RATE_IGNORE = _ignore_bits("YAW_RATE")
 BODY_FRAMES = {mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
 OFFSET_FRAMES = {mavlink.MAV_FRAME_LOCAL_OFFSET_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED}
 LOCAL_FRAMES = {mavlink.MAV_FRAME_LOCAL_NED} | BODY_FRAMES | OFFSET_FRAMES
@@ -37,12 +38,14 @@ AMSL_FRAMES = {mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT}
 @dataclass(frozen=True)
 class Setpoint:
     """A target held by OFFBOARD/GUIDED: a local NED position, a NED velocity, or both (the
-    velocity then is feed-forward), a yaw, and its arrival time (simulated s)."""
+    velocity then is feed-forward), a yaw, its arrival time (simulated s), and a yaw rate
+    (rad/s) used when there is no yaw."""
 
     position: Vec3 | None
     velocity: Vec3 | None
     yaw: float | None
     time: float
+    yaw_rate: float | None = None
 
     def velocity_command(
         self, pos: Vec3, limits: SpeedLimits, dt: float, gains: tuple[float, float], wander: Vec3
@@ -80,7 +83,7 @@ def from_local_ned(msg: Any, pos: Vec3, yaw: float, now: float) -> Setpoint | No
     if mask & VEL_IGNORE == 0:
         vn, ve = rotate_by_yaw(msg.vx, msg.vy, yaw) if frame in BODY_FRAMES else (msg.vx, msg.vy)
         velocity = (vn, ve, msg.vz)
-    return _checked(position, velocity, mask, msg.yaw, now)
+    return _checked(position, velocity, mask, msg.yaw, now, msg.yaw_rate)
 
 
 def from_global_int(msg: Any, home: Home, now: float) -> Setpoint | None:
@@ -94,7 +97,7 @@ def from_global_int(msg: Any, home: Home, now: float) -> Setpoint | None:
     else:
         return None
     position = home.to_local(msg.lat_int / 1e7, msg.lon_int / 1e7, alt)
-    return _checked(position, None, msg.type_mask, msg.yaw, now)
+    return _checked(position, None, msg.type_mask, msg.yaw, now, msg.yaw_rate)
 
 
 G = 9.81
@@ -132,17 +135,26 @@ def from_attitude_target(msg: Any, now: float) -> Setpoint | None:
 
 
 def _checked(
-    position: Vec3 | None, velocity: Vec3 | None, mask: int, yaw: float, now: float
+    position: Vec3 | None,
+    velocity: Vec3 | None,
+    mask: int,
+    yaw: float,
+    now: float,
+    yaw_rate: float,
 ) -> Setpoint | None:
-    """A Setpoint of finite, sane values (a position below ground is put on it), else None."""
+    """A Setpoint of finite, sane values (a position below ground is put on it), else None;
+    the yaw rate counts only when the yaw is ignored (as PX4 reads the mask)."""
     use_yaw = not mask & YAW_IGNORE
+    use_rate = not use_yaw and not mask & YAW_RATE_IGNORE
     if position is None and velocity is None:
         return None
     for vector, limit in ((position, ABSURD_M), (velocity, ABSURD_M_S)):
         if vector is not None and not all(math.isfinite(c) and abs(c) < limit for c in vector):
             return None
-    if use_yaw and not math.isfinite(yaw):
+    if (use_yaw and not math.isfinite(yaw)) or (use_rate and not math.isfinite(yaw_rate)):
         return None
     if position is not None and position[2] > 0:
         position = (position[0], position[1], 0.0)
-    return Setpoint(position, velocity, yaw if use_yaw else None, now)
+    return Setpoint(
+        position, velocity, yaw if use_yaw else None, now, yaw_rate if use_rate else None
+    )

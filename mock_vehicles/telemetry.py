@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.dynamics import wrap_pi
+
 if TYPE_CHECKING:
     from mock_vehicles.vehicle import MockVehicle
 
@@ -125,7 +127,7 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
 
 
 def _attitude(v: MockVehicle) -> mavlink.MAVLink_message:
-    return v.mav.attitude_encode(_ms(v), 0.0, 0.0, _wrap_pi(v.yaw), 0.0, 0.0, 0.0)
+    return v.mav.attitude_encode(_ms(v), 0.0, 0.0, wrap_pi(v.yaw), 0.0, 0.0, 0.0)
 
 
 def _local_position_ned(v: MockVehicle) -> mavlink.MAVLink_message:
@@ -201,10 +203,6 @@ def statustexts(
         mav.statustext_encode(severity, raw[start : start + STATUSTEXT_CHARS], chunk_id, seq)
         for seq, start in enumerate(starts)
     ]
-
-
-def _wrap_pi(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 BUILDERS: dict[int, Builder] = {

@@ -18,7 +18,7 @@ from mock_vehicles.commands import (
     Command,
     CommandHandlers,
 )
-from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate, wrap_pi
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.mission import MISSION, MissionProtocol
 from mock_vehicles.navigation import (
@@ -611,8 +611,11 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         was_airborne = not self.landed
         self._pos = integrate(self._pos, vel, dt)
         self._vel = vel
-        if self._setpoint and self._setpoint.yaw is not None:
-            self._yaw = self._setpoint.yaw
+        sp = self._setpoint if self._mode.behaviour is Behaviour.SETPOINT else None
+        if sp and sp.yaw is not None:
+            self._yaw = sp.yaw
+        elif sp and sp.yaw_rate is not None and self._armed and not self.landed:
+            self._yaw = wrap_pi(self._yaw + sp.yaw_rate * dt)
         if self._armed and not self.landed:
             self._flown = True
         elif was_airborne and self._mode.behaviour in self.personality.disarm_on_touchdown:
