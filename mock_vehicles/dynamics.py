@@ -59,28 +59,27 @@ class SpeedLimits:
     def toward(self, pos: Vec3, target: Vec3, dt: float) -> Vec3:
         """Saturated velocity that brings `pos` to `target`, landing on it without overshoot;
         with an acceleration limit, no faster than it can still brake to stop there."""
-        error = tuple(t - p for p, t in zip(pos, target, strict=True))
+        error = sub(target, pos)
         if self.accel is not None:
             distance = math.sqrt(sum(c * c for c in error))
             if distance > 0:
                 # The speed from which braking at `accel` in steps of dt stops at the target.
                 a = self.accel
                 brake = math.sqrt((a * dt / 2) ** 2 + 2 * a * distance) - a * dt / 2
-                speed = min(brake, distance / dt)
-                return self.saturate(tuple(c / distance * speed for c in error))
-        return self.saturate(tuple(c / dt for c in error))
+                return self.saturate(scale(error, min(brake, distance / dt) / distance))
+        return self.saturate(scale(error, 1 / dt))
 
     def accelerate(self, current: Vec3, wanted: Vec3, dt: float) -> Vec3:
         """The velocity after one step from `current` toward `wanted` under the acceleration
         limit (a change of at most accel * dt); `wanted` itself without a limit."""
         if self.accel is None:
             return wanted
-        change = tuple(w - c for c, w in zip(current, wanted, strict=True))
+        change = sub(wanted, current)
         size = math.sqrt(sum(c * c for c in change))
         most = self.accel * dt
         if size <= most:
             return wanted
-        return add(current, tuple(c * most / size for c in change))
+        return add(current, scale(change, most / size))
 
 
 class Wander:
@@ -104,6 +103,16 @@ class Wander:
 def add(a: Vec3, b: Vec3) -> Vec3:
     """The sum of two vectors."""
     return a[0] + b[0], a[1] + b[1], a[2] + b[2]
+
+
+def sub(a: Vec3, b: Vec3) -> Vec3:
+    """The difference a - b."""
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def scale(a: Vec3, k: float) -> Vec3:
+    """The vector times k."""
+    return a[0] * k, a[1] * k, a[2] * k
 
 
 def integrate(pos: Vec3, vel: Vec3, dt: float) -> Vec3:

@@ -66,6 +66,10 @@ class Faults:
             if not isinstance(mode, str) or not seconds >= 0:
                 raise ValueError("Faults.blackout_on_mode must be (mode name, seconds >= 0).")
 
+    def attach_clock(self, clock: Callable[[], float]) -> None:
+        """Read "now" (simulated seconds) from `clock`: the vehicle these faults belong to."""
+        self._clock = clock
+
     def blackout_for(self, seconds: float) -> None:
         """Cut the link both ways for `seconds` of simulated time from now."""
         if self._clock is None:

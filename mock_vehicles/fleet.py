@@ -8,7 +8,7 @@ import selectors
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import TracebackType
 
 from mock_vehicles.dynamics import Home
@@ -55,6 +55,11 @@ def free_port_block(n: int, *, tcp: bool = False, stride: int = 1, host: str = "
 def free_udp_port_block(n: int, host: str = "127.0.0.1") -> int:
     """A base port with `n` consecutive free UDP ports on `host`."""
     return free_port_block(n, host=host)
+
+
+def _armed_reader(vehicle: MockVehicle) -> Callable[[], bool]:
+    """Whether `vehicle` is armed, read when called (signing refuses key changes armed)."""
+    return lambda: vehicle.armed
 
 
 class Fleet:
@@ -138,7 +143,7 @@ class Fleet:
             for i in range(count)
         ]
         self.signing = [
-            MockSigning(v.mav, v.sysid, signing_key, lambda v=v: v.armed) for v in self.vehicles
+            MockSigning(v.mav, v.sysid, signing_key, _armed_reader(v)) for v in self.vehicles
         ]
         """Each vehicle's signing state; its key lasts the fleet's lifetime."""
         self._endpoints: list[Endpoint] = []

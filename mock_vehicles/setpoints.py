@@ -8,7 +8,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, add, rotate_by_yaw
+from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, add, rotate_by_yaw, sub
 
 ABSURD_M = 1.0e5  # setpoints further than this from home are rejected
 ABSURD_M_S = 1.0e3
@@ -59,12 +59,8 @@ class Setpoint:
         target = add(self.position, wander)
         if self.velocity is None:
             return limits.toward(pos, target, dt)
-        gain = (gains[0], gains[0], gains[1])
-        return limits.saturate(
-            tuple(
-                v + k * (t - p) for v, k, t, p in zip(self.velocity, gain, target, pos, strict=True)
-            )
-        )
+        (kh, kv), (en, ee, ed) = gains, sub(target, pos)
+        return limits.saturate(add(self.velocity, (kh * en, kh * ee, kv * ed)))
 
 
 def from_local_ned(msg: Any, pos: Vec3, yaw: float, now: float) -> Setpoint | None:

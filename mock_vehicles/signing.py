@@ -94,7 +94,7 @@ class MockSigning:
     def set_key(self, key: bytes | None, timestamp: int = 0) -> None:
         """Use `key` from now on; None or all zeros turns signing off (ArduPilot's rule)."""
         keyed = key is not None and any(key)
-        self.state.secret_key = bytes(key) if keyed else None
+        self.state.secret_key = bytes(key) if key is not None and keyed else None
         self.state.sign_outgoing = keyed
         self.state.stream_timestamps.clear()
         self.state.timestamp = max(self.state.timestamp, timestamp, wall_timestamp())

@@ -12,12 +12,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.battery import Battery
-from mock_vehicles.commands import (
-    COMMAND_HANDLERS,
-    REPLY_AFTER_ACK,
-    Command,
-    CommandHandlers,
-)
+from mock_vehicles.commands import COMMAND_HANDLERS, REPLY_AFTER_ACK, Command
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3, Wander, add, integrate, wrap_pi
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.mission import MISSION, MissionProtocol
@@ -87,7 +82,7 @@ class VehicleConfig:
 Sender = Callable[[bytes, object], None]  # a frame, and the peer not to send it to (or None)
 
 
-class MockVehicle(CommandHandlers, MissionProtocol):
+class MockVehicle(MissionProtocol):
     """A PX4- or ArduPilot-like multirotor driven by a Fleet; public properties are snapshots."""
 
     def __init__(self, config: VehicleConfig, faults: Faults | None = None) -> None:
@@ -114,7 +109,8 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self.faults = replace(faults) if faults is not None else Faults()
         self.faults.deny_commands = set(self.faults.deny_commands)
         self.faults.silent_commands = set(self.faults.silent_commands)
-        self.faults._clock = lambda: self._now
+        self._now = 0.0
+        self.faults.attach_clock(lambda: self._now)
         self._rng = random.Random(config.seed)
         seed = None if config.seed is None else f"wander-{config.seed}"
         self._wander = Wander(config.position_noise_m, random.Random(seed))
@@ -125,7 +121,6 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         self._peer: tuple[int, int] = (0, 0)  # sysid, compid of the last GCS that spoke
         self._streams = StreamSchedule()
         self._counters = dict.fromkeys(COUNTER_NAMES, 0)
-        self._now = 0.0
         self._wall = 0.0
         self._pos: Vec3 = (0.0, 0.0, 0.0)
         self._vel: Vec3 = (0.0, 0.0, 0.0)
@@ -672,7 +667,8 @@ class MockVehicle(CommandHandlers, MissionProtocol):
         takeoff = self._guided_takeoff
         lift = self.personality.setpoints_lift_off or takeoff is not None or not self.landed
         # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
-        if takeoff and not self.landed and (sp is not takeoff or pos[2] <= takeoff.position[2]):
+        if takeoff and not self.landed and (sp is not takeoff or sp.position is None
+                                            or pos[2] <= sp.position[2]):
             self._guided_takeoff = None
         timeout = self._param_or("velocity_timeout_s", math.inf)  # ArduPilot GUID_TIMEOUT
         if sp.position is None and self._now - sp.time > timeout:
