@@ -234,22 +234,14 @@ def test_two_vehicles_one_mavsdk(make_fleet):
 def test_goto_location_over_mavsdk(make_fleet, autopilot):
     # As MAVSDK's goto example: arm, take off, goto_location (DO_REPOSITION), then land.
     fleet = make_fleet(1, autopilot=autopilot, speedup=5.0, max_speed_h=5.0)
-    vehicle = fleet.vehicles[0]
     target_ned = (15.0, -10.0, -6.0)
-    lat, lon, alt = vehicle.home.to_global(target_ned)
+    lat, lon, alt = fleet.vehicles[0].home.to_global(target_ned)
 
-    async def fly() -> None:
-        async with first_vehicle(fleet) as system:
-            action = ActionAsync(system)
-            await action.arm()
-            await action.takeoff()
-            await until(lambda: vehicle.position_ned[2] < -1.5, 10)
-            await action.goto_location(lat, lon, alt, 0.0)
-            await until(lambda: near(vehicle.position_ned, target_ned, 0.05), 20)
-            await action.land()
-            await until(lambda: not vehicle.armed, 30)
+    async def program(system: Any, vehicle: Any) -> None:
+        await ActionAsync(system).goto_location(lat, lon, alt, 0.0)
+        await until(lambda: near(vehicle.position_ned, target_ned, 0.05), 20)
 
-    asyncio.run(fly())
+    vehicle = _fly(fleet, program, take_off=True)
     assert near(vehicle.position_ned, (*target_ned[:2], 0.0), 0.05)
     goto_mode = "LOITER" if autopilot == "px4" else "GUIDED"
     assert goto_mode in [m for _, m in vehicle.mode_history]
@@ -308,15 +300,25 @@ def test_mission_upload_and_fly_over_mavsdk(make_fleet, autopilot):
     assert ("MISSION" if autopilot == "px4" else "AUTO") in [m for _, m in vehicle.mode_history]
 
 
-async def _airborne_for_offboard(system: Any, vehicle: Any, autopilot: str) -> OffboardAsync:
-    """Armed, and on ArduPilot taken off (GUIDED takes no velocity or attitude target on the
-    ground, as ArduCopter); the Offboard plugin."""
-    action = ActionAsync(system)
-    await action.arm()
-    if autopilot == "ardupilot":
-        await action.takeoff()  # MAVSDK: GUIDED, then NAV_TAKEOFF to 2 m
-        await until(lambda: vehicle.position_ned[2] < -1.9, 10)
-    return OffboardAsync(system)
+def _fly(fleet: Any, program: Callable[..., Any], take_off: bool) -> Any:
+    """Connect to the fleet's first vehicle, arm, take off if `take_off` (MAVSDK: 2 m; on
+    ArduPilot GUIDED first), `await program(system, vehicle)`, land and wait for the disarm;
+    the vehicle."""
+    vehicle = fleet.vehicles[0]
+
+    async def fly() -> None:
+        async with first_vehicle(fleet) as system:
+            action = ActionAsync(system)
+            await action.arm()
+            if take_off:
+                await action.takeoff()
+                await until(lambda: vehicle.position_ned[2] < -1.9, 10)
+            await program(system, vehicle)
+            await action.land()
+            await until(lambda: not vehicle.armed, 30)
+
+    asyncio.run(fly())
+    return vehicle
 
 
 def _moving(vehicle: Any, velocity: tuple[float, float, float], tol: float = 0.05) -> bool:
@@ -327,108 +329,93 @@ def _moving(vehicle: Any, velocity: tuple[float, float, float], tol: float = 0.0
 def test_offboard_velocity_over_mavsdk(make_fleet, autopilot):
     # As offboard_velocity_body, offboard_velocity_ned and offboard_position_velocity_ned:
     # body velocities with a yaw rate, NED velocities with a yaw, position + feed-forward.
-    fleet = make_fleet(1, autopilot=autopilot, speedup=2.0)
-    vehicle = fleet.vehicles[0]
+    async def program(system: Any, vehicle: Any) -> None:
+        offboard = OffboardAsync(system)
+        await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
+        await offboard.start()
+        await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, -1.0, 60.0))
+        await until(lambda: vehicle.position_ned[2] < -4.0, 15)  # up at 1 m/s (PX4 from 0)
+        assert _moving(vehicle, (0.0, 0.0, -1.0))
+        assert vehicle.yaw != 0.0  # turning at 60 deg/s
+        await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
+        await until(lambda: _moving(vehicle, (0.0, 0.0, 0.0), 1e-9), 5)
+        heading = vehicle.yaw
+        await offboard.set_velocity_body(VelocityBodyYawspeed(2.0, 0.0, 0.0, 0.0))
+        # forward is along the heading the yaw rate left it at
+        forward = (2.0 * math.cos(heading), 2.0 * math.sin(heading), 0.0)
+        await until(lambda: _moving(vehicle, forward), 5)
+        assert vehicle.yaw == pytest.approx(heading)
 
-    async def fly() -> None:
-        async with first_vehicle(fleet) as system:
-            offboard = await _airborne_for_offboard(system, vehicle, autopilot)
-            await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
-            await offboard.start()
-            await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, -1.0, 60.0))
-            await until(lambda: vehicle.position_ned[2] < -4.0, 15)  # up at 1 m/s (PX4 from 0)
-            assert _moving(vehicle, (0.0, 0.0, -1.0))
-            assert vehicle.yaw != 0.0  # turning at 60 deg/s
-            await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
-            await until(lambda: _moving(vehicle, (0.0, 0.0, 0.0), 1e-9), 5)
-            heading = vehicle.yaw
-            await offboard.set_velocity_body(VelocityBodyYawspeed(2.0, 0.0, 0.0, 0.0))
-            # forward is along the heading the yaw rate left it at
-            forward = (2.0 * math.cos(heading), 2.0 * math.sin(heading), 0.0)
-            await until(lambda: _moving(vehicle, forward), 5)
-            assert vehicle.yaw == pytest.approx(heading)
+        await offboard.set_velocity_ned(VelocityNedYaw(0.0, 2.0, 0.0, 90.0))
+        await until(lambda: _moving(vehicle, (0.0, 2.0, 0.0)), 5)
+        assert vehicle.yaw == pytest.approx(math.pi / 2)
 
-            await offboard.set_velocity_ned(VelocityNedYaw(0.0, 2.0, 0.0, 90.0))
-            await until(lambda: _moving(vehicle, (0.0, 2.0, 0.0)), 5)
-            assert vehicle.yaw == pytest.approx(math.pi / 2)
+        n, e, _ = vehicle.position_ned
+        target = (n + 6.0, e, -5.0)
+        await offboard.set_position_velocity_ned(
+            PositionNedYaw(*target, 0.0), VelocityNedYaw(0.0, 0.0, 0.0, 0.0)
+        )
+        await until(lambda: near(vehicle.position_ned, target), 20)
+        assert vehicle.mode_name == ("OFFBOARD" if autopilot == "px4" else "GUIDED")
 
-            n, e, _ = vehicle.position_ned
-            target = (n + 6.0, e, -5.0)
-            await offboard.set_position_velocity_ned(
-                PositionNedYaw(*target, 0.0), VelocityNedYaw(0.0, 0.0, 0.0, 0.0)
-            )
-            await until(lambda: near(vehicle.position_ned, target), 20)
-            assert vehicle.mode_name == ("OFFBOARD" if autopilot == "px4" else "GUIDED")
-            await ActionAsync(system).land()
-
-    asyncio.run(fly())
+    # ArduPilot's GUIDED takes no velocity or attitude target on the ground: take off first
+    _fly(make_fleet(1, autopilot=autopilot, speedup=2.0), program, autopilot == "ardupilot")
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_offboard_attitude_over_mavsdk(make_fleet, autopilot):
     # As offboard_attitude: thrust above hover climbs, a roll moves sideways (the documented
     # velocity approximation of SET_ATTITUDE_TARGET).
-    fleet = make_fleet(1, autopilot=autopilot, speedup=2.0)
-    vehicle = fleet.vehicles[0]
+    async def program(system: Any, vehicle: Any) -> None:
+        offboard = OffboardAsync(system)
+        await offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.5))
+        await offboard.start()
+        start = vehicle.position_ned
+        await offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.7))
+        await until(lambda: vehicle.position_ned[2] < start[2] - 2.0, 15)
+        assert _moving(vehicle, (0.0, 0.0, -1.2))  # (0.7 - 0.5) / 0.5 * 3 m/s
+        await offboard.set_attitude(Attitude(30.0, 0.0, 0.0, 0.5))
+        right = 9.81 * math.tan(math.radians(30.0))
+        await until(lambda: _moving(vehicle, (0.0, right, 0.0)), 5)  # roll right: east
+        await offboard.set_attitude(Attitude(-30.0, 0.0, 0.0, 0.5))
+        await until(lambda: _moving(vehicle, (0.0, -right, 0.0)), 5)
+        await offboard.set_attitude(Attitude(0.0, -10.0, 90.0, 0.5))  # nose down, facing east
+        forward = 9.81 * math.tan(math.radians(10.0))
+        await until(lambda: _moving(vehicle, (0.0, forward, 0.0)), 5)
+        assert vehicle.yaw == pytest.approx(math.pi / 2)
+        await offboard.stop()
 
-    async def fly() -> None:
-        async with first_vehicle(fleet) as system:
-            offboard = await _airborne_for_offboard(system, vehicle, autopilot)
-            await offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.5))
-            await offboard.start()
-            start = vehicle.position_ned
-            await offboard.set_attitude(Attitude(0.0, 0.0, 0.0, 0.7))
-            await until(lambda: vehicle.position_ned[2] < start[2] - 2.0, 15)
-            assert _moving(vehicle, (0.0, 0.0, -1.2))  # (0.7 - 0.5) / 0.5 * 3 m/s
-            await offboard.set_attitude(Attitude(30.0, 0.0, 0.0, 0.5))
-            right = 9.81 * math.tan(math.radians(30.0))
-            await until(lambda: _moving(vehicle, (0.0, right, 0.0)), 5)  # roll right: east
-            await offboard.set_attitude(Attitude(-30.0, 0.0, 0.0, 0.5))
-            await until(lambda: _moving(vehicle, (0.0, -right, 0.0)), 5)
-            await offboard.set_attitude(Attitude(0.0, -10.0, 90.0, 0.5))  # nose down, facing east
-            forward = 9.81 * math.tan(math.radians(10.0))
-            await until(lambda: _moving(vehicle, (0.0, forward, 0.0)), 5)
-            assert vehicle.yaw == pytest.approx(math.pi / 2)
-            await offboard.stop()
-            await ActionAsync(system).land()
-
-    asyncio.run(fly())
+    # ArduPilot's GUIDED takes no velocity or attitude target on the ground: take off first
+    _fly(make_fleet(1, autopilot=autopilot, speedup=2.0), program, autopilot == "ardupilot")
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_do_orbit_over_mavsdk(make_fleet, autopilot):
     # As do_orbit: PX4 flies the circle; ArduCopter has no DO_ORBIT (UNSUPPORTED).
     fleet = make_fleet(1, autopilot=autopilot, speedup=5.0)
-    vehicle = fleet.vehicles[0]
     centre = (15.0, -10.0, -8.0)
-    lat, lon, alt = vehicle.home.to_global(centre)
+    lat, lon, alt = fleet.vehicles[0].home.to_global(centre)
 
-    async def fly() -> None:
-        async with first_vehicle(fleet) as system:
-            action = ActionAsync(system)
-            await action.arm()
-            await action.takeoff()
-            await until(lambda: vehicle.position_ned[2] < -1.9, 10)
-            orbit = action.do_orbit(5.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER,
-                                    lat, lon, alt)
-            if autopilot == "ardupilot":
-                with pytest.raises(ActionError) as refused:
-                    await orbit
-                assert refused.value.result == ActionResult.UNSUPPORTED
-                return
-            await orbit
-            await until(lambda: vehicle.mode_name == "ORBIT", 5)
+    async def program(system: Any, vehicle: Any) -> None:
+        action = ActionAsync(system)
+        orbit = action.do_orbit(5.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon,
+                                alt)
+        if autopilot == "ardupilot":
+            with pytest.raises(ActionError) as refused:
+                await orbit
+            assert refused.value.result == ActionResult.UNSUPPORTED
+            return
+        await orbit
+        await until(lambda: vehicle.mode_name == "ORBIT", 5)
 
-            def on_circle() -> bool:
-                n, e, _ = vehicle.position_ned
-                return math.hypot(n - centre[0], e - centre[1]) == pytest.approx(5.0, abs=0.1)
+        def on_circle() -> bool:
+            n, e, _ = vehicle.position_ned
+            return math.hypot(n - centre[0], e - centre[1]) == pytest.approx(5.0, abs=0.1)
 
-            await until(lambda: on_circle() and vehicle.position_ned[2] == pytest.approx(-8.0), 20)
-            since = vehicle.sim_time
-            await until(lambda: vehicle.sim_time > since + 5.0, 10)
-            assert on_circle()
-            assert math.hypot(*vehicle.velocity_ned[:2]) == pytest.approx(2.0, abs=0.05)
-            await action.return_to_launch()
-            await until(lambda: vehicle.mode_name == "RTL", 5)
+        await until(lambda: on_circle() and vehicle.position_ned[2] == pytest.approx(-8.0), 20)
+        since = vehicle.sim_time
+        await until(lambda: vehicle.sim_time > since + 5.0, 10)
+        assert on_circle()
+        assert math.hypot(*vehicle.velocity_ned[:2]) == pytest.approx(2.0, abs=0.05)
 
-    asyncio.run(fly())
+    _fly(fleet, program, take_off=True)
