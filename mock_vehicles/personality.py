@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home
@@ -105,7 +106,8 @@ class Personality:
     gcs_failsafe_disarm_text: str | None  # ... and on the ground, where it disarms
     default_home: Home
     params: tuple[ParamSpec, ...]
-    offboard_loss_actions: dict[int, str]
+    offboard_loss_actions: dict[int, str]  # offboard_loss_action value -> mode after the hold
+    failsafe_hold_mode: str | None  # where a failsafe waits out failsafe_delay (PX4 Hold)
     gcs_failsafe_actions: dict[int, str]
     capabilities: int
     zero_global_before_fix: bool = False
@@ -137,7 +139,39 @@ class Personality:
 
 
 def _px4_mode(main: int, sub: int = 0) -> int:
+    """PX4's custom_mode: main mode in byte 2, sub mode in byte 3 (px4_custom_mode.h)."""
     return (main << 16) | (sub << 24)
+
+
+def _version(major: int, minor: int, patch: int) -> int:
+    """AUTOPILOT_VERSION's flight_sw_version of an official release, as both firmwares encode
+    it: major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE."""
+    return major << 24 | minor << 16 | patch << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+
+
+class _MAIN:
+    """PX4's main modes, pymavlink's names."""
+
+    MANUAL = mavutil.PX4_CUSTOM_MAIN_MODE_MANUAL
+    ALTCTL = mavutil.PX4_CUSTOM_MAIN_MODE_ALTCTL
+    POSCTL = mavutil.PX4_CUSTOM_MAIN_MODE_POSCTL
+    AUTO = mavutil.PX4_CUSTOM_MAIN_MODE_AUTO
+    ACRO = mavutil.PX4_CUSTOM_MAIN_MODE_ACRO
+    OFFBOARD = mavutil.PX4_CUSTOM_MAIN_MODE_OFFBOARD
+    STABILIZED = mavutil.PX4_CUSTOM_MAIN_MODE_STABILIZED
+
+
+class _SUB:
+    """PX4's AUTO sub modes, pymavlink's names."""
+
+    TAKEOFF = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_TAKEOFF
+    LOITER = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LOITER
+    MISSION = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_MISSION
+    RTL = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_RTL
+    LAND = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LAND
+
+
+_SUB_POSCTL_ORBIT = 1  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (px4_custom_mode.h), not in pymavlink
 
 
 _CAPS_COMMON = (
@@ -159,19 +193,21 @@ PX4 = Personality(
     name="px4",
     autopilot=mavlink.MAV_AUTOPILOT_PX4,
     modes=(
-        # pymavlink's names (mavutil.px4_map); `display` is PX4's own (commander's texts).
-        Mode("MANUAL", _px4_mode(1), B.HOLD, True, display="Manual"),
-        Mode("ALTCTL", _px4_mode(2), B.HOLD, True, display="Altitude"),
-        Mode("POSCTL", _px4_mode(3), B.HOLD, True, display="Position"),
-        Mode("ORBIT", _px4_mode(3, 1), B.ORBIT, False, display="Orbit"),
-        Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True, display="Takeoff"),
-        Mode("LOITER", _px4_mode(4, 3), B.HOLD, True, display="Hold"),
-        Mode("MISSION", _px4_mode(4, 4), B.MISSION, True, display="Mission"),
-        Mode("RTL", _px4_mode(4, 5), B.RTL, False, display="Return"),
-        Mode("LAND", _px4_mode(4, 6), B.LAND, False, display="Land"),
-        Mode("ACRO", _px4_mode(5), B.HOLD, True, display="Acro"),
-        Mode("OFFBOARD", _px4_mode(6), B.SETPOINT, True, needs_setpoints=True, display="Offboard"),
-        Mode("STABILIZED", _px4_mode(7), B.HOLD, True, display="Stabilized"),
+        # pymavlink's names (mavutil.px4_map: LOITER is PX4's Hold); `display` is PX4's own
+        # (commander's texts; ground stations and MAVSDK say HOLD).
+        Mode("MANUAL", _px4_mode(_MAIN.MANUAL), B.HOLD, True, display="Manual"),
+        Mode("ALTCTL", _px4_mode(_MAIN.ALTCTL), B.HOLD, True, display="Altitude"),
+        Mode("POSCTL", _px4_mode(_MAIN.POSCTL), B.HOLD, True, display="Position"),
+        Mode("ORBIT", _px4_mode(_MAIN.POSCTL, _SUB_POSCTL_ORBIT), B.ORBIT, False, display="Orbit"),
+        Mode("TAKEOFF", _px4_mode(_MAIN.AUTO, _SUB.TAKEOFF), B.TAKEOFF, True, display="Takeoff"),
+        Mode("LOITER", _px4_mode(_MAIN.AUTO, _SUB.LOITER), B.HOLD, True, display="Hold"),
+        Mode("MISSION", _px4_mode(_MAIN.AUTO, _SUB.MISSION), B.MISSION, True, display="Mission"),
+        Mode("RTL", _px4_mode(_MAIN.AUTO, _SUB.RTL), B.RTL, False, display="Return"),
+        Mode("LAND", _px4_mode(_MAIN.AUTO, _SUB.LAND), B.LAND, False, display="Land"),
+        Mode("ACRO", _px4_mode(_MAIN.ACRO), B.HOLD, True, display="Acro"),
+        Mode("OFFBOARD", _px4_mode(_MAIN.OFFBOARD), B.SETPOINT, True, needs_setpoints=True,
+             display="Offboard"),
+        Mode("STABILIZED", _px4_mode(_MAIN.STABILIZED), B.HOLD, True, display="Stabilized"),
     ),
     boot_mode="LOITER",
     setpoint_mode="OFFBOARD",
@@ -199,7 +235,7 @@ PX4 = Personality(
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
     orbit_mode="ORBIT",  # commander: NAVIGATION_STATE_ORBIT, FlightTaskOrbit flies it
-    flight_sw_version=0x010F00FF,  # v1.15.0, FIRMWARE_VERSION_TYPE_OFFICIAL
+    flight_sw_version=_version(1, 15, 0),  # 0x010F00FF
     battery_cells=3,
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
     low_battery_text="Low battery level! Return advised",
@@ -224,6 +260,7 @@ PX4 = Personality(
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
+    failsafe_hold_mode="LOITER",
     gcs_failsafe_actions={},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
 )
@@ -232,20 +269,21 @@ ARDUPILOT = Personality(
     name="ardupilot",
     autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
     modes=(
-        Mode("STABILIZE", 0, B.HOLD, True),
-        Mode("ACRO", 1, B.HOLD, True),
-        Mode("ALT_HOLD", 2, B.HOLD, True),
-        Mode("AUTO", 3, B.MISSION, False),  # arming needs AUTO_OPTIONS bit 0
-        Mode("GUIDED", 4, B.SETPOINT, True),
-        Mode("LOITER", 5, B.HOLD, True),
-        Mode("RTL", 6, B.RTL, False),
-        Mode("CIRCLE", 7, B.HOLD, False),
-        Mode("LAND", 9, B.LAND, False),
-        Mode("DRIFT", 11, B.HOLD, True),
-        Mode("SPORT", 13, B.HOLD, True),
-        Mode("POSHOLD", 16, B.HOLD, True),
-        Mode("BRAKE", 17, B.HOLD, False),
-        Mode("SMART_RTL", 21, B.RTL, False, display="SMARTRTL"),  # as ModeSmartRTL::name()
+        Mode("STABILIZE", mavlink.COPTER_MODE_STABILIZE, B.HOLD, True),
+        Mode("ACRO", mavlink.COPTER_MODE_ACRO, B.HOLD, True),
+        Mode("ALT_HOLD", mavlink.COPTER_MODE_ALT_HOLD, B.HOLD, True),
+        Mode("AUTO", mavlink.COPTER_MODE_AUTO, B.MISSION, False),  # arming: AUTO_OPTIONS bit 0
+        Mode("GUIDED", mavlink.COPTER_MODE_GUIDED, B.SETPOINT, True),
+        Mode("LOITER", mavlink.COPTER_MODE_LOITER, B.HOLD, True),
+        Mode("RTL", mavlink.COPTER_MODE_RTL, B.RTL, False),
+        Mode("CIRCLE", mavlink.COPTER_MODE_CIRCLE, B.HOLD, False),
+        Mode("LAND", mavlink.COPTER_MODE_LAND, B.LAND, False),
+        Mode("DRIFT", mavlink.COPTER_MODE_DRIFT, B.HOLD, True),
+        Mode("SPORT", mavlink.COPTER_MODE_SPORT, B.HOLD, True),
+        Mode("POSHOLD", mavlink.COPTER_MODE_POSHOLD, B.HOLD, True),
+        Mode("BRAKE", mavlink.COPTER_MODE_BRAKE, B.HOLD, False),
+        # as ModeSmartRTL::name()
+        Mode("SMART_RTL", mavlink.COPTER_MODE_SMART_RTL, B.RTL, False, display="SMARTRTL"),
     ),
     boot_mode="STABILIZE",
     setpoint_mode="GUIDED",
@@ -276,7 +314,7 @@ ARDUPILOT = Personality(
     unknown_param_set_text=None,  # ArduPilot ignores it
     reposition_mode="GUIDED",
     orbit_mode=None,  # ArduCopter has no DO_ORBIT handler (its CIRCLE mode is set by mode)
-    flight_sw_version=0x040507FF,  # Copter 4.5.7, official
+    flight_sw_version=_version(4, 5, 7),  # Copter 4.5.7: 0x040507FF
     battery_cells=3,
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT
     low_battery_text="Battery 1 is low {volts:.2f}V used {mah:.0f} mAh",
@@ -301,6 +339,7 @@ ARDUPILOT = Personality(
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},
+    failsafe_hold_mode=None,
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
     zero_global_before_fix=True,

@@ -525,14 +525,15 @@ class MockVehicle(MissionProtocol):
 
     def _check_failsafes(self) -> None:
         p = self.personality
-        if self._armed and self._mode.needs_setpoints:
+        if self._armed and self._mode.needs_setpoints and p.failsafe_hold_mode is not None:
             last = self._setpoint.time if self._setpoint else -math.inf
             if self._now - last > self.params.get("offboard_loss_timeout"):
                 action = p.offboard_loss_actions.get(int(self.params.get("offboard_loss_action")))
+                later = action is not None and action != p.failsafe_hold_mode
                 delay = self.params.get("failsafe_delay")
-                self._failsafe_text(delay if action and action != "LOITER" else 0.0)
-                self._set_mode(p.mode("LOITER"))
-                if action and action != "LOITER":
+                self._failsafe_text(delay if later else 0.0)
+                self._set_mode(p.mode(p.failsafe_hold_mode))
+                if action is not None and later:
                     self._failsafe_action = (self._now + delay, action)
         if self._failsafe_action and self._now >= self._failsafe_action[0]:
             self._set_mode(p.mode(self._failsafe_action[1]))
