@@ -138,37 +138,20 @@ class Personality:
         return main
 
 
-def _px4_mode(main: int, sub: int = 0) -> int:
-    """PX4's custom_mode: main mode in byte 2, sub mode in byte 3 (px4_custom_mode.h)."""
-    return (main << 16) | (sub << 24)
+def _px4_mode(main: str, sub: str | int = 0) -> int:
+    """PX4's custom_mode of pymavlink's PX4_CUSTOM_MAIN_MODE_`main` and (an int, or the name
+    in PX4_CUSTOM_SUB_MODE_`main`_`sub`) sub mode: main in byte 2, sub in byte 3."""
+    number: int = getattr(mavutil, f"PX4_CUSTOM_MAIN_MODE_{main}")
+    sub_number: int = getattr(mavutil, f"PX4_CUSTOM_SUB_MODE_{main}_{sub}") if isinstance(
+        sub, str
+    ) else sub
+    return (number << 16) | (sub_number << 24)
 
 
 def _version(major: int, minor: int, patch: int) -> int:
     """AUTOPILOT_VERSION's flight_sw_version of an official release, as both firmwares encode
     it: major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE."""
     return major << 24 | minor << 16 | patch << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
-
-
-class _MAIN:
-    """PX4's main modes, pymavlink's names."""
-
-    MANUAL = mavutil.PX4_CUSTOM_MAIN_MODE_MANUAL
-    ALTCTL = mavutil.PX4_CUSTOM_MAIN_MODE_ALTCTL
-    POSCTL = mavutil.PX4_CUSTOM_MAIN_MODE_POSCTL
-    AUTO = mavutil.PX4_CUSTOM_MAIN_MODE_AUTO
-    ACRO = mavutil.PX4_CUSTOM_MAIN_MODE_ACRO
-    OFFBOARD = mavutil.PX4_CUSTOM_MAIN_MODE_OFFBOARD
-    STABILIZED = mavutil.PX4_CUSTOM_MAIN_MODE_STABILIZED
-
-
-class _SUB:
-    """PX4's AUTO sub modes, pymavlink's names."""
-
-    TAKEOFF = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_TAKEOFF
-    LOITER = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LOITER
-    MISSION = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_MISSION
-    RTL = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_RTL
-    LAND = mavutil.PX4_CUSTOM_SUB_MODE_AUTO_LAND
 
 
 _SUB_POSCTL_ORBIT = 1  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (px4_custom_mode.h), not in pymavlink
@@ -195,19 +178,19 @@ PX4 = Personality(
     modes=(
         # pymavlink's names (mavutil.px4_map: LOITER is PX4's Hold); `display` is PX4's own
         # (commander's texts; ground stations and MAVSDK say HOLD).
-        Mode("MANUAL", _px4_mode(_MAIN.MANUAL), B.HOLD, True, display="Manual"),
-        Mode("ALTCTL", _px4_mode(_MAIN.ALTCTL), B.HOLD, True, display="Altitude"),
-        Mode("POSCTL", _px4_mode(_MAIN.POSCTL), B.HOLD, True, display="Position"),
-        Mode("ORBIT", _px4_mode(_MAIN.POSCTL, _SUB_POSCTL_ORBIT), B.ORBIT, False, display="Orbit"),
-        Mode("TAKEOFF", _px4_mode(_MAIN.AUTO, _SUB.TAKEOFF), B.TAKEOFF, True, display="Takeoff"),
-        Mode("LOITER", _px4_mode(_MAIN.AUTO, _SUB.LOITER), B.HOLD, True, display="Hold"),
-        Mode("MISSION", _px4_mode(_MAIN.AUTO, _SUB.MISSION), B.MISSION, True, display="Mission"),
-        Mode("RTL", _px4_mode(_MAIN.AUTO, _SUB.RTL), B.RTL, False, display="Return"),
-        Mode("LAND", _px4_mode(_MAIN.AUTO, _SUB.LAND), B.LAND, False, display="Land"),
-        Mode("ACRO", _px4_mode(_MAIN.ACRO), B.HOLD, True, display="Acro"),
-        Mode("OFFBOARD", _px4_mode(_MAIN.OFFBOARD), B.SETPOINT, True, needs_setpoints=True,
+        Mode("MANUAL", _px4_mode("MANUAL"), B.HOLD, True, display="Manual"),
+        Mode("ALTCTL", _px4_mode("ALTCTL"), B.HOLD, True, display="Altitude"),
+        Mode("POSCTL", _px4_mode("POSCTL"), B.HOLD, True, display="Position"),
+        Mode("ORBIT", _px4_mode("POSCTL", _SUB_POSCTL_ORBIT), B.ORBIT, False, display="Orbit"),
+        Mode("TAKEOFF", _px4_mode("AUTO", "TAKEOFF"), B.TAKEOFF, True, display="Takeoff"),
+        Mode("LOITER", _px4_mode("AUTO", "LOITER"), B.HOLD, True, display="Hold"),
+        Mode("MISSION", _px4_mode("AUTO", "MISSION"), B.MISSION, True, display="Mission"),
+        Mode("RTL", _px4_mode("AUTO", "RTL"), B.RTL, False, display="Return"),
+        Mode("LAND", _px4_mode("AUTO", "LAND"), B.LAND, False, display="Land"),
+        Mode("ACRO", _px4_mode("ACRO"), B.HOLD, True, display="Acro"),
+        Mode("OFFBOARD", _px4_mode("OFFBOARD"), B.SETPOINT, True, needs_setpoints=True,
              display="Offboard"),
-        Mode("STABILIZED", _px4_mode(_MAIN.STABILIZED), B.HOLD, True, display="Stabilized"),
+        Mode("STABILIZED", _px4_mode("STABILIZED"), B.HOLD, True, display="Stabilized"),
     ),
     boot_mode="LOITER",
     setpoint_mode="OFFBOARD",
