@@ -114,7 +114,7 @@ def _reposition(v: MockVehicle, cmd: Command) -> int:
         return v._refuse("mode_change", mode)
     speed = requested_speed(cmd.params[0])
     if speed is not None:
-        v._speed_overrides["speed_h"] = speed
+        v._change_speed("speed_h", speed)
     if mode.behaviour is Behaviour.SETPOINT:
         v._accept_setpoint(Setpoint(target, None, None, v._now))
     elif v._armed:  # PX4's navigator takes a reposition only armed
@@ -152,11 +152,7 @@ def _change_speed(v: MockVehicle, cmd: Command) -> int:
     role = SPEED_TYPES.get(as_int(cmd.params[0], -1))
     if role is None:
         return mavlink.MAV_RESULT_DENIED
-    speed = requested_speed(cmd.params[1])
-    if speed is None:
-        v._speed_overrides.pop(role, None)
-    else:
-        v._speed_overrides[role] = speed
+    v._change_speed(role, requested_speed(cmd.params[1]))
     return mavlink.MAV_RESULT_ACCEPTED
 
 def _get_message_interval(v: MockVehicle, cmd: Command) -> int:

@@ -21,6 +21,14 @@ class Flight:
     _guided_takeoff: Setpoint | None
     _orbit: Orbit | None
 
+    def _change_speed(self: Any, role: str, speed: float | None) -> None:
+        """Replace the limit `role` by `speed` m/s until the next mode change (None: back to
+        its parameter), as DO_CHANGE_SPEED does."""
+        if speed is None:
+            self._speed_overrides.pop(role, None)
+        else:
+            self._speed_overrides[role] = speed
+
     def _limits(self: Any) -> SpeedLimits:
         get = self.params.get
         h, up, down = (

@@ -300,11 +300,8 @@ class MissionProtocol:
             item = items[run.seq]
             if item.command == DO_CHANGE_SPEED:
                 role = SPEED_TYPES.get(int(item.params[0]), "speed_h")
-                speed = requested_speed(item.params[1])
-                if speed is None:
-                    self._speed_overrides.pop(role, None)
-                else:
-                    self._speed_overrides[role] = speed
+                self._change_speed(role, requested_speed(item.params[1]))
+                limits = self._limits()  # from this step on
             elif item.command == NAV_RTL:
                 self._advance(run)
                 self._set_mode(self.personality.mode("RTL"))

@@ -76,16 +76,21 @@ class Gcs:
         self, predicate: Callable[[], Any], timeout: float = 10.0
     ) -> list[tuple[str, int]]:
         """Read the socket until `predicate` holds (a full receive buffer drops datagrams);
-        the (text, severity) of each STATUSTEXT that came meanwhile."""
+        the (text, severity) of each STATUSTEXT that came meanwhile, up to the moment it held
+        (the vehicle sends a text before it changes the state the text is about)."""
         texts: list[tuple[str, int]] = []
 
-        def done() -> Any:
-            msg = self.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.02)
+        def take(msg: Any) -> None:
             if msg is not None:
                 texts.append((msg.text, msg.severity))
+
+        def done() -> Any:
+            take(self.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.02))
             return predicate()
 
         wait_until(done, timeout, interval=0)
+        while (msg := self.conn.recv_match(type="STATUSTEXT", blocking=False)) is not None:
+            take(msg)
         return texts
 
     def drain(self) -> None:
