@@ -5,7 +5,7 @@ Each example runs unmodified but for its connection URL, with the Python interpr
 `coopnav-mock` vehicle of each personality, with a timeout:
 
     .venv/bin/python benchmarks/official_examples.py --examples DIR --python PY \\
-        [--autopilot px4 ardupilot] [--speedup 1] [--timeout 120] [NAME ...]
+        [--autopilot px4 ardupilot] [--speedup 1] [--timeout 120] [--home LAT,LON,ALT] [NAME ...]
 
 DIR is a folder of example scripts (e.g. the `examples/` of MAVSDK-Python or the
 `py/mavsdk/examples/` of MAVSDK, checked out anywhere outside this repository); it is copied
@@ -13,8 +13,11 @@ to a temporary folder and the copies are run there (examples read files beside t
 literal such as "udpin://0.0.0.0:14540" is replaced by the mock's; an example that reads its
 URL from the command line gets it as its first argument (plus ARGUMENTS below). Results:
 `ok` (exit 0), `runs` (still running at the timeout with no traceback: the examples that
-stream forever), or `FAIL` with the last line of the traceback or output. Nothing here is
-part of the test suite: it needs the examples and the MAVSDK packages.
+stream forever), or `FAIL` with the last line of the traceback or output. Both personalities
+start at PX4 SITL's home by default, because the examples hard-code points near it (goto,
+do_orbit, mission, geofence); ArduPilot SITL starts anywhere with `-L`, so does the mock with
+`--home`. Nothing here is part of the test suite: it needs the examples and the MAVSDK
+packages.
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ STREAMING = {  # examples that print telemetry until stopped: a short budget is 
 STREAMING_TIMEOUT_S = 20.0
 URL_LITERAL = re.compile(r"""(["'])(?:udpin|udpout|udp|tcpin|tcpout|tcp|serial)://[^"']*\1""")
 MOCK = Path(sys.executable).with_name("coopnav-mock")
+PX4_SITL_HOME = "47.397742,8.545594,488.0"
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,7 @@ def last_words(output: str) -> str:
 
 
 def run_one(
-    folder: Path, name: str, python: str, autopilot: str, speedup: float, timeout: float
+    folder: Path, name: str, python: str, autopilot: str, mock_args: list[str], timeout: float
 ) -> Result:
     """Start a mock, run example `name` from `folder` against it, stop both; the result."""
     port = free_udp_port()
@@ -117,7 +121,7 @@ def run_one(
     if not has_url:
         return Result(name, autopilot, "FAIL", "no connection URL to rewrite", 0.0)
     mock = subprocess.Popen(
-        [str(MOCK), "--count", "1", "--autopilot", autopilot, "--speedup", str(speedup),
+        [str(MOCK), "--count", "1", "--autopilot", autopilot, *mock_args,
          "--out", f"udpout:127.0.0.1:{port}"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )
@@ -164,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--autopilot", nargs="+", default=["px4", "ardupilot"])
     parser.add_argument("--speedup", type=float, default=1.0)
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per example")
+    parser.add_argument("--home", default=PX4_SITL_HOME, help="the mock's home LAT,LON,ALT")
     parser.add_argument("names", nargs="*", help="examples to run (default: issue 11's list)")
     options = parser.parse_args(argv)
     if not options.examples.is_dir():
@@ -179,7 +184,9 @@ def main(argv: list[str] | None = None) -> int:
         [options.python, "-c", "import importlib.metadata as m; print(m.version('mavsdk'))"],
         capture_output=True, text=True, check=False,
     ).stdout.strip() or "unknown"
-    print(f"mavsdk {version}, speedup {options.speedup:g}, timeout {options.timeout:g} s")
+    print(f"mavsdk {version}, speedup {options.speedup:g}, timeout {options.timeout:g} s, "
+          f"home {options.home}")
+    mock_args = ["--speedup", str(options.speedup), "--home", options.home]
     print("| example | autopilot | result | s | last words |")
     print("|---|---|---|---|---|")
     for name in names:
@@ -187,8 +194,7 @@ def main(argv: list[str] | None = None) -> int:
             with tempfile.TemporaryDirectory() as tmp:
                 folder = Path(tmp) / "examples"
                 shutil.copytree(options.examples, folder)
-                r = run_one(folder, name, options.python, autopilot, options.speedup,
-                            options.timeout)
+                r = run_one(folder, name, options.python, autopilot, mock_args, options.timeout)
             detail = r.detail.replace("|", "/")
             print(f"| {r.example} | {r.autopilot} | {r.outcome} | {r.seconds:.0f} | {detail} |",
                   flush=True)
