@@ -148,6 +148,22 @@ def _orbit(v: MockVehicle, cmd: Command) -> int:
     v._orbit = base.commanded(cmd.params, centre, v.params.get("speed_h"), v._yaw)
     return mavlink.MAV_RESULT_ACCEPTED
 
+def _inject_failure(v: MockVehicle, cmd: Command) -> int:
+    """PX4 SITL's MAV_CMD_INJECT_FAILURE: DENIED unless SYS_FAILURE_EN is 1 (its MAVLink
+    receiver); GPS off / ok (the simulator's GPS stops or resumes); any other failure
+    UNSUPPORTED, as the simulator answers one it does not handle."""
+    if not v.personality.injects_failures:
+        return mavlink.MAV_RESULT_UNSUPPORTED
+    if v.params.get("failure_injection") < 1:
+        return mavlink.MAV_RESULT_DENIED
+    unit, kind = as_int(cmd.params[0], -1), as_int(cmd.params[1], -1)
+    gps = {mavlink.FAILURE_TYPE_OFF: True, mavlink.FAILURE_TYPE_OK: False}
+    if unit != mavlink.FAILURE_UNIT_SENSOR_GPS or kind not in gps:
+        return mavlink.MAV_RESULT_UNSUPPORTED
+    v.gps_blocked = gps[kind]
+    return mavlink.MAV_RESULT_ACCEPTED
+
+
 def _change_speed(v: MockVehicle, cmd: Command) -> int:
     role = SPEED_TYPES.get(as_int(cmd.params[0], -1))
     if role is None:
@@ -198,6 +214,7 @@ COMMAND_HANDLERS: dict[int, Callable[[Any, Command], int]] = {
     mavlink.MAV_CMD_DO_REPOSITION: _reposition,
     mavlink.MAV_CMD_DO_CHANGE_SPEED: _change_speed,
     mavlink.MAV_CMD_DO_ORBIT: _orbit,
+    mavlink.MAV_CMD_INJECT_FAILURE: _inject_failure,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: _get_message_interval,
     mavlink.MAV_CMD_MISSION_START: MissionProtocol._cmd_mission_start,
     mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: MissionProtocol._cmd_set_mission_current,

@@ -71,6 +71,7 @@ PX4_PARAMS = (
     ParamSpec("COM_DISARM_LAND", 2.0, "disarm_landed_s", low=-1.0, high=1e6),
     ParamSpec("COM_DISARM_PRFLT", 10.0, "disarm_preflight_s", low=-1.0, high=1e6),
     ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True, low=1, high=255),
+    ParamSpec("SYS_FAILURE_EN", 0, "failure_injection", is_int=True, high=1),
     ParamSpec("MPC_VEL_MANUAL", 10.0, "manual_speed_h", low=0.01),
     ParamSpec("NAV_ACC_RAD", 10.0, "waypoint_radius", low=0.05, high=200.0),
     ParamSpec("GF_ACTION", 2, "fence_action", is_int=True, high=5),

@@ -81,6 +81,7 @@ class Personality:
     unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
     reposition_mode: str  # the mode DO_REPOSITION flies in (its CHANGE_MODE flag selects it)
     orbit_mode: str | None  # the mode DO_ORBIT selects (None: DO_ORBIT is UNSUPPORTED)
+    injects_failures: bool  # MAV_CMD_INJECT_FAILURE (PX4 SITL, with SYS_FAILURE_EN)
     flight_sw_version: int  # AUTOPILOT_VERSION: major << 24 | minor << 16 | patch << 8 | type
     battery_cells: int
     low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
@@ -218,6 +219,7 @@ PX4 = Personality(
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
     orbit_mode="ORBIT",  # commander: NAVIGATION_STATE_ORBIT, FlightTaskOrbit flies it
+    injects_failures=True,
     flight_sw_version=_version(1, 15, 0),  # 0x010F00FF
     battery_cells=3,
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
@@ -297,6 +299,7 @@ ARDUPILOT = Personality(
     unknown_param_set_text=None,  # ArduPilot ignores it
     reposition_mode="GUIDED",
     orbit_mode=None,  # ArduCopter has no DO_ORBIT handler (its CIRCLE mode is set by mode)
+    injects_failures=False,  # ArduPilot SITL fails sensors by SIM_ parameters instead
     flight_sw_version=_version(4, 5, 7),  # Copter 4.5.7: 0x040507FF
     battery_cells=3,
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT

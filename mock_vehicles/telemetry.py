@@ -112,9 +112,10 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
     lat, lon, alt = v.home.to_global(v.faults.reported(v.position_ned))
     vn, ve, _ = v.velocity_ned
     cog = int(math.degrees(math.atan2(ve, vn)) * 100) % 36000
+    blocked = v.gps_blocked  # no fix, no satellites (the estimator flies on)
     return v.mav.gps_raw_int_encode(
         int(v.sim_time * 1e6),
-        mavlink.GPS_FIX_TYPE_3D_FIX,
+        mavlink.GPS_FIX_TYPE_NO_FIX if blocked else mavlink.GPS_FIX_TYPE_3D_FIX,
         int(lat * 1e7),
         int(lon * 1e7),
         int(alt * 1000),
@@ -122,7 +123,7 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
         100,
         int(math.hypot(vn, ve) * 100),
         cog,
-        14,
+        0 if blocked else 14,
     )
 
 

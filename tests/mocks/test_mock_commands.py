@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import pytest
 from mockgcs import near, wait_until
@@ -244,3 +245,26 @@ def test_ardupilot_has_no_orbit_command(one_vehicle):
     _airborne(gcs, vehicle, "ardupilot")
     assert _orbit(gcs, vehicle, (20.0, 0.0, -5.0), 10.0, 2.0) == mavlink.MAV_RESULT_UNSUPPORTED
     assert vehicle.mode_name == "GUIDED"
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_gps_failure_injection(one_vehicle, autopilot):
+    # PX4 SITL: DENIED until SYS_FAILURE_EN = 1, then the GPS goes off and on; ArduPilot has
+    # no MAV_CMD_INJECT_FAILURE.
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
+    inject = (mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SENSOR_GPS)
+    off, ok = mavlink.FAILURE_TYPE_OFF, mavlink.FAILURE_TYPE_OK
+    if autopilot == "ardupilot":
+        assert gcs.command(1, *inject, off) == mavlink.MAV_RESULT_UNSUPPORTED
+        return
+    assert gcs.command(1, *inject, off) == DENIED
+    one = struct.unpack("<f", struct.pack("<i", 1))[0]  # PX4 encodes integers bytewise
+    gcs.mav.param_set_send(1, 1, b"SYS_FAILURE_EN", one, mavlink.MAV_PARAM_TYPE_INT32)
+    wait_until(lambda: vehicle.params.get("failure_injection") == 1, 5)
+    assert gcs.command(1, mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SENSOR_BARO,
+                       off) == mavlink.MAV_RESULT_UNSUPPORTED
+    assert gcs.command(1, *inject, off) == ACCEPTED
+    lost = gcs.recv("GPS_RAW_INT", 1, where=lambda m: m.fix_type == mavlink.GPS_FIX_TYPE_NO_FIX)
+    assert lost.satellites_visible == 0
+    assert gcs.command(1, *inject, ok) == ACCEPTED
+    gcs.recv("GPS_RAW_INT", 1, where=lambda m: m.fix_type == mavlink.GPS_FIX_TYPE_3D_FIX)
