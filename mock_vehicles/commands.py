@@ -164,6 +164,17 @@ def _inject_failure(v: MockVehicle, cmd: Command) -> int:
     return mavlink.MAV_RESULT_ACCEPTED
 
 
+def _fence_enable(v: MockVehicle, cmd: Command) -> int:
+    """MAV_CMD_DO_FENCE_ENABLE (MAVProxy's `fence enable`): ArduPilot sets FENCE_ENABLE to
+    param1 (0 off, 1 on, 2 all but the floor); PX4 has no such switch (UNSUPPORTED)."""
+    if not v.params.has_role("fence_enable"):
+        return mavlink.MAV_RESULT_UNSUPPORTED
+    ok = as_int(cmd.params[0], -1) in (0, 1, 2)
+    if ok:
+        v.params.set_role("fence_enable", as_int(cmd.params[0]))
+    return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+
 def _change_speed(v: MockVehicle, cmd: Command) -> int:
     role = SPEED_TYPES.get(as_int(cmd.params[0], -1))
     if role is None:
@@ -214,6 +225,7 @@ COMMAND_HANDLERS: dict[int, Callable[[Any, Command], int]] = {
     mavlink.MAV_CMD_DO_REPOSITION: _reposition,
     mavlink.MAV_CMD_DO_CHANGE_SPEED: _change_speed,
     mavlink.MAV_CMD_DO_ORBIT: _orbit,
+    mavlink.MAV_CMD_DO_FENCE_ENABLE: _fence_enable,
     mavlink.MAV_CMD_INJECT_FAILURE: _inject_failure,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: _get_message_interval,
     mavlink.MAV_CMD_MISSION_START: MissionProtocol._cmd_mission_start,

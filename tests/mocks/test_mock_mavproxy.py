@@ -1,5 +1,5 @@
-"""MAVProxy connects to a mock, shows its mode, arms it, writes a tlog pymavlink reads back, and
-loads a QGC WPL mission that the mock flies in AUTO."""
+"""MAVProxy connects to a mock, shows its mode, arms it, writes a tlog pymavlink reads back,
+loads a QGC WPL mission that the mock flies in AUTO, and loads and enables a fence."""
 
 from __future__ import annotations
 
@@ -133,3 +133,32 @@ def _tlog_summary(path: Path) -> dict[str, bool]:
             seen["gcs_arm"] |= msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM
     log.close()
     return seen
+
+
+def test_mavproxy_fence_load_enable_and_breach(make_fleet, tmp_path):
+    # MAVProxy's fence module: a polygon file, `fence enable` (DO_FENCE_ENABLE), a flight
+    # out of it: ArduPilot's FENCE_ACTION 2 lands, and MAVProxy shows AC_Fence's text.
+    fleet = make_fleet(1, autopilot="ardupilot", speedup=2.0, params={"FENCE_TYPE": 4,
+                                                                     "FENCE_ACTION": 2})
+    vehicle = fleet.vehicles[0]
+    corners = [(-15.0, -15.0), (-15.0, 15.0), (15.0, 15.0), (15.0, -15.0)]
+    ring = [(0.0, 0.0), *corners, corners[0]]
+    points = [vehicle.home.to_global((n, e, 0.0))[:2] for n, e in ring]
+    fence = tmp_path / "fence.txt"  # the return point, then the polygon, closed
+    fence.write_text("".join(f"{lat:.7f} {lon:.7f}\n" for lat, lon in points))
+    out_lat, out_lon, _ = vehicle.home.to_global((40.0, 0.0, 0.0))
+    with mavproxy(fleet.client_urls[0], tmp_path, "arm,mode,fence,cmdlong") as mp:
+        wait_until(lambda: mp.said("Mode STABILIZE"), 15)
+        mp.send(f"fence load {fence}")
+        wait_until(lambda: mp.said("Sent all 5 fence items"), 15)
+        mp.send("fence enable")
+        wait_until(lambda: vehicle.params.get("fence_enable") == 1, 10)
+        assert vehicle.fence() is not None  # the polygon is in force
+        mp.send("mode GUIDED", "arm throttle")
+        wait_until(lambda: vehicle.armed, 10)
+        mp.send("takeoff 5")
+        wait_until(lambda: vehicle.position_ned[2] < -4.9, 15)
+        mp.send(f"guided {out_lat:.7f} {out_lon:.7f} 5")
+        wait_until(lambda: vehicle.mode_name == "LAND", 20)
+        wait_until(lambda: mp.said("AP: Polygon fence breached"), 10)
+    assert vehicle.position_ned[0] == pytest.approx(15.0, abs=0.2)
