@@ -321,6 +321,14 @@ def _fly(fleet: Any, program: Callable[..., Any], take_off: bool) -> Any:
     return vehicle
 
 
+def _offboard_fleet(make_fleet: Any, autopilot: str) -> Any:
+    """One vehicle at speedup 2 for an offboard program; PX4's offboard-loss timeout at 3 s
+    (1.5 s of wall time: MAVSDK's 20 Hz stream may pause on a loaded host, this is not about
+    the failsafe)."""
+    params = {"COM_OF_LOSS_T": 3.0} if autopilot == "px4" else {}
+    return make_fleet(1, autopilot=autopilot, speedup=2.0, params=params)
+
+
 def _moving(vehicle: Any, velocity: tuple[float, float, float], tol: float = 0.05) -> bool:
     return near(vehicle.velocity_ned, velocity, tol)
 
@@ -329,6 +337,7 @@ def _moving(vehicle: Any, velocity: tuple[float, float, float], tol: float = 0.0
 def test_offboard_velocity_over_mavsdk(make_fleet, autopilot):
     # As offboard_velocity_body, offboard_velocity_ned and offboard_position_velocity_ned:
     # body velocities with a yaw rate, NED velocities with a yaw, position + feed-forward.
+    # (ArduPilot's GUIDED takes no velocity or attitude target on the ground: it takes off)
     async def program(system: Any, vehicle: Any) -> None:
         offboard = OffboardAsync(system)
         await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
@@ -358,8 +367,7 @@ def test_offboard_velocity_over_mavsdk(make_fleet, autopilot):
         await until(lambda: near(vehicle.position_ned, target), 20)
         assert vehicle.mode_name == ("OFFBOARD" if autopilot == "px4" else "GUIDED")
 
-    # ArduPilot's GUIDED takes no velocity or attitude target on the ground: take off first
-    _fly(make_fleet(1, autopilot=autopilot, speedup=2.0), program, autopilot == "ardupilot")
+    _fly(_offboard_fleet(make_fleet, autopilot), program, autopilot == "ardupilot")
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
@@ -385,8 +393,7 @@ def test_offboard_attitude_over_mavsdk(make_fleet, autopilot):
         assert vehicle.yaw == pytest.approx(math.pi / 2)
         await offboard.stop()
 
-    # ArduPilot's GUIDED takes no velocity or attitude target on the ground: take off first
-    _fly(make_fleet(1, autopilot=autopilot, speedup=2.0), program, autopilot == "ardupilot")
+    _fly(_offboard_fleet(make_fleet, autopilot), program, autopilot == "ardupilot")
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])

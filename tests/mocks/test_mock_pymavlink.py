@@ -101,7 +101,13 @@ def test_refusals(make_fleet, gcs_factory, autopilot):
     assert not fleet.vehicles[0].armed
     assert gcs.command(1, arm, 1, 21196) == ACCEPTED  # forced arming skips the mode check
     assert gcs.command(1, arm, 0) == ACCEPTED
-    assert gcs.command(1, mavlink.MAV_CMD_DO_FENCE_ENABLE, 1) == mavlink.MAV_RESULT_UNSUPPORTED
+    # PX4 has no fence switch; ArduPilot's sets FENCE_ENABLE (0 / 1 / 2)
+    fence_enable = gcs.command(1, mavlink.MAV_CMD_DO_FENCE_ENABLE, 1)
+    if autopilot == "px4":
+        assert fence_enable == mavlink.MAV_RESULT_UNSUPPORTED
+    else:
+        assert fence_enable == ACCEPTED and fleet.vehicles[0].params.get("fence_enable") == 1
+        assert gcs.command(1, mavlink.MAV_CMD_DO_FENCE_ENABLE, 3) == DENIED
     if autopilot == "ardupilot":
         assert gcs.set_mode(1, autopilot, "LOITER") == ACCEPTED
         assert gcs.command(1, arm, 1) == ACCEPTED
