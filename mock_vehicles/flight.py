@@ -5,10 +5,11 @@ A mixin of MockVehicle."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 from mock_vehicles.dynamics import SpeedLimits, Vec3, add, integrate, wrap_pi
-from mock_vehicles.navigation import MANUAL_TIMEOUT_S, Orbit, manual_velocity
+from mock_vehicles.navigation import MANUAL_TIMEOUT_S, Orbit, follow_point, manual_velocity
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import Setpoint
 
@@ -78,6 +79,12 @@ class Flight:
             return limits.toward(pos, (0.0, 0.0, -self._rtl_alt), dt), False
         if behaviour is Behaviour.MISSION:
             return self._mission_velocity(limits, dt)
+        if behaviour is Behaviour.FOLLOW and self._follow_target is not None:
+            get = self.params.get
+            goal = follow_point(self._follow_target, get("follow_distance"),
+                                get("follow_angle_deg"), get("follow_height"))
+            follow = replace(limits, horizontal=min(limits.horizontal, get("follow_speed")))
+            return follow.toward(pos, goal, dt), False
         if behaviour is Behaviour.ORBIT:
             if self._orbit is None:  # entered by mode: PX4's default orbit
                 self._orbit = Orbit.default(pos, self._yaw)

@@ -61,6 +61,15 @@ def manual_velocity(msg: Any, yaw: float, horizontal: float, up: float, down: fl
     return vn, ve, -throttle * (up if throttle > 0 else down)
 
 
+def follow_point(target: Vec3, distance: float, angle_deg: float, height: float) -> Vec3:
+    """Where PX4's follow-me holds the vehicle (FlightTaskAutoFollowTarget, FLW_TGT_ALT_M 0):
+    `distance` m from the target's horizontal position at `angle_deg` (0 north, 180 south: the
+    target's heading is not modelled), `height` m above home."""
+    angle = math.radians(angle_deg)
+    return (target[0] + distance * math.cos(angle), target[1] + distance * math.sin(angle),
+            -height)
+
+
 # PX4's FlightTaskOrbit: radius limits, the speed it starts with, and how close to the circle
 # the straight approach ends.
 ORBIT_RADIUS_M = (1.0, 1000.0)  # its radius_min and MC_ORBIT_RAD_MAX

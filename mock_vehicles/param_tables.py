@@ -86,6 +86,13 @@ PX4_PARAMS = (
     _i("MAV_TYPE", 2),
     _i("SYS_AUTOSTART", 10040),
     _f("MPC_ACC_HOR", 3.0),
+    # follow-me (FlightTaskAutoFollowTarget): what MAVSDK's FollowMe.set_config writes
+    ParamSpec("FLW_TGT_HT", 8.0, "follow_height", low=0.0, high=1000.0),
+    ParamSpec("FLW_TGT_DST", 8.0, "follow_distance", low=1.0, high=1000.0),
+    ParamSpec("FLW_TGT_FA", 180.0, "follow_angle_deg", low=-180.0, high=180.0),
+    ParamSpec("FLW_TGT_MAX_VEL", 5.0, "follow_speed", low=0.01, high=20.0),
+    _f("FLW_TGT_RS", 0.1),
+    _i("FLW_TGT_ALT_M", 0),
     _f("MPC_ACC_HOR_MAX", 5.0),
     _f("MPC_ACC_UP_MAX", 4.0),
     _f("MPC_ACC_DOWN_MAX", 3.0),

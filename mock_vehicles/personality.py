@@ -22,6 +22,7 @@ class Behaviour(Enum):
     SETPOINT = "setpoint"
     MISSION = "mission"
     ORBIT = "orbit"
+    FOLLOW = "follow"
 
 
 @dataclass(frozen=True)
@@ -186,6 +187,8 @@ PX4 = Personality(
         Mode("TAKEOFF", _px4_mode("AUTO", "TAKEOFF"), B.TAKEOFF, True, display="Takeoff"),
         Mode("LOITER", _px4_mode("AUTO", "LOITER"), B.HOLD, True, display="Hold"),
         Mode("MISSION", _px4_mode("AUTO", "MISSION"), B.MISSION, True, display="Mission"),
+        Mode("FOLLOW_TARGET", _px4_mode("AUTO", "FOLLOW_TARGET"), B.FOLLOW, False,
+             display="Follow Target"),
         Mode("RTL", _px4_mode("AUTO", "RTL"), B.RTL, False, display="Return"),
         Mode("LAND", _px4_mode("AUTO", "LAND"), B.LAND, False, display="Land"),
         Mode("ACRO", _px4_mode("ACRO"), B.HOLD, True, display="Acro"),

@@ -4,6 +4,7 @@ A mixin of MockVehicle: the handlers act on its state."""
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Callable
 from typing import Any
@@ -140,6 +141,11 @@ class Protocol:
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
 
+    def _on_follow_target(self: Any, msg: Any) -> None:
+        lat, lon = msg.lat / 1e7, msg.lon / 1e7
+        if abs(lat) <= 90 and abs(lon) <= 180 and math.isfinite(msg.alt):
+            self._follow_target = self.home.to_local(lat, lon, msg.alt)
+
     def _on_manual_control(self: Any, msg: Any) -> None:
         if msg.target in (0, self.sysid):
             self._manual = (self._now, msg)
@@ -187,6 +193,7 @@ _MESSAGE_HANDLERS: dict[str, Callable[[Any, Any], None]] = {
     "SET_POSITION_TARGET_GLOBAL_INT": Protocol._on_set_position_target_global_int,
     "SET_ATTITUDE_TARGET": Protocol._on_set_attitude_target,
     "MANUAL_CONTROL": Protocol._on_manual_control,
+    "FOLLOW_TARGET": Protocol._on_follow_target,
     "PARAM_REQUEST_LIST": Protocol._on_param_request_list,
     "PARAM_REQUEST_READ": Protocol._on_param_request_read,
     "PARAM_SET": Protocol._on_param_set,

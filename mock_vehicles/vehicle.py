@@ -131,6 +131,7 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         self._speed_overrides: dict[str, float] = {}  # DO_CHANGE_SPEED / DO_REPOSITION, by role
         self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
         self._orbit: Orbit | None = None  # the circle PX4's Orbit flies
+        self._follow_target: Vec3 | None = None  # the newest FOLLOW_TARGET, local NED
         self.gps_blocked = False
         """Whether an injected failure (MAV_CMD_INJECT_FAILURE) turned the GPS off."""
         self._mission_init()

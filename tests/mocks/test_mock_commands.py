@@ -268,3 +268,24 @@ def test_gps_failure_injection(one_vehicle, autopilot):
     assert lost.satellites_visible == 0
     assert gcs.command(1, *inject, ok) == ACCEPTED
     gcs.recv("GPS_RAW_INT", 1, where=lambda m: m.fix_type == mavlink.GPS_FIX_TYPE_3D_FIX)
+
+
+def test_px4_follow_me_holds_behind_the_target(one_vehicle):
+    # As MAVSDK's FollowMe: FLW_TGT_* parameters, AUTO / FOLLOW_TARGET, FOLLOW_TARGET messages.
+    _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0)
+    _airborne(gcs, vehicle, "px4")
+    flag = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert gcs.command(1, mavlink.MAV_CMD_DO_SET_MODE, flag, 4, 8) == ACCEPTED
+    assert vehicle.mode_name == "FOLLOW_TARGET"
+    target = (20.0, 10.0, 0.0)
+    lat, lon, alt = vehicle.home.to_global(target)
+
+    def followed() -> bool:
+        gcs.mav.follow_target_send(0, 0, round(lat * 1e7), round(lon * 1e7), alt, [0] * 3,
+                                   [0] * 3, [1, 0, 0, 0], [0] * 3, [0] * 3, 0)
+        gcs.recv("ATTITUDE", 1)
+        # FLW_TGT_DST 8 m at FLW_TGT_FA 180 deg (south of it), FLW_TGT_HT 8 m above home
+        return near(vehicle.position_ned, (12.0, 10.0, -8.0), 0.05)
+
+    wait_until(followed, 20)
+    assert math.hypot(*vehicle.velocity_ned[:2]) <= 5.0 + 1e-9  # FLW_TGT_MAX_VEL
