@@ -224,7 +224,8 @@ def test_px4_orbit_flies_the_circle(one_vehicle):
         bearings.append(math.atan2(de, dn))
         # front to the centre (ORBIT_YAW_BEHAVIOUR 0)
         assert math.cos(vehicle.yaw - math.atan2(-de, -dn)) == pytest.approx(1.0, abs=1e-3)
-        wait_until(lambda t=vehicle.sim_time: vehicle.sim_time > t + 0.5, 5)
+        # read while waiting: a full receive buffer would drop the next ACK
+        wait_until(lambda t=vehicle.sim_time: gcs.drain() or vehicle.sim_time > t + 0.5, 5)
     turned = math.remainder(bearings[-1] - bearings[0], 2 * math.pi)
     # clockwise seen from above: the bearing from the centre grows, from south toward west
     assert turned == pytest.approx(2.0, abs=0.15)
@@ -235,7 +236,7 @@ def test_px4_orbit_flies_the_circle(one_vehicle):
                               math.nan, math.nan, math.nan, math.nan)
     assert gcs.recv("COMMAND_ACK", 1, where=gcs.acks(mavlink.MAV_CMD_DO_ORBIT)).result == ACCEPTED
     before = math.atan2(*reversed(offset()))
-    wait_until(lambda t=vehicle.sim_time: vehicle.sim_time > t + 3.0, 10)
+    wait_until(lambda t=vehicle.sim_time: gcs.drain() or vehicle.sim_time > t + 3.0, 10)
     assert math.remainder(math.atan2(*reversed(offset())) - before, 2 * math.pi) < -0.4
     assert math.hypot(*offset()) == pytest.approx(10.0, abs=0.1)
 
