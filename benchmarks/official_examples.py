@@ -121,9 +121,19 @@ def run_one(
     if not has_url:
         return Result(name, autopilot, "FAIL", "no connection URL to rewrite", 0.0)
     mock = subprocess.Popen(
-        [str(MOCK), "--count", "1", "--autopilot", autopilot, *mock_args,
-         "--out", f"udpout:127.0.0.1:{port}"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        [
+            str(MOCK),
+            "--count",
+            "1",
+            "--autopilot",
+            autopilot,
+            *mock_args,
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
     )
     started = time.monotonic()
     try:
@@ -131,8 +141,12 @@ def run_one(
         for _ in range(2):  # its URL lines: it is up
             mock.stdout.readline()
         example = subprocess.Popen(
-            [python, "-u", f"{name}.py", *args], cwd=folder, stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+            [python, "-u", f"{name}.py", *args],
+            cwd=folder,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
         )
         budget = STREAMING_TIMEOUT_S if name in STREAMING else timeout
         try:
@@ -180,12 +194,19 @@ def main(argv: list[str] | None = None) -> int:
     names = options.names or [
         n for n in DEFAULT_EXAMPLES if (options.examples / f"{n}.py").is_file()
     ]
-    version = subprocess.run(
-        [options.python, "-c", "import importlib.metadata as m; print(m.version('mavsdk'))"],
-        capture_output=True, text=True, check=False,
-    ).stdout.strip() or "unknown"
-    print(f"mavsdk {version}, speedup {options.speedup:g}, timeout {options.timeout:g} s, "
-          f"home {options.home}")
+    version = (
+        subprocess.run(
+            [options.python, "-c", "import importlib.metadata as m; print(m.version('mavsdk'))"],
+            capture_output=True,
+            text=True,
+            check=False,
+        ).stdout.strip()
+        or "unknown"
+    )
+    print(
+        f"mavsdk {version}, speedup {options.speedup:g}, timeout {options.timeout:g} s, "
+        f"home {options.home}"
+    )
     mock_args = ["--speedup", str(options.speedup), "--home", options.home]
     print("| example | autopilot | result | s | last words |")
     print("|---|---|---|---|---|")
@@ -196,8 +217,10 @@ def main(argv: list[str] | None = None) -> int:
                 shutil.copytree(options.examples, folder)
                 r = run_one(folder, name, options.python, autopilot, mock_args, options.timeout)
             detail = r.detail.replace("|", "/")
-            print(f"| {r.example} | {r.autopilot} | {r.outcome} | {r.seconds:.0f} | {detail} |",
-                  flush=True)
+            print(
+                f"| {r.example} | {r.autopilot} | {r.outcome} | {r.seconds:.0f} | {detail} |",
+                flush=True,
+            )
     return 0
 
 

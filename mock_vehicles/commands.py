@@ -37,7 +37,6 @@ class Command:
     frame: int | None
 
 
-
 def _arm_disarm(v: MockVehicle, cmd: Command) -> int:
     arm, force = cmd.params[0] >= 0.5, cmd.params[1] in ARM_FORCE_MAGIC
     if arm == v._armed:
@@ -58,6 +57,7 @@ def _arm_disarm(v: MockVehicle, cmd: Command) -> int:
             return mavlink.MAV_RESULT_DENIED
         v._disarm()
     return mavlink.MAV_RESULT_ACCEPTED
+
 
 def _takeoff(v: MockVehicle, cmd: Command) -> int:
     p = v.personality
@@ -83,24 +83,26 @@ def _takeoff(v: MockVehicle, cmd: Command) -> int:
         v._guided_takeoff = v._setpoint
     return mavlink.MAV_RESULT_ACCEPTED
 
+
 def _land(v: MockVehicle, _cmd: Command) -> int:
     v._choose_mode(v.personality.mode("LAND"))
     return mavlink.MAV_RESULT_ACCEPTED
+
 
 def _rtl(v: MockVehicle, _cmd: Command) -> int:
     v._choose_mode(v.personality.mode("RTL"))
     return mavlink.MAV_RESULT_ACCEPTED
 
+
 def _do_set_mode(v: MockVehicle, cmd: Command) -> int:
     if not as_int(cmd.params[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return mavlink.MAV_RESULT_DENIED
-    custom = v.personality.custom_from_command(
-        as_int(cmd.params[1]), as_int(cmd.params[2])
-    )
+    custom = v.personality.custom_from_command(as_int(cmd.params[1]), as_int(cmd.params[2]))
     mode = v.personality.mode_for_custom(custom)
     if v._request_mode(mode):
         return mavlink.MAV_RESULT_ACCEPTED
     return v._refuse("mode_change", mode)
+
 
 def _reposition(v: MockVehicle, cmd: Command) -> int:
     """Goto: fly to the point in the personality's reposition mode (PX4 Hold, ArduPilot
@@ -121,6 +123,7 @@ def _reposition(v: MockVehicle, cmd: Command) -> int:
         v._hold = target
     return mavlink.MAV_RESULT_ACCEPTED
 
+
 def _orbit(v: MockVehicle, cmd: Command) -> int:
     """PX4's DO_ORBIT: select Orbit (refused as any mode change would be) and fly the
     circle; the centre (lat / lon, AMSL altitude: PX4 ignores COMMAND_INT's frame) and
@@ -130,8 +133,10 @@ def _orbit(v: MockVehicle, cmd: Command) -> int:
         return mavlink.MAV_RESULT_UNSUPPORTED
     mode = p.mode(p.orbit_mode)
     lat, lon = cmd.params[4], cmd.params[5]
-    unset = INT32_MAX in (lat, lon) if cmd.frame is not None else not (
-        math.isfinite(lat) and math.isfinite(lon)
+    unset = (
+        INT32_MAX in (lat, lon)
+        if cmd.frame is not None
+        else not (math.isfinite(lat) and math.isfinite(lon))
     )
     frame = None if cmd.frame is None else mavlink.MAV_FRAME_GLOBAL_INT
     centre = reposition_target(cmd.params, frame, v.home, v._pos)
@@ -147,6 +152,7 @@ def _orbit(v: MockVehicle, cmd: Command) -> int:
         centre = (*base.centre, centre[2])
     v._orbit = base.commanded(cmd.params, centre, v.params.get("speed_h"), v._yaw)
     return mavlink.MAV_RESULT_ACCEPTED
+
 
 def _inject_failure(v: MockVehicle, cmd: Command) -> int:
     """PX4 SITL's MAV_CMD_INJECT_FAILURE: DENIED unless SYS_FAILURE_EN is 1 (its MAVLink
@@ -182,15 +188,18 @@ def _change_speed(v: MockVehicle, cmd: Command) -> int:
     v._change_speed(role, requested_speed(cmd.params[1]))
     return mavlink.MAV_RESULT_ACCEPTED
 
+
 def _get_message_interval(v: MockVehicle, cmd: Command) -> int:
     ok = 0 <= as_int(cmd.params[0], -1) < 2**24
     return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
 
 def message_interval(v: MockVehicle, msg_id: int) -> mavlink.MAVLink_message:
     """MESSAGE_INTERVAL: microseconds between two, -1 if not streamed, 0 if unavailable."""
     interval = v._streams.interval_s(msg_id) if msg_id in BUILDERS else 0.0
     us = -1 if interval is None else round(interval * 1e6)
     return v.mav.message_interval_encode(msg_id, us)
+
 
 def _set_message_interval(v: MockVehicle, cmd: Command) -> int:
     msg_id = as_int(cmd.params[0], -1)
@@ -199,10 +208,12 @@ def _set_message_interval(v: MockVehicle, cmd: Command) -> int:
     v._streams.set_interval_us(msg_id, cmd.params[1], v._now)
     return mavlink.MAV_RESULT_ACCEPTED
 
+
 def _request_message(v: MockVehicle, cmd: Command) -> int:
     msg_id = as_int(cmd.params[0], -1)
     ok = msg_id in BUILDERS and not v._withheld(msg_id)
     return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
 
 def _autopilot_capabilities(v: MockVehicle, _cmd: Command) -> int:
     return mavlink.MAV_RESULT_ACCEPTED

@@ -179,8 +179,7 @@ class Fleet:
             return self
         selector = selectors.DefaultSelector()
         try:
-            for vehicle, spec, signing in zip(self.vehicles, self.specs, self.signing,
-                                              strict=True):
+            for vehicle, spec, signing in zip(self.vehicles, self.specs, self.signing, strict=True):
                 endpoint = open_endpoint(spec, vehicle.sysid, vehicle.receive, signing)
                 self._endpoints.append(endpoint)
                 endpoint.register(selector)

@@ -81,8 +81,12 @@ class Flight:
             return self._mission_velocity(limits, dt)
         if behaviour is Behaviour.FOLLOW and self._follow_target is not None:
             get = self.params.get
-            goal = follow_point(self._follow_target, get("follow_distance"),
-                                get("follow_angle_deg"), get("follow_height"))
+            goal = follow_point(
+                self._follow_target,
+                get("follow_distance"),
+                get("follow_angle_deg"),
+                get("follow_height"),
+            )
             follow = replace(limits, horizontal=min(limits.horizontal, get("follow_speed")))
             return follow.toward(pos, goal, dt), False
         if behaviour is Behaviour.ORBIT:
@@ -103,8 +107,11 @@ class Flight:
         takeoff = self._guided_takeoff
         lift = self.personality.setpoints_lift_off or takeoff is not None or not self.landed
         # A GUIDED take-off ends at its altitude, or once airborne if a new target replaced it.
-        if takeoff and not self.landed and (sp is not takeoff or sp.position is None
-                                            or pos[2] <= sp.position[2]):
+        if (
+            takeoff
+            and not self.landed
+            and (sp is not takeoff or sp.position is None or pos[2] <= sp.position[2])
+        ):
             self._guided_takeoff = None
         timeout = self._param_or("velocity_timeout_s", math.inf)  # ArduPilot GUID_TIMEOUT
         if sp.position is None and self._now - sp.time > timeout:

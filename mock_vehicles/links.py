@@ -72,8 +72,11 @@ def new_parser(sysid: int, signing: MockSigning | None = None) -> mavlink.MAVLin
 
 
 def _valid(messages: list[mavlink.MAVLink_message]) -> list[mavlink.MAVLink_message]:
-    return [m for m in messages if m.get_type() != "BAD_DATA" and not m.get_type().startswith(
-        "UNKNOWN_")]
+    return [
+        m
+        for m in messages
+        if m.get_type() != "BAD_DATA" and not m.get_type().startswith("UNKNOWN_")
+    ]
 
 
 def decode(parser: mavlink.MAVLink, data: bytes) -> list[mavlink.MAVLink_message]:
@@ -117,8 +120,9 @@ class UdpEndpoint:
     vehicle says to the others. A full table makes room by dropping its longest-silent
     peer that is not a ground station; live ground stations are never pushed out."""
 
-    def __init__(self, spec: EndpointSpec, sysid: int, deliver: Deliver,
-                 signing: MockSigning | None = None) -> None:
+    def __init__(
+        self, spec: EndpointSpec, sysid: int, deliver: Deliver, signing: MockSigning | None = None
+    ) -> None:
         """Bind now, so a taken port fails in the caller's thread."""
         self.spec = spec
         self._deliver = deliver
@@ -155,8 +159,13 @@ class UdpEndpoint:
                 messages = self._signing.take_setup(messages)
             valid = _valid(messages)
             if valid and addr != self._remote:
-                self._heard(addr, any(m.get_type() == "HEARTBEAT"
-                                      and m.type == mavlink.MAV_TYPE_GCS for m in valid))
+                self._heard(
+                    addr,
+                    any(
+                        m.get_type() == "HEARTBEAT" and m.type == mavlink.MAV_TYPE_GCS
+                        for m in valid
+                    ),
+                )
             self._deliver(messages, addr)
 
     def _heard(self, addr: tuple[str, int], gcs: bool) -> None:
@@ -202,8 +211,9 @@ class _TcpClient:
 class TcpEndpoint:
     """A vehicle's TCP server: any number of clients, each its own byte stream."""
 
-    def __init__(self, spec: EndpointSpec, sysid: int, deliver: Deliver,
-                 signing: MockSigning | None = None) -> None:
+    def __init__(
+        self, spec: EndpointSpec, sysid: int, deliver: Deliver, signing: MockSigning | None = None
+    ) -> None:
         """Listen now, so a taken port fails in the caller's thread."""
         self.spec = spec
         self._sysid = sysid
@@ -287,8 +297,9 @@ class TcpEndpoint:
 Endpoint = UdpEndpoint | TcpEndpoint
 
 
-def open_endpoint(spec: EndpointSpec, sysid: int, deliver: Deliver,
-                  signing: MockSigning | None = None) -> Endpoint:
+def open_endpoint(
+    spec: EndpointSpec, sysid: int, deliver: Deliver, signing: MockSigning | None = None
+) -> Endpoint:
     """The transport `spec` names, bound and ready to register; frames checked and signed
     with `signing`'s key when it has one."""
     return (TcpEndpoint if spec.kind == "tcp" else UdpEndpoint)(spec, sysid, deliver, signing)

@@ -54,13 +54,31 @@ class Item:
             msg.z,
         )
 
-    def message(self, mav: mavlink.MAVLink, to: tuple[int, int], seq: int, kind: int,
-                as_int: bool, current: bool) -> mavlink.MAVLink_message:
+    def message(
+        self,
+        mav: mavlink.MAVLink,
+        to: tuple[int, int],
+        seq: int,
+        kind: int,
+        as_int: bool,
+        current: bool,
+    ) -> mavlink.MAVLink_message:
         """MISSION_ITEM_INT (or MISSION_ITEM) for download as item `seq` of list `kind`."""
         encode = mav.mission_item_int_encode if as_int else mav.mission_item_encode
         x, y = (self.x, self.y) if as_int else (self.x / 1e7, self.y / 1e7)
-        return encode(*to, seq, self.frame, self.command, int(current), self.autocontinue,
-                      *self.params, x, y, self.z, kind)
+        return encode(
+            *to,
+            seq,
+            self.frame,
+            self.command,
+            int(current),
+            self.autocontinue,
+            *self.params,
+            x,
+            y,
+            self.z,
+            kind,
+        )
 
     def local(self, home: Home, pos: Vec3) -> Vec3:
         """The item's point in local NED; lat/lon 0 (unset) is the current horizontal
@@ -113,8 +131,15 @@ class MissionProtocol:
         """The list `kind` as it is downloaded (ArduPilot's mission has home as item 0)."""
         items = self._lists[kind]
         if kind == MISSION and self.personality.mission_home_item:
-            home = Item(mavlink.MAV_FRAME_GLOBAL, NAV_WAYPOINT, 1, (0, 0, 0, 0),
-                        round(self.home.lat * 1e7), round(self.home.lon * 1e7), self.home.alt)
+            home = Item(
+                mavlink.MAV_FRAME_GLOBAL,
+                NAV_WAYPOINT,
+                1,
+                (0, 0, 0, 0),
+                round(self.home.lat * 1e7),
+                round(self.home.lon * 1e7),
+                self.home.alt,
+            )
             return [home, *items[1:]] if items else [home]
         return items
 
@@ -193,12 +218,17 @@ class MissionProtocol:
             return
         as_int = msg.get_type() == "MISSION_REQUEST_INT"
         current = msg.mission_type == MISSION and msg.seq == self._run.seq
-        self._emit(items[msg.seq].message(self.mav, self._to(msg), msg.seq, msg.mission_type,
-                                          as_int, current))
+        self._emit(
+            items[msg.seq].message(
+                self.mav, self._to(msg), msg.seq, msg.mission_type, as_int, current
+            )
+        )
 
     def _on_mission_clear_all(self: Any, msg: Any) -> None:
-        kinds = MISSION_TYPES if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL else (
-            (msg.mission_type,) if msg.mission_type in MISSION_TYPES else ()
+        kinds = (
+            MISSION_TYPES
+            if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL
+            else ((msg.mission_type,) if msg.mission_type in MISSION_TYPES else ())
         )
         for kind in kinds:
             self._store(kind, [])
@@ -273,8 +303,9 @@ class MissionProtocol:
         if self._armed and not self.landed:
             new = kinds - self._fence_kinds
             if new and p.fence_names is not None:
-                self._statustext(mavlink.MAV_SEVERITY_NOTICE,
-                                 f"{describe(new, p.fence_names)} breached")
+                self._statustext(
+                    mavlink.MAV_SEVERITY_NOTICE, f"{describe(new, p.fence_names)} breached"
+                )
             if kinds and not self.fence_breached:
                 action = p.fence_actions.get(int(self.params.get("fence_action")))
                 if action is not None and self._mode.name != action:
@@ -316,9 +347,9 @@ class MissionProtocol:
             self._set_mode(self.personality.mode(end))
         return limits.toward(pos, self._hold, dt), False
 
-    def _fly_item(self: Any, item: Item, limits: SpeedLimits, dt: float) -> (
-        tuple[Vec3, bool] | None
-    ):
+    def _fly_item(
+        self: Any, item: Item, limits: SpeedLimits, dt: float
+    ) -> tuple[Vec3, bool] | None:
         """Velocity toward a navigation item, or None once it is done."""
         pos, run = self._pos, self._run
         target = item.local(self.home, pos)
@@ -335,8 +366,10 @@ class MissionProtocol:
                 return limits.toward(pos, (target[0], target[1], pos[2]), dt), False
             return self._descend(target, limits, dt), False
         lift = self.personality.mission_needs_takeoff is None  # PX4 takes off by itself
-        radius = item.params[1] if item.command == NAV_WAYPOINT and item.params[1] > 0 else (
-            self.params.get("waypoint_radius")
+        radius = (
+            item.params[1]
+            if item.command == NAV_WAYPOINT and item.params[1] > 0
+            else (self.params.get("waypoint_radius"))
         )
         if run.reached_at is None and math.dist(pos, target) <= radius:
             run.reached_at = self._now
@@ -350,9 +383,10 @@ class MissionProtocol:
         items = self._stored(MISSION)
         item = items[run.seq]
         navigation = item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS)
-        if (item.command in (NAV_TAKEOFF, NAV_LAND) or (
-            item.command in POINT_ITEMS and run.reached_at is None
-        )) or (not navigation and self.personality.mission_reports_do_items):
+        if (
+            item.command in (NAV_TAKEOFF, NAV_LAND)
+            or (item.command in POINT_ITEMS and run.reached_at is None)
+        ) or (not navigation and self.personality.mission_reports_do_items):
             self._emit(self.mav.mission_item_reached_encode(run.seq))
         run.seq += 1
         run.reached_at = None

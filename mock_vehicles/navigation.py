@@ -66,8 +66,7 @@ def follow_point(target: Vec3, distance: float, angle_deg: float, height: float)
     `distance` m from the target's horizontal position at `angle_deg` (0 north, 180 south: the
     target's heading is not modelled), `height` m above home."""
     angle = math.radians(angle_deg)
-    return (target[0] + distance * math.cos(angle), target[1] + distance * math.sin(angle),
-            -height)
+    return (target[0] + distance * math.cos(angle), target[1] + distance * math.sin(angle), -height)
 
 
 # PX4's FlightTaskOrbit: radius limits, the speed it starts with, and how close to the circle

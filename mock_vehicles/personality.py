@@ -144,9 +144,9 @@ def _px4_mode(main: str, sub: str | int = 0) -> int:
     """PX4's custom_mode of pymavlink's PX4_CUSTOM_MAIN_MODE_`main` and (an int, or the name
     in PX4_CUSTOM_SUB_MODE_`main`_`sub`) sub mode: main in byte 2, sub in byte 3."""
     number: int = getattr(mavutil, f"PX4_CUSTOM_MAIN_MODE_{main}")
-    sub_number: int = getattr(mavutil, f"PX4_CUSTOM_SUB_MODE_{main}_{sub}") if isinstance(
-        sub, str
-    ) else sub
+    sub_number: int = (
+        getattr(mavutil, f"PX4_CUSTOM_SUB_MODE_{main}_{sub}") if isinstance(sub, str) else sub
+    )
     return (number << 16) | (sub_number << 24)
 
 
@@ -187,13 +187,24 @@ PX4 = Personality(
         Mode("TAKEOFF", _px4_mode("AUTO", "TAKEOFF"), B.TAKEOFF, True, display="Takeoff"),
         Mode("LOITER", _px4_mode("AUTO", "LOITER"), B.HOLD, True, display="Hold"),
         Mode("MISSION", _px4_mode("AUTO", "MISSION"), B.MISSION, True, display="Mission"),
-        Mode("FOLLOW_TARGET", _px4_mode("AUTO", "FOLLOW_TARGET"), B.FOLLOW, False,
-             display="Follow Target"),
+        Mode(
+            "FOLLOW_TARGET",
+            _px4_mode("AUTO", "FOLLOW_TARGET"),
+            B.FOLLOW,
+            False,
+            display="Follow Target",
+        ),
         Mode("RTL", _px4_mode("AUTO", "RTL"), B.RTL, False, display="Return"),
         Mode("LAND", _px4_mode("AUTO", "LAND"), B.LAND, False, display="Land"),
         Mode("ACRO", _px4_mode("ACRO"), B.HOLD, True, display="Acro"),
-        Mode("OFFBOARD", _px4_mode("OFFBOARD"), B.SETPOINT, True, needs_setpoints=True,
-             display="Offboard"),
+        Mode(
+            "OFFBOARD",
+            _px4_mode("OFFBOARD"),
+            B.SETPOINT,
+            True,
+            needs_setpoints=True,
+            display="Offboard",
+        ),
         Mode("STABILIZED", _px4_mode("STABILIZED"), B.HOLD, True, display="Stabilized"),
     ),
     boot_mode="LOITER",

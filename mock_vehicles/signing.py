@@ -73,8 +73,13 @@ class VerifyingParser(mavlink.MAVLink):
 class MockSigning:
     """The signing state of one vehicle, shared by its encoder and every decoder of its link."""
 
-    def __init__(self, mav: mavlink.MAVLink, sysid: int, key: bytes | None = None,
-                 armed: Callable[[], bool] = lambda: False) -> None:
+    def __init__(
+        self,
+        mav: mavlink.MAVLink,
+        sysid: int,
+        key: bytes | None = None,
+        armed: Callable[[], bool] = lambda: False,
+    ) -> None:
         """Sign `mav`'s output once a key is set (now, if `key` is given); `armed` tells
         whether the vehicle is armed (no new key then, as on ArduPilot)."""
         self.sysid = sysid

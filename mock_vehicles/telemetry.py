@@ -74,8 +74,19 @@ def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
     health = health & ~GEOFENCE if v.fence_breached else health | GEOFENCE
     b = v.battery
     return v.mav.sys_status_encode(
-        s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),
-        _percent(b.remaining), 0, 0, 0, 0, 0, 0,
+        s,
+        s,
+        health,
+        200,
+        int(b.voltage() * 1000),
+        int(b.current_a(v.armed) * 100),
+        _percent(b.remaining),
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
     )
 
 
@@ -143,8 +154,10 @@ def _global_position_int(v: MockVehicle) -> mavlink.MAVLink_message:
     reported = v.faults.reported(v.position_ned)
     lat, lon, alt = v.home.to_global(reported)
     lat_e7, lon_e7 = (
-        GARBAGE_LAT_LON_E7 if v.faults.garbage_global
-        else (0, 0) if not v.position_known  # before the fix (zero_global_before_fix)
+        GARBAGE_LAT_LON_E7
+        if v.faults.garbage_global
+        else (0, 0)
+        if not v.position_known  # before the fix (zero_global_before_fix)
         else (int(lat * 1e7), int(lon * 1e7))
     )
     vn, ve, vd = v.velocity_ned

@@ -273,8 +273,9 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         self._repeat_acks.clear()
         stray = self.faults.stray_ack_due(now)
         if stray is not None:
-            self._emit(self.mav.command_ack_encode(stray, mavlink.MAV_RESULT_ACCEPTED, 0, 0,
-                                                   *self._peer))
+            self._emit(
+                self.mav.command_ack_encode(stray, mavlink.MAV_RESULT_ACCEPTED, 0, 0, *self._peer)
+            )
         for msg_id in self._streams.due(now):
             if not self._withheld(msg_id):
                 self._emit(BUILDERS[msg_id](self))
@@ -286,7 +287,8 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
             return self.faults.no_heartbeat
         if msg_id == mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT and (
-                self.personality.zero_global_before_fix):
+            self.personality.zero_global_before_fix
+        ):
             return False  # sent, as (0, 0), before the fix
         return msg_id in POSITION_MESSAGES and not self.position_known
 
@@ -302,11 +304,6 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
             self._outbox.push(self._now + faults.latency_s, (buf, exclude))
         else:
             self._send(buf, exclude)
-
-
-
-
-
 
     def _ack(self, msg: Any, command: int, result: int) -> mavlink.MAVLink_message:
         """Send a COMMAND_ACK addressed to the sender of `msg`; the ACK."""
@@ -328,30 +325,5 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         for msg in statustexts(self.mav, severity, text, self._statustext_id):
             self._emit(msg)
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
     def _param_or(self, role: str, default: float) -> float:
         return self.params.get(role) if self.params.has_role(role) else default
-
-
-
-
-
-
-
-
-
-
-

@@ -151,8 +151,9 @@ class Gcs:
             self.setpoint(sysid, *point)
             self.recv("ATTITUDE", sysid)
 
-    def enter_offboard(self, sysid: int, point: tuple[float, float, float],
-                       attempts: int = 5) -> int:
+    def enter_offboard(
+        self, sysid: int, point: tuple[float, float, float], attempts: int = 5
+    ) -> int:
         """Stream setpoints to `point`, then ask for OFFBOARD; the MAV_RESULT. A
         TEMPORARILY_REJECTED (this process was descheduled long enough for the stream to go
         stale in simulated time) is retried on a fresh stream, as a ground station does."""
@@ -178,7 +179,15 @@ PX4_MODES = {
     "LAND": (4, 6),
     "RTL": (4, 5),
 }
-ARDUPILOT_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
+ARDUPILOT_MODES = {
+    "STABILIZE": 0,
+    "AUTO": 3,
+    "GUIDED": 4,
+    "LOITER": 5,
+    "RTL": 6,
+    "LAND": 9,
+    "BRAKE": 17,
+}
 
 
 def near(a: tuple[float, ...], b: tuple[float, ...], tol: float = 0.05) -> bool:

@@ -189,13 +189,30 @@ def test_attitude_targets_fly_offboard_as_velocity_approximations(one_vehicle):
     wait_until(lambda: vehicle.counters["rejected_setpoints"] == before + 1, 5)
 
 
-def _orbit(gcs, vehicle, centre_ned: tuple[float, float, float], radius: float, speed: float,
-           yaw_behaviour: int = 0) -> int:
+def _orbit(
+    gcs,
+    vehicle,
+    centre_ned: tuple[float, float, float],
+    radius: float,
+    speed: float,
+    yaw_behaviour: int = 0,
+) -> int:
     """DO_ORBIT as COMMAND_INT (lat / lon degE7, AMSL z), as MAVSDK's do_orbit sends it."""
     lat, lon, alt = vehicle.home.to_global(centre_ned)
     gcs.mav.command_int_send(
-        1, 1, mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_CMD_DO_ORBIT, 0, 0,
-        radius, speed, yaw_behaviour, math.nan, round(lat * 1e7), round(lon * 1e7), alt,
+        1,
+        1,
+        mavlink.MAV_FRAME_GLOBAL_INT,
+        mavlink.MAV_CMD_DO_ORBIT,
+        0,
+        0,
+        radius,
+        speed,
+        yaw_behaviour,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        alt,
     )
     return gcs.recv("COMMAND_ACK", 1, where=gcs.acks(mavlink.MAV_CMD_DO_ORBIT)).result
 
@@ -232,8 +249,19 @@ def test_px4_orbit_flies_the_circle(one_vehicle):
     assert math.hypot(*vehicle.velocity_ned[:2]) == pytest.approx(2.0, abs=0.05)
 
     # a negative radius turns the other way; the centre and altitude are kept when unset
-    gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_DO_ORBIT, 0, -10.0, math.nan, math.nan,
-                              math.nan, math.nan, math.nan, math.nan)
+    gcs.mav.command_long_send(
+        1,
+        1,
+        mavlink.MAV_CMD_DO_ORBIT,
+        0,
+        -10.0,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+    )
     assert gcs.recv("COMMAND_ACK", 1, where=gcs.acks(mavlink.MAV_CMD_DO_ORBIT)).result == ACCEPTED
     before = math.atan2(*reversed(offset()))
     wait_until(lambda t=vehicle.sim_time: gcs.drain() or vehicle.sim_time > t + 3.0, 10)
@@ -262,8 +290,10 @@ def test_gps_failure_injection(one_vehicle, autopilot):
     one = struct.unpack("<f", struct.pack("<i", 1))[0]  # PX4 encodes integers bytewise
     gcs.mav.param_set_send(1, 1, b"SYS_FAILURE_EN", one, mavlink.MAV_PARAM_TYPE_INT32)
     wait_until(lambda: vehicle.params.get("failure_injection") == 1, 5)
-    assert gcs.command(1, mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SENSOR_BARO,
-                       off) == mavlink.MAV_RESULT_UNSUPPORTED
+    assert (
+        gcs.command(1, mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SENSOR_BARO, off)
+        == mavlink.MAV_RESULT_UNSUPPORTED
+    )
     assert gcs.command(1, *inject, off) == ACCEPTED
     lost = gcs.recv("GPS_RAW_INT", 1, where=lambda m: m.fix_type == mavlink.GPS_FIX_TYPE_NO_FIX)
     assert lost.satellites_visible == 0
@@ -282,8 +312,19 @@ def test_px4_follow_me_holds_behind_the_target(one_vehicle):
     lat, lon, alt = vehicle.home.to_global(target)
 
     def followed() -> bool:
-        gcs.mav.follow_target_send(0, 0, round(lat * 1e7), round(lon * 1e7), alt, [0] * 3,
-                                   [0] * 3, [1, 0, 0, 0], [0] * 3, [0] * 3, 0)
+        gcs.mav.follow_target_send(
+            0,
+            0,
+            round(lat * 1e7),
+            round(lon * 1e7),
+            alt,
+            [0] * 3,
+            [0] * 3,
+            [1, 0, 0, 0],
+            [0] * 3,
+            [0] * 3,
+            0,
+        )
         gcs.recv("ATTITUDE", 1)
         # FLW_TGT_DST 8 m at FLW_TGT_FA 180 deg (south of it), FLW_TGT_HT 8 m above home
         return near(vehicle.position_ned, (12.0, 10.0, -8.0), 0.05)

@@ -120,8 +120,11 @@ def test_position_delay_boots_without_a_position(
         msg = gcs.conn.recv_match(type=POSITION_KINDS, blocking=True, timeout=0.05)
         if msg is None or msg.get_srcSystem() != 1:
             return len(first) == len(POSITION_KINDS)
-        if _stamp_s(msg) < delay and msg.get_type() == "GLOBAL_POSITION_INT" and (
-                autopilot == "ardupilot"):
+        if (
+            _stamp_s(msg) < delay
+            and msg.get_type() == "GLOBAL_POSITION_INT"
+            and (autopilot == "ardupilot")
+        ):
             assert (msg.lat, msg.lon) == (0, 0)  # ArduPilot's "no fix yet"
             return False
         assert _stamp_s(msg) >= delay, f"{msg.get_type()} sent during the delay"
@@ -281,8 +284,19 @@ def test_new_faults_reject_impossible_values():
 
 def test_cli_flags_set_the_new_faults():
     args = build_parser().parse_args(
-        ["--count", "1", "--nan-position", "--position-offset", "40,0,-1", "--garbage-global",
-         "--silent", "21", "--stray-acks", "--blackout-on-mode", "offboard,50"]
+        [
+            "--count",
+            "1",
+            "--nan-position",
+            "--position-offset",
+            "40,0,-1",
+            "--garbage-global",
+            "--silent",
+            "21",
+            "--stray-acks",
+            "--blackout-on-mode",
+            "offboard,50",
+        ]
     )
     faults = cli_fleet(args).vehicles[0].faults
     assert faults.nan_position and faults.garbage_global and faults.stray_acks

@@ -185,7 +185,9 @@ def test_cli_runs_until_ctrl_c(gcs_factory):
         kinds = {first.recv("ATTITUDE", 1).get_type()}
         kinds |= {first.conn.recv_match(blocking=True, timeout=1).get_type() for _ in range(100)}
         assert "HEARTBEAT" not in kinds  # --no-heartbeat 1
-        assert "LOCAL_POSITION_NED" not in kinds  # --position-delay (ArduPilot sends (0, 0) globals)
+        assert (
+            "LOCAL_POSITION_NED" not in kinds
+        )  # --position-delay (ArduPilot sends (0, 0) globals)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(30) == 0  # a bound, not a race: a loaded host is slow to stop
     finally:

@@ -138,8 +138,9 @@ def _tlog_summary(path: Path) -> dict[str, bool]:
 def test_mavproxy_fence_load_enable_and_breach(make_fleet, tmp_path):
     # MAVProxy's fence module: a polygon file, `fence enable` (DO_FENCE_ENABLE), a flight
     # out of it: ArduPilot's FENCE_ACTION 2 lands, and MAVProxy shows AC_Fence's text.
-    fleet = make_fleet(1, autopilot="ardupilot", speedup=2.0, params={"FENCE_TYPE": 4,
-                                                                     "FENCE_ACTION": 2})
+    fleet = make_fleet(
+        1, autopilot="ardupilot", speedup=2.0, params={"FENCE_TYPE": 4, "FENCE_ACTION": 2}
+    )
     vehicle = fleet.vehicles[0]
     corners = [(-15.0, -15.0), (-15.0, 15.0), (15.0, 15.0), (15.0, -15.0)]
     ring = [(0.0, 0.0), *corners, corners[0]]

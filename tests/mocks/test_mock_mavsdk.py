@@ -264,9 +264,22 @@ def test_mission_upload_and_fly_over_mavsdk(make_fleet, autopilot):
     for north, east in points:
         lat, lon, _ = vehicle.home.to_global((north, east, 0.0))
         items.append(
-            MissionItem(lat, lon, 5.0, speed, True, math.nan, math.nan,
-                        MissionItem.CameraAction.NONE, math.nan, math.nan, 1.0, math.nan,
-                        math.nan, MissionItem.VehicleAction.NONE)
+            MissionItem(
+                lat,
+                lon,
+                5.0,
+                speed,
+                True,
+                math.nan,
+                math.nan,
+                MissionItem.CameraAction.NONE,
+                math.nan,
+                math.nan,
+                1.0,
+                math.nan,
+                math.nan,
+                MissionItem.VehicleAction.NONE,
+            )
         )
 
     async def fly() -> None:
@@ -405,8 +418,9 @@ def test_do_orbit_over_mavsdk(make_fleet, autopilot):
 
     async def program(system: Any, vehicle: Any) -> None:
         action = ActionAsync(system)
-        orbit = action.do_orbit(5.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon,
-                                alt)
+        orbit = action.do_orbit(
+            5.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon, alt
+        )
         if autopilot == "ardupilot":
             with pytest.raises(ActionError) as refused:
                 await orbit

@@ -278,8 +278,9 @@ def answer_requests(gcs, items: list[tuple], kind: int, skip: set[int], until_s:
             continue
         frame, command, params, x, y, z = items[msg.seq]
         gcs.send2(
-            gcs.mav2.mission_item_int_encode(1, 1, msg.seq, frame, command, 0, 1, *params, x, y,
-                                             z, kind)
+            gcs.mav2.mission_item_int_encode(
+                1, 1, msg.seq, frame, command, 0, 1, *params, x, y, z, kind
+            )
         )
     return None
 
@@ -313,8 +314,11 @@ def test_an_upload_under_packet_loss_completes(one_vehicle):
 
     first_request = wait_until(requested, 20)
     frame, command, params, x, y, z = items[first_request.seq]
-    gcs.send2(gcs.mav2.mission_item_int_encode(1, 1, first_request.seq, frame, command, 0, 1,
-                                               *params, x, y, z, 0))
+    gcs.send2(
+        gcs.mav2.mission_item_int_encode(
+            1, 1, first_request.seq, frame, command, 0, 1, *params, x, y, z, 0
+        )
+    )
     ack = answer_requests(gcs, items, 0, skip=set(), until_s=30)
     assert ack is not None and ack.type == mavlink.MAV_MISSION_ACCEPTED
     assert vehicle.counters["mission_retries"] > 0 and vehicle.counters["dropped_in"] > 0

@@ -180,5 +180,8 @@ def test_ardupilot_refused_mode_change_texts(one_vehicle):
     # Armed on the ground with no mission: ModeAuto::init refuses, Copter::mode_change_failed
     # says so (severity warning).
     result, texts = command_with_texts(gcs, 1, SET_MODE, FLAG, 3)
-    assert (result, texts) == (mavlink.MAV_RESULT_FAILED, ["Mode change to AUTO failed: init failed"])
+    assert (result, texts) == (
+        mavlink.MAV_RESULT_FAILED,
+        ["Mode change to AUTO failed: init failed"],
+    )
     assert vehicle.mode_name == "GUIDED"

@@ -28,9 +28,15 @@ def setup(make_fleet, gcs_factory):
     `keyed`) having heard its heartbeat, and an attacker on another socket (no key)."""
 
     def make(keyed: bool, **fleet_options):
-        fleet = make_fleet(1, autopilot="ardupilot", speedup=2.0, link="udpin",
-                           base_port=free_udp_port_block(1),
-                           signing_key=KEY if keyed else None, **fleet_options)
+        fleet = make_fleet(
+            1,
+            autopilot="ardupilot",
+            speedup=2.0,
+            link="udpin",
+            base_port=free_udp_port_block(1),
+            signing_key=KEY if keyed else None,
+            **fleet_options,
+        )
         owner = gcs_factory(fleet.client_urls[0])
         if keyed:
             owner.conn.setup_signing(KEY, sign_outgoing=True, link_id=1)
@@ -43,12 +49,14 @@ def setup(make_fleet, gcs_factory):
 
 def arm(gcs) -> None:
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, FORCE) == (
-        mavlink.MAV_RESULT_ACCEPTED)
+        mavlink.MAV_RESULT_ACCEPTED
+    )
 
 
 def force_disarm_send(gcs) -> None:
-    gcs.mav.command_long_send(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, FORCE,
-                              0, 0, 0, 0, 0)
+    gcs.mav.command_long_send(
+        1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, FORCE, 0, 0, 0, 0, 0
+    )
 
 
 @pytest.mark.parametrize("keyed", [False, True])
@@ -81,11 +89,13 @@ def test_injected_setpoints(setup, keyed):
 def test_replayed_arm_command(setup, keyed):
     fleet, vehicle, signing, owner, _ = setup(keyed)
     captured = owner.mav.command_long_encode(
-        1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, FORCE, 0, 0, 0, 0, 0).pack(owner.mav)
+        1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, FORCE, 0, 0, 0, 0, 0
+    ).pack(owner.mav)
     owner.conn.write(captured)
     wait_until(lambda: vehicle.armed, 5.0)
     assert owner.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE) == (
-        mavlink.MAV_RESULT_ACCEPTED)
+        mavlink.MAV_RESULT_ACCEPTED
+    )
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as replayer:
         replayer.sendto(captured, ("127.0.0.1", fleet.specs[0].port))
     if keyed:
@@ -104,7 +114,8 @@ def test_a_wrong_key_is_refused_and_the_owners_stream_survives_it(setup):
     wait_until(lambda: signing.rejected["bad signature"] >= 1, 5.0)
     assert vehicle.armed
     assert owner.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE) == (
-        mavlink.MAV_RESULT_ACCEPTED)
+        mavlink.MAV_RESULT_ACCEPTED
+    )
 
 
 def test_a_keyed_vehicle_signs_what_it_sends_and_takes_a_radios_status_unsigned(setup):
@@ -126,9 +137,12 @@ def test_peer_flooding_cannot_push_the_ground_station_out(setup, keyed):
             if i < MAX_PEERS:  # junk
                 sock.sendto(b"\x00", ("127.0.0.1", port))
             else:  # valid MAVLink, claiming to be ground stations
-                sock.sendto(attacker.mav.heartbeat_encode(
-                    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(
-                    attacker.mav), ("127.0.0.1", port))
+                sock.sendto(
+                    attacker.mav.heartbeat_encode(
+                        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
+                    ).pack(attacker.mav),
+                    ("127.0.0.1", port),
+                )
         owner.drain()
         owner.recv("HEARTBEAT", 1, where=lambda m: m.get_srcComponent() == 1)
         owner.drain()
@@ -150,12 +164,14 @@ def test_setup_signing_keys_a_vehicle_for_its_lifetime_and_only_the_owner_rekeys
     arm(owner)
     owner.mav.setup_signing_send(1, 1, list(OTHER), wall_timestamp())  # armed: not now
     assert owner.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE) == (
-        mavlink.MAV_RESULT_ACCEPTED)  # handled after the SETUP_SIGNING, in the same order
+        mavlink.MAV_RESULT_ACCEPTED
+    )  # handled after the SETUP_SIGNING, in the same order
     assert signing.key == KEY
     owner.mav.setup_signing_send(1, 1, [0] * 32, 0)  # the owner turns signing off
     wait_until(lambda: signing.key is None, 5.0)
-    attacker.mav.command_long_send(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, FORCE,
-                                   0, 0, 0, 0, 0)
+    attacker.mav.command_long_send(
+        1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, FORCE, 0, 0, 0, 0, 0
+    )
     wait_until(lambda: vehicle.armed, 5.0)
 
 
