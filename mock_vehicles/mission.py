@@ -10,7 +10,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
-from mock_vehicles.fence import Limits, breached
+from mock_vehicles.fence import Limits, breached, describe
 from mock_vehicles.navigation import SPEED_TYPES, requested_speed
 from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
 
@@ -54,13 +54,31 @@ class Item:
             msg.z,
         )
 
-    def message(self, mav: mavlink.MAVLink, to: tuple[int, int], seq: int, kind: int,
-                as_int: bool, current: bool) -> mavlink.MAVLink_message:
+    def message(
+        self,
+        mav: mavlink.MAVLink,
+        to: tuple[int, int],
+        seq: int,
+        kind: int,
+        as_int: bool,
+        current: bool,
+    ) -> mavlink.MAVLink_message:
         """MISSION_ITEM_INT (or MISSION_ITEM) for download as item `seq` of list `kind`."""
         encode = mav.mission_item_int_encode if as_int else mav.mission_item_encode
         x, y = (self.x, self.y) if as_int else (self.x / 1e7, self.y / 1e7)
-        return encode(*to, seq, self.frame, self.command, int(current), self.autocontinue,
-                      *self.params, x, y, self.z, kind)
+        return encode(
+            *to,
+            seq,
+            self.frame,
+            self.command,
+            int(current),
+            self.autocontinue,
+            *self.params,
+            x,
+            y,
+            self.z,
+            kind,
+        )
 
     def local(self, home: Home, pos: Vec3) -> Vec3:
         """The item's point in local NED; lat/lon 0 (unset) is the current horizontal
@@ -84,6 +102,8 @@ class Upload:
     kind: int
     count: int
     items: list[Item] = field(default_factory=list)
+    last_sent: float = 0.0  # the newest MISSION_REQUEST_INT
+    last_heard: float = 0.0  # the newest item taken (or the MISSION_COUNT)
 
 
 @dataclass
@@ -102,6 +122,7 @@ class MissionProtocol:
         self._upload: Upload | None = None
         self._run = Run(self._first_seq())
         self.fence_breached = False
+        self._fence_kinds: frozenset[str] = frozenset()
 
     def _first_seq(self: Any) -> int:
         return 1 if self.personality.mission_home_item else 0
@@ -110,8 +131,15 @@ class MissionProtocol:
         """The list `kind` as it is downloaded (ArduPilot's mission has home as item 0)."""
         items = self._lists[kind]
         if kind == MISSION and self.personality.mission_home_item:
-            home = Item(mavlink.MAV_FRAME_GLOBAL, NAV_WAYPOINT, 1, (0, 0, 0, 0),
-                        round(self.home.lat * 1e7), round(self.home.lon * 1e7), self.home.alt)
+            home = Item(
+                mavlink.MAV_FRAME_GLOBAL,
+                NAV_WAYPOINT,
+                1,
+                (0, 0, 0, 0),
+                round(self.home.lat * 1e7),
+                round(self.home.lon * 1e7),
+                self.home.alt,
+            )
             return [home, *items[1:]] if items else [home]
         return items
 
@@ -131,12 +159,30 @@ class MissionProtocol:
             self._store(msg.mission_type, [])
             self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
             return
-        self._upload = Upload(self._to(msg), msg.mission_type, msg.count)
+        self._upload = Upload(self._to(msg), msg.mission_type, msg.count, last_heard=self._now)
         self._request_item(0)
 
     def _request_item(self: Any, seq: int) -> None:
         up = self._upload
+        up.last_sent = self._now
         self._emit(self.mav.mission_request_int_encode(*up.source, seq, up.kind))
+
+    def _mission_transfer_step(self: Any) -> None:
+        """Ask again for an item that did not come within the autopilot's retry time (PX4
+        250 ms, ArduPilot 1 s); give the upload up after its timeout (PX4 5 s: "Operation
+        timeout", ArduPilot 8 s: MISSION_ACK OPERATION_CANCELLED) with no item."""
+        up, p = self._upload, self.personality
+        if up is None:
+            return
+        if self._now - up.last_heard > p.mission_timeout_s:
+            self._upload = None
+            if p.mission_timeout_text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_CRITICAL, p.mission_timeout_text)
+            if p.mission_timeout_ack is not None:
+                self._emit(self.mav.mission_ack_encode(*up.source, p.mission_timeout_ack, up.kind))
+        elif self._now - up.last_sent > p.mission_retry_s:
+            self._counters["mission_retries"] += 1
+            self._request_item(len(up.items))
 
     def _on_mission_item(self: Any, msg: Any) -> None:
         up = self._upload
@@ -146,6 +192,7 @@ class MissionProtocol:
             self._request_item(len(up.items))
             return
         up.items.append(Item.from_message(msg))
+        up.last_heard = self._now
         if len(up.items) < up.count:
             self._request_item(len(up.items))
             return
@@ -171,12 +218,17 @@ class MissionProtocol:
             return
         as_int = msg.get_type() == "MISSION_REQUEST_INT"
         current = msg.mission_type == MISSION and msg.seq == self._run.seq
-        self._emit(items[msg.seq].message(self.mav, self._to(msg), msg.seq, msg.mission_type,
-                                          as_int, current))
+        self._emit(
+            items[msg.seq].message(
+                self.mav, self._to(msg), msg.seq, msg.mission_type, as_int, current
+            )
+        )
 
     def _on_mission_clear_all(self: Any, msg: Any) -> None:
-        kinds = MISSION_TYPES if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL else (
-            (msg.mission_type,) if msg.mission_type in MISSION_TYPES else ()
+        kinds = (
+            MISSION_TYPES
+            if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL
+            else ((msg.mission_type,) if msg.mission_type in MISSION_TYPES else ())
         )
         for kind in kinds:
             self._store(kind, [])
@@ -204,9 +256,9 @@ class MissionProtocol:
         if first and not self._set_current(first):
             return mavlink.MAV_RESULT_DENIED
         mode = self.personality.mode(self.personality.mission_mode)
-        return mavlink.MAV_RESULT_ACCEPTED if self._request_mode(mode) else self._refuse(
-            "mode_change"
-        )
+        if self._request_mode(mode):
+            return mavlink.MAV_RESULT_ACCEPTED
+        return self._refuse("mode_change", mode)
 
     def _mission_startable(self: Any) -> bool:
         """Whether the mission can start now: ArduPilot refuses AUTO armed on the ground
@@ -243,14 +295,26 @@ class MissionProtocol:
         return limits, zones
 
     def _check_fence(self: Any) -> None:
-        """A breach while armed and airborne selects the fence action's mode, once per breach."""
-        fence = self.fence()
-        out = fence is not None and breached(self._pos, self.home, self._lists[FENCE], *fence)
-        if out and not self.fence_breached and self._armed and not self.landed:
-            action = self.personality.fence_actions.get(int(self.params.get("fence_action")))
-            if action is not None and self._mode.name != action:
-                self._set_mode(self.personality.mode(action))
-        self.fence_breached = out
+        """A breach while armed and airborne selects the fence action's mode, once per breach,
+        with the autopilot's texts: ArduPilot names each fence newly breached ("Circle fence
+        breached") and says when the breach clears; PX4's failsafe says "Failsafe activated"."""
+        p, fence = self.personality, self.fence()
+        kinds = breached(self._pos, self.home, self._lists[FENCE], *fence) if fence else frozenset()
+        if self._armed and not self.landed:
+            new = kinds - self._fence_kinds
+            if new and p.fence_names is not None:
+                self._statustext(
+                    mavlink.MAV_SEVERITY_NOTICE, f"{describe(new, p.fence_names)} breached"
+                )
+            if kinds and not self.fence_breached:
+                action = p.fence_actions.get(int(self.params.get("fence_action")))
+                if action is not None and self._mode.name != action:
+                    self._failsafe_text()
+                    self._set_mode(p.mode(action))
+            elif not kinds and self.fence_breached and p.fence_cleared_text is not None:
+                self._statustext(mavlink.MAV_SEVERITY_NOTICE, p.fence_cleared_text)
+        self._fence_kinds = kinds
+        self.fence_breached = bool(kinds)
 
     def has_mission(self: Any) -> bool:
         """Whether a mission with at least one item to fly is stored."""
@@ -267,11 +331,8 @@ class MissionProtocol:
             item = items[run.seq]
             if item.command == DO_CHANGE_SPEED:
                 role = SPEED_TYPES.get(int(item.params[0]), "speed_h")
-                speed = requested_speed(item.params[1])
-                if speed is None:
-                    self._speed_overrides.pop(role, None)
-                else:
-                    self._speed_overrides[role] = speed
+                self._change_speed(role, requested_speed(item.params[1]))
+                limits = self._limits()  # from this step on
             elif item.command == NAV_RTL:
                 self._advance(run)
                 self._set_mode(self.personality.mode("RTL"))
@@ -286,9 +347,9 @@ class MissionProtocol:
             self._set_mode(self.personality.mode(end))
         return limits.toward(pos, self._hold, dt), False
 
-    def _fly_item(self: Any, item: Item, limits: SpeedLimits, dt: float) -> (
-        tuple[Vec3, bool] | None
-    ):
+    def _fly_item(
+        self: Any, item: Item, limits: SpeedLimits, dt: float
+    ) -> tuple[Vec3, bool] | None:
         """Velocity toward a navigation item, or None once it is done."""
         pos, run = self._pos, self._run
         target = item.local(self.home, pos)
@@ -305,8 +366,10 @@ class MissionProtocol:
                 return limits.toward(pos, (target[0], target[1], pos[2]), dt), False
             return self._descend(target, limits, dt), False
         lift = self.personality.mission_needs_takeoff is None  # PX4 takes off by itself
-        radius = item.params[1] if item.command == NAV_WAYPOINT and item.params[1] > 0 else (
-            self.params.get("waypoint_radius")
+        radius = (
+            item.params[1]
+            if item.command == NAV_WAYPOINT and item.params[1] > 0
+            else (self.params.get("waypoint_radius"))
         )
         if run.reached_at is None and math.dist(pos, target) <= radius:
             run.reached_at = self._now
@@ -320,9 +383,10 @@ class MissionProtocol:
         items = self._stored(MISSION)
         item = items[run.seq]
         navigation = item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS)
-        if (item.command in (NAV_TAKEOFF, NAV_LAND) or (
-            item.command in POINT_ITEMS and run.reached_at is None
-        )) or (not navigation and self.personality.mission_reports_do_items):
+        if (
+            item.command in (NAV_TAKEOFF, NAV_LAND)
+            or (item.command in POINT_ITEMS and run.reached_at is None)
+        ) or (not navigation and self.personality.mission_reports_do_items):
             self._emit(self.mav.mission_item_reached_encode(run.seq))
         run.seq += 1
         run.reached_at = None

@@ -58,6 +58,7 @@ PX4_PARAMS = (
     # modelled
     ParamSpec("MIS_TAKEOFF_ALT", 2.5, "takeoff_alt"),
     ParamSpec("MPC_XY_VEL_MAX", 12.0, "speed_h", low=0.01),
+    ParamSpec("MPC_XY_CRUISE", 5.0, "cruise_speed", low=0.01),  # orbit approach
     ParamSpec("MPC_Z_VEL_MAX_UP", 3.0, "speed_up", low=0.01),
     ParamSpec("MPC_Z_VEL_MAX_DN", 1.5, "speed_down", low=0.01),
     ParamSpec("MPC_LAND_SPEED", 0.7, "land_speed", low=0.01),
@@ -70,6 +71,7 @@ PX4_PARAMS = (
     ParamSpec("COM_DISARM_LAND", 2.0, "disarm_landed_s", low=-1.0, high=1e6),
     ParamSpec("COM_DISARM_PRFLT", 10.0, "disarm_preflight_s", low=-1.0, high=1e6),
     ParamSpec("MAV_SYS_ID", 1, "sysid", is_int=True, low=1, high=255),
+    ParamSpec("SYS_FAILURE_EN", 0, "failure_injection", is_int=True, high=1),
     ParamSpec("MPC_VEL_MANUAL", 10.0, "manual_speed_h", low=0.01),
     ParamSpec("NAV_ACC_RAD", 10.0, "waypoint_radius", low=0.05, high=200.0),
     ParamSpec("GF_ACTION", 2, "fence_action", is_int=True, high=5),
@@ -83,8 +85,14 @@ PX4_PARAMS = (
     _i("MAV_COMP_ID", 1),
     _i("MAV_TYPE", 2),
     _i("SYS_AUTOSTART", 10040),
-    _f("MPC_XY_CRUISE", 5.0),
     _f("MPC_ACC_HOR", 3.0),
+    # follow-me (FlightTaskAutoFollowTarget): what MAVSDK's FollowMe.set_config writes
+    ParamSpec("FLW_TGT_HT", 8.0, "follow_height", low=0.0, high=1000.0),
+    ParamSpec("FLW_TGT_DST", 8.0, "follow_distance", low=1.0, high=1000.0),
+    ParamSpec("FLW_TGT_FA", 180.0, "follow_angle_deg", low=-180.0, high=180.0),
+    ParamSpec("FLW_TGT_MAX_VEL", 5.0, "follow_speed", low=0.01, high=20.0),
+    _f("FLW_TGT_RS", 0.1),
+    _i("FLW_TGT_ALT_M", 0),
     _f("MPC_ACC_HOR_MAX", 5.0),
     _f("MPC_ACC_UP_MAX", 4.0),
     _f("MPC_ACC_DOWN_MAX", 3.0),

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.dynamics import Home
@@ -20,6 +21,8 @@ class Behaviour(Enum):
     RTL = "rtl"
     SETPOINT = "setpoint"
     MISSION = "mission"
+    ORBIT = "orbit"
+    FOLLOW = "follow"
 
 
 @dataclass(frozen=True)
@@ -31,6 +34,12 @@ class Mode:
     behaviour: Behaviour
     arming: bool
     needs_setpoints: bool = False
+    display: str | None = None  # the autopilot's own name in its texts, if not `name`
+
+    @property
+    def label(self) -> str:
+        """The name the autopilot's STATUSTEXTs give the mode (PX4: "Hold" for LOITER)."""
+        return self.display or self.name
 
 
 @dataclass(frozen=True)
@@ -72,6 +81,8 @@ class Personality:
     returns_to_user_mode: bool  # on disarm, back to the last user-chosen mode that can arm
     unknown_param_set_text: str | None  # STATUSTEXT answering a PARAM_SET of an unknown {name}
     reposition_mode: str  # the mode DO_REPOSITION flies in (its CHANGE_MODE flag selects it)
+    orbit_mode: str | None  # the mode DO_ORBIT selects (None: DO_ORBIT is UNSUPPORTED)
+    injects_failures: bool  # MAV_CMD_INJECT_FAILURE (PX4 SITL, with SYS_FAILURE_EN)
     flight_sw_version: int  # AUTOPILOT_VERSION: major << 24 | minor << 16 | patch << 8 | type
     battery_cells: int
     low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
@@ -82,12 +93,23 @@ class Personality:
     mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
     mission_needs_takeoff: str | None  # refusal text: armed on the ground, next item no take-off
     mission_reports_do_items: bool  # MISSION_ITEM_REACHED for DO_ items too (PX4 navigator)
+    mission_retry_s: float  # upload: MISSION_REQUEST_INT again after this long without the item
+    mission_timeout_s: float  # upload: given up after this long without an item
+    mission_timeout_text: str | None  # STATUSTEXT (critical) when an upload is given up
+    mission_timeout_ack: int | None  # MISSION_ACK result sent when an upload is given up
     fence_type_bits: dict[str, int] | None  # which fence_type bits enable "alt", "circle",
     # "zones"; None: each limit is on when its parameter is positive, the zones always
     fence_actions: dict[int, str]  # fence_action parameter value -> the mode a breach selects
+    fence_names: dict[str, str] | None  # STATUSTEXT names of the breached fences (ArduPilot)
+    fence_cleared_text: str | None  # STATUSTEXT (notice) when a breach clears in flight
+    failsafe_text: str | None  # STATUSTEXT (critical) when a failsafe switches modes at once
+    failsafe_hold_text: str | None  # ... when it holds for {seconds} first (PX4 COM_FAIL_ACT_T)
+    gcs_failsafe_text: str | None  # STATUSTEXT (warning) of the GCS failsafe; in flight
+    gcs_failsafe_disarm_text: str | None  # ... and on the ground, where it disarms
     default_home: Home
     params: tuple[ParamSpec, ...]
-    offboard_loss_actions: dict[int, str]
+    offboard_loss_actions: dict[int, str]  # offboard_loss_action value -> mode after the hold
+    failsafe_hold_mode: str | None  # where a failsafe waits out failsafe_delay (PX4 Hold)
     gcs_failsafe_actions: dict[int, str]
     capabilities: int
     zero_global_before_fix: bool = False
@@ -118,8 +140,23 @@ class Personality:
         return main
 
 
-def _px4_mode(main: int, sub: int = 0) -> int:
-    return (main << 16) | (sub << 24)
+def _px4_mode(main: str, sub: str | int = 0) -> int:
+    """PX4's custom_mode of pymavlink's PX4_CUSTOM_MAIN_MODE_`main` and (an int, or the name
+    in PX4_CUSTOM_SUB_MODE_`main`_`sub`) sub mode: main in byte 2, sub in byte 3."""
+    number: int = getattr(mavutil, f"PX4_CUSTOM_MAIN_MODE_{main}")
+    sub_number: int = (
+        getattr(mavutil, f"PX4_CUSTOM_SUB_MODE_{main}_{sub}") if isinstance(sub, str) else sub
+    )
+    return (number << 16) | (sub_number << 24)
+
+
+def _version(major: int, minor: int, patch: int) -> int:
+    """AUTOPILOT_VERSION's flight_sw_version of an official release, as both firmwares encode
+    it: major << 24 | minor << 16 | patch << 8 | FIRMWARE_VERSION_TYPE."""
+    return major << 24 | minor << 16 | patch << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+
+
+_SUB_POSCTL_ORBIT = 1  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (px4_custom_mode.h), not in pymavlink
 
 
 _CAPS_COMMON = (
@@ -141,17 +178,34 @@ PX4 = Personality(
     name="px4",
     autopilot=mavlink.MAV_AUTOPILOT_PX4,
     modes=(
-        Mode("MANUAL", _px4_mode(1), B.HOLD, True),
-        Mode("ALTCTL", _px4_mode(2), B.HOLD, True),
-        Mode("POSCTL", _px4_mode(3), B.HOLD, True),
-        Mode("TAKEOFF", _px4_mode(4, 2), B.TAKEOFF, True),
-        Mode("LOITER", _px4_mode(4, 3), B.HOLD, True),
-        Mode("MISSION", _px4_mode(4, 4), B.MISSION, True),
-        Mode("RTL", _px4_mode(4, 5), B.RTL, False),
-        Mode("LAND", _px4_mode(4, 6), B.LAND, False),
-        Mode("ACRO", _px4_mode(5), B.HOLD, True),
-        Mode("OFFBOARD", _px4_mode(6), B.SETPOINT, True, needs_setpoints=True),
-        Mode("STABILIZED", _px4_mode(7), B.HOLD, True),
+        # pymavlink's names (mavutil.px4_map: LOITER is PX4's Hold); `display` is PX4's own
+        # (commander's texts; ground stations and MAVSDK say HOLD).
+        Mode("MANUAL", _px4_mode("MANUAL"), B.HOLD, True, display="Manual"),
+        Mode("ALTCTL", _px4_mode("ALTCTL"), B.HOLD, True, display="Altitude"),
+        Mode("POSCTL", _px4_mode("POSCTL"), B.HOLD, True, display="Position"),
+        Mode("ORBIT", _px4_mode("POSCTL", _SUB_POSCTL_ORBIT), B.ORBIT, False, display="Orbit"),
+        Mode("TAKEOFF", _px4_mode("AUTO", "TAKEOFF"), B.TAKEOFF, True, display="Takeoff"),
+        Mode("LOITER", _px4_mode("AUTO", "LOITER"), B.HOLD, True, display="Hold"),
+        Mode("MISSION", _px4_mode("AUTO", "MISSION"), B.MISSION, True, display="Mission"),
+        Mode(
+            "FOLLOW_TARGET",
+            _px4_mode("AUTO", "FOLLOW_TARGET"),
+            B.FOLLOW,
+            False,
+            display="Follow Target",
+        ),
+        Mode("RTL", _px4_mode("AUTO", "RTL"), B.RTL, False, display="Return"),
+        Mode("LAND", _px4_mode("AUTO", "LAND"), B.LAND, False, display="Land"),
+        Mode("ACRO", _px4_mode("ACRO"), B.HOLD, True, display="Acro"),
+        Mode(
+            "OFFBOARD",
+            _px4_mode("OFFBOARD"),
+            B.SETPOINT,
+            True,
+            needs_setpoints=True,
+            display="Offboard",
+        ),
+        Mode("STABILIZED", _px4_mode("STABILIZED"), B.HOLD, True, display="Stabilized"),
     ),
     boot_mode="LOITER",
     setpoint_mode="OFFBOARD",
@@ -168,7 +222,8 @@ PX4 = Personality(
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(_TEMP, _PX4_HEALTH_TEXT),
         "arm_without_position": Refusal(_TEMP, _PX4_HEALTH_TEXT),
-        "mode_change": Refusal(_TEMP),
+        # Commander::printRejectMode
+        "mode_change": Refusal(_TEMP, "Switching to {mode} is currently not available"),
     },
     mode_checks_disarmed=False,  # UserModeIntention: any mode change is allowed disarmed
     disarm_on_touchdown=frozenset(),
@@ -177,7 +232,9 @@ PX4 = Personality(
     returns_to_user_mode=True,
     unknown_param_set_text="[pm] unknown param: {name}",  # PX4 mavlink_parameters, severity info
     reposition_mode="LOITER",  # PX4 commander: Hold, the navigator flies to the point
-    flight_sw_version=0x010F00FF,  # v1.15.0, FIRMWARE_VERSION_TYPE_OFFICIAL
+    orbit_mode="ORBIT",  # commander: NAVIGATION_STATE_ORBIT, FlightTaskOrbit flies it
+    injects_failures=True,
+    flight_sw_version=_version(1, 15, 0),  # 0x010F00FF
     battery_cells=3,
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
     low_battery_text="Low battery level! Return advised",
@@ -187,11 +244,22 @@ PX4 = Personality(
     mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
     mission_needs_takeoff=None,  # PX4 takes off to the first item's altitude by itself
     mission_reports_do_items=True,
+    mission_retry_s=0.25,  # MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT
+    mission_timeout_s=5.0,  # MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
+    mission_timeout_text="Operation timeout",
+    mission_timeout_ack=None,
     fence_type_bits=None,  # GF_MAX_HOR_DIST / GF_MAX_VER_DIST 0 = off; fence items always
     fence_actions={2: "LOITER", 3: "RTL", 5: "LAND"},  # GF_ACTION: 0 none, 1 warn, 4 terminate
+    fence_names=None,  # PX4's breach is a failsafe: failsafe_text
+    fence_cleared_text=None,
+    failsafe_text="Failsafe activated",  # failsafe framework's notifyUser
+    failsafe_hold_text="Failsafe activated: entering Hold for {seconds} seconds",
+    gcs_failsafe_text=None,
+    gcs_failsafe_disarm_text=None,
     default_home=Home(47.397742, 8.545594, 488.0),
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
+    failsafe_hold_mode="LOITER",
     gcs_failsafe_actions={},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
 )
@@ -200,20 +268,21 @@ ARDUPILOT = Personality(
     name="ardupilot",
     autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
     modes=(
-        Mode("STABILIZE", 0, B.HOLD, True),
-        Mode("ACRO", 1, B.HOLD, True),
-        Mode("ALT_HOLD", 2, B.HOLD, True),
-        Mode("AUTO", 3, B.MISSION, False),  # arming needs AUTO_OPTIONS bit 0
-        Mode("GUIDED", 4, B.SETPOINT, True),
-        Mode("LOITER", 5, B.HOLD, True),
-        Mode("RTL", 6, B.RTL, False),
-        Mode("CIRCLE", 7, B.HOLD, False),
-        Mode("LAND", 9, B.LAND, False),
-        Mode("DRIFT", 11, B.HOLD, True),
-        Mode("SPORT", 13, B.HOLD, True),
-        Mode("POSHOLD", 16, B.HOLD, True),
-        Mode("BRAKE", 17, B.HOLD, False),
-        Mode("SMART_RTL", 21, B.RTL, False),
+        Mode("STABILIZE", mavlink.COPTER_MODE_STABILIZE, B.HOLD, True),
+        Mode("ACRO", mavlink.COPTER_MODE_ACRO, B.HOLD, True),
+        Mode("ALT_HOLD", mavlink.COPTER_MODE_ALT_HOLD, B.HOLD, True),
+        Mode("AUTO", mavlink.COPTER_MODE_AUTO, B.MISSION, False),  # arming: AUTO_OPTIONS bit 0
+        Mode("GUIDED", mavlink.COPTER_MODE_GUIDED, B.SETPOINT, True),
+        Mode("LOITER", mavlink.COPTER_MODE_LOITER, B.HOLD, True),
+        Mode("RTL", mavlink.COPTER_MODE_RTL, B.RTL, False),
+        Mode("CIRCLE", mavlink.COPTER_MODE_CIRCLE, B.HOLD, False),
+        Mode("LAND", mavlink.COPTER_MODE_LAND, B.LAND, False),
+        Mode("DRIFT", mavlink.COPTER_MODE_DRIFT, B.HOLD, True),
+        Mode("SPORT", mavlink.COPTER_MODE_SPORT, B.HOLD, True),
+        Mode("POSHOLD", mavlink.COPTER_MODE_POSHOLD, B.HOLD, True),
+        Mode("BRAKE", mavlink.COPTER_MODE_BRAKE, B.HOLD, False),
+        # as ModeSmartRTL::name()
+        Mode("SMART_RTL", mavlink.COPTER_MODE_SMART_RTL, B.RTL, False, display="SMARTRTL"),
     ),
     boot_mode="STABILIZE",
     setpoint_mode="GUIDED",
@@ -230,7 +299,10 @@ ARDUPILOT = Personality(
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_position": Refusal(_FAILED, "PreArm: Need Position Estimate"),
-        "mode_change": Refusal(_FAILED),
+        # Copter::mode_change_failed after the mode's init() refused (AUTO: no mission to fly)
+        "mode_change": Refusal(
+            _FAILED, "Mode change to {mode} failed: init failed", mavlink.MAV_SEVERITY_WARNING
+        ),
     },
     mode_checks_disarmed=True,
     # ModeLand and an AUTO land disarm when they detect the landing
@@ -240,7 +312,9 @@ ARDUPILOT = Personality(
     returns_to_user_mode=False,
     unknown_param_set_text=None,  # ArduPilot ignores it
     reposition_mode="GUIDED",
-    flight_sw_version=0x040507FF,  # Copter 4.5.7, official
+    orbit_mode=None,  # ArduCopter has no DO_ORBIT handler (its CIRCLE mode is set by mode)
+    injects_failures=False,  # ArduPilot SITL fails sensors by SIM_ parameters instead
+    flight_sw_version=_version(4, 5, 7),  # Copter 4.5.7: 0x040507FF
     battery_cells=3,
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT
     low_battery_text="Battery 1 is low {volts:.2f}V used {mah:.0f} mAh",
@@ -250,11 +324,22 @@ ARDUPILOT = Personality(
     mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
     mission_needs_takeoff="Auto: Missing Takeoff Cmd",
     mission_reports_do_items=False,
+    mission_retry_s=1.0,  # MissionItemProtocol: 1 s (+ stream slowdown) between requests
+    mission_timeout_s=8.0,  # MissionItemProtocol upload_timeout_ms
+    mission_timeout_text=None,
+    mission_timeout_ack=mavlink.MAV_MISSION_OPERATION_CANCELLED,
     fence_type_bits={"alt": 1, "circle": 2, "zones": 4},  # FENCE_TYPE, with FENCE_ENABLE
     fence_actions={1: "RTL", 2: "LAND", 3: "RTL", 4: "BRAKE", 5: "RTL"},  # FENCE_ACTION
+    fence_names={"alt": "Max Alt", "distance": "Circle", "zones": "Polygon"},  # AC_Fence
+    fence_cleared_text="Fence breach cleared",
+    failsafe_text=None,
+    failsafe_hold_text=None,
+    gcs_failsafe_text="GCS Failsafe",  # Copter::announce_failsafe
+    gcs_failsafe_disarm_text="GCS Failsafe - Disarming",
     default_home=Home(-35.363261, 149.165230, 584.0),
     params=ARDUPILOT_PARAMS,
     offboard_loss_actions={},
+    failsafe_hold_mode=None,
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
     zero_global_before_fix=True,

@@ -73,8 +73,13 @@ class VerifyingParser(mavlink.MAVLink):
 class MockSigning:
     """The signing state of one vehicle, shared by its encoder and every decoder of its link."""
 
-    def __init__(self, mav: mavlink.MAVLink, sysid: int, key: bytes | None = None,
-                 armed: Callable[[], bool] = lambda: False) -> None:
+    def __init__(
+        self,
+        mav: mavlink.MAVLink,
+        sysid: int,
+        key: bytes | None = None,
+        armed: Callable[[], bool] = lambda: False,
+    ) -> None:
         """Sign `mav`'s output once a key is set (now, if `key` is given); `armed` tells
         whether the vehicle is armed (no new key then, as on ArduPilot)."""
         self.sysid = sysid
@@ -94,7 +99,7 @@ class MockSigning:
     def set_key(self, key: bytes | None, timestamp: int = 0) -> None:
         """Use `key` from now on; None or all zeros turns signing off (ArduPilot's rule)."""
         keyed = key is not None and any(key)
-        self.state.secret_key = bytes(key) if keyed else None
+        self.state.secret_key = bytes(key) if key is not None and keyed else None
         self.state.sign_outgoing = keyed
         self.state.stream_timestamps.clear()
         self.state.timestamp = max(self.state.timestamp, timestamp, wall_timestamp())

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.dynamics import wrap_pi
+
 if TYPE_CHECKING:
     from mock_vehicles.vehicle import MockVehicle
 
@@ -72,8 +74,19 @@ def _sys_status(v: MockVehicle) -> mavlink.MAVLink_message:
     health = health & ~GEOFENCE if v.fence_breached else health | GEOFENCE
     b = v.battery
     return v.mav.sys_status_encode(
-        s, s, health, 200, int(b.voltage() * 1000), int(b.current_a(v.armed) * 100),
-        _percent(b.remaining), 0, 0, 0, 0, 0, 0,
+        s,
+        s,
+        health,
+        200,
+        int(b.voltage() * 1000),
+        int(b.current_a(v.armed) * 100),
+        _percent(b.remaining),
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
     )
 
 
@@ -110,9 +123,10 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
     lat, lon, alt = v.home.to_global(v.faults.reported(v.position_ned))
     vn, ve, _ = v.velocity_ned
     cog = int(math.degrees(math.atan2(ve, vn)) * 100) % 36000
+    blocked = v.gps_blocked  # no fix, no satellites (the estimator flies on)
     return v.mav.gps_raw_int_encode(
         int(v.sim_time * 1e6),
-        mavlink.GPS_FIX_TYPE_3D_FIX,
+        mavlink.GPS_FIX_TYPE_NO_FIX if blocked else mavlink.GPS_FIX_TYPE_3D_FIX,
         int(lat * 1e7),
         int(lon * 1e7),
         int(alt * 1000),
@@ -120,12 +134,12 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
         100,
         int(math.hypot(vn, ve) * 100),
         cog,
-        14,
+        0 if blocked else 14,
     )
 
 
 def _attitude(v: MockVehicle) -> mavlink.MAVLink_message:
-    return v.mav.attitude_encode(_ms(v), 0.0, 0.0, _wrap_pi(v.yaw), 0.0, 0.0, 0.0)
+    return v.mav.attitude_encode(_ms(v), 0.0, 0.0, wrap_pi(v.yaw), 0.0, 0.0, 0.0)
 
 
 def _local_position_ned(v: MockVehicle) -> mavlink.MAVLink_message:
@@ -140,8 +154,10 @@ def _global_position_int(v: MockVehicle) -> mavlink.MAVLink_message:
     reported = v.faults.reported(v.position_ned)
     lat, lon, alt = v.home.to_global(reported)
     lat_e7, lon_e7 = (
-        GARBAGE_LAT_LON_E7 if v.faults.garbage_global
-        else (0, 0) if not v.position_known  # before the fix (zero_global_before_fix)
+        GARBAGE_LAT_LON_E7
+        if v.faults.garbage_global
+        else (0, 0)
+        if not v.position_known  # before the fix (zero_global_before_fix)
         else (int(lat * 1e7), int(lon * 1e7))
     )
     vn, ve, vd = v.velocity_ned
@@ -201,10 +217,6 @@ def statustexts(
         mav.statustext_encode(severity, raw[start : start + STATUSTEXT_CHARS], chunk_id, seq)
         for seq, start in enumerate(starts)
     ]
-
-
-def _wrap_pi(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 BUILDERS: dict[int, Builder] = {

@@ -72,6 +72,27 @@ class Gcs:
                 return msg
         pytest.fail(f"no {kind} from sysid {sysid} within {timeout} s")
 
+    def texts_until(
+        self, predicate: Callable[[], Any], timeout: float = 10.0
+    ) -> list[tuple[str, int]]:
+        """Read the socket until `predicate` holds (a full receive buffer drops datagrams);
+        the (text, severity) of each STATUSTEXT that came meanwhile, up to the moment it held
+        (the vehicle sends a text before it changes the state the text is about)."""
+        texts: list[tuple[str, int]] = []
+
+        def take(msg: Any) -> None:
+            if msg is not None:
+                texts.append((msg.text, msg.severity))
+
+        def done() -> Any:
+            take(self.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.02))
+            return predicate()
+
+        wait_until(done, timeout, interval=0)
+        while (msg := self.conn.recv_match(type="STATUSTEXT", blocking=False)) is not None:
+            take(msg)
+        return texts
+
     def drain(self) -> None:
         """Discard everything already received (e.g. ACKs provoked by a fuzzer using our ids)."""
         while self.conn.recv_match(blocking=False) is not None:
@@ -130,8 +151,9 @@ class Gcs:
             self.setpoint(sysid, *point)
             self.recv("ATTITUDE", sysid)
 
-    def enter_offboard(self, sysid: int, point: tuple[float, float, float],
-                       attempts: int = 5) -> int:
+    def enter_offboard(
+        self, sysid: int, point: tuple[float, float, float], attempts: int = 5
+    ) -> int:
         """Stream setpoints to `point`, then ask for OFFBOARD; the MAV_RESULT. A
         TEMPORARILY_REJECTED (this process was descheduled long enough for the stream to go
         stale in simulated time) is retried on a fresh stream, as a ground station does."""
@@ -157,7 +179,15 @@ PX4_MODES = {
     "LAND": (4, 6),
     "RTL": (4, 5),
 }
-ARDUPILOT_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9, "BRAKE": 17}
+ARDUPILOT_MODES = {
+    "STABILIZE": 0,
+    "AUTO": 3,
+    "GUIDED": 4,
+    "LOITER": 5,
+    "RTL": 6,
+    "LAND": 9,
+    "BRAKE": 17,
+}
 
 
 def near(a: tuple[float, ...], b: tuple[float, ...], tol: float = 0.05) -> bool:
