@@ -73,6 +73,7 @@ class Personality:
     param_bytewise: bool
     acks_set_mode: bool
     set_mode_acks: int  # COMMAND_ACKs sent for one accepted DO_SET_MODE (PX4 sends two)
+    answers_retries_from_memory: bool  # a retried command is ACKed again, not executed again
     refusals: dict[str, Refusal]  # reason (REFUSAL_REASONS) -> answer
     mode_checks_disarmed: bool  # False: any mode may be selected while disarmed (PX4)
     disarm_on_touchdown: frozenset[Behaviour]  # behaviours whose touchdown disarms at once
@@ -218,6 +219,7 @@ PX4 = Personality(
     param_bytewise=True,
     acks_set_mode=False,
     set_mode_acks=2,  # measured on PX4 SITL: two ACCEPTED 1-9 ms apart
+    answers_retries_from_memory=True,
     refusals={  # PX4 commander; the real reason is sent only through the events protocol
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(_TEMP, _PX4_HEALTH_TEXT),
@@ -295,6 +297,9 @@ ARDUPILOT = Personality(
     param_bytewise=False,
     acks_set_mode=True,
     set_mode_acks=1,
+    # ArduCopter runs every COMMAND_LONG afresh: a retried NAV_TAKEOFF whose first try got
+    # through is refused (FAILED) because the vehicle is already flying
+    answers_retries_from_memory=False,
     refusals={  # ArduPilot GCS_MAVLINK answers a failed check FAILED
         "arm_in_mode": Refusal(mavlink.MAV_RESULT_DENIED),
         "arm_without_setpoints": Refusal(mavlink.MAV_RESULT_DENIED),

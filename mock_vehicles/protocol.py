@@ -88,7 +88,9 @@ class Protocol:
         previous = self._last_commands.get(source)
         # A retry repeats the last command: COMMAND_LONG marks it with confirmation > 0,
         # COMMAND_INT cannot, so there only the short window decides.
-        retry = frame is not None or msg.confirmation > 0
+        retry = self.personality.answers_retries_from_memory and (
+            frame is not None or msg.confirmation > 0
+        )
         if retry and previous and previous[0] == key and self._wall - previous[1] < RETRY_WINDOW_S:
             self._counters["retries"] += 1
             self._ack(msg, cmd.command, previous[2])

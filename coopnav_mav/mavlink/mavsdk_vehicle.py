@@ -45,6 +45,7 @@ from coopnav_mav.mavlink.vehicle import (
     describe,
     heartbeat_mode,
     retry_rejected,
+    took_off,
 )
 
 _RESULTS = {
@@ -215,7 +216,8 @@ class MavsdkVehicle(LinkedVehicle):
             "set the take-off altitude",
             self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.set_takeoff_altitude, altitude_m),
         )
-        check(self, "take off", self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.takeoff))
+        result = self._call(mavlink.MAV_CMD_NAV_TAKEOFF, self._action.takeoff)
+        check(self, "take off", took_off(self, result))
 
     def resume(self) -> None:
         """Offboard.start() once setpoints have streamed for the lead-in time."""

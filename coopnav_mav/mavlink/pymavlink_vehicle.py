@@ -21,6 +21,7 @@ from coopnav_mav.mavlink.vehicle import (
     LinkedVehicle,
     check,
     heartbeat_mode,
+    took_off,
 )
 
 
@@ -138,7 +139,7 @@ class PymavlinkVehicle(LinkedVehicle):
             result = self._command(
                 mavlink.MAV_CMD_NAV_TAKEOFF, self.flavour.takeoff_params(altitude_m)
             )
-            check(self, "take off", result)
+            check(self, "take off", took_off(self, result))
 
     def resume(self) -> None:
         """Enter the setpoint mode, after streaming setpoints for the lead-in time."""

@@ -202,6 +202,18 @@ def check(vehicle: Vehicle, what: str, result: CommandResult) -> None:
         raise CommandError(f"{describe(vehicle)} refused to {what}: {reason}", result)
 
 
+def took_off(vehicle: Vehicle, result: CommandResult, timeout_s: float = 2.0) -> CommandResult:
+    """``result`` of NAV_TAKEOFF, or ACCEPTED if the vehicle is leaving the ground anyway: a
+    retry whose first try got through (its ACK lost) is answered FAILED by ArduPilot, which
+    refuses a take-off while flying. Waits up to ``timeout_s`` to see it airborne."""
+    if result is not CommandResult.FAILED:
+        return result
+    flying = (LandedState.TAKEOFF, LandedState.IN_AIR)
+    if wait_until(lambda: vehicle.telemetry().landed in flying, timeout_s):
+        return CommandResult.ACCEPTED
+    return result
+
+
 def retry_rejected(
     request: Callable[[], CommandResult], timeout_s: float = 2.0, period_s: float = 0.05
 ) -> CommandResult:

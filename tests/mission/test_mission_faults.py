@@ -10,12 +10,14 @@ from pathlib import Path
 
 import pytest
 from flying import CONFIGS, mission, with_urls
+from pymavlink import mavutil
+from udp_proxy import UdpRelay, first_ack_of
 
 from coopnav_mav.cli import main
-from coopnav_mav.logs import SummaryRecord, read_records
+from coopnav_mav.logs import SummaryRecord, read_records, read_tlog
 from coopnav_mav.mission.run import RunError, run_mission
 from coopnav_mav.sim import simulate
-from mock_vehicles import Faults
+from mock_vehicles import Faults, free_udp_port_block
 
 pytestmark = pytest.mark.integration
 
@@ -217,3 +219,25 @@ def test_a_speedup_that_is_not_a_positive_number_is_refused_before_anything_flie
     assert proc.stderr.strip().splitlines()[-1] == (
         f"coopnav run: error: argument --speedup: expected a number > 0, not '{speedup}'")
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.timeout(90)
+@pytest.mark.parametrize(("backend", "speedup"), [("pymavlink", 50.0), ("mavsdk", 5.0)])
+def test_a_take_off_whose_ack_was_lost_is_not_taken_for_a_refusal(fleet_factory, tmp_path,
+                                                                  backend, speedup):
+    # ArduPilot answers the retry FAILED: it is already climbing on the first try
+    config = mission("simple_example", 3)
+    ground = free_udp_port_block(2)
+    takeoff = mavutil.mavlink.MAV_CMD_NAV_TAKEOFF
+    with UdpRelay(ground + 1, first_ack_of(takeoff)) as relay:
+        fleet = fleet_factory(config, "ardupilot", speedup, endpoints=[
+            f"udpout:127.0.0.1:{ground}", f"udpout:127.0.0.1:{relay.port}"])
+        urls = [f"udpin:127.0.0.1:{ground}", f"udpin:127.0.0.1:{ground + 1}"]
+        summary = run_mission(with_urls(config, urls, backend), log_dir=tmp_path,
+                              speedup=speedup)
+    assert [m.result for m in relay.dropped] == [mavutil.mavlink.MAV_RESULT_ACCEPTED]
+    answers = [m.result for m in read_tlog(Path(summary["run_dir"]) / "high.tlog")
+               if m.get_type() == "COMMAND_ACK" and m.command == takeoff]
+    assert mavutil.mavlink.MAV_RESULT_FAILED in answers  # the retry, refused in the air
+    assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
+    assert all(v.landed and not v.armed for v in fleet.vehicles)

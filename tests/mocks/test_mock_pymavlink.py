@@ -130,7 +130,7 @@ def test_disarm_in_air_needs_force(make_fleet, gcs_factory):
     assert not vehicle.armed
 
 
-def test_retries_are_acknowledged_idempotently(make_fleet, gcs_factory):
+def test_ardupilot_runs_a_retried_command_afresh(make_fleet, gcs_factory):
     fleet = make_fleet(1, autopilot="ardupilot", speedup=SPEEDUP)
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
@@ -140,11 +140,24 @@ def test_retries_are_acknowledged_idempotently(make_fleet, gcs_factory):
     takeoff = (mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10.0)
     assert gcs.command(1, *takeoff) == ACCEPTED
     wait_until(lambda: vehicle.position_ned[2] < -1.0, 5)
-    # The same COMMAND_LONG again (a retry: confirmation 1) gets the same ACK; a second
-    # genuine take-off in the air would be refused.
+    # The same COMMAND_LONG again (a retry: confirmation 1) is a take-off in the air to
+    # ArduCopter, which refuses it: a ground station must not take that for a refusal
     gcs.mav.command_long_send(1, 1, takeoff[0], 1, *takeoff[1:])
     ack = gcs.recv("COMMAND_ACK", 1, where=lambda m: m.command == takeoff[0])
-    assert ack.result == ACCEPTED
+    assert ack.result == mavlink.MAV_RESULT_FAILED
+    assert vehicle.counters["retries"] == 0
+
+
+def test_px4_answers_a_retry_from_memory(make_fleet, gcs_factory):
+    fleet = make_fleet(1, autopilot="px4", speedup=SPEEDUP)
+    vehicle = fleet.vehicles[0]
+    gcs = gcs_factory(fleet.client_urls[0])
+    gcs.heartbeat(1)
+    land = (mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN)
+    first = gcs.command(1, *land)
+    gcs.mav.command_long_send(1, 1, land[0], 1, *land[1:])  # the retry (confirmation 1)
+    ack = gcs.recv("COMMAND_ACK", 1, where=lambda m: m.command == land[0])
+    assert ack.result == first
     assert vehicle.counters["retries"] == 1
 
 
