@@ -39,8 +39,10 @@ def main() -> int:
     t0 = time.perf_counter()
     config = parse_config(tomllib.loads(generate("maze", args.seed, args.size)))
     grid = config.grid
-    print(f"maze {grid.width} x {grid.height} (seed {args.seed}), r = {args.radius}, "
-          f"built in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"maze {grid.width} x {grid.height} (seed {args.seed}), r = {args.radius}, "
+        f"built in {time.perf_counter() - t0:.1f} s"
+    )
     problem = Problem(grid, config.start, config.target)
     planner = DStarLitePlanner(problem)
     known = KnownMap(grid.width, grid.height)
@@ -78,17 +80,25 @@ def main() -> int:
     inc_all = statistics.mean(steps[1:])
     inc = statistics.mean(sampled)
     print(f"{len(steps)} steps; first (full) search {steps[0] * ms:.0f} ms")
-    print(f"incremental step: mean {inc_all * ms:.2f} ms over all steps after the first, "
-          f"{inc * ms:.2f} ms at the {len(sampled)} sampled steps "
-          f"(median {statistics.median(sampled) * ms:.2f} ms, "
-          f"{statistics.mean(expanded_step):.0f} vertices expanded)")
-    print(f"fresh D* Lite / A* at the sampled steps: mean {statistics.mean(fresh) * ms:.1f} ms "
-          f"({statistics.mean(expanded_fresh):.0f} vertices expanded)")
-    print(f"scipy Dijkstra from scratch at the sampled steps: "
-          f"mean {statistics.mean(scipy_fresh) * ms:.1f} ms")
+    print(
+        f"incremental step: mean {inc_all * ms:.2f} ms over all steps after the first, "
+        f"{inc * ms:.2f} ms at the {len(sampled)} sampled steps "
+        f"(median {statistics.median(sampled) * ms:.2f} ms, "
+        f"{statistics.mean(expanded_step):.0f} vertices expanded)"
+    )
+    print(
+        f"fresh D* Lite / A* at the sampled steps: mean {statistics.mean(fresh) * ms:.1f} ms "
+        f"({statistics.mean(expanded_fresh):.0f} vertices expanded)"
+    )
+    print(
+        f"scipy Dijkstra from scratch at the sampled steps: "
+        f"mean {statistics.mean(scipy_fresh) * ms:.1f} ms"
+    )
     print(f"ratio fresh A* / incremental (sampled steps): {statistics.mean(fresh) / inc:.1f}x")
-    print(f"ratio scipy Dijkstra / incremental (sampled steps): "
-          f"{statistics.mean(scipy_fresh) / inc:.1f}x")
+    print(
+        f"ratio scipy Dijkstra / incremental (sampled steps): "
+        f"{statistics.mean(scipy_fresh) / inc:.1f}x"
+    )
     print(f"ratio fresh A* / incremental (all steps): {statistics.mean(fresh) / inc_all:.1f}x")
     return 0
 

@@ -27,14 +27,24 @@ OLD_ACCEPTANCE_M = 0.3
 """The arrival tolerance every step waited for before pass-through steps."""
 
 
-def ratio(config_path: Path, radius: int, pass_through: bool, accel: float, noise: float,
-          speedup: float, log_dir: str) -> tuple[float, dict[str, float]]:
+def ratio(
+    config_path: Path,
+    radius: int,
+    pass_through: bool,
+    accel: float,
+    noise: float,
+    speedup: float,
+    log_dir: str,
+) -> tuple[float, dict[str, float]]:
     """Fly one mission; steps_s over the ideal, and its phases."""
     config = load_config(config_path)
     world = dataclasses.replace(config.world, accel_m_s2=accel, position_noise_m=noise)
-    gs = dataclasses.replace(config.ground_station, pass_through=pass_through,
-                             speedup=speedup,
-                             acceptance_radius_m=None if pass_through else OLD_ACCEPTANCE_M)
+    gs = dataclasses.replace(
+        config.ground_station,
+        pass_through=pass_through,
+        speedup=speedup,
+        acceptance_radius_m=None if pass_through else OLD_ACCEPTANCE_M,
+    )
     config = config.replace(radius=radius, world=world, ground_station=gs)
     summary = run_mission(config, log_dir=log_dir)
     ideal = summary["path_length_m"] / config.world.speed_m_s
@@ -51,22 +61,27 @@ def main() -> None:
     parser.add_argument("--speedup", type=float, default=10.0)
     args = parser.parse_args()
     radii = [int(r) for r in args.radii.split(",")]
-    maps = sorted(CONFIGS.glob("complex_*.toml"))[:args.maps]
-    print(f"mocks: accel {args.accel:g} m/s^2, wander {args.noise:g} m, speedup "
-          f"{args.speedup:g}; steps_s / (path_length_m / speed_m_s)")
+    maps = sorted(CONFIGS.glob("complex_*.toml"))[: args.maps]
+    print(
+        f"mocks: accel {args.accel:g} m/s^2, wander {args.noise:g} m, speedup "
+        f"{args.speedup:g}; steps_s / (path_length_m / speed_m_s)"
+    )
     print(f"{'map':<12} {'r':>2} {'stop-and-go':>12} {'pass-through':>13}")
     rows: dict[bool, list[float]] = {False: [], True: []}
     with tempfile.TemporaryDirectory() as logs:
         for path in maps:
             for r in radii:
-                got = {mode: ratio(path, r, mode, args.accel, args.noise, args.speedup, logs)[0]
-                       for mode in (False, True)}
+                got = {
+                    mode: ratio(path, r, mode, args.accel, args.noise, args.speedup, logs)[0]
+                    for mode in (False, True)
+                }
                 for mode, value in got.items():
                     rows[mode].append(value)
-                print(f"{path.stem:<12} {r:>2} {got[False]:>12.2f} {got[True]:>13.2f}",
-                      flush=True)
-    print(f"{'mean':<12} {'':>2} {statistics.mean(rows[False]):>12.2f} "
-          f"{statistics.mean(rows[True]):>13.2f}")
+                print(f"{path.stem:<12} {r:>2} {got[False]:>12.2f} {got[True]:>13.2f}", flush=True)
+    print(
+        f"{'mean':<12} {'':>2} {statistics.mean(rows[False]):>12.2f} "
+        f"{statistics.mean(rows[True]):>13.2f}"
+    )
     print(f"{'max':<12} {'':>2} {max(rows[False]):>12.2f} {max(rows[True]):>13.2f}")
 
 

@@ -42,9 +42,11 @@ def random_map(size: int, density: float, seed: int) -> MissionConfig:
         taken[0, 0] = taken[-1, -1] = False
         kept = [o for o in obstacles if (1, 1) not in o.cells() and (size, size) not in o.cells()]
         try:
-            return validated(MissionConfig(f"random{size}",
-                                           GridMap.from_obstacles(size, size, kept),
-                                           (1, 1), (size, size)))
+            return validated(
+                MissionConfig(
+                    f"random{size}", GridMap.from_obstacles(size, size, kept), (1, 1), (size, size)
+                )
+            )
         except ConfigError:
             seed += 1
             rng = np.random.default_rng(seed)
@@ -72,8 +74,11 @@ def report(label: str, times: list[float]) -> None:
     """One line: median and p95 per-step time in ms."""
     ms = sorted(t * 1e3 for t in times)
     p95 = ms[min(len(ms) - 1, int(0.95 * len(ms)))]
-    print(f"{label:32s} steps {len(ms):5d}   median {statistics.median(ms):8.3f} ms   "
-          f"p95 {p95:8.3f} ms", flush=True)
+    print(
+        f"{label:32s} steps {len(ms):5d}   median {statistics.median(ms):8.3f} ms   "
+        f"p95 {p95:8.3f} ms",
+        flush=True,
+    )
 
 
 def main() -> None:
@@ -84,10 +89,13 @@ def main() -> None:
 
     complex_ = [load_config(p) for p in sorted(THESIS.glob("complex_*.toml"))]
     for r in (3, 8):
-        report(f"16 x 16 complex maps, r = {r}",
-               [t for c in complex_ for t in step_times(c.replace(radius=r), 10_000)])
-    report("256 x 256 random, r = 8", step_times(random_map(256, 0.2, 1).replace(radius=8),
-                                                  WHOLE_RUN))
+        report(
+            f"16 x 16 complex maps, r = {r}",
+            [t for c in complex_ for t in step_times(c.replace(radius=r), 10_000)],
+        )
+    report(
+        "256 x 256 random, r = 8", step_times(random_map(256, 0.2, 1).replace(radius=8), WHOLE_RUN)
+    )
     if not args.quick:
         times = step_times(random_map(1024, 0.2, 1).replace(radius=16), WHOLE_RUN)
         report("1024 x 1024 random, r = 16", times)
@@ -97,9 +105,11 @@ def main() -> None:
     t0 = time.process_time()
     runs = [simulate(c.replace(radius=r)) for c in complex_ for r in range(3, 17)]
     cpu = time.process_time() - t0
-    print(f"10 complex maps x r = 3..16: {len(runs)} runs, {sum(r.steps for r in runs)} steps, "
-          f"{cpu:.2f} s CPU on one core ({len(runs) / cpu:.0f} runs/s); all reached: "
-          f"{all(r.reached for r in runs)}")
+    print(
+        f"10 complex maps x r = 3..16: {len(runs)} runs, {sum(r.steps for r in runs)} steps, "
+        f"{cpu:.2f} s CPU on one core ({len(runs) / cpu:.0f} runs/s); all reached: "
+        f"{all(r.reached for r in runs)}"
+    )
 
 
 if __name__ == "__main__":

@@ -36,8 +36,13 @@ GENERATED_PER_KIND = 100
 SIZES = (16, 24, 32, 48, 64, 96, 128)
 CAP = 5
 ORDER = ("thesis", "poi-lookahead", "dstar-lite", "frontier", "oracle")
-STYLE = {"thesis": ("o", "-"), "poi-lookahead": ("s", "-"), "dstar-lite": ("^", "--"),
-         "frontier": ("v", ":"), "oracle": ("x", "-.")}
+STYLE = {
+    "thesis": ("o", "-"),
+    "poi-lookahead": ("s", "-"),
+    "dstar-lite": ("^", "--"),
+    "frontier": ("v", ":"),
+    "oracle": ("x", "-."),
+}
 SUITES = ("complex", "simple", "generated")
 
 
@@ -57,11 +62,17 @@ def build(out: Path) -> None:
             path = gen / f"{kind}_{size}_s{seed}.toml"
             path.write_text(generate(kind, seed, size))
             config = load_config(path)
-            ref = reference(config.grid, config.start, config.target,
-                            Problem(config.grid, config.start, config.target))
+            ref = reference(
+                config.grid,
+                config.start,
+                config.target,
+                Problem(config.grid, config.start, config.target),
+            )
             path.write_text(path.read_text() + f"max_steps = {CAP * len(ref.optimal_path)}\n")
-    print(f"wrote {len(SIMPLE_SEEDS) + 4} simple and "
-          f"{len(GENERATED_KINDS) * GENERATED_PER_KIND} generated configs under {out}")
+    print(
+        f"wrote {len(SIMPLE_SEEDS) + 4} simple and "
+        f"{len(GENERATED_KINDS) * GENERATED_PER_KIND} generated configs under {out}"
+    )
 
 
 def p95(values: list[float]) -> float:
@@ -81,7 +92,9 @@ def summarise(rows: list[dict[str, str]]) -> dict[tuple[str, str], dict[str, flo
         ratios = [float(r["ratio"]) for r in rs]
         out[key] = {
             "runs": len(rs),
-            "mean": sum(ratios) / len(ratios), "p95": p95(ratios), "worst": max(ratios),
+            "mean": sum(ratios) / len(ratios),
+            "p95": p95(ratios),
+            "worst": max(ratios),
             "reach": 100.0 * sum(r["reached"] == "True" for r in rs) / len(rs),
             "bf": sum(int(r["back_and_forth"]) for r in rs) / len(rs),
             "osc_runs": 100.0 * sum(int(r["back_and_forth"]) > 0 for r in rs) / len(rs),
@@ -94,18 +107,22 @@ def summarise(rows: list[dict[str, str]]) -> dict[tuple[str, str], dict[str, flo
 def table(rows: list[dict[str, str]]) -> str:
     """The doc's markdown table for one suite's rows."""
     stats = summarise(rows)
-    lines = ["| planner | graph | runs | mean | p95 | worst | reached | A-B-A / run | "
-             "runs with A-B-A | revisits / run | ms / step |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| planner | graph | runs | mean | p95 | worst | reached | A-B-A / run | "
+        "runs with A-B-A | revisits / run | ms / step |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for graph in ("known", "true-map"):
         for planner in ORDER:
             s = stats.get((planner, graph))
             if s is None:
                 continue
-            lines.append(f"| {planner} | {graph} | {s['runs']:.0f} | {s['mean']:.4f} | "
-                         f"{s['p95']:.3f} | {s['worst']:.3f} | {s['reach']:.1f} % | "
-                         f"{s['bf']:.2f} | {s['osc_runs']:.1f} % | {s['revisits']:.1f} | "
-                         f"{s['ms']:.2f} |")
+            lines.append(
+                f"| {planner} | {graph} | {s['runs']:.0f} | {s['mean']:.4f} | "
+                f"{s['p95']:.3f} | {s['worst']:.3f} | {s['reach']:.1f} % | "
+                f"{s['bf']:.2f} | {s['osc_runs']:.1f} % | {s['revisits']:.1f} | "
+                f"{s['ms']:.2f} |"
+            )
     return "\n".join(lines)
 
 
@@ -116,8 +133,7 @@ def common_runs(rows: list[dict[str, str]]) -> list[dict[str, str]]:
     for r in rows:
         planners[r["graph"]].add(r["planner"])
         have[(r["config"], r["radius"], r["graph"])].add(r["planner"])
-    return [r for r in rows
-            if have[(r["config"], r["radius"], r["graph"])] == planners[r["graph"]]]
+    return [r for r in rows if have[(r["config"], r["radius"], r["graph"])] == planners[r["graph"]]]
 
 
 def figure(rows: list[dict[str, str]], title: str, out: Path) -> None:
@@ -133,8 +149,14 @@ def figure(rows: list[dict[str, str]], title: str, out: Path) -> None:
             if by_r:
                 radii = sorted(by_r)
                 marker, line = STYLE[planner]
-                ax.plot(radii, [sum(by_r[k]) / len(by_r[k]) for k in radii], marker=marker,
-                        linestyle=line, label=planner, alpha=0.85)
+                ax.plot(
+                    radii,
+                    [sum(by_r[k]) / len(by_r[k]) for k in radii],
+                    marker=marker,
+                    linestyle=line,
+                    label=planner,
+                    alpha=0.85,
+                )
         ax.set_title(f"{title}, graph = {graph}")
         ax.set_xlabel("radius of view r")
         ax.grid(alpha=0.3)
@@ -160,8 +182,10 @@ def report(folder: Path, figures: Path) -> None:
         print(f"## {suite}\n\n{table(rows)}\n")
         common = common_runs(rows)
         if len(common) < len(rows):
-            print(f"### {suite}: only the runs every planner has ({len(common)} rows)\n\n"
-                  f"{table(common)}\n")
+            print(
+                f"### {suite}: only the runs every planner has ({len(common)} rows)\n\n"
+                f"{table(common)}\n"
+            )
         if suite == "generated":
             for kind in GENERATED_KINDS:
                 sub = [r for r in rows if Path(r["config"]).name.startswith(kind + "_")]

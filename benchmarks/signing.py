@@ -43,29 +43,49 @@ def mock_process(speedup: float, key_file: Path | None) -> Iterator[list[str]]:
     args = [f"--param={k}={v}" for k, v in mock_params("px4", speedup).items()]
     if key_file is not None:
         args += ["--signing-key", str(key_file)]
-    with subprocess.Popen([sys.executable, "-m", "mock_vehicles.cli", "--speedup", str(speedup),
-                           "--out", f"udpout:127.0.0.1:{port}", *args],
-                          stdout=subprocess.DEVNULL) as mock:
+    with subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "mock_vehicles.cli",
+            "--speedup",
+            str(speedup),
+            "--out",
+            f"udpout:127.0.0.1:{port}",
+            *args,
+        ],
+        stdout=subprocess.DEVNULL,
+    ) as mock:
         try:
             yield [f"udpin:127.0.0.1:{port + i}" for i in range(2)]
         finally:
             mock.terminate()
 
 
-def fly(config: MissionConfig, speedup: float, log_dir: Path, key_file: Path | None
-        ) -> dict[str, list[float]]:
+def fly(
+    config: MissionConfig, speedup: float, log_dir: Path, key_file: Path | None
+) -> dict[str, list[float]]:
     """One mission, signed if ``key_file``: step latencies, CPU per vehicle, wall time."""
     v = config.vehicles
     gs = dataclasses.replace(config.ground_station, signing_key=str(key_file or ""))
     with mock_process(speedup, key_file) as (low, high):
-        config = config.replace(ground_station=gs, vehicles=dataclasses.replace(
-            v, low=dataclasses.replace(v.low, url=low), high=dataclasses.replace(v.high, url=high)))
+        config = config.replace(
+            ground_station=gs,
+            vehicles=dataclasses.replace(
+                v,
+                low=dataclasses.replace(v.low, url=low),
+                high=dataclasses.replace(v.high, url=high),
+            ),
+        )
         cpu, wall = time.process_time(), time.perf_counter()
         summary = run_mission(config, log_dir=log_dir, speedup=speedup)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     steps = load_run(summary["run_dir"])[0].steps
-    return {"setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
-            "cpu_percent_per_vehicle": [100 * cpu / wall / 2], "mission_wall_s": [wall]}
+    return {
+        "setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
+        "cpu_percent_per_vehicle": [100 * cpu / wall / 2],
+        "mission_wall_s": [wall],
+    }
 
 
 def frame_costs_us(n: int = 20000) -> tuple[float, float]:
@@ -73,7 +93,8 @@ def frame_costs_us(n: int = 20000) -> tuple[float, float]:
     signing = Signing(passphrase_key(PASSPHRASE))
     mav = mavlink2.MAVLink(None, 255, 190)
     frame = mav.set_position_target_local_ned_encode(
-        0, 1, 1, 1, 0x0DF8, 1, 2, -3, 0, 0, 0, 0, 0, 0, 0, 0).pack(mav)
+        0, 1, 1, 1, 0x0DF8, 1, 2, -3, 0, 0, 0, 0, 0, 0, 0, 0
+    ).pack(mav)
     t0 = time.perf_counter()
     signed = [signing.sign(frame) for _ in range(n)]
     sign_us = (time.perf_counter() - t0) / n * 1e6
@@ -104,8 +125,10 @@ def main() -> int:
     for signed in (False, True):
         print("signed (key on both sides)" if signed else "unsigned")
         for k, values in figures[signed].items():
-            print(f"{k:>24}  median {statistics.median(values):8.3f}  "
-                  f"max {max(values):8.3f}  n {len(values)}")
+            print(
+                f"{k:>24}  median {statistics.median(values):8.3f}  "
+                f"max {max(values):8.3f}  n {len(values)}"
+            )
     sign_us, check_us = frame_costs_us()
     print(f"one frame: sign {sign_us:.1f} us, check {check_us:.1f} us")
     return 0

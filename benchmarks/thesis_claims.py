@@ -26,8 +26,10 @@ from coopnav_mav.sweep import make_tasks, run_sweep
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "mission_configs" / "thesis"
 GENERATED = sorted((ROOT / "mission_configs" / "generated" / "simple").glob("*.toml"))
-THESIS_SIMPLE = [THESIS / f"{n}.toml" for n in ("simple_example", "simple_ref_01",
-                                                 "simple_ref_02", "simple_ref_03")]
+THESIS_SIMPLE = [
+    THESIS / f"{n}.toml"
+    for n in ("simple_example", "simple_ref_01", "simple_ref_02", "simple_ref_03")
+]
 COMPLEX = [THESIS / f"complex_{i:02d}.toml" for i in range(1, 11)]
 MODES = [(g, t) for g in ("known", "true-map") for t in (1, 4)]
 FIG3_2 = {(3, 6), (4, 11), (7, 11), (9, 11), (9, 9), (9, 5), (5, 5)}
@@ -42,7 +44,8 @@ def curves(paths: list[Path], radii: range, out: Path) -> Curves:
     for row in run_sweep(tasks, out, jobs=2):
         key = (row["graph"], int(row["free_space_threshold"]))
         result[key][Path(row["config"]).stem].append(
-            (int(row["radius"]), float(row["time"]), float(row["optimal_time"])))
+            (int(row["radius"]), float(row["time"]), float(row["optimal_time"]))
+        )
     return result
 
 
@@ -67,8 +70,9 @@ def increases(curve: list[tuple[int, float, float]]) -> int:
 def dead_end_depth(graph: str, threshold: int, radius: int) -> int:
     """How many cells environment 1's vehicle flies into its dead end (rows y = 6..8,
     entered from the x = 1 corridor)."""
-    c = load_config(THESIS / "complex_01.toml").replace(radius=radius, graph=graph,
-                                                          free_space_threshold=threshold)
+    c = load_config(THESIS / "complex_01.toml").replace(
+        radius=radius, graph=graph, free_space_threshold=threshold
+    )
     return max((x - 1 for x, y in simulate(c).path if 6 <= y <= 8), default=0)
 
 
@@ -79,8 +83,10 @@ def simple_summary(name: str, data: dict[str, list[tuple[int, float, float]]]) -
     by6 = sum((converged_at(c) or 99) <= 6 for c in data.values())
     every = sum(all(optimal(p) for p in c) for c in data.values())
     bumps = sum(increases(c) > 0 for c in data.values())
-    return (f"{name}: optimal at r = 6 in {at6}/{n}, converged by r = 6 in {by6}/{n}, "
-            f"optimal at every r in {every}/{n}, a temporary increase in {bumps}/{n}")
+    return (
+        f"{name}: optimal at r = 6 in {at6}/{n}, converged by r = 6 in {by6}/{n}, "
+        f"optimal at every r in {every}/{n}, a temporary increase in {bumps}/{n}"
+    )
 
 
 def main() -> None:
@@ -94,29 +100,41 @@ def main() -> None:
         known.reveal(c.start, c.radius)
         planner = ThesisPlanner(Problem(c.grid, c.start, c.target, t))
         pois = {c.grid.coord(i) for i in planner.pois(known)}
-        print(f"Fig. 3.2, threshold {t}: {len(pois)} POIs, equal to the thesis's set: "
-              f"{pois == FIG3_2}; extra {sorted(pois - FIG3_2)}, missing "
-              f"{sorted(FIG3_2 - pois)}")
+        print(
+            f"Fig. 3.2, threshold {t}: {len(pois)} POIs, equal to the thesis's set: "
+            f"{pois == FIG3_2}; extra {sorted(pois - FIG3_2)}, missing "
+            f"{sorted(FIG3_2 - pois)}"
+        )
     simple = curves(THESIS_SIMPLE + GENERATED, range(3, 11), work / "simple.csv")
     simple200 = save_maps(generate_maps("simple", 1, 200, 10), work / "simple200")
     batch = curves(simple200, range(3, 11), work / "simple200.csv")
-    complex_ = curves([*COMPLEX, THESIS / "dead_end_2.toml"], range(3, 17),
-                      work / "complex.csv")
+    complex_ = curves([*COMPLEX, THESIS / "dead_end_2.toml"], range(3, 17), work / "complex.csv")
     for graph, t in MODES:
         s = simple[(graph, t)]
         print(f"\n### graph {graph}, threshold {t}")
-        print("- " + simple_summary("thesis simple maps", {k: v for k, v in s.items()
-                                                            if not k.startswith("simple_10")}))
-        print("- " + simple_summary("generated simple maps", {k: v for k, v in s.items()
-                                                               if k.startswith("simple_10")}))
-        print("- " + simple_summary("200 generated simple maps (seeds 1-200)",
-                                    batch[(graph, t)]))
+        print(
+            "- "
+            + simple_summary(
+                "thesis simple maps", {k: v for k, v in s.items() if not k.startswith("simple_10")}
+            )
+        )
+        print(
+            "- "
+            + simple_summary(
+                "generated simple maps", {k: v for k, v in s.items() if k.startswith("simple_10")}
+            )
+        )
+        print("- " + simple_summary("200 generated simple maps (seeds 1-200)", batch[(graph, t)]))
         cx = complex_[(graph, t)]
         conv = {k: converged_at(v) for k, v in sorted(cx.items())}
-        print("- complex converged at r: " + ", ".join(f"{k.removeprefix('complex_')}: {v}"
-                                                        for k, v in conv.items()))
-        print("- env 1 dead-end depth at r = 5, 7, 8, 16: "
-              + ", ".join(str(dead_end_depth(graph, t, r)) for r in (5, 7, 8, 16)))
+        print(
+            "- complex converged at r: "
+            + ", ".join(f"{k.removeprefix('complex_')}: {v}" for k, v in conv.items())
+        )
+        print(
+            "- env 1 dead-end depth at r = 5, 7, 8, 16: "
+            + ", ".join(str(dead_end_depth(graph, t, r)) for r in (5, 7, 8, 16))
+        )
 
 
 if __name__ == "__main__":

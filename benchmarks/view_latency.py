@@ -65,11 +65,13 @@ def fly(config: Any, log_dir: Path, view: bool) -> dict[str, list[float]]:
         page.join(timeout=10)
     steps = load_run(summary["run_dir"])[0].steps
     t = [r.t for r in steps]
-    return {"plan_ms": [r.plan_ms for r in steps],
-            "setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
-            "step_period_ms": [(b - a) * 1e3 for a, b in itertools.pairwise(t)],
-            "steps_per_s": [(len(t) - 1) / (t[-1] - t[0])],
-            "page_kib": [page.bytes / 1024] if page is not None else []}
+    return {
+        "plan_ms": [r.plan_ms for r in steps],
+        "setpoint_latency_ms": [r.setpoint_latency_ms for r in steps],
+        "step_period_ms": [(b - a) * 1e3 for a, b in itertools.pairwise(t)],
+        "steps_per_s": [(len(t) - 1) / (t[-1] - t[0])],
+        "page_kib": [page.bytes / 1024] if page is not None else [],
+    }
 
 
 def write_cost_us(subscribed: bool, n: int = 20000) -> float:
@@ -80,12 +82,26 @@ def write_cost_us(subscribed: bool, n: int = 20000) -> float:
         if view is not None:
             log.subscribe(view.on_record)
         step = FlownStepRecord(
-            step=1, cell=(3, 4), next_cell=(4, 4), high_cell=(3, 4), high_next_cell=(4, 4),
-            pois=((1, 2),) * 12, chosen=(1, 2), chosen_cost=3.0, known_cells=80, revisits=0,
-            back_and_forth=0, observed=(3, 4), new_cells=7, reached=(4, 4), plan_ms=0.5,
-            trajectory=((3, 4), (4, 4), (5, 4)), setpoint_latency_ms=0.1,
+            step=1,
+            cell=(3, 4),
+            next_cell=(4, 4),
+            high_cell=(3, 4),
+            high_next_cell=(4, 4),
+            pois=((1, 2),) * 12,
+            chosen=(1, 2),
+            chosen_cost=3.0,
+            known_cells=80,
+            revisits=0,
+            back_and_forth=0,
+            observed=(3, 4),
+            new_cells=7,
+            reached=(4, 4),
+            plan_ms=0.5,
+            trajectory=((3, 4), (4, 4), (5, 4)),
+            setpoint_latency_ms=0.1,
             setpoints={"low": (2.0, 4.0, -2.0), "high": (2.0, 4.0, -6.0)},
-            arrival_s={"low": 0.05, "high": 0.05})
+            arrival_s={"low": 0.05, "high": 0.05},
+        )
         t0 = time.perf_counter()
         for _ in range(n):
             log.write(step)
@@ -110,8 +126,9 @@ def main() -> int:
     parser.add_argument("--speedup", type=float, default=50.0)
     args = parser.parse_args()
     config = load_config(CONFIGS / f"{args.config}.toml")
-    config = config.replace(ground_station=dataclasses.replace(config.ground_station,
-                                                               speedup=args.speedup))
+    config = config.replace(
+        ground_station=dataclasses.replace(config.ground_station, speedup=args.speedup)
+    )
     figures: dict[bool, dict[str, list[float]]] = {False: {}, True: {}}
     with tempfile.TemporaryDirectory() as d:
         for i in range(2 * args.rounds):
@@ -124,8 +141,10 @@ def main() -> int:
         for k, v in figures[view].items():
             if v:
                 print(_line(k, v))
-    print(f"MissionLog.write: {write_cost_us(False):.1f} us alone, "
-          f"{write_cost_us(True):.1f} us with the view subscribed")
+    print(
+        f"MissionLog.write: {write_cost_us(False):.1f} us alone, "
+        f"{write_cost_us(True):.1f} us with the view subscribed"
+    )
     return 0
 
 

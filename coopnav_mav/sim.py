@@ -47,13 +47,19 @@ class StepRecord:
         """The record with lists for coordinates."""
         high = self.high_cell or self.cell
         high_next = self.high_next_cell or self.next_cell
-        return {"step": self.step, "cell": list(self.cell),
-                "next_cell": list(self.next_cell) if self.next_cell else None,
-                "high_cell": list(high), "high_next_cell": list(high_next) if high_next else None,
-                "pois": [list(p) for p in self.pois],
-                "chosen": list(self.chosen) if self.chosen else None,
-                "chosen_cost": self.chosen_cost, "known_cells": self.known_cells,
-                "revisits": self.revisits, "back_and_forth": self.back_and_forth}
+        return {
+            "step": self.step,
+            "cell": list(self.cell),
+            "next_cell": list(self.next_cell) if self.next_cell else None,
+            "high_cell": list(high),
+            "high_next_cell": list(high_next) if high_next else None,
+            "pois": [list(p) for p in self.pois],
+            "chosen": list(self.chosen) if self.chosen else None,
+            "chosen_cost": self.chosen_cost,
+            "known_cells": self.known_cells,
+            "revisits": self.revisits,
+            "back_and_forth": self.back_and_forth,
+        }
 
 
 @dataclass(frozen=True)
@@ -99,7 +105,10 @@ class SimResult:
     def to_json(self) -> dict[str, Any]:
         """The stable keys of ``coopnav sim --json``."""
         return {
-            "reached": self.reached, "steps": self.steps, "time": self.time, "cost": self.cost,
+            "reached": self.reached,
+            "steps": self.steps,
+            "time": self.time,
+            "cost": self.cost,
             "path": [list(c) for c in self.path],
             "first_pois": [list(c) for c in self.first_pois],
             "optimal_time": self.reference.optimal_time,
@@ -119,8 +128,9 @@ def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> R
     s, t = grid.index(start), grid.index(target)
     dist = full.distances(s)
     path = tuple(grid.coord(c) for c in full.trace(dist, s, t) or [s])
-    return Reference(path_time(list(path)), float(dist[t]), path,
-                     float(free_space_distances(grid, s)[t]))
+    return Reference(
+        path_time(list(path)), float(dist[t]), path, float(free_space_distances(grid, s)[t])
+    )
 
 
 class GridMission:
@@ -135,9 +145,15 @@ class GridMission:
     def __init__(self, config: MissionConfig) -> None:
         self.config = config
         lead = config.vehicles.high.max_lead_cells
-        self.problem = Problem(config.grid, config.start, config.target,
-                               config.free_space_threshold, config.graph, config.weights,
-                               max_lead_cells=config.radius - 1 if lead is None else lead)
+        self.problem = Problem(
+            config.grid,
+            config.start,
+            config.target,
+            config.free_space_threshold,
+            config.graph,
+            config.weights,
+            max_lead_cells=config.radius - 1 if lead is None else lead,
+        )
         self.planner = make_planner(config.planner, self.problem)
         self.known = KnownMap(config.grid.width, config.grid.height)
         self.position: Coord = config.start
@@ -177,12 +193,21 @@ class GridMission:
         else:
             d = self.planner.plan(self.known, self.position)
         self.planning_s += time.perf_counter() - t0
-        rec = StepRecord(step=len(self.records), cell=self.position, next_cell=d.next_cell,
-                         pois=d.pois, chosen=d.chosen, chosen_cost=d.chosen_cost,
-                         known_cells=self.known.count, revisits=self.revisits,
-                         back_and_forth=self.back_and_forth, reason=d.reason,
-                         trajectory=d.trajectory, high_cell=self.high,
-                         high_next_cell=d.high_cell or d.next_cell)
+        rec = StepRecord(
+            step=len(self.records),
+            cell=self.position,
+            next_cell=d.next_cell,
+            pois=d.pois,
+            chosen=d.chosen,
+            chosen_cost=d.chosen_cost,
+            known_cells=self.known.count,
+            revisits=self.revisits,
+            back_and_forth=self.back_and_forth,
+            reason=d.reason,
+            trajectory=d.trajectory,
+            high_cell=self.high,
+            high_next_cell=d.high_cell or d.next_cell,
+        )
         self.records.append(rec)
         if d.next_cell is None:
             self.status = "unreachable"
@@ -204,8 +229,11 @@ class GridMission:
         """The outcome so far (final once ``done``)."""
         c = self.config
         return SimResult(
-            reached=self.status == "reached", status=self.status, steps=len(self.path) - 1,
-            time=path_time(self.path), cost=path_cost(c.grid, self.path, c.weights),
+            reached=self.status == "reached",
+            status=self.status,
+            steps=len(self.path) - 1,
+            time=path_time(self.path),
+            cost=path_cost(c.grid, self.path, c.weights),
             path=tuple(self.path),
             first_pois=self.records[0].pois if self.records else (),
             reference=reference(c.grid, c.start, c.target, self.problem),

@@ -15,13 +15,13 @@ MODES = ("known", "true-map")
 
 
 @st.composite
-def grids(draw: st.DrawFn, min_side: int = 2, max_side: int = 9, cells: str = "....#"
-          ) -> GridMap:
+def grids(draw: st.DrawFn, min_side: int = 2, max_side: int = 9, cells: str = "....#") -> GridMap:
     """A map of random size whose cells are drawn from ``cells`` ('#' an obstacle cell,
     which gets its boundary ring)."""
     w, h = draw(st.integers(min_side, max_side)), draw(st.integers(min_side, max_side))
-    return GridMap.from_rows(["".join(draw(st.sampled_from(cells)) for _ in range(w))
-                              for _ in range(h)])
+    return GridMap.from_rows(
+        ["".join(draw(st.sampled_from(cells)) for _ in range(w)) for _ in range(h)]
+    )
 
 
 @st.composite
@@ -33,10 +33,17 @@ def missions(draw: st.DrawFn) -> MissionConfig:
     start, target = draw(st.sampled_from(free)), draw(st.sampled_from(free))
     assume(start != target)
     try:
-        return validated(MissionConfig("prop", grid, start, target,
-                                       radius=draw(st.integers(1, 4)),
-                                       free_space_threshold=draw(st.integers(1, 4)),
-                                       graph=draw(st.sampled_from(MODES))))
+        return validated(
+            MissionConfig(
+                "prop",
+                grid,
+                start,
+                target,
+                radius=draw(st.integers(1, 4)),
+                free_space_threshold=draw(st.integers(1, 4)),
+                graph=draw(st.sampled_from(MODES)),
+            )
+        )
     except ConfigError:
         assume(False)
 
@@ -55,14 +62,22 @@ def sealed_targets(draw: st.DrawFn) -> tuple[Problem, int]:
     x0, x1 = tx - draw(st.integers(1, 2)), tx + draw(st.integers(1, 2))
     y0, y1 = ty - draw(st.integers(1, 2)), ty + draw(st.integers(1, 2))
     inside = np.zeros_like(obstacle)
-    inside[max(y0, 0): y1 + 1, max(x0, 0): x1 + 1] = True
+    inside[max(y0, 0) : y1 + 1, max(x0, 0) : x1 + 1] = True
     rim = inside.copy()
-    rim[max(y0 + 1, 0): y1, max(x0 + 1, 0): x1] = False
+    rim[max(y0 + 1, 0) : y1, max(x0 + 1, 0) : x1] = False
     obstacle |= rim
     obstacle[ty, tx] = False
     outside = np.flatnonzero(~(inside | obstacle).ravel())
     assume(outside.size > 0)
     grid = GridMap.from_rows(["".join("#" if o else "." for o in row) for row in obstacle[::-1]])
     start = grid.coord(int(draw(st.sampled_from(outside.tolist()))))
-    return (Problem(grid, start, grid.coord(ty * w + tx), draw(st.integers(1, 4)),
-                    draw(st.sampled_from(MODES))), draw(st.integers(1, 3)))
+    return (
+        Problem(
+            grid,
+            start,
+            grid.coord(ty * w + tx),
+            draw(st.integers(1, 4)),
+            draw(st.sampled_from(MODES)),
+        ),
+        draw(st.integers(1, 3)),
+    )

@@ -35,7 +35,8 @@ def test_pocket_inside_known_region_gives_a_second_loop_walked_other_way():
     assert ring[0] == (4, 4)  # lowest y, then lowest x
     assert ring[1] == (5, 4)  # known region on the right: east along the pocket's bottom
     assert set(ring) == {(x, y) for x in range(4, 9) for y in range(4, 8)} - {
-        (x, y) for x in range(5, 8) for y in range(5, 7)}
+        (x, y) for x in range(5, 8) for y in range(5, 7)
+    }
 
 
 def test_separate_known_regions_each_have_a_loop():

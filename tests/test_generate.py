@@ -20,8 +20,9 @@ from coopnav_mav.grid import Cell
 def test_simple_follows_the_thesis_rule(tmp_path: Path) -> None:
     for path in save_maps(generate_maps("simple", 0, 20, 10), tmp_path):
         c = load_config(path)
-        obstacles = {(x + 1, y + 1) for y, x in zip(*np.nonzero(c.grid.types == Cell.OBSTACLE),
-                                                    strict=True)}
+        obstacles = {
+            (x + 1, y + 1) for y, x in zip(*np.nonzero(c.grid.types == Cell.OBSTACLE), strict=True)
+        }
         assert (c.grid.width, c.grid.height, c.start, c.target) == (10, 10, (1, 1), (10, 10))
         assert len(obstacles) == 5
         assert all(3 <= x <= 8 and 3 <= y <= 8 for x, y in obstacles)
@@ -84,14 +85,36 @@ def test_maze_is_a_tree_with_dead_ends_no_deeper_than_asked(depth: int) -> None:
         assert hops <= depth
 
 
-def test_cli_writes_count_files_and_rejects_bad_input(tmp_path: Path,
-                                                       capsys: pytest.CaptureFixture) -> None:
-    assert main(["generate", "maze", "--seed", "3", "--count", "2", "--size", "21",
-                 "--depth", "2", "--out", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_21_s0003.toml", "maze_21_s0004.toml"]
+def test_cli_writes_count_files_and_rejects_bad_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    assert (
+        main(
+            [
+                "generate",
+                "maze",
+                "--seed",
+                "3",
+                "--count",
+                "2",
+                "--size",
+                "21",
+                "--depth",
+                "2",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "maze_21_s0003.toml",
+        "maze_21_s0004.toml",
+    ]
     capsys.readouterr()
-    assert main(["generate", "rects", "--seed", "1", "--density", "0.9",
-                 "--out", str(tmp_path)]) == 2
+    assert (
+        main(["generate", "rects", "--seed", "1", "--density", "0.9", "--out", str(tmp_path)]) == 2
+    )
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and err.count("\n") == 1
 
@@ -124,12 +147,15 @@ def test_family_splits_are_disjoint_and_reproducible(tmp_path: Path, family: str
         load_config(path)
 
 
-def test_out_naming_an_existing_file_is_one_sentence(tmp_path: Path,
-                                                       capsys: pytest.CaptureFixture) -> None:
+def test_out_naming_an_existing_file_is_one_sentence(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     target = tmp_path / "taken"
     target.write_text("keep me")
-    for argv in (["generate", "rects", "--seed", "1", "--out", str(target)],
-                 ["generate", "family", "boxes", "--split", "dev", "--out", str(target)]):
+    for argv in (
+        ["generate", "rects", "--seed", "1", "--out", str(target)],
+        ["generate", "family", "boxes", "--split", "dev", "--out", str(target)],
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err == f"coopnav: error: --out {target} is a file, not a folder\n"

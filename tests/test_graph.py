@@ -33,8 +33,13 @@ def test_3x2_map_has_opposite_edges_weighted_by_the_entered_cell():
 @given(grids(cells=".....#"), st.data())
 def test_csr_dijkstra_equals_networkx(grid, data):
     weights = Weights()
-    known = np.asarray(data.draw(st.lists(st.booleans(), min_size=grid.width * grid.height,
-                                          max_size=grid.width * grid.height)))
+    known = np.asarray(
+        data.draw(
+            st.lists(
+                st.booleans(), min_size=grid.width * grid.height, max_size=grid.width * grid.height
+            )
+        )
+    )
     src = data.draw(st.integers(0, grid.width * grid.height - 1))
     known[src] = True
     mask = known.reshape(grid.height, grid.width)
@@ -47,8 +52,10 @@ def test_csr_dijkstra_equals_networkx(grid, data):
             assert math.isclose(dist[i], ref[c], rel_tol=1e-12)
             path = gg.trace(dist, src, i)
             assert path[0] == src and path[-1] == i
-            total = sum(math.dist(grid.coord(a), grid.coord(b)) * weights.by_type()[grid[grid.coord(b)]]
-                        for a, b in itertools.pairwise(path))
+            total = sum(
+                math.dist(grid.coord(a), grid.coord(b)) * weights.by_type()[grid[grid.coord(b)]]
+                for a, b in itertools.pairwise(path)
+            )
             assert math.isclose(total, ref[c], rel_tol=1e-9)
         else:
             assert math.isinf(dist[i])
@@ -65,8 +72,13 @@ def test_equal_cost_paths_take_the_lowest_numbered_predecessor():
 
 def test_obstacle_costs_lambda_o_and_unknown_cells_are_not_nodes():
     grid = GridMap.from_obstacles(5, 1, [Obstacle((3, 1), 1, 1)])
-    assert [grid[(x, 1)] for x in range(1, 6)] == [Cell.FREE, Cell.BOUNDARY, Cell.OBSTACLE,
-                                                   Cell.BOUNDARY, Cell.FREE]
+    assert [grid[(x, 1)] for x in range(1, 6)] == [
+        Cell.FREE,
+        Cell.BOUNDARY,
+        Cell.OBSTACLE,
+        Cell.BOUNDARY,
+        Cell.FREE,
+    ]
     full = GridGraph(5, 1, np.ones((1, 5), dtype=bool), cell_weights(grid, Weights()))
     assert full.distances(0)[4] == 10 + 10000 + 10 + 1
     mask = np.array([[True, True, True, False, True]])

@@ -12,8 +12,13 @@ def test_obstacle_gets_one_cell_ring_clipped_at_border():
     ring = {(1, 1), (2, 1), (3, 1), (3, 2), (3, 3), (3, 4), (2, 4), (1, 4)}
     for x in range(1, 7):
         for y in range(1, 6):
-            expected = (Cell.OBSTACLE if (x, y) in {(1, 2), (2, 2), (1, 3), (2, 3)}
-                        else Cell.BOUNDARY if (x, y) in ring else Cell.FREE)
+            expected = (
+                Cell.OBSTACLE
+                if (x, y) in {(1, 2), (2, 2), (1, 3), (2, 3)}
+                else Cell.BOUNDARY
+                if (x, y) in ring
+                else Cell.FREE
+            )
             assert g[(x, y)] == expected, (x, y)
 
 

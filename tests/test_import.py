@@ -46,8 +46,12 @@ def test_dark_pixels_of_an_image_become_obstacles(tmp_path):
 
 def obstacles(config):
     g = config.grid
-    return {(x, y) for x in range(1, g.width + 1) for y in range(1, g.height + 1)
-            if g[(x, y)] == Cell.OBSTACLE}
+    return {
+        (x, y)
+        for x in range(1, g.width + 1)
+        for y in range(1, g.height + 1)
+        if g[(x, y)] == Cell.OBSTACLE
+    }
 
 
 def test_image_threshold_and_cell_size(tmp_path):
@@ -70,8 +74,19 @@ def test_a_movingai_map_with_its_scenarios(tmp_path):
     (tmp_path / "small.map").write_text(MOVINGAI)
     (tmp_path / "small.map.scen").write_text(SCEN)
     out = tmp_path / "configs"
-    assert main(["import", str(tmp_path / "small.map"), "--scen",
-                 str(tmp_path / "small.map.scen"), "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "import",
+                str(tmp_path / "small.map"),
+                "--scen",
+                str(tmp_path / "small.map.scen"),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     first, second = load_config(out / "small_1.toml"), load_config(out / "small_2.toml")
     assert obstacles(first) == {(2, 3), (3, 3), (4, 3), (2, 2), (4, 1)}  # @, T and W blocked
     assert (first.start, first.target) == ((1, 1), (6, 4))  # 0-based from the top-left
@@ -80,24 +95,40 @@ def test_a_movingai_map_with_its_scenarios(tmp_path):
     assert simulate(first).reached
 
 
-@pytest.mark.parametrize(("files", "args", "message"), [
-    ({"m.map": "type octile\nheight 2\nwidth 3\nmap\n...\n"}, ["m.map"], "header says 3 x 2"),
-    ({"m.map": "height 2\nwidth 2\n..\n..\n"}, ["m.map"], "no 'map' line"),
-    ({"m.map": MOVINGAI, "s.scen": "0\tm\t6\t4\t0\t0\t1\t1\t1\n"}, ["m.map", "--scen", "s.scen"],
-     "does not start with 'version'"),
-    ({"m.map": MOVINGAI, "s.scen": "version 1\n0\tm\t9\t9\t0\t0\t1\t1\t1\n"},
-     ["m.map", "--scen", "s.scen"], "for a 9 x 9 map"),
-    ({"m.map": MOVINGAI}, ["m.map", "--start", "2,3"], "start [2, 3] is inside an obstacle"),
-    ({"m.png": b"not a png"}, ["m.png"], "not an image Pillow can read"),
-    ({}, ["none.png"], "no such file"),
-    ({"m.map": MOVINGAI}, ["m.map", "--threshold", "300"], "--threshold must be 0 .. 256"),
-])
+@pytest.mark.parametrize(
+    ("files", "args", "message"),
+    [
+        ({"m.map": "type octile\nheight 2\nwidth 3\nmap\n...\n"}, ["m.map"], "header says 3 x 2"),
+        ({"m.map": "height 2\nwidth 2\n..\n..\n"}, ["m.map"], "no 'map' line"),
+        (
+            {"m.map": MOVINGAI, "s.scen": "0\tm\t6\t4\t0\t0\t1\t1\t1\n"},
+            ["m.map", "--scen", "s.scen"],
+            "does not start with 'version'",
+        ),
+        (
+            {"m.map": MOVINGAI, "s.scen": "version 1\n0\tm\t9\t9\t0\t0\t1\t1\t1\n"},
+            ["m.map", "--scen", "s.scen"],
+            "for a 9 x 9 map",
+        ),
+        ({"m.map": MOVINGAI}, ["m.map", "--start", "2,3"], "start [2, 3] is inside an obstacle"),
+        ({"m.png": b"not a png"}, ["m.png"], "not an image Pillow can read"),
+        ({}, ["none.png"], "no such file"),
+        ({"m.map": MOVINGAI}, ["m.map", "--threshold", "300"], "--threshold must be 0 .. 256"),
+    ],
+)
 def test_bad_sources_are_one_sentence(tmp_path, capsys, files, args, message):
     for name, text in files.items():
         path = tmp_path / name
         path.write_bytes(text) if isinstance(text, bytes) else path.write_text(text)
-    argv = ["import", *[str(tmp_path / a) if i == 0 or args[i - 1] == "--scen" else a
-                        for i, a in enumerate(args)], "--out", str(tmp_path / "o.toml")]
+    argv = [
+        "import",
+        *[
+            str(tmp_path / a) if i == 0 or args[i - 1] == "--scen" else a
+            for i, a in enumerate(args)
+        ],
+        "--out",
+        str(tmp_path / "o.toml"),
+    ]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and message in err and "Traceback" not in err
@@ -106,6 +137,8 @@ def test_bad_sources_are_one_sentence(tmp_path, capsys, files, args, message):
 
 def test_a_map_without_a_path_is_refused(tmp_path, capsys):
     rows = ["..#..", "..#..", "..#.."]
-    assert main(["import", str(image(tmp_path / "wall.png", rows)), "--out",
-                 str(tmp_path / "o.toml")]) == 2
+    assert (
+        main(["import", str(image(tmp_path / "wall.png", rows)), "--out", str(tmp_path / "o.toml")])
+        == 2
+    )
     assert "no feasible path" in capsys.readouterr().err

@@ -16,8 +16,14 @@ from test_inputs import refused
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
 
-MAGIC = {"png": b"\x89PNG", "jpg": b"\xff\xd8\xff", "pdf": b"%PDF", "svg": b"<?xml",
-         "tiff": b"II*\x00", "webp": b"RIFF"}
+MAGIC = {
+    "png": b"\x89PNG",
+    "jpg": b"\xff\xd8\xff",
+    "pdf": b"%PDF",
+    "svg": b"<?xml",
+    "tiff": b"II*\x00",
+    "webp": b"RIFF",
+}
 
 
 @pytest.fixture
@@ -49,8 +55,24 @@ def test_png_output_is_the_same_bytes_twice(tmp_path, cfg):
 
 def test_sweep_plot_as_jpeg(tmp_path, cfg):
     out = tmp_path / "curves.jpg"
-    assert main(["sweep", str(cfg), "--radius", "2,3", "--jobs", "1", "--quiet",
-                 "--out", str(tmp_path / "s.csv"), "--plot", str(out)]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                str(cfg),
+                "--radius",
+                "2,3",
+                "--jobs",
+                "1",
+                "--quiet",
+                "--out",
+                str(tmp_path / "s.csv"),
+                "--plot",
+                str(out),
+            ]
+        )
+        == 0
+    )
     with Image.open(out) as img:
         assert img.format == "JPEG"
 
@@ -79,26 +101,46 @@ def _cases(tmp_path: Path, cfg: Path, d: Path) -> list[tuple[list[str], str]]:
     csv = ["sweep", str(cfg), "--radius", "3", "--quiet"]
     return [
         (["plot", str(cfg), "--out", str(folder)], f"--out {folder} is a folder; name a file"),
-        (["plot", str(cfg), "--out", str(tmp_path / "p.xyz")],
-         f"--out {tmp_path / 'p.xyz'} has suffix .xyz; use one of .avif, .eps"),
-        (["plot", str(cfg), "--out", str(tmp_path / "p")],
-         f"--out {tmp_path / 'p'} has no suffix; use one of"),
-        (["plot", str(cfg), "--out", str(tmp_path / "p.pgf")],
-         f"--out {tmp_path / 'p.pgf'} has suffix .pgf"),
-        (["plot", str(cfg), "--out", str(a_file / "p.png")],
-         f"--out {a_file / 'p.png'} cannot be written ("),
-        (["plot", str(cfg), "--animate", str(tmp_path / "a.jpg")],
-         f"--animate {tmp_path / 'a.jpg'} has suffix .jpg; use one of .apng, .gif, .png, .webp"),
+        (
+            ["plot", str(cfg), "--out", str(tmp_path / "p.xyz")],
+            f"--out {tmp_path / 'p.xyz'} has suffix .xyz; use one of .avif, .eps",
+        ),
+        (
+            ["plot", str(cfg), "--out", str(tmp_path / "p")],
+            f"--out {tmp_path / 'p'} has no suffix; use one of",
+        ),
+        (
+            ["plot", str(cfg), "--out", str(tmp_path / "p.pgf")],
+            f"--out {tmp_path / 'p.pgf'} has suffix .pgf",
+        ),
+        (
+            ["plot", str(cfg), "--out", str(a_file / "p.png")],
+            f"--out {a_file / 'p.png'} cannot be written (",
+        ),
+        (
+            ["plot", str(cfg), "--animate", str(tmp_path / "a.jpg")],
+            f"--animate {tmp_path / 'a.jpg'} has suffix .jpg; use one of .apng, .gif, .png, .webp",
+        ),
         (["plot", str(cfg), "--animate", str(folder)], f"--animate {folder} is a folder"),
         ([*csv, "--out", str(folder)], f"--out {folder} is a folder; name a file"),
         ([*csv, "--out", str(a_file / "s.csv")], f"--out {a_file / 's.csv'} cannot be written ("),
-        ([*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(tmp_path / "c.doc")],
-         f"--plot {tmp_path / 'c.doc'} has suffix .doc"),
-        ([*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(folder)],
-         f"--plot {folder} is a folder"),
+        (
+            [*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(tmp_path / "c.doc")],
+            f"--plot {tmp_path / 'c.doc'} has suffix .doc",
+        ),
+        (
+            [*csv, "--out", str(tmp_path / "s.csv"), "--plot", str(folder)],
+            f"--plot {folder} is a folder",
+        ),
         (["report", str(d), "--plot", str(folder)], f"--plot {folder} is a folder"),
-        (["report", str(d), "--plot", str(tmp_path / "r.txt")], f"--plot {tmp_path / 'r.txt'} has suffix .txt"),
-        (["report", str(d), "--plot", str(a_file / "r.png")], f"--plot {a_file / 'r.png'} cannot be written ("),
+        (
+            ["report", str(d), "--plot", str(tmp_path / "r.txt")],
+            f"--plot {tmp_path / 'r.txt'} has suffix .txt",
+        ),
+        (
+            ["report", str(d), "--plot", str(a_file / "r.png")],
+            f"--plot {a_file / 'r.png'} cannot be written (",
+        ),
     ]
 
 
@@ -118,7 +160,8 @@ def test_an_error_while_writing_is_one_sentence(tmp_path, cfg, capsys):
     full = tmp_path / "full.png"
     full.symlink_to("/dev/full")
     assert refused(["plot", str(cfg), "--out", str(full)], capsys) == (
-        f"{full} cannot be written (No space left on device)")
+        f"{full} cannot be written (No space left on device)"
+    )
 
 
 def test_sweep_into_a_file_that_is_not_a_csv_is_one_sentence(tmp_path, cfg, capsys):
@@ -128,16 +171,26 @@ def test_sweep_into_a_file_that_is_not_a_csv_is_one_sentence(tmp_path, cfg, caps
     assert message == f"{out} is not a sweep CSV; write to another --out or delete it"
 
 
-@pytest.mark.parametrize(("content", "message"), [
-    (b'{"type": "config", "config": {"name": "x"}}\n', "line 1: a config record has no field "
-                                                     "'urls'; not a mission log this version"),
-    (b'{"type": "config", "config": {"name": "x"}, "urls": {}, "time_scale": 1}\n',
-     "line 1: the logged config has no field 'rows'"),
-    (b'[1, 2]\n{"type": "config"}\n', "line 1: not a JSON object"),
-    (b'\xff\xfe{"type": "config"}\n', "not UTF-8 text, so not a mission log"),
-    (b'{"type": "config", "config": {"name": "x", "map": {"rows": ["."]}, "mission": {"start": 5}},'
-     b' "urls": {}, "time_scale": 1}\n', "line 1: field 'start' of the logged config is 5, not a"),
-])
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (
+            b'{"type": "config", "config": {"name": "x"}}\n',
+            "line 1: a config record has no field 'urls'; not a mission log this version",
+        ),
+        (
+            b'{"type": "config", "config": {"name": "x"}, "urls": {}, "time_scale": 1}\n',
+            "line 1: the logged config has no field 'rows'",
+        ),
+        (b'[1, 2]\n{"type": "config"}\n', "line 1: not a JSON object"),
+        (b'\xff\xfe{"type": "config"}\n', "not UTF-8 text, so not a mission log"),
+        (
+            b'{"type": "config", "config": {"name": "x", "map": {"rows": ["."]}, "mission": {"start": 5}},'
+            b' "urls": {}, "time_scale": 1}\n',
+            "line 1: field 'start' of the logged config is 5, not a",
+        ),
+    ],
+)
 def test_a_mangled_mission_log_is_one_sentence(tmp_path, content, message, capsys):
     d = tmp_path / "run"
     d.mkdir()

@@ -45,8 +45,7 @@ def fly_checking_every_step(config) -> GridMission:
         assert world[rec.next_cell] != Cell.OBSTACLE
         path = [world.coord(c) for c in planner.search.path()]
         assert path[0] == rec.cell and path[1] == rec.next_cell and path[-1] == config.target
-        cost = sum(step_length(a, b) * weight[world.index(b)]
-                   for a, b in itertools.pairwise(path))
+        cost = sum(step_length(a, b) * weight[world.index(b)] for a, b in itertools.pairwise(path))
         assert cost == pytest.approx(scratch, rel=1e-8)
         mission.advance(rec.next_cell)
         mission.observe(rec.next_cell)
@@ -54,8 +53,9 @@ def fly_checking_every_step(config) -> GridMission:
     return mission
 
 
-@pytest.mark.parametrize("name", ["complex_01", "complex_05", "complex_10",
-                                  "optimization_issue", "dead_end_2"])
+@pytest.mark.parametrize(
+    "name", ["complex_01", "complex_05", "complex_10", "optimization_issue", "dead_end_2"]
+)
 @pytest.mark.parametrize("radius", [2, 5])
 def test_every_step_equals_a_from_scratch_search_on_the_thesis_maps(name, radius):
     fly_checking_every_step(load_config(THESIS / f"{name}.toml").replace(radius=radius))
@@ -127,7 +127,8 @@ def test_the_heuristic_is_support_octile_times_the_cheapest_weight_rounded_down(
 
 def test_true_map_mode_flies_the_full_knowledge_optimum():
     for name in ("complex_01", "complex_07", "optimization_issue"):
-        config = load_config(THESIS / f"{name}.toml").replace(planner="dstar-lite",
-                                                             graph="true-map", radius=3)
+        config = load_config(THESIS / f"{name}.toml").replace(
+            planner="dstar-lite", graph="true-map", radius=3
+        )
         result = simulate(config)
         assert result.cost == pytest.approx(result.reference.optimal_cost, rel=1e-12)

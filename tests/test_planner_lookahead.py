@@ -27,8 +27,7 @@ def knowledge(draw):
     w, h = grid.width, grid.height
     known = KnownMap(w, h)
     for _ in range(draw(st.integers(1, 4))):
-        known.reveal((draw(st.integers(1, w)), draw(st.integers(1, h))),
-                     draw(st.integers(1, 3)))
+        known.reveal((draw(st.integers(1, w)), draw(st.integers(1, h))), draw(st.integers(1, 3)))
     return grid, known
 
 
@@ -70,12 +69,17 @@ def test_candidates_are_the_thesis_pois_then_passage_ends_and_the_border_frontie
     known.reveal(config.start, config.radius)
     cands = make_planner("poi-lookahead", problem).candidates(known)
     target = grid.index(config.target)
-    pois = points_of_interest(grid, edge_loops(known.mask), config.free_space_threshold,
-                              target, bool(known.mask.flat[target]))
+    pois = points_of_interest(
+        grid,
+        edge_loops(known.mask),
+        config.free_space_threshold,
+        target,
+        bool(known.mask.flat[target]),
+    )
     assert cands[: len(pois)] == pois
     assert len(set(cands)) == len(cands)
     unknown_nearby = dilate(~known.mask).ravel()
-    for c in cands[len(pois):]:
+    for c in cands[len(pois) :]:
         x, y = grid.coord(c)
         assert known.mask.flat[c] and unknown_nearby[c]
         assert x in (1, grid.width) or y in (1, grid.height) or grid.flat[c] == Cell.BOUNDARY
@@ -84,20 +88,23 @@ def test_candidates_are_the_thesis_pois_then_passage_ends_and_the_border_frontie
 def test_a_passage_of_boundary_cells_only_is_a_candidate():
     # A two-cell-wide gap between obstacles is all boundary cells: Algorithm 2 finds no
     # POI in it, the O <-> B crossings of the edge walk do.
-    grid = GridMap.from_rows([
-        "..............",
-        "..............",
-        "#####..#######",
-        "..............",
-        "..............",
-    ])
+    grid = GridMap.from_rows(
+        [
+            "..............",
+            "..............",
+            "#####..#######",
+            "..............",
+            "..............",
+        ]
+    )
     problem = Problem(grid, (7, 1), (7, 5), free_space_threshold=1)
     known = KnownMap(grid.width, grid.height)
     known.reveal((7, 1), 2)
     cands = make_planner("poi-lookahead", problem).candidates(known)
     gap = {grid.index((6, 3)), grid.index((7, 3))}
-    assert not gap & set(points_of_interest(grid, edge_loops(known.mask), 1,
-                                            grid.index((7, 5)), False))
+    assert not gap & set(
+        points_of_interest(grid, edge_loops(known.mask), 1, grid.index((7, 5)), False)
+    )
     assert gap <= set(cands)
 
 
@@ -117,19 +124,21 @@ def test_a_pocket_seen_to_be_closed_is_not_entered():
     # the target lies straight on behind the end wall. By straight-line distance the cells
     # at the mouth are the best candidates; the estimate knows the only way on from them
     # runs back out, so the planner goes round the outside instead.
-    grid = GridMap.from_rows([
-        "....................",
-        "....................",
-        "...##########.......",
-        ".............#......",
-        ".............#......",
-        ".............#......",
-        ".............#......",
-        ".............#......",
-        "...##########.......",
-        "....................",
-        "....................",
-    ])
+    grid = GridMap.from_rows(
+        [
+            "....................",
+            "....................",
+            "...##########.......",
+            ".............#......",
+            ".............#......",
+            ".............#......",
+            ".............#......",
+            ".............#......",
+            "...##########.......",
+            "....................",
+            "....................",
+        ]
+    )
     start, mouth = (2, 6), (5, 6)
     problem = Problem(grid, start, (20, 6), free_space_threshold=1)
     known = KnownMap(grid.width, grid.height)

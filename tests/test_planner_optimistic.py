@@ -31,8 +31,9 @@ def test_its_cost_is_poi_lookaheads_j_minimised_over_every_frontier_cell(case):
     known.reveal(at, 1)
     problem = Problem(grid, at, (grid.width, grid.height))
     decision = make_planner("optimistic", problem).plan(known, at)
-    h = cost_to_go(weighted_graph(problem, ring_weights(problem, known.mask)),
-                   grid.index(problem.target))
+    h = cost_to_go(
+        weighted_graph(problem, ring_weights(problem, known.mask)), grid.index(problem.target)
+    )
     d = weighted_graph(problem, passable_weights(problem), known.mask).distances(grid.index(at))
     cands = frontier(known.mask).tolist()
     if problem.target in known:
@@ -49,9 +50,12 @@ def test_an_open_map_is_flown_near_the_straight_line():
     # Every path here is optimal; the tie rule picks one within about two cells of the
     # straight segment, where the lowest-number rule (the oracle's) runs along the border.
     def run(planner: str):
-        config = parse_config({"map": {"rows": ["." * 20] * 12},
-                               "mission": {"start": [1, 1], "target": [20, 12], "radius": 2,
-                                           "planner": planner}})
+        config = parse_config(
+            {
+                "map": {"rows": ["." * 20] * 12},
+                "mission": {"start": [1, 1], "target": [20, 12], "radius": 2, "planner": planner},
+            }
+        )
         return simulate(config)
 
     def deviation(path) -> float:
@@ -74,7 +78,6 @@ def test_issue_13s_open_map_is_not_crossed_twice():
     assert runs["poi-lookahead"].back_and_forth >= 2
     assert runs["optimistic"].back_and_forth == 0 and runs["optimistic"].revisits == 0
     assert runs["optimistic"].time < runs["poi-lookahead"].time / 2
-
 
 
 def test_the_stop_share_counts_straight_free_runs_and_where_they_end():

@@ -15,8 +15,15 @@ from coopnav_mav.planning import PLANNERS, Decision, Problem, make_planner, path
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
-NEW = ("poi-lookahead", "dstar-lite", "frontier", "optimistic", "learned", "scout-learned",
-       "oracle")
+NEW = (
+    "poi-lookahead",
+    "dstar-lite",
+    "frontier",
+    "optimistic",
+    "learned",
+    "scout-learned",
+    "oracle",
+)
 
 
 def assert_valid_walk(grid: GridMap, start: Coord, path: Sequence[Coord]) -> None:
@@ -27,8 +34,9 @@ def assert_valid_walk(grid: GridMap, start: Coord, path: Sequence[Coord]) -> Non
         assert grid[b] != Cell.OBSTACLE
 
 
-def fly(planner: str, problem: Problem, radius: int, max_steps: int
-        ) -> tuple[list[Coord], Decision]:
+def fly(
+    planner: str, problem: Problem, radius: int, max_steps: int
+) -> tuple[list[Coord], Decision]:
     """Fly a planner on a bare problem (no MissionConfig, so unreachable targets are
     allowed) until it makes no move; return the walk and the final decision."""
     grid = problem.world
@@ -62,14 +70,16 @@ def test_every_planner_reaches_a_reachable_target_on_a_valid_walk(planner, confi
 @pytest.mark.parametrize("planner", sorted(PLANNERS))
 def test_an_unreachable_target_ends_with_no_move_and_no_obstacle_entered(planner):
     # The target sits in a pocket sealed by obstacles: the walk explores, then stops.
-    grid = GridMap.from_rows([
-        "..........",
-        "......###.",
-        "......#.#.",
-        "......###.",
-        "..........",
-        "..........",
-    ])
+    grid = GridMap.from_rows(
+        [
+            "..........",
+            "......###.",
+            "......#.#.",
+            "......###.",
+            "..........",
+            "..........",
+        ]
+    )
     problem = Problem(grid, (1, 1), (8, 4))
     path, decision = fly(planner, problem, 2, 200)
     assert_valid_walk(grid, problem.start, path)
@@ -119,8 +129,14 @@ def test_the_same_mission_gives_the_same_path(planner, graph):
 @pytest.mark.parametrize("planner", ["poi-lookahead", "frontier"])
 def test_a_goal_planner_reports_a_trajectory_that_starts_here_and_costs_what_it_says(planner):
     config = load_config(THESIS / "complex_01.toml").replace(planner=planner)
-    problem = Problem(config.grid, config.start, config.target,
-                      config.free_space_threshold, config.graph, config.weights)
+    problem = Problem(
+        config.grid,
+        config.start,
+        config.target,
+        config.free_space_threshold,
+        config.graph,
+        config.weights,
+    )
     known = KnownMap(config.grid.width, config.grid.height)
     known.reveal(config.start, config.radius)
     d = make_planner(planner, problem).plan(known, config.start)
@@ -133,8 +149,14 @@ def test_a_goal_planner_reports_a_trajectory_that_starts_here_and_costs_what_it_
 
 def test_poi_lookahead_candidates_are_the_thesis_pois():
     config = load_config(THESIS / "fig3_1.toml")
-    problem = Problem(config.grid, config.start, config.target,
-                      config.free_space_threshold, config.graph, config.weights)
+    problem = Problem(
+        config.grid,
+        config.start,
+        config.target,
+        config.free_space_threshold,
+        config.graph,
+        config.weights,
+    )
     known = KnownMap(config.grid.width, config.grid.height)
     known.reveal(config.start, config.radius)
     thesis = make_planner("thesis", problem).plan(known, config.start)

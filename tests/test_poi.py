@@ -12,8 +12,9 @@ THESIS_POIS = [(3, 6), (4, 11), (7, 11), (9, 11), (9, 9), (9, 5), (5, 5)]
 
 
 def fig3_1() -> GridMap:
-    return GridMap.from_obstacles(14, 16, [Obstacle((3, 7), 1, 8), Obstacle((8, 12), 4, 2),
-                                           Obstacle((10, 6), 2, 3)])
+    return GridMap.from_obstacles(
+        14, 16, [Obstacle((3, 7), 1, 8), Obstacle((8, 12), 4, 2), Obstacle((10, 6), 2, 3)]
+    )
 
 
 def test_golden_fig_3_2_pois_in_walk_order():
@@ -24,10 +25,25 @@ def test_golden_fig_3_2_pois_in_walk_order():
 
 
 def test_golden_through_the_cli(thesis_configs):
-    out = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", "pois",
-                          str(thesis_configs / "fig3_1.toml"), "--at", "6,8", "--radius", "3",
-                          "--free-space-threshold", "4", "--json"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coopnav_mav.cli",
+            "pois",
+            str(thesis_configs / "fig3_1.toml"),
+            "--at",
+            "6,8",
+            "--radius",
+            "3",
+            "--free-space-threshold",
+            "4",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert json.loads(out) == {"pois": [list(p) for p in THESIS_POIS]}
 
 

@@ -46,11 +46,13 @@ def test_scouting_keeps_the_leash_on_every_reachable_mission(planner, config):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(config=missions(), data=st.data())
 def test_the_configured_leash_holds_and_a_leash_of_0_is_the_co_located_planner(
-        planner, config, data):
+    planner, config, data
+):
     lead = data.draw(st.integers(0, config.radius - 1))
     high = dataclasses.replace(config.vehicles.high, max_lead_cells=lead)
-    config = config.replace(planner=planner,
-                            vehicles=dataclasses.replace(config.vehicles, high=high))
+    config = config.replace(
+        planner=planner, vehicles=dataclasses.replace(config.vehicles, high=high)
+    )
     result = simulate(config)
     assert result.reached
     assert_leash(list(result.path), list(result.high_path), lead)
@@ -91,8 +93,9 @@ def test_the_high_vehicle_leads_and_the_lead_pays_on_complex_01():
         scouted = simulate(config.replace(planner=f"scout-{base}"))
         assert scouted.time == pytest.approx(scouted.optimal_time)
         assert colocated.time > scouted.time + 1
-        assert max(chebyshev(a, b) for a, b in zip(scouted.path, scouted.high_path,
-                                                   strict=True)) == 4
+        assert (
+            max(chebyshev(a, b) for a, b in zip(scouted.path, scouted.high_path, strict=True)) == 4
+        )
         assert colocated.high_path == colocated.path
 
 

@@ -22,9 +22,14 @@ ALL_CONFIGS = sorted(CONFIGS.rglob("*.toml"))
 
 def test_the_thesis_environments_are_all_there(thesis_configs):
     names = {p.stem for p in thesis_configs.glob("*.toml")}
-    expected = {"fig3_1", "simple_example", "dead_end_2", "optimization_issue",
-                *(f"simple_ref_{i:02d}" for i in range(1, 4)),
-                *(f"complex_{i:02d}" for i in range(1, 11))}
+    expected = {
+        "fig3_1",
+        "simple_example",
+        "dead_end_2",
+        "optimization_issue",
+        *(f"simple_ref_{i:02d}" for i in range(1, 4)),
+        *(f"complex_{i:02d}" for i in range(1, 11)),
+    }
     assert expected <= names
 
 
@@ -57,10 +62,17 @@ def missions(draw):
     target = draw(st.sampled_from(free))
     assume(start != target)
     try:
-        return validated(MissionConfig("prop", grid, start, target,
-                                       radius=draw(st.integers(1, 5)),
-                                       free_space_threshold=draw(st.integers(1, 5)),
-                                       graph=draw(st.sampled_from(["known", "true-map"]))))
+        return validated(
+            MissionConfig(
+                "prop",
+                grid,
+                start,
+                target,
+                radius=draw(st.integers(1, 5)),
+                free_space_threshold=draw(st.integers(1, 5)),
+                graph=draw(st.sampled_from(["known", "true-map"])),
+            )
+        )
     except ConfigError:  # no feasible path between start and target
         assume(False)
 
@@ -134,13 +146,31 @@ def test_oscillation_scenario_is_detected(thesis_configs):
 
 
 def test_same_invocation_prints_byte_identical_json(thesis_configs):
-    argv = [sys.executable, "-m", "coopnav_mav.cli", "sim",
-            str(thesis_configs / "complex_07.toml"), "--radius", "6", "--graph", "true-map",
-            "--json"]
+    argv = [
+        sys.executable,
+        "-m",
+        "coopnav_mav.cli",
+        "sim",
+        str(thesis_configs / "complex_07.toml"),
+        "--radius",
+        "6",
+        "--graph",
+        "true-map",
+        "--json",
+    ]
     first = subprocess.run(argv, capture_output=True, check=True).stdout
     second = subprocess.run(argv, capture_output=True, check=True).stdout
     assert first == second
     data = json.loads(first)
-    assert list(data)[:9] == ["reached", "steps", "time", "cost", "path", "first_pois",
-                              "optimal_time", "optimal_cost", "shortest_time"]
+    assert list(data)[:9] == [
+        "reached",
+        "steps",
+        "time",
+        "cost",
+        "path",
+        "first_pois",
+        "optimal_time",
+        "optimal_cost",
+        "shortest_time",
+    ]
     assert data["path"][0] == [1, 1] and data["path"][-1] == [16, 16]

@@ -22,15 +22,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
     p.add_argument("--autopilot", choices=AUTOPILOTS, help="personality of the bundled mocks")
     p.add_argument("--backend", choices=BACKENDS, help="vehicle backend for both vehicles")
-    p.add_argument("--speedup", type=positive_float,
-                   help="simulation speedup (bundled mocks, or the SITL's own speedup)")
+    p.add_argument(
+        "--speedup",
+        type=positive_float,
+        help="simulation speedup (bundled mocks, or the SITL's own speedup)",
+    )
     p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
-    p.add_argument("--gcs-sysid", type=int, metavar="ID",
-                   help="our MAVLink system id (default 255)")
-    p.add_argument("--allow-other-gcs", action="store_true",
-                   help="fly even though another ground station commands the vehicles")
-    p.add_argument("--signing-key", metavar="FILE",
-                   help="sign MAVLink with this key file (docs/signing.md)")
+    p.add_argument(
+        "--gcs-sysid", type=int, metavar="ID", help="our MAVLink system id (default 255)"
+    )
+    p.add_argument(
+        "--allow-other-gcs",
+        action="store_true",
+        help="fly even though another ground station commands the vehicles",
+    )
+    p.add_argument(
+        "--signing-key", metavar="FILE", help="sign MAVLink with this key file (docs/signing.md)"
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
@@ -40,12 +48,13 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
     """The config with the ``coopnav run`` flags applied."""
     config = mission_config(args)
     v = config.vehicles
-    low = dataclasses.replace(v.low, url=args.low or v.low.url,
-                              backend=args.backend or v.low.backend)
-    high = dataclasses.replace(v.high, url=args.high or v.high.url,
-                               backend=args.backend or v.high.backend)
-    vehicles = dataclasses.replace(v, autopilot=args.autopilot or v.autopilot, low=low,
-                                   high=high)
+    low = dataclasses.replace(
+        v.low, url=args.low or v.low.url, backend=args.backend or v.low.backend
+    )
+    high = dataclasses.replace(
+        v.high, url=args.high or v.high.url, backend=args.backend or v.high.backend
+    )
+    vehicles = dataclasses.replace(v, autopilot=args.autopilot or v.autopilot, low=low, high=high)
     gs = config.ground_station
     if args.speedup is not None and low.url is None:
         gs = dataclasses.replace(gs, speedup=args.speedup)
@@ -61,9 +70,12 @@ def run_config(args: argparse.Namespace) -> MissionConfig:
 def _progress(record: FlownStepRecord) -> None:
     """One line per flown step."""
     arrival = max(record.arrival_s.values())
-    print(f"step {record.step + 1:3d}  {record.cell} -> {record.reached}"
-          f"  known {record.known_cells:4d}  POIs {len(record.pois):2d}"
-          f"  chosen {record.chosen or '-'}  arrived in {arrival:.2f} s", flush=True)
+    print(
+        f"step {record.step + 1:3d}  {record.cell} -> {record.reached}"
+        f"  known {record.known_cells:4d}  POIs {len(record.pois):2d}"
+        f"  chosen {record.chosen or '-'}  arrived in {arrival:.2f} s",
+        flush=True,
+    )
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -78,9 +90,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     speedup = args.speedup if config.vehicles.low.url is not None else None
     try:
         with live_view(args) as observers:
-            summary = run_mission(config, log_dir=args.log_dir, speedup=speedup,
-                                  progress=None if args.json else _progress,
-                                  observers=observers)
+            summary = run_mission(
+                config,
+                log_dir=args.log_dir,
+                speedup=speedup,
+                progress=None if args.json else _progress,
+                observers=observers,
+            )
     except RunError as exc:
         if args.json and exc.summary is not None:
             print_json(exc.summary)
@@ -93,8 +109,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         assert s.path_length_m is not None and s.phases is not None
         ideal, steps_s = s.path_length_m / config.world.speed_m_s, s.phases.steps_s
         versus = f" ({steps_s / ideal:.2f} x ideal)" if ideal else ""
-        print(f"{config.name}: {s.status} in {s.steps} steps, grid time {s.time:.2f} (minimum "
-              f"{s.optimal_time:.2f}), flight {s.flight_time_s:.1f} s, steps {steps_s:.1f} s "
-              f"of vehicle time{versus}; logs in {summary['run_dir']}")
+        print(
+            f"{config.name}: {s.status} in {s.steps} steps, grid time {s.time:.2f} (minimum "
+            f"{s.optimal_time:.2f}), flight {s.flight_time_s:.1f} s, steps {steps_s:.1f} s "
+            f"of vehicle time{versus}; logs in {summary['run_dir']}"
+        )
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
-

@@ -67,8 +67,9 @@ class GridMap:
                         f"outside the {width} x {height} map"
                     )
                 if (x, y) in owner:
-                    raise MapError(f"obstacle {i + 1} overlaps obstacle {owner[(x, y)] + 1} "
-                                   f"at cell ({x}, {y})")
+                    raise MapError(
+                        f"obstacle {i + 1} overlaps obstacle {owner[(x, y)] + 1} at cell ({x}, {y})"
+                    )
                 owner[(x, y)] = i
                 types[y - 1, x - 1] = Cell.OBSTACLE
         return cls(_with_boundary_ring(types))
@@ -88,8 +89,7 @@ class GridMap:
                 if ch == "#":
                     types[len(rows) - 1 - i, j] = Cell.OBSTACLE
                 elif ch != ".":
-                    raise MapError(f"row {i + 1} has {ch!r}; use '.' for free and '#' "
-                                   "for obstacle")
+                    raise MapError(f"row {i + 1} has {ch!r}; use '.' for free and '#' for obstacle")
         return cls(_with_boundary_ring(types))
 
     def in_bounds(self, cell: Coord) -> bool:

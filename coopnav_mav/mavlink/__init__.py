@@ -20,22 +20,41 @@ from coopnav_mav.mavlink.urls import UrlError, normalize_url
 from coopnav_mav.mavlink.vehicle import Vehicle, arm_when_ready, goto, wait_landed
 
 
-def make_vehicle(backend: str, name: str, link: MavlinkLink, sysid: int, flavour: Flavour,
-                 **options: Any) -> Vehicle:
+def make_vehicle(
+    backend: str, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, **options: Any
+) -> Vehicle:
     """A vehicle of the named backend (one of ``coopnav_mav.config.BACKENDS``) on ``link``
     (MAVSDK is imported only when asked for)."""
     if backend == "mavsdk":
         from coopnav_mav.mavlink.mavsdk_vehicle import MavsdkVehicle
+
         return MavsdkVehicle(name, link, sysid, flavour, **options)
     if backend == "pymavlink":
         from coopnav_mav.mavlink.pymavlink_vehicle import PymavlinkVehicle
+
         return PymavlinkVehicle(name, link, sysid, flavour, **options)
     raise ValueError(f"unknown backend {backend!r}")
 
 
 __all__ = [
-    "ARDUPILOT", "PX4", "Autopilot", "CommandError", "CommandResult", "Flavour",
-    "Geodetic", "LandedState", "MavlinkLink", "Ned", "Telemetry", "UrlError", "Vehicle",
-    "VehicleError", "arm_when_ready", "flavour_of", "goto", "make_vehicle", "normalize_url",
+    "ARDUPILOT",
+    "PX4",
+    "Autopilot",
+    "CommandError",
+    "CommandResult",
+    "Flavour",
+    "Geodetic",
+    "LandedState",
+    "MavlinkLink",
+    "Ned",
+    "Telemetry",
+    "UrlError",
+    "Vehicle",
+    "VehicleError",
+    "arm_when_ready",
+    "flavour_of",
+    "goto",
+    "make_vehicle",
+    "normalize_url",
     "wait_landed",
 ]

@@ -18,9 +18,11 @@ from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
 
 POSITION_TYPES = ("LOCAL_POSITION_NED", "GLOBAL_POSITION_INT")
 SETPOINT_TYPES = ("SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT")
-POSITION_IGNORED = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
-                    | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
-                    | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE)
+POSITION_IGNORED = (
+    mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+    | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE
+)
 """type_mask bits that mark a setpoint's position fields unused."""
 
 MAX_JUMP_WINDOW_S = 1.0
@@ -114,7 +116,7 @@ class TelemetryGuard:
         here = Geodetic(lat, lon, alt)
         if armed and s.glob is not None:
             d = ned_offset(s.glob, here)
-            jump = math.sqrt(d.north ** 2 + d.east ** 2 + d.down ** 2)
+            jump = math.sqrt(d.north**2 + d.east**2 + d.down**2)
             if jump > self.plausibility.allowed_m(self._gap(s.glob_at, now)):
                 return f"jump of {jump:.1f} m"
         s.glob, s.glob_at = here, now
@@ -132,14 +134,18 @@ class Fence:
 
     def contains(self, p: Ned) -> bool:
         """Whether ``p`` is finite and inside the box."""
-        return all(math.isfinite(v) and lo <= v <= hi for v, (lo, hi) in
-                   ((p.north, self.north), (p.east, self.east), (p.down, self.down)))
+        return all(
+            math.isfinite(v) and lo <= v <= hi
+            for v, (lo, hi) in ((p.north, self.north), (p.east, self.east), (p.down, self.down))
+        )
 
     def shifted(self, by: Ned) -> Fence:
         """The same box seen from a frame whose origin lies at ``-by`` (``p + by`` inside)."""
-        return Fence((self.north[0] + by.north, self.north[1] + by.north),
-                     (self.east[0] + by.east, self.east[1] + by.east),
-                     (self.down[0] + by.down, self.down[1] + by.down))
+        return Fence(
+            (self.north[0] + by.north, self.north[1] + by.north),
+            (self.east[0] + by.east, self.east[1] + by.east),
+            (self.down[0] + by.down, self.down[1] + by.down),
+        )
 
     def to_json(self) -> dict[str, list[float]]:
         """The box for the mission log."""
@@ -158,6 +164,7 @@ class Fence:
             return None  # velocity or acceleration only: finite is all a box can say
         p = Ned(msg.x, msg.y, msg.z)
         if not self.contains(p):
-            return (f"target [{p.north:.1f}, {p.east:.1f}, {p.down:.1f}] lies outside the "
-                    "mission fence")
+            return (
+                f"target [{p.north:.1f}, {p.east:.1f}, {p.down:.1f}] lies outside the mission fence"
+            )
         return None

@@ -121,14 +121,20 @@ def probe_udp_port(device: str) -> None:
 def _log_bad_data(url: str, msg: Message, address: tuple[str, int] | None = None) -> None:
     """Log a dropped frame pymavlink could not parse (a bad CRC, an unknown message id)."""
     came = f" from {address[0]}:{address[1]}" if address else ""
-    logger.debug("%s: dropped a frame%s that does not parse: %s", url, came,
-              getattr(msg, "reason", "bad data"))
+    logger.debug(
+        "%s: dropped a frame%s that does not parse: %s",
+        url,
+        came,
+        getattr(msg, "reason", "bad data"),
+    )
 
 
 def _is_vehicle_heartbeat(msg: Message) -> bool:
-    return (msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1
-            and msg.type != mavlink.MAV_TYPE_GCS
-            and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID)
+    return (
+        msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1
+        and msg.type != mavlink.MAV_TYPE_GCS
+        and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID
+    )
 
 
 class MavlinkLink:
@@ -146,10 +152,17 @@ class MavlinkLink:
     vehicles' heartbeats (signed ones, when signatures are required) came from.
     """
 
-    def __init__(self, url: str, *, heartbeat: bool = True, stream_hz: float = 20.0,
-                 time_scale: float = 1.0, gcs_sysid: int = GCS_SYSID,
-                 plausibility: Plausibility | None = None,
-                 signing: Signing | None = None) -> None:
+    def __init__(
+        self,
+        url: str,
+        *,
+        heartbeat: bool = True,
+        stream_hz: float = 20.0,
+        time_scale: float = 1.0,
+        gcs_sysid: int = GCS_SYSID,
+        plausibility: Plausibility | None = None,
+        signing: Signing | None = None,
+    ) -> None:
         self.url = url
         self.device = normalize_url(url)
         self.signing = signing
@@ -188,13 +201,15 @@ class MavlinkLink:
         ``udpin`` port is already taken."""
         probe_udp_port(self.device)
         self._conn = mavutil.mavlink_connection(
-            self.device, source_system=self.gcs_sysid, source_component=GCS_COMPID,
-            autoreconnect=True)
+            self.device,
+            source_system=self.gcs_sysid,
+            source_component=GCS_COMPID,
+            autoreconnect=True,
+        )
         if self.signing is not None:  # MAVLink 2 from the first frame: only it is signed
             self._conn.auto_mavlink_version(bytes([STX_V2]))
         for target in (self._read_loop, self._tick_loop):
-            thread = threading.Thread(target=target, name=f"mavlink-{target.__name__}",
-                                      daemon=True)
+            thread = threading.Thread(target=target, name=f"mavlink-{target.__name__}", daemon=True)
             thread.start()
             self._threads.append(thread)
         return self
@@ -277,15 +292,20 @@ class MavlinkLink:
                 self._cond.wait(min(remaining, 0.1))
             return True
 
-    def wait_vehicles(self, count: int, timeout_s: float, required: Collection[int] = ()
-                      ) -> list[int]:
+    def wait_vehicles(
+        self, count: int, timeout_s: float, required: Collection[int] = ()
+    ) -> list[int]:
         """Wait for heartbeats of ``count`` autopilots, the ``required`` system ids among
         them; every system id seen, sorted (fewer than ``count`` on timeout)."""
+
         def seen() -> list[int]:
-            return sorted(s.sysid for s in self._states.values()
-                          if s.heartbeat is not None and s.heartbeat_age() < timeout_s + 1)
-        self.wait_for(lambda: len(seen()) >= count and set(required) <= set(seen()),
-                      timeout_s)
+            return sorted(
+                s.sysid
+                for s in self._states.values()
+                if s.heartbeat is not None and s.heartbeat_age() < timeout_s + 1
+            )
+
+        self.wait_for(lambda: len(seen()) >= count and set(required) <= set(seen()), timeout_s)
         with self._cond:
             return seen()
 
@@ -293,8 +313,10 @@ class MavlinkLink:
         """Why signing keeps us from flying ``sysid``, as the end of a sentence (None: it
         does not): it signs and we do not, so it would drop every command of ours."""
         if self.signing is None and self.state(sysid).signs:
-            return ("signs its MAVLink messages, so it would drop our unsigned commands; give "
-                    "its key with --signing-key FILE or [ground_station] signing_key")
+            return (
+                "signs its MAVLink messages, so it would drop our unsigned commands; give "
+                "its key with --signing-key FILE or [ground_station] signing_key"
+            )
         return None
 
     def dropped_note(self) -> str:
@@ -304,8 +326,10 @@ class MavlinkLink:
         dropped = sum(s.unsigned + s.badly_signed for s in states)
         if self.signing is None or not self.signing.require_signed or not dropped:
             return ""
-        return (f" ({dropped} frames without a valid signature were dropped, the last with "
-                f"{states[-1].signing_reason}; is the vehicle keyed with our key?)")
+        return (
+            f" ({dropped} frames without a valid signature were dropped, the last with "
+            f"{states[-1].signing_reason}; is the vehicle keyed with our key?)"
+        )
 
     # -- sending ----------------------------------------------------------------------
     def _blocked(self, msg: Message) -> bool:
@@ -369,8 +393,16 @@ class MavlinkLink:
                 logger.debug("%s: sending to %s:%d failed: %s", self.url, *address, exc)
         return frame
 
-    def command_long(self, sysid: int, command: int, params: list[float], *,
-                     timeout_s: float = 0.5, retries: int = 5, compid: int = 1) -> CommandResult:
+    def command_long(
+        self,
+        sysid: int,
+        command: int,
+        params: list[float],
+        *,
+        timeout_s: float = 0.5,
+        retries: int = 5,
+        compid: int = 1,
+    ) -> CommandResult:
         """Send COMMAND_LONG until its COMMAND_ACK (confirmation counts the retries).
 
         Only an ACK from ``sysid``/``compid`` for this command id, addressed to us, while
@@ -388,12 +420,16 @@ class MavlinkLink:
         with self._cond:
             state.pending[command] = pending
         for confirmation in range(retries):
-            self.send(self._conn.mav.command_long_encode(
-                sysid, compid, command, min(confirmation, 255), *p))
+            self.send(
+                self._conn.mav.command_long_encode(
+                    sysid, compid, command, min(confirmation, 255), *p
+                )
+            )
             deadline = time.monotonic() + timeout_s
             while True:
-                if not self.wait_for(lambda: pending.result is not None,
-                                     deadline - time.monotonic()):
+                if not self.wait_for(
+                    lambda: pending.result is not None, deadline - time.monotonic()
+                ):
                     break
                 with self._cond:
                     result = pending.result
@@ -410,8 +446,13 @@ class MavlinkLink:
 
     def set_message_interval(self, sysid: int, msg_id: int, rate_hz: float) -> CommandResult:
         """Ask ``sysid`` for message ``msg_id`` at ``rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL)."""
-        return self.command_long(sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
-                                 [msg_id, 1e6 / rate_hz], timeout_s=0.3, retries=3)
+        return self.command_long(
+            sysid,
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+            [msg_id, 1e6 / rate_hz],
+            timeout_s=0.3,
+            retries=3,
+        )
 
     def encoder(self) -> Any:
         """The pymavlink encoder (``*_encode`` methods) of this link."""
@@ -445,7 +486,8 @@ class MavlinkLink:
             taps = [t for s, ts in self._taps.items() if sysid in (0, s) for t in ts]
             if sysid == 0 or not taps:
                 self._backlog.setdefault(sysid, deque(maxlen=BACKLOG_FRAMES)).append(
-                    (time.time_ns() // 1000, frame))
+                    (time.time_ns() // 1000, frame)
+                )
         for tap in taps:
             tap.write_frame(frame)
 
@@ -458,8 +500,12 @@ class MavlinkLink:
             try:
                 msg = self._conn.recv_match(blocking=True, timeout=0.05)
             except (OSError, ValueError) as exc:
-                logger.log(logging.DEBUG if failing else logging.INFO,
-                           "%s: reading failed (%s); retrying", self.url, exc)
+                logger.log(
+                    logging.DEBUG if failing else logging.INFO,
+                    "%s: reading failed (%s); retrying",
+                    self.url,
+                    exc,
+                )
                 failing = True
                 time.sleep(0.05)  # a tcp link being re-established
                 continue
@@ -511,15 +557,17 @@ class MavlinkLink:
                     state.unsigned += 1
                 state.signing_reason = verdict.reason
                 if not verdict.ok:
-                    logger.debug("%s: dropped a %s from sysid %d: %s", self.url, kind, sysid,
-                              verdict.reason)
+                    logger.debug(
+                        "%s: dropped a %s from sysid %d: %s", self.url, kind, sysid, verdict.reason
+                    )
                     return
             hb = state.heartbeat
             armed = hb is not None and bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
             believed = self.guard.admit(sysid, msg, now, armed)
             if not believed:
-                logger.debug("%s: the telemetry guard dropped a %s from sysid %d", self.url, kind,
-                          sysid)
+                logger.debug(
+                    "%s: the telemetry guard dropped a %s from sysid %d", self.url, kind, sysid
+                )
             if believed:
                 state.messages[kind] = msg
                 if kind == "LOCAL_POSITION_NED":
@@ -559,11 +607,20 @@ class MavlinkLink:
         if target != self.gcs_sysid and target != 0:
             return  # MAVSDK's own command: it matches its ACKs itself
         pending = state.pending.get(msg.command)
-        if (pending is None or pending.answered_at >= 0 or pending.result is not None
-                or msg.get_srcComponent() != pending.compid):
+        if (
+            pending is None
+            or pending.answered_at >= 0
+            or pending.result is not None
+            or msg.get_srcComponent() != pending.compid
+        ):
             state.stray_acks += 1
-            logger.debug("%s: stray COMMAND_ACK of command %d from sysid %d (result %d)", self.url,
-                      msg.command, state.sysid, msg.result)
+            logger.debug(
+                "%s: stray COMMAND_ACK of command %d from sysid %d (result %d)",
+                self.url,
+                msg.command,
+                state.sysid,
+                msg.result,
+            )
             return
         pending.result = msg.result
 
@@ -573,9 +630,15 @@ class MavlinkLink:
             now = time.monotonic()
             if self._heartbeat and now >= next_heartbeat:
                 next_heartbeat = now + self._heartbeat_period
-                self.send(self._conn.mav.heartbeat_encode(
-                    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                    mavlink.MAV_STATE_ACTIVE))
+                self.send(
+                    self._conn.mav.heartbeat_encode(
+                        mavlink.MAV_TYPE_GCS,
+                        mavlink.MAV_AUTOPILOT_INVALID,
+                        0,
+                        0,
+                        mavlink.MAV_STATE_ACTIVE,
+                    )
+                )
             with self._cond:
                 makers = list(self._streams.values())
             for make in makers:

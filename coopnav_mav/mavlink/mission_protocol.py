@@ -57,32 +57,55 @@ class MissionItem:
     @classmethod
     def of(cls, msg: Message) -> MissionItem:
         """The item a MISSION_ITEM_INT carries."""
-        return cls(msg.command, msg.frame, (msg.param1, msg.param2, msg.param3, msg.param4),
-                   msg.x, msg.y, msg.z, msg.autocontinue)
+        return cls(
+            msg.command,
+            msg.frame,
+            (msg.param1, msg.param2, msg.param3, msg.param4),
+            msg.x,
+            msg.y,
+            msg.z,
+            msg.autocontinue,
+        )
 
 
 def fence_polygon(vertices: Sequence[tuple[float, float]]) -> list[MissionItem]:
     """An inclusion polygon of (lat, lon) vertices as fence items (param1: the count)."""
     n = len(vertices)
-    return [MissionItem(mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                        mavlink.MAV_FRAME_GLOBAL, (float(n), 0.0, 0.0, 0.0),
-                        round(lat * 1e7), round(lon * 1e7), 0.0, 0)
-            for lat, lon in vertices]
+    return [
+        MissionItem(
+            mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+            mavlink.MAV_FRAME_GLOBAL,
+            (float(n), 0.0, 0.0, 0.0),
+            round(lat * 1e7),
+            round(lon * 1e7),
+            0.0,
+            0,
+        )
+        for lat, lon in vertices
+    ]
 
 
 class MissionClient:
     """The mission and parameter protocols with one vehicle (``sysid``, component 1)."""
 
-    def __init__(self, link: MavlinkLink, sysid: int, *, timeout_s: float = 0.5,
-                 retries: int = 6, compid: int = 1) -> None:
+    def __init__(
+        self,
+        link: MavlinkLink,
+        sysid: int,
+        *,
+        timeout_s: float = 0.5,
+        retries: int = 6,
+        compid: int = 1,
+    ) -> None:
         self.link, self.sysid, self.compid = link, sysid, compid
         self.timeout_s, self.retries = timeout_s, retries
 
     def _send(self, msg: Message) -> None:
         self.link.send(msg)
 
-    def _await(self, inbox: queue.Queue[Message], resend: Message,
-               accept: Callable[[Message], bool]) -> Message:
+    def _await(
+        self, inbox: queue.Queue[Message], resend: Message, accept: Callable[[Message], bool]
+    ) -> Message:
         """The first message of ``inbox`` for which ``accept(msg)`` holds, sending
         ``resend`` first and again after each ``timeout_s`` without one."""
         for _ in range(self.retries):
@@ -95,19 +118,26 @@ class MissionClient:
                     break
                 if accept(msg):
                     return msg
-        raise MissionProtocolError(f"vehicle {self.sysid} did not answer {resend.get_type()} "
-                                   f"({self.retries} tries)")
+        raise MissionProtocolError(
+            f"vehicle {self.sysid} did not answer {resend.get_type()} ({self.retries} tries)"
+        )
 
     def _for_us(self, msg: Message, mission_type: MissionType) -> bool:
-        return (getattr(msg, "target_system", 0) in (0, self.link.gcs_sysid)
-                and getattr(msg, "mission_type", 0) == mission_type)
+        return (
+            getattr(msg, "target_system", 0) in (0, self.link.gcs_sysid)
+            and getattr(msg, "mission_type", 0) == mission_type
+        )
 
     def _is_item(self, msg: Message, seq: int, mission_type: MissionType) -> bool:
-        return (msg.get_type() == "MISSION_ITEM_INT" and msg.seq == seq
-                and self._for_us(msg, mission_type))
+        return (
+            msg.get_type() == "MISSION_ITEM_INT"
+            and msg.seq == seq
+            and self._for_us(msg, mission_type)
+        )
 
-    def upload(self, mission_type: MissionType, items: Sequence[MissionItem],
-               attempts: int = 3) -> None:
+    def upload(
+        self, mission_type: MissionType, items: Sequence[MissionItem], attempts: int = 3
+    ) -> None:
         """Replace the vehicle's ``mission_type`` list with ``items``; a transfer that
         stalls (a vehicle that does not ask again for an item whose request was lost) is
         started over from MISSION_COUNT, up to ``attempts`` times."""
@@ -129,45 +159,67 @@ class MissionClient:
                     if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                         raise MissionProtocolError(
                             f"vehicle {self.sysid} refused the {mission_type.name.lower()} "
-                            f"upload (MAV_MISSION_RESULT {msg.type})")
+                            f"upload (MAV_MISSION_RESULT {msg.type})"
+                        )
                     return
                 if not 0 <= msg.seq < len(items):
-                    raise MissionProtocolError(f"vehicle {self.sysid} asked for item "
-                                               f"{msg.seq} of {len(items)}")
+                    raise MissionProtocolError(
+                        f"vehicle {self.sysid} asked for item {msg.seq} of {len(items)}"
+                    )
                 item = items[msg.seq]
                 last = mav.mission_item_int_encode(
-                    self.sysid, self.compid, msg.seq, item.frame, item.command, 0,
-                    item.autocontinue, *item.params, item.x, item.y, item.z, mission_type)
+                    self.sysid,
+                    self.compid,
+                    msg.seq,
+                    item.frame,
+                    item.command,
+                    0,
+                    item.autocontinue,
+                    *item.params,
+                    item.x,
+                    item.y,
+                    item.z,
+                    mission_type,
+                )
 
     def download(self, mission_type: MissionType) -> list[MissionItem]:
         """The vehicle's ``mission_type`` list."""
         mav = self.link.encoder()
         with self.link.receive(self.sysid, ("MISSION_COUNT", "MISSION_ITEM_INT")) as inbox:
             count = self._await(
-                inbox, mav.mission_request_list_encode(self.sysid, self.compid, mission_type),
-                lambda m: m.get_type() == "MISSION_COUNT" and self._for_us(m, mission_type)
+                inbox,
+                mav.mission_request_list_encode(self.sysid, self.compid, mission_type),
+                lambda m: m.get_type() == "MISSION_COUNT" and self._for_us(m, mission_type),
             ).count
             items = []
             for seq in range(count):
                 msg = self._await(
-                    inbox, mav.mission_request_int_encode(self.sysid, self.compid, seq,
-                                                          mission_type),
-                    functools.partial(self._is_item, seq=seq, mission_type=mission_type))
+                    inbox,
+                    mav.mission_request_int_encode(self.sysid, self.compid, seq, mission_type),
+                    functools.partial(self._is_item, seq=seq, mission_type=mission_type),
+                )
                 items.append(MissionItem.of(msg))
-        self._send(mav.mission_ack_encode(self.sysid, self.compid,
-                                          mavlink.MAV_MISSION_ACCEPTED, mission_type))
+        self._send(
+            mav.mission_ack_encode(
+                self.sysid, self.compid, mavlink.MAV_MISSION_ACCEPTED, mission_type
+            )
+        )
         return items
 
     def set_param(self, name: str, value: float, param_type: int, bytewise: bool) -> float:
         """Write one parameter; the value the vehicle echoes (PARAM_VALUE)."""
-        wire = (struct.unpack("<f", struct.pack("<i", int(value)))[0]
-                if bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32 else float(value))
+        wire = (
+            struct.unpack("<f", struct.pack("<i", int(value)))[0]
+            if bytewise and param_type != mavlink.MAV_PARAM_TYPE_REAL32
+            else float(value)
+        )
         mav = self.link.encoder()
         with self.link.receive(self.sysid, ("PARAM_VALUE",)) as inbox:
             msg = self._await(
-                inbox, mav.param_set_encode(self.sysid, self.compid, name.encode(), wire,
-                                            param_type),
-                lambda m: _param_name(m) == name)
+                inbox,
+                mav.param_set_encode(self.sysid, self.compid, name.encode(), wire, param_type),
+                lambda m: _param_name(m) == name,
+            )
         if bytewise and msg.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
             return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
         return float(msg.param_value)
@@ -178,8 +230,13 @@ def _param_name(msg: Message) -> str:
     return (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\x00")
 
 
-def install_geofence(link: MavlinkLink, sysid: int, autopilot: Autopilot,
-                     polygon: Sequence[tuple[float, float]], ceiling_m: float) -> None:
+def install_geofence(
+    link: MavlinkLink,
+    sysid: int,
+    autopilot: Autopilot,
+    polygon: Sequence[tuple[float, float]],
+    ceiling_m: float,
+) -> None:
     """Upload the inclusion ``polygon`` ((lat, lon) vertices) as the vehicle's fence, enable
     it with ``ceiling_m`` (metres above home), and read both back; raise
     ``MissionProtocolError`` unless the vehicle holds exactly that."""
@@ -188,12 +245,14 @@ def install_geofence(link: MavlinkLink, sysid: int, autopilot: Autopilot,
     client.upload(MissionType.FENCE, items)
     back = client.download(MissionType.FENCE)
     if [(i.command, i.x, i.y, i.params[0]) for i in back] != [
-            (i.command, i.x, i.y, i.params[0]) for i in items]:
-        raise MissionProtocolError(f"vehicle {sysid} holds another fence than the one "
-                                   f"uploaded ({len(back)} items read back, {len(items)} sent)")
+        (i.command, i.x, i.y, i.params[0]) for i in items
+    ]:
+        raise MissionProtocolError(
+            f"vehicle {sysid} holds another fence than the one "
+            f"uploaded ({len(back)} items read back, {len(items)} sent)"
+        )
     flavour = flavour_of(autopilot)
     for name, value, ptype in flavour.fence_params(ceiling_m):
         echoed = client.set_param(name, value, ptype, flavour.bytewise_params)
         if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
-            raise MissionProtocolError(f"vehicle {sysid} kept {name} at {echoed:g}, not "
-                                       f"{value:g}")
+            raise MissionProtocolError(f"vehicle {sysid} kept {name} at {echoed:g}, not {value:g}")

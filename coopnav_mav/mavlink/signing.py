@@ -50,8 +50,9 @@ def read_key(path: str | Path) -> bytes:
     try:
         data = Path(path).read_bytes()
     except OSError as exc:
-        raise SigningKeyError(f"signing key {path} cannot be read ({exc.strerror or exc})"
-                              ) from None
+        raise SigningKeyError(
+            f"signing key {path} cannot be read ({exc.strerror or exc})"
+        ) from None
     text = data.decode("utf-8", errors="replace").strip()
     if len(text) == 64 and all(c in "0123456789abcdefABCDEF" for c in text):
         return bytes.fromhex(text)
@@ -59,8 +60,9 @@ def read_key(path: str | Path) -> bytes:
         return data  # binary, not a line of text
     line = text.splitlines()[0].strip() if text else ""
     if not line:
-        raise SigningKeyError(f"signing key {path} is empty; write a passphrase or 64 hex "
-                              "digits in it")
+        raise SigningKeyError(
+            f"signing key {path} is empty; write a passphrase or 64 hex digits in it"
+        )
     return passphrase_key(line)
 
 
@@ -122,7 +124,7 @@ class Signing:
         msg_type = mavlink2.mavlink_map.get(frame_ids(frame)[2])
         if msg_type is None:
             return frame
-        body = bytearray(frame[:HEADER_LEN + frame[1]])
+        body = bytearray(frame[: HEADER_LEN + frame[1]])
         body[2] |= IFLAG_SIGNED
         crc = mavlink2.x25crc(body[1:])
         crc.accumulate(bytes([msg_type.crc_extra]))
@@ -151,8 +153,7 @@ class Signing:
             last = self.streams.get(stream)
             if last is not None and stamp <= last:
                 return self._refuse("a replayed timestamp")
-            if last is None and stamp + NEW_STREAM_WINDOW < max(self.timestamp,
-                                                               now_timestamp()):
+            if last is None and stamp + NEW_STREAM_WINDOW < max(self.timestamp, now_timestamp()):
                 return self._refuse("a stale timestamp")
             self.streams[stream] = stamp
             self.timestamp = max(self.timestamp, stamp)

@@ -98,8 +98,10 @@ def flown_mission(run_dir: str | Path) -> FlownMission:
             raise ReportError(f"{run}: no {role}.tlog, so no flown track to export")
         tracks[role], autopilots[role] = _fixes(run / f"{role}.tlog")
     if not tracks["low"]:
-        raise ReportError(f"{run / 'low.tlog'}: holds no GLOBAL_POSITION_INT, so the "
-                          "mission cannot be placed on the earth")
+        raise ReportError(
+            f"{run / 'low.tlog'}: holds no GLOBAL_POSITION_INT, so the "
+            "mission cannot be placed on the earth"
+        )
     return _geometry(log, tracks, autopilots["low"])
 
 
@@ -128,16 +130,25 @@ def _geometry(log: RunLog, tracks: dict[str, list[Fix]], autopilot: int) -> Flow
     low_altitude = frames.altitudes["low"] if frames is not None else 2.0
 
     def cells(kind: Cell) -> list[Ring]:
-        return [geo.ring_wgs84(geo.corners(x0 - 1, y - 1, x1, y)) for y, x0, x1 in
-                _runs(grid, kind)]
+        return [
+            geo.ring_wgs84(geo.corners(x0 - 1, y - 1, x1, y)) for y, x0, x1 in _runs(grid, kind)
+        ]
 
     return FlownMission(
-        name=setup.name, tracks=tracks,
+        name=setup.name,
+        tracks=tracks,
         boundary=geo.ring_wgs84(geo.corners(0, 0, grid.width, grid.height)),
-        obstacles=cells(Cell.OBSTACLE), rings=cells(Cell.BOUNDARY), fence=fence,
-        start=geo.cell_wgs84(start), target=geo.cell_wgs84(setup.target),
-        path=[geo.cell_wgs84(c) for c in log.path], low_altitude_m=low_altitude,
-        end_action=setup.end_action, autopilot=autopilot, home=tracks["low"][0])
+        obstacles=cells(Cell.OBSTACLE),
+        rings=cells(Cell.BOUNDARY),
+        fence=fence,
+        start=geo.cell_wgs84(start),
+        target=geo.cell_wgs84(setup.target),
+        path=[geo.cell_wgs84(c) for c in log.path],
+        low_altitude_m=low_altitude,
+        end_action=setup.end_action,
+        autopilot=autopilot,
+        home=tracks["low"][0],
+    )
 
 
 def _last(events: Iterable[EventRecord], kind: type[E]) -> E | None:
@@ -155,22 +166,35 @@ def to_geojson(f: FlownMission) -> dict[str, Any]:
     boundary and fence (Polygon), obstacles and boundary rings (MultiPolygon), start and
     target (Point); each feature's ``name`` and ``kind`` in its properties. Exterior rings
     run counter-clockwise, as RFC 7946 asks."""
-    def feature(kind: str, name: str, geometry: dict[str, Any]) -> dict[str, Any]:
-        return {"type": "Feature", "properties": {"name": name, "kind": kind},
-                "geometry": geometry}
 
-    features = [feature("track", f"{role} vehicle", {
-        "type": "LineString", "coordinates": [[lon, lat, alt] for lat, lon, alt in fixes]})
-        for role, fixes in f.tracks.items() if len(fixes) >= 2]
-    features.append(feature("boundary", "map", {"type": "Polygon",
-                                                "coordinates": [_closed(f.boundary)]}))
+    def feature(kind: str, name: str, geometry: dict[str, Any]) -> dict[str, Any]:
+        return {"type": "Feature", "properties": {"name": name, "kind": kind}, "geometry": geometry}
+
+    features = [
+        feature(
+            "track",
+            f"{role} vehicle",
+            {"type": "LineString", "coordinates": [[lon, lat, alt] for lat, lon, alt in fixes]},
+        )
+        for role, fixes in f.tracks.items()
+        if len(fixes) >= 2
+    ]
+    features.append(
+        feature("boundary", "map", {"type": "Polygon", "coordinates": [_closed(f.boundary)]})
+    )
     for kind, rings in (("obstacles", f.obstacles), ("rings", f.rings)):
         if rings:
-            features.append(feature(kind, kind, {
-                "type": "MultiPolygon", "coordinates": [[_closed(r)] for r in rings]}))
+            features.append(
+                feature(
+                    kind,
+                    kind,
+                    {"type": "MultiPolygon", "coordinates": [[_closed(r)] for r in rings]},
+                )
+            )
     if f.fence:
-        features.append(feature("fence", "fence", {"type": "Polygon",
-                                                   "coordinates": [_closed(f.fence)]}))
+        features.append(
+            feature("fence", "fence", {"type": "Polygon", "coordinates": [_closed(f.fence)]})
+        )
     for kind, (lat, lon) in (("start", f.start), ("target", f.target)):
         features.append(feature(kind, kind, {"type": "Point", "coordinates": [lon, lat]}))
     return {"type": "FeatureCollection", "name": f.name, "features": features}
@@ -187,8 +211,7 @@ def to_kml(f: FlownMission) -> bytes:
         return e
 
     def coords(points: list[tuple[float, ...]]) -> str:
-        return " ".join(",".join(f"{v:.8f}".rstrip("0").rstrip(".") for v in p)
-                        for p in points)
+        return " ".join(",".join(f"{v:.8f}".rstrip("0").rstrip(".") for v in p) for p in points)
 
     def polygon(parent: ET.Element, ring: Ring) -> None:
         outer = el(el(el(parent, "Polygon"), "outerBoundaryIs"), "LinearRing")
@@ -203,8 +226,12 @@ def to_kml(f: FlownMission) -> bytes:
         line = el(mark, "LineString")
         el(line, "altitudeMode", "absolute")
         el(line, "coordinates", coords([(lon, lat, alt) for lat, lon, alt in fixes]))
-    for name, rings in (("map", [f.boundary]), ("fence", [f.fence] if f.fence else []),
-                        ("obstacles", f.obstacles), ("rings", f.rings)):
+    for name, rings in (
+        ("map", [f.boundary]),
+        ("fence", [f.fence] if f.fence else []),
+        ("obstacles", f.obstacles),
+        ("rings", f.rings),
+    ):
         if not rings:
             continue
         mark = el(doc, "Placemark")
@@ -221,10 +248,17 @@ def to_kml(f: FlownMission) -> bytes:
 
 def _item(seq: int, command: int, at: LatLon, altitude: float) -> dict[str, Any]:
     """One QGroundControl SimpleItem (relative altitude)."""
-    return {"AMSLAltAboveTerrain": None, "Altitude": altitude, "AltitudeMode": 1,
-            "autoContinue": True, "command": command, "doJumpId": seq + 1,
-            "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            "params": [0, 0, 0, None, at[0], at[1], altitude], "type": "SimpleItem"}
+    return {
+        "AMSLAltAboveTerrain": None,
+        "Altitude": altitude,
+        "AltitudeMode": 1,
+        "autoContinue": True,
+        "command": command,
+        "doJumpId": seq + 1,
+        "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        "params": [0, 0, 0, None, at[0], at[1], altitude],
+        "type": "SimpleItem",
+    }
 
 
 def to_plan(f: FlownMission) -> dict[str, Any]:
@@ -236,26 +270,44 @@ def to_plan(f: FlownMission) -> dict[str, Any]:
     items += [_item(i + 1, MAV_CMD_NAV_WAYPOINT, p, alt) for i, p in enumerate(f.path)]
     end = MAV_CMD_NAV_LAND if f.end_action == "land" else MAV_CMD_NAV_RTL
     items.append(_item(len(items), end, f.target if end == MAV_CMD_NAV_LAND else (0, 0), 0))
-    polygons = ([{"inclusion": True, "polygon": [[lat, lon] for lat, lon in f.fence],
-                  "version": 1}] if f.fence else [])
+    polygons = (
+        [{"inclusion": True, "polygon": [[lat, lon] for lat, lon in f.fence], "version": 1}]
+        if f.fence
+        else []
+    )
     return {
-        "fileType": "Plan", "groundStation": "QGroundControl", "version": 1,
-        "mission": {"version": 2, "firmwareType": f.autopilot,
-                    "vehicleType": QGC_QUADROTOR, "cruiseSpeed": 15, "hoverSpeed": 5,
-                    "globalPlanAltitudeMode": 1, "plannedHomePosition": list(f.home),
-                    "items": items},
+        "fileType": "Plan",
+        "groundStation": "QGroundControl",
+        "version": 1,
+        "mission": {
+            "version": 2,
+            "firmwareType": f.autopilot,
+            "vehicleType": QGC_QUADROTOR,
+            "cruiseSpeed": 15,
+            "hoverSpeed": 5,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": list(f.home),
+            "items": items,
+        },
         "geoFence": {"version": 2, "circles": [], "polygons": polygons},
         "rallyPoints": {"version": 2, "points": []},
     }
 
 
-def export_run(run_dir: str | Path, *, kml: str | Path | None = None,
-               geojson: str | Path | None = None, plan: str | Path | None = None) -> None:
+def export_run(
+    run_dir: str | Path,
+    *,
+    kml: str | Path | None = None,
+    geojson: str | Path | None = None,
+    plan: str | Path | None = None,
+) -> None:
     """Write the asked-for exports of one run (a missing folder is created)."""
     flown = flown_mission(run_dir)
-    outputs = ((kml, lambda: to_kml(flown)),
-               (geojson, lambda: json.dumps(to_geojson(flown), indent=1).encode()),
-               (plan, lambda: json.dumps(to_plan(flown), indent=4).encode()))
+    outputs = (
+        (kml, lambda: to_kml(flown)),
+        (geojson, lambda: json.dumps(to_geojson(flown), indent=1).encode()),
+        (plan, lambda: json.dumps(to_plan(flown), indent=4).encode()),
+    )
     for path, render in outputs:
         if path is None:
             continue

@@ -29,8 +29,9 @@ FENCE_FLOOR_M = 1.0
 vehicle standing a little lower than the start cell)."""
 
 
-def high_altitude(radius: int, cell_size_m: float, fov_deg: float, low_altitude_m: float,
-                  separation_m: float) -> float:
+def high_altitude(
+    radius: int, cell_size_m: float, fov_deg: float, low_altitude_m: float, separation_m: float
+) -> float:
     """``h = r * s / tan(fov / 2)``: the camera sees half-width r cells; never below the low
     vehicle's altitude plus the separation margin."""
     h = radius * cell_size_m / math.tan(math.radians(fov_deg) / 2)
@@ -75,8 +76,9 @@ class VehicleFrame:
     def to_local(self, mission: Ned) -> Ned:
         """A mission-frame point in this vehicle's local frame."""
         o, (kn, ke) = self.origin_in_mission, self.scale
-        return Ned((mission.north - o.north) * kn, (mission.east - o.east) * ke,
-                   mission.down - o.down)
+        return Ned(
+            (mission.north - o.north) * kn, (mission.east - o.east) * ke, mission.down - o.down
+        )
 
     def to_mission(self, local: Ned) -> Ned:
         """A point of this vehicle's local frame in the mission frame."""
@@ -86,9 +88,11 @@ class VehicleFrame:
     def local_fence(self, fence: Fence) -> Fence:
         """The mission-frame box ``fence`` in this vehicle's local frame."""
         o, (kn, ke) = self.origin_in_mission, self.scale
-        return Fence(((fence.north[0] - o.north) * kn, (fence.north[1] - o.north) * kn),
-                     ((fence.east[0] - o.east) * ke, (fence.east[1] - o.east) * ke),
-                     (fence.down[0] - o.down, fence.down[1] - o.down))
+        return Fence(
+            ((fence.north[0] - o.north) * kn, (fence.north[1] - o.north) * kn),
+            ((fence.east[0] - o.east) * ke, (fence.east[1] - o.east) * ke),
+            (fence.down[0] - o.down, fence.down[1] - o.down),
+        )
 
 
 @dataclass(frozen=True)
@@ -122,37 +126,55 @@ class MissionFrame:
         scale = speed_m_s / math.hypot(nb - na, eb - ea)
         return Ned((nb - na) * scale, (eb - ea) * scale, 0.0)
 
-    def fence(self, width: int, height: int, margin_m: float, ceiling_m: float,
-              include: Iterable[Ned] = ()) -> Fence:
+    def fence(
+        self,
+        width: int,
+        height: int,
+        margin_m: float,
+        ceiling_m: float,
+        include: Iterable[Ned] = (),
+    ) -> Fence:
         """The mission volume in the mission frame: the box around the map's cells
         (1..width, 1..height) plus ``margin_m`` (and the points ``include``, each with the
         margin around: the launch points of a geo-referenced map), from
         :data:`FENCE_FLOOR_M` below ground up to ``ceiling_m``."""
         points = self.fence_ring(width, height, margin_m, include)
         norths, easts = [n for n, _ in points], [e for _, e in points]
-        return Fence((min(norths), max(norths)), (min(easts), max(easts)),
-                     (-ceiling_m, FENCE_FLOOR_M))
+        return Fence(
+            (min(norths), max(norths)), (min(easts), max(easts)), (-ceiling_m, FENCE_FLOOR_M)
+        )
 
-    def fence_ring(self, width: int, height: int, margin_m: float,
-                   include: Iterable[Ned] = ()) -> list[tuple[float, float]]:
+    def fence_ring(
+        self, width: int, height: int, margin_m: float, include: Iterable[Ned] = ()
+    ) -> list[tuple[float, float]]:
         """The mission area as a polygon of mission-frame (north, east) points, counter-
         clockwise: the convex hull of the map's cells plus ``margin_m`` (turned with the
         grid) and of the points ``include`` with the margin around (the transit)."""
         s, (x0, y0) = self.cell_size_m, self.start
         pad = s / 2 + margin_m
-        us, vs = ((1 - x0) * s - pad, (width - x0) * s + pad), ((1 - y0) * s - pad,
-                                                               (height - y0) * s + pad)
-        points = [rotate(u, v, self.heading_deg) for u, v in
-                  ((us[0], vs[0]), (us[1], vs[0]), (us[1], vs[1]), (us[0], vs[1]))]
-        points += [(p.north + dn, p.east + de) for p in include
-                   for dn in (-margin_m, margin_m) for de in (-margin_m, margin_m)]
+        us, vs = (
+            ((1 - x0) * s - pad, (width - x0) * s + pad),
+            ((1 - y0) * s - pad, (height - y0) * s + pad),
+        )
+        points = [
+            rotate(u, v, self.heading_deg)
+            for u, v in ((us[0], vs[0]), (us[1], vs[0]), (us[1], vs[1]), (us[0], vs[1]))
+        ]
+        points += [
+            (p.north + dn, p.east + de)
+            for p in include
+            for dn in (-margin_m, margin_m)
+            for de in (-margin_m, margin_m)
+        ]
         return convex_hull(points)
 
     def nearest_cell(self, point: Ned) -> Coord:
         """The cell whose centre is nearest to ``point`` (horizontally)."""
         u, v = unrotate(point.north, point.east, self.heading_deg)
-        return (self.start[0] + round(u / self.cell_size_m),
-                self.start[1] + round(v / self.cell_size_m))
+        return (
+            self.start[0] + round(u / self.cell_size_m),
+            self.start[1] + round(v / self.cell_size_m),
+        )
 
     def to_wgs84(self, point: Ned) -> tuple[float, float]:
         """Latitude / longitude of a mission-frame point (a geo-referenced map only)."""
@@ -160,8 +182,13 @@ class MissionFrame:
         n0, e0 = self.geo.cell_plane(self.start)
         return self.geo.to_wgs84(n0 + point.north, e0 + point.east)
 
-    def align(self, reference_takeoff: Ned, reference_origin: Geodetic | None,
-              vehicle_origin: Geodetic | None, altitude_m: float) -> VehicleFrame:
+    def align(
+        self,
+        reference_takeoff: Ned,
+        reference_origin: Geodetic | None,
+        vehicle_origin: Geodetic | None,
+        altitude_m: float,
+    ) -> VehicleFrame:
         """The frame of a vehicle whose local origin is ``vehicle_origin``.
 
         The reference (low) vehicle stood at ``reference_takeoff`` of its own frame, whose
@@ -177,11 +204,21 @@ class MissionFrame:
             n0, e0 = self.geo.cell_plane(self.start)
             north, east = self.geo.from_wgs84(vehicle_origin.lat, vehicle_origin.lon)
             ground = reference_origin.alt - reference_takeoff.down
-            return VehicleFrame(Ned(north - n0, east - e0, ground - vehicle_origin.alt),
-                                altitude_m, flat_earth_scale(vehicle_origin.lat))
-        shift = (ned_offset(reference_origin, vehicle_origin)
-                 if vehicle_origin is not None and reference_origin is not None
-                 else Ned(0.0, 0.0, 0.0))
-        return VehicleFrame(Ned(shift.north - reference_takeoff.north,
-                                shift.east - reference_takeoff.east,
-                                shift.down - reference_takeoff.down), altitude_m)
+            return VehicleFrame(
+                Ned(north - n0, east - e0, ground - vehicle_origin.alt),
+                altitude_m,
+                flat_earth_scale(vehicle_origin.lat),
+            )
+        shift = (
+            ned_offset(reference_origin, vehicle_origin)
+            if vehicle_origin is not None and reference_origin is not None
+            else Ned(0.0, 0.0, 0.0)
+        )
+        return VehicleFrame(
+            Ned(
+                shift.north - reference_takeoff.north,
+                shift.east - reference_takeoff.east,
+                shift.down - reference_takeoff.down,
+            ),
+            altitude_m,
+        )

@@ -52,7 +52,7 @@ def flat_earth_scale(lat: float) -> tuple[float, float]:
     and prime-vertical radius N differ from it by up to 0.7 %."""
     e2 = WGS84.f * (2 - WGS84.f)
     w = 1 - e2 * math.sin(math.radians(lat)) ** 2
-    meridional, prime_vertical = WGS84.a * (1 - e2) / w ** 1.5, WGS84.a / math.sqrt(w)
+    meridional, prime_vertical = WGS84.a * (1 - e2) / w**1.5, WGS84.a / math.sqrt(w)
     return EARTH_RADIUS_M / meridional, EARTH_RADIUS_M / prime_vertical
 
 
@@ -66,13 +66,16 @@ class GeoGrid:
     cell_size_m: float
 
     @classmethod
-    def through(cls, cell: Coord, centre: LatLon, heading_deg: float, cell_size_m: float
-                ) -> GeoGrid:
+    def through(
+        cls, cell: Coord, centre: LatLon, heading_deg: float, cell_size_m: float
+    ) -> GeoGrid:
         """The grid whose ``cell`` has its centre at ``centre``."""
-        north, east = rotate((cell[0] - 0.5) * cell_size_m, (cell[1] - 0.5) * cell_size_m,
-                             heading_deg)
-        g = WGS84.Direct(centre[0], centre[1], math.degrees(math.atan2(-east, -north)),
-                         math.hypot(north, east))
+        north, east = rotate(
+            (cell[0] - 0.5) * cell_size_m, (cell[1] - 0.5) * cell_size_m, heading_deg
+        )
+        g = WGS84.Direct(
+            centre[0], centre[1], math.degrees(math.atan2(-east, -north)), math.hypot(north, east)
+        )
         return cls((g["lat2"], g["lon2"]), heading_deg, cell_size_m)
 
     def plane(self, x: float, y: float) -> NorthEast:
@@ -93,8 +96,7 @@ class GeoGrid:
         """The WGS-84 point of a mission-plane point (azimuthal equidistant about the
         origin)."""
         lat0, lon0 = self.origin
-        g = WGS84.Direct(lat0, lon0, math.degrees(math.atan2(east, north)),
-                         math.hypot(north, east))
+        g = WGS84.Direct(lat0, lon0, math.degrees(math.atan2(east, north)), math.hypot(north, east))
         return (g["lat2"], g["lon2"])
 
     def from_wgs84(self, lat: float, lon: float) -> NorthEast:

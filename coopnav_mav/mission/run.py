@@ -268,10 +268,14 @@ def _where(summary: SummaryRecord) -> tuple[str, int]:
     return "both vehicles are on the ground and disarmed", EXIT_ERROR
 
 
-def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
-                speedup: float | None = None,
-                progress: Callable[[FlownStepRecord], None] | None = None,
-                observers: Sequence[MissionObserver] = ()) -> dict[str, Any]:
+def run_mission(
+    config: MissionConfig,
+    *,
+    log_dir: str | Path | None = None,
+    speedup: float | None = None,
+    progress: Callable[[FlownStepRecord], None] | None = None,
+    observers: Sequence[MissionObserver] = (),
+) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
     ``speedup`` tells how fast named vehicles run (a SITL's speedup). Raises ``RunError``
@@ -293,21 +297,34 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
             if low.url is None or high.url is None:  # neither (checked above): the mocks
                 asked = config.ground_station.speedup
                 if "mavsdk" in (low.backend, high.backend) and asked > MAVSDK_MAX_SPEEDUP:
-                    logger.warning("the bundled mocks fly at speedup %g, not %g: the MAVSDK "
-                                   "backend streams its setpoints at 20 Hz of wall time, too "
-                                   "slowly for faster mocks", MAVSDK_MAX_SPEEDUP, asked)
-                    config = config.replace(ground_station=dataclasses.replace(
-                        config.ground_station, speedup=MAVSDK_MAX_SPEEDUP))
+                    logger.warning(
+                        "the bundled mocks fly at speedup %g, not %g: the MAVSDK "
+                        "backend streams its setpoints at 20 Hz of wall time, too "
+                        "slowly for faster mocks",
+                        MAVSDK_MAX_SPEEDUP,
+                        asked,
+                    )
+                    config = config.replace(
+                        ground_station=dataclasses.replace(
+                            config.ground_station, speedup=MAVSDK_MAX_SPEEDUP
+                        )
+                    )
                 urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
             else:
                 urls = [low.url, high.url]
                 scale = speedup or 1.0
-            endpoints = {role: Endpoint(url, v.backend, scale)
-                         for role, url, v in zip(ROLES, urls, (low, high), strict=True)}
-            log.write(ConfigRecord(config=config.to_dict(),
-                                   urls={r: e.url for r, e in endpoints.items()},
-                                   time_scale=scale))
+            endpoints = {
+                role: Endpoint(url, v.backend, scale)
+                for role, url, v in zip(ROLES, urls, (low, high), strict=True)
+            }
+            log.write(
+                ConfigRecord(
+                    config=config.to_dict(),
+                    urls={r: e.url for r, e in endpoints.items()},
+                    time_scale=scale,
+                )
+            )
             geofences: dict[str, GeofenceInstaller] = {}
             vehicles = connect(
                 endpoints,
@@ -331,12 +348,14 @@ def run_mission(config: MissionConfig, *, log_dir: str | Path | None = None,
     except MissionAborted as exc:
         where, status = _where(exc.summary)
         when = "" if exc.took_off else " before take-off"
-        raise RunError(f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
-                       exc.summary.to_summary(str(run_dir)), status) from None
+        raise RunError(
+            f"mission aborted{when}: {exc}; {where} (logs in {run_dir})",
+            exc.summary.to_summary(str(run_dir)),
+            status,
+        ) from None
     except (RunError, KeyboardInterrupt) as exc:
         reason = str(exc) if isinstance(exc, RunError) else "interrupted (Ctrl-C) before take-off"
-        failed = SummaryRecord(status="failed", reached=False, abort_reason=reason,
-                               reason=reason)
+        failed = SummaryRecord(status="failed", reached=False, abort_reason=reason, reason=reason)
         log.write(failed)
         raise RunError(reason, failed.to_summary(str(run_dir))) from None
     finally:

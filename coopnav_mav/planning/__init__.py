@@ -8,7 +8,22 @@ from coopnav_mav.planning.registry import PLANNERS, make_planner
 from coopnav_mav.planning.thesis import ThesisPlanner
 
 __all__ = [
-    "GRAPH_MODES", "PLANNERS", "Decision", "EdgeLoop", "GridGraph", "Planner", "Problem",
-    "ThesisPlanner", "Weights", "edge_loops", "edge_mask", "frontier", "loop_points_of_interest",
-    "make_planner", "path_cost", "path_time", "points_of_interest", "to_networkx",
+    "GRAPH_MODES",
+    "PLANNERS",
+    "Decision",
+    "EdgeLoop",
+    "GridGraph",
+    "Planner",
+    "Problem",
+    "ThesisPlanner",
+    "Weights",
+    "edge_loops",
+    "edge_mask",
+    "frontier",
+    "loop_points_of_interest",
+    "make_planner",
+    "path_cost",
+    "path_time",
+    "points_of_interest",
+    "to_networkx",
 ]

@@ -40,14 +40,16 @@ class DStarLite:
     """The incremental search itself, on flat (unpadded) weights with inf = blocked (an
     extra trailing entry, the off-map sentinel, is ignored)."""
 
-    def __init__(self, width: int, height: int, weight: np.ndarray, start: int, goal: int,
-                 scale: float) -> None:
+    def __init__(
+        self, width: int, height: int, weight: np.ndarray, start: int, goal: int, scale: float
+    ) -> None:
         self.width, self.height = width, height
         pw = width + 2
         self._pw = pw
         padded = np.full((height + 2, pw), INF)
         padded[1:-1, 1:-1] = np.asarray(weight[: width * height], dtype=float).reshape(
-            height, width)
+            height, width
+        )
         flat = padded.ravel().tolist()
         n = len(flat)
         # Cost of entering each cell by a straight and by a diagonal step.
@@ -58,8 +60,12 @@ class DStarLite:
         self._key: list[tuple[float, float, int] | None] = [None] * n
         self._heap: list[tuple[float, float, int]] = []
         # Ascending offsets, so the first of equal-cost neighbours has the lowest number.
-        self._moves = [(dy * pw + dx, self._diagonal if dx and dy else self._straight)
-                       for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dx or dy]
+        self._moves = [
+            (dy * pw + dx, self._diagonal if dx and dy else self._straight)
+            for dy in (-1, 0, 1)
+            for dx in (-1, 0, 1)
+            if dx or dy
+        ]
         self._scale = scale * UNIT
         self.km = 0
         self.start = self._pad(start)
@@ -253,11 +259,20 @@ class DStarLitePlanner:
         self._true = passable_weights(problem)
         self._assumed = problem.weights.free
         true_map = problem.graph == "true-map"
-        self._seen = np.ones(world.width * world.height, dtype=bool) if true_map else \
-            np.zeros(world.width * world.height, dtype=bool)
+        self._seen = (
+            np.ones(world.width * world.height, dtype=bool)
+            if true_map
+            else np.zeros(world.width * world.height, dtype=bool)
+        )
         initial = self._true if true_map else np.full(world.width * world.height, self._assumed)
-        self.search = DStarLite(world.width, world.height, initial, world.index(problem.start),
-                                world.index(problem.target), lowest_weight(problem))
+        self.search = DStarLite(
+            world.width,
+            world.height,
+            initial,
+            world.index(problem.start),
+            world.index(problem.target),
+            lowest_weight(problem),
+        )
 
     def observe(self, known: KnownMap, at: Coord) -> None:
         """Move the search's start to ``at`` and apply the cells revealed since last time
@@ -276,7 +291,8 @@ class DStarLitePlanner:
         self.observe(known, at)
         cost = self.search.cost()
         if not math.isfinite(cost):
-            return Decision(None, reason="target unreachable: no path even with every unknown "
-                            "cell free")
+            return Decision(
+                None, reason="target unreachable: no path even with every unknown cell free"
+            )
         coords = tuple(world.coord(c) for c in self.search.path())
         return Decision(coords[1], (), self.problem.target, cost, coords)

@@ -27,7 +27,14 @@ SQRT2 = math.sqrt(2.0)
 
 # The 8 moves (dx, dy) in a fixed order; straight moves first.
 MOVES: tuple[tuple[int, int], ...] = (
-    (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, 1), (1, -1), (-1, -1),
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
 )
 MOVE_LENGTH = np.array([1.0 if dx == 0 or dy == 0 else SQRT2 for dx, dy in MOVES])
 
@@ -61,8 +68,9 @@ def path_cost(grid: GridMap, path: list[tuple[int, int]], weights: Weights) -> f
     return math.fsum(step_length(a, b) * lam[grid[b]] for a, b in itertools.pairwise(path))
 
 
-def to_networkx(grid: GridMap, weights: Weights = Weights(), mask: np.ndarray | None = None
-                ) -> nx.DiGraph:
+def to_networkx(
+    grid: GridMap, weights: Weights = Weights(), mask: np.ndarray | None = None
+) -> nx.DiGraph:
     """Algorithm 1 as a networkx ``DiGraph`` over the cells of ``grid`` (only those where
     ``mask[y-1, x-1]`` is True, if given); nodes are (x, y) with attribute ``type``
     (``Cell``), edges carry ``weight``."""
@@ -74,7 +82,7 @@ def to_networkx(grid: GridMap, weights: Weights = Weights(), mask: np.ndarray | 
         for x in range(1, grid.width + 1):
             if mask is None or mask[y - 1, x - 1]:
                 g.add_node((x, y), type=grid[(x, y)])
-    for (x, y) in list(g.nodes):
+    for x, y in list(g.nodes):
         for dx, dy in MOVES:
             v = (x + dx, y + dy)
             if v in g:
@@ -105,8 +113,7 @@ class GridGraph:
     sentinel (``cell_weights`` builds it so).
     """
 
-    def __init__(self, width: int, height: int, nodes: np.ndarray, cell_weight: np.ndarray
-                 ) -> None:
+    def __init__(self, width: int, height: int, nodes: np.ndarray, cell_weight: np.ndarray) -> None:
         self.width, self.height = width, height
         n = width * height
         self.ids = np.flatnonzero(nodes.ravel())
@@ -118,8 +125,9 @@ class GridGraph:
         ok = nbr_local >= 0
         data = (MOVE_LENGTH[None, :] * self.cell_weight[nbr])[ok]
         indptr = np.concatenate(([0], np.cumsum(ok.sum(axis=1))))
-        self.matrix = csr_matrix((data, nbr_local[ok], indptr),
-                                 shape=(self.ids.size, self.ids.size))
+        self.matrix = csr_matrix(
+            (data, nbr_local[ok], indptr), shape=(self.ids.size, self.ids.size)
+        )
 
     def distances(self, source: int) -> np.ndarray:
         """Single-source Dijkstra from flat index ``source``: a flat (N + 1) array of path

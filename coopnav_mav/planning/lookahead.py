@@ -76,8 +76,9 @@ class LookaheadPlanner(GoalPlanner):
         ends in walk order, then the border's frontier cells in node order."""
         p = self.problem
         loops = edge_loops(known.mask)
-        pois = points_of_interest(p.world, loops, p.free_space_threshold, self.target,
-                                  bool(known.mask.flat[self.target]))
+        pois = points_of_interest(
+            p.world, loops, p.free_space_threshold, self.target, bool(known.mask.flat[self.target])
+        )
         edge = frontier(known.mask)
         on_edge = np.zeros(self._border.size, dtype=bool)
         on_edge[edge] = True

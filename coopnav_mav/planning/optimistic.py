@@ -79,8 +79,7 @@ class OptimisticPlanner:
         path = self.path(known, at)
         if len(path) < 2:
             return Decision(None, reason="target unreachable: no optimistic path")
-        chosen = next((a for a, b in itertools.pairwise(path) if b not in known),
-                      path[-1])
+        chosen = next((a for a, b in itertools.pairwise(path) if b not in known), path[-1])
         _, g = self.field(known)
         return Decision(path[1], (), chosen, float(g[self.problem.world.index(at)]), path)
 

@@ -32,8 +32,9 @@ class OraclePlanner:
         rest = self._path[i:]
         if len(rest) < 2:
             return Decision(None, reason="already at the target")
-        return Decision(rest[1], (), self.problem.target,
-                        float(self._field[self.problem.world.index(at)]), rest)
+        return Decision(
+            rest[1], (), self.problem.target, float(self._field[self.problem.world.index(at)]), rest
+        )
 
     def _trace(self, at: Coord) -> bool:
         """Trace the path from ``at`` down the field; False if the target is unreachable."""

@@ -42,8 +42,9 @@ def loop_points_of_interest(types: np.ndarray, loop: EdgeLoop, threshold: int) -
     return out
 
 
-def points_of_interest(grid: GridMap, loops: Iterable[EdgeLoop], threshold: int,
-                       target: int, target_known: bool) -> list[int]:
+def points_of_interest(
+    grid: GridMap, loops: Iterable[EdgeLoop], threshold: int, target: int, target_known: bool
+) -> list[int]:
     """The POIs P of a planning step as flat indices, in walk order, each once.
 
     Algorithm 2 runs on every loop; a cell on the map's own border is never a POI (it

@@ -85,8 +85,11 @@ class ScoutPlanner:
                 c = (high[0] + dx, high[1] + dy)
                 if not world.in_bounds(c) or chebyshev(c, nxt) > self.lead:
                     continue
-                key = (chebyshev(c, aim), (c[0] - aim[0]) ** 2 + (c[1] - aim[1]) ** 2,
-                       world.index(c))
+                key = (
+                    chebyshev(c, aim),
+                    (c[0] - aim[0]) ** 2 + (c[1] - aim[1]) ** 2,
+                    world.index(c),
+                )
                 if best is None or key < best:
                     best, out = key, c
         if best is None:  # the high vehicle was beyond the leash: come back over the low

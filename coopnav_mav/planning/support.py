@@ -35,8 +35,9 @@ def passable_weights(problem: Problem, known: np.ndarray | None = None) -> np.nd
     return w
 
 
-def weighted_graph(problem: Problem, weight: np.ndarray, nodes: np.ndarray | None = None
-                   ) -> GridGraph:
+def weighted_graph(
+    problem: Problem, weight: np.ndarray, nodes: np.ndarray | None = None
+) -> GridGraph:
     """Algorithm 1's graph over the cells of finite ``weight`` (and ``nodes``, if given)."""
     ok = np.isfinite(weight[:-1])
     if nodes is not None:
@@ -49,8 +50,9 @@ def cost_to_go(graph: GridGraph, target: int) -> np.ndarray:
     none): one Dijkstra from the target over the reversed edges."""
     out = np.full(graph.width * graph.height + 1, np.inf)
     if graph.local[target] >= 0:
-        out[graph.ids] = dijkstra(graph.matrix.T.tocsr(), directed=True,
-                                  indices=int(graph.local[target]))
+        out[graph.ids] = dijkstra(
+            graph.matrix.T.tocsr(), directed=True, indices=int(graph.local[target])
+        )
     return out
 
 
@@ -64,8 +66,14 @@ def lowest_weight(problem: Problem) -> float:
     return min(problem.weights.free, problem.weights.boundary)
 
 
-def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: int,
-            toward: int | None = None) -> int | None:
+def descend(
+    width: int,
+    height: int,
+    weight: np.ndarray,
+    field: np.ndarray,
+    at: int,
+    toward: int | None = None,
+) -> int | None:
     """The neighbour of ``at`` minimising step cost + ``field``; ties to the move whose
     direction is closest to that of the cell ``toward`` (if given; the largest cosine),
     then to the lowest index; None if every neighbour is impassable or has no finite
@@ -83,8 +91,11 @@ def descend(width: int, height: int, weight: np.ndarray, field: np.ndarray, at: 
                     continue
                 pref = -(dx * (tx - x) + dy * (ty - y)) / math.hypot(dx, dy)
                 tol = TIE * max(1.0, best_cost)
-                if best is None or c < best_cost - tol or (c <= best_cost + tol
-                                                           and pref < best_pref - TIE):
+                if (
+                    best is None
+                    or c < best_cost - tol
+                    or (c <= best_cost + tol and pref < best_pref - TIE)
+                ):
                     best, best_cost, best_pref = v, c, pref
     return best
 
@@ -105,8 +116,9 @@ class GoalPlanner:
         world = problem.world
         self.target = world.index(problem.target)
         self.true_weight = passable_weights(problem)
-        self._true_graph = (weighted_graph(problem, self.true_weight)
-                            if problem.graph == "true-map" else None)
+        self._true_graph = (
+            weighted_graph(problem, self.true_weight) if problem.graph == "true-map" else None
+        )
         self._goal: int | None = None
 
     def candidates(self, known: KnownMap) -> list[int]:
@@ -134,16 +146,18 @@ class GoalPlanner:
         if goal is None:
             goal = self._select(frontier(known.mask).tolist(), dist, h, src)
         if goal is None:
-            return Decision(None, pois, reason="target unreachable: no candidate cell with a "
-                            "finite path and estimate")
+            return Decision(
+                None,
+                pois,
+                reason="target unreachable: no candidate cell with a finite path and estimate",
+            )
         self._goal = goal
         path = graph.trace(dist, src, goal)
         assert path is not None
         coords = tuple(world.coord(c) for c in path)
         return Decision(coords[1], pois, world.coord(goal), float(dist[goal] + h[goal]), coords)
 
-    def _select(self, cands: list[int], dist: np.ndarray, h: np.ndarray, src: int
-                ) -> int | None:
+    def _select(self, cands: list[int], dist: np.ndarray, h: np.ndarray, src: int) -> int | None:
         """The candidate of least finite J (tie rule in the class docstring)."""
         cells = np.array([c for c in cands if c != src], dtype=np.int64)
         if cells.size == 0:

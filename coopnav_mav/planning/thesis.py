@@ -31,8 +31,9 @@ class ThesisPlanner:
         world = problem.world
         self._weights = cell_weights(world, problem.weights)
         self._target = world.index(problem.target)
-        self._true_graph = (true_map_graph(world, problem.weights)
-                            if problem.graph == "true-map" else None)
+        self._true_graph = (
+            true_map_graph(world, problem.weights) if problem.graph == "true-map" else None
+        )
 
     def graph(self, known: KnownMap) -> GridGraph:
         """The digraph planned on: the known cells, or the whole true map."""
@@ -44,8 +45,13 @@ class ThesisPlanner:
     def pois(self, known: KnownMap) -> list[int]:
         """The step's points of interest (flat indices, walk order)."""
         p = self.problem
-        return points_of_interest(p.world, edge_loops(known.mask), p.free_space_threshold,
-                                  self._target, bool(known.mask.flat[self._target]))
+        return points_of_interest(
+            p.world,
+            edge_loops(known.mask),
+            p.free_space_threshold,
+            self._target,
+            bool(known.mask.flat[self._target]),
+        )
 
     def plan(self, known: KnownMap, at: Coord) -> Decision:
         """One planning step from ``at``."""
@@ -65,8 +71,11 @@ class ThesisPlanner:
             path = self._path(graph, dist, src, c)
             if path is not None:
                 return self._decide(path, poi_coords, c)
-        return Decision(None, poi_coords, reason="target unreachable: no reachable point of "
-                        "interest or frontier cell")
+        return Decision(
+            None,
+            poi_coords,
+            reason="target unreachable: no reachable point of interest or frontier cell",
+        )
 
     def _j2(self, cell: int) -> int:
         """Squared J = ||x* - p||^2, exact in integers so equal J compare equal."""

@@ -26,8 +26,14 @@ class View:
     connected and until the summary record arrives.
     """
 
-    def __init__(self, source: Callable[[], list[Record]], host: str = DEFAULT_HOST,
-                 port: int = 0, *, public: bool = False) -> None:
+    def __init__(
+        self,
+        source: Callable[[], list[Record]],
+        host: str = DEFAULT_HOST,
+        port: int = 0,
+        *,
+        public: bool = False,
+    ) -> None:
         self.model = ViewModel()
         self.server = ViewServer(self.model, host, port, public=public)
         self._source = source
@@ -72,8 +78,7 @@ class View:
                 try:
                     self.model.set_vehicles(self._sample())
                 except Exception as exc:  # the view must never take the mission down
-                    print(f"warning: the view stops sampling the vehicles: {exc}",
-                          file=sys.stderr)
+                    print(f"warning: the view stops sampling the vehicles: {exc}", file=sys.stderr)
                     self._sample = None
             if stopping:
                 return
@@ -84,8 +89,7 @@ class LiveView(View):
     (``on_record`` returns at once), and the manager's sampler gives the vehicles'
     reported positions between steps."""
 
-    def __init__(self, host: str = DEFAULT_HOST, port: int = 0, *, public: bool = False
-                 ) -> None:
+    def __init__(self, host: str = DEFAULT_HOST, port: int = 0, *, public: bool = False) -> None:
         self._queue: collections.deque[Record] = collections.deque()
         super().__init__(self._drain, host, port, public=public)
 
@@ -104,8 +108,9 @@ class LiveView(View):
         return records
 
 
-def replay_view(run_dir: str | Path, host: str = DEFAULT_HOST, port: int = 0, *,
-                public: bool = False) -> View:
+def replay_view(
+    run_dir: str | Path, host: str = DEFAULT_HOST, port: int = 0, *, public: bool = False
+) -> View:
     """A view of ``RUN_DIR/mission.jsonl`` that follows the file while it grows (a mission
     still flying); ``ReportError`` if it is not a run directory."""
     load_run(run_dir)  # one clear error for a missing or malformed log, before serving

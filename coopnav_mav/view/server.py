@@ -30,8 +30,12 @@ KEEPALIVE_S = 10.0
 """A comment line this often keeps idle proxies and the browser from dropping the stream."""
 DEFAULT_HOST = "127.0.0.1"
 STATIC = resources.files("coopnav_mav.view") / "static"
-TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css",
-         ".svg": "image/svg+xml"}
+TYPES = {
+    ".html": "text/html",
+    ".js": "text/javascript",
+    ".css": "text/css",
+    ".svg": "image/svg+xml",
+}
 
 
 class ViewError(UserError):
@@ -63,29 +67,41 @@ def is_loopback(host: str) -> bool:
 class ViewServer:
     """Serves the page and the model's stream on ``host:port`` from a background thread."""
 
-    def __init__(self, model: ViewModel, host: str = DEFAULT_HOST, port: int = 0, *,
-                 public: bool = False) -> None:
+    def __init__(
+        self, model: ViewModel, host: str = DEFAULT_HOST, port: int = 0, *, public: bool = False
+    ) -> None:
         if not is_loopback(host) and not public:
-            raise ViewError(f"--view {host}:{port} would serve the view beyond this machine; "
-                            "add --view-public to allow it")
+            raise ViewError(
+                f"--view {host}:{port} would serve the view beyond this machine; "
+                "add --view-public to allow it"
+            )
         self.model = model
         self.clients = 0
         """Pages connected to the stream right now."""
         self._stopping = False
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
         handler = type("Handler", (_Handler,), {"view": self})
-        server_class = type("Server", (ThreadingHTTPServer,), {
-            "address_family": family, "daemon_threads": False})  # close() joins them
+        server_class = type(
+            "Server", (ThreadingHTTPServer,), {"address_family": family, "daemon_threads": False}
+        )  # close() joins them
         try:
             self._httpd = server_class((host, port), handler)
         except OSError as exc:
-            raise ViewError(f"cannot serve the view on {host}:{port}: "
-                            f"{exc.strerror or exc}") from None
-        self._thread = threading.Thread(target=self._httpd.serve_forever, name="view-server",
-                                        kwargs={"poll_interval": 0.2}, daemon=True)
+            raise ViewError(
+                f"cannot serve the view on {host}:{port}: {exc.strerror or exc}"
+            ) from None
+        self._thread = threading.Thread(
+            target=self._httpd.serve_forever,
+            name="view-server",
+            kwargs={"poll_interval": 0.2},
+            daemon=True,
+        )
         if not is_loopback(host):
-            print(f"warning: the view at {self.url} is open to other machines, without "
-                  "authentication", file=sys.stderr)
+            print(
+                f"warning: the view at {self.url} is open to other machines, without "
+                "authentication",
+                file=sys.stderr,
+            )
 
     @property
     def url(self) -> str:
@@ -168,6 +184,7 @@ class _Handler(BaseHTTPRequestHandler):
             version, frames, events = state["version"], len(state["frames"]), len(state["events"])
             while True:
                 with model.lock:
+
                     def moved_on(seen: int = version) -> bool:
                         return model.version != seen or view.stopping()
 
@@ -195,4 +212,3 @@ class _Handler(BaseHTTPRequestHandler):
 
     def log_message(self, format: str, *args: Any) -> None:
         """Quiet: the ground station's terminal shows the mission, not HTTP requests."""
-

@@ -1,4 +1,5 @@
 """Draw a `coopnav report --geojson` export: map, obstacles, fence, both tracks, start, target."""
+
 import json
 import math
 import sys
@@ -9,10 +10,12 @@ with open(sys.argv[1], encoding="utf-8") as file:
     features = json.load(file)["features"]
 fig = Figure(figsize=(6.4, 6.4), layout="constrained")
 ax = fig.subplots()
-style = {"boundary": dict(fc="none", ec="black", lw=1.2),
-         "obstacles": dict(fc="dimgray", ec="none"),
-         "rings": dict(fc="lightgray", ec="none"),
-         "fence": dict(fc="none", ec="tab:red", ls="--", lw=1.2)}
+style = {
+    "boundary": dict(fc="none", ec="black", lw=1.2),
+    "obstacles": dict(fc="dimgray", ec="none"),
+    "rings": dict(fc="lightgray", ec="none"),
+    "fence": dict(fc="none", ec="tab:red", ls="--", lw=1.2),
+}
 for f in features:
     kind, g = f["properties"]["kind"], f["geometry"]
     if g["type"] in ("Polygon", "MultiPolygon"):

@@ -30,13 +30,15 @@ def local(x: float, y: float = 0.0, z: float = -2.0) -> mavlink.MAVLink_message:
 
 
 def glob(lat: float, lon: float = 8.5, alt_m: float = 500.0) -> mavlink.MAVLink_message:
-    return ENC.global_position_int_encode(0, int(lat * 1e7), int(lon * 1e7),
-                                          int(alt_m * 1000), 0, 0, 0, 0, 0)
+    return ENC.global_position_int_encode(
+        0, int(lat * 1e7), int(lon * 1e7), int(alt_m * 1000), 0, 0, 0, 0, 0
+    )
 
 
 def setpoint(n: float, e: float, d: float) -> mavlink.MAVLink_message:
-    return ENC.set_position_target_local_ned_encode(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED,
-                                                    0x09F8, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)
+    return ENC.set_position_target_local_ned_encode(
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x09F8, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0
+    )
 
 
 # -- the guard and the fence as functions ---------------------------------------------
@@ -48,8 +50,10 @@ def test_non_finite_and_out_of_range_samples_are_dropped_with_their_reason():
     assert guard.admit(1, glob(47.0), 0.1)
     state = guard.state(1)
     assert state.rejected == 2
-    assert state.reasons == {"non-finite field": 1,
-                             "latitude, longitude or altitude out of range": 1}
+    assert state.reasons == {
+        "non-finite field": 1,
+        "latitude, longitude or altitude out of range": 1,
+    }
 
 
 def test_a_jump_faster_than_the_vehicle_flies_is_never_believed_however_long_it_lasts():
@@ -70,8 +74,7 @@ def test_on_the_ground_a_position_may_jump_but_no_fix_is_never_believed():
     assert guard.admit(1, local(0.0), 0.1, armed=False)
     assert guard.admit(1, local(30.0), 0.2, armed=False)  # an estimator converging
     assert not guard.admit(1, local(60.0), 0.3, armed=True)  # in flight: a jump
-    assert guard.state(1).reasons == {"no fix (latitude = longitude = 0)": 1,
-                                      "jump of 30.0 m": 1}
+    assert guard.state(1).reasons == {"no fix (latitude = longitude = 0)": 1, "jump of 30.0 m": 1}
 
 
 def test_the_jump_allowance_is_in_vehicle_time():
@@ -100,20 +103,34 @@ class ScriptedVehicle:
     test tells it to, and collects what it receives."""
 
     def __init__(self, port: int) -> None:
-        self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1,
-                                               source_component=1)
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", source_system=1, source_component=1
+        )
 
     def heartbeat(self, custom_mode: int = 0, armed: bool = False) -> None:
         flags = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
-            mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-        self.send(ENC.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
-                                       flags, custom_mode, mavlink.MAV_STATE_STANDBY))
+            mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
+        )
+        self.send(
+            ENC.heartbeat_encode(
+                mavlink.MAV_TYPE_QUADROTOR,
+                mavlink.MAV_AUTOPILOT_PX4,
+                flags,
+                custom_mode,
+                mavlink.MAV_STATE_STANDBY,
+            )
+        )
 
     def send(self, msg: mavlink.MAVLink_message, encoder: mavlink.MAVLink = ENC) -> None:
         self.conn.write(msg.pack(encoder))
 
-    def ack(self, command: int, result: int = mavlink.MAV_RESULT_ACCEPTED,
-            target: int = 255, compid: int = 1) -> None:
+    def ack(
+        self,
+        command: int,
+        result: int = mavlink.MAV_RESULT_ACCEPTED,
+        target: int = 255,
+        compid: int = 1,
+    ) -> None:
         encoder = mavlink.MAVLink(None, 1, compid)
         self.send(encoder.command_ack_encode(command, result, 0, 0, target, 190), encoder)
 
@@ -122,7 +139,7 @@ class ScriptedVehicle:
 
     def received(self, kind: str, timeout_s: float = 0.3) -> list[mavlink.MAVLink_message]:
         got = []
-        while (m := self.conn.recv_match(type=kind, blocking=True, timeout=timeout_s)):
+        while m := self.conn.recv_match(type=kind, blocking=True, timeout=timeout_s):
             got.append(m)
         return got
 
@@ -175,19 +192,19 @@ def test_no_setpoint_leaves_without_a_fence_or_outside_it(scripted):
 def test_a_duplicate_ack_never_answers_the_next_command(scripted):
     link, vehicle = scripted
     mode = mavlink.MAV_CMD_DO_SET_MODE
+
     # first command: answered twice (as PX4 does); the second ACK arrives after the answer
     def answer_twice() -> None:
         assert vehicle.first("COMMAND_LONG")
         vehicle.ack(mode)
         vehicle.ack(mode)
+
     t = threading.Thread(target=answer_twice)
     t.start()
-    assert link.command_long(1, mode, [1, 6, 0], timeout_s=1.0, retries=1) is \
-        CommandResult.ACCEPTED
+    assert link.command_long(1, mode, [1, 6, 0], timeout_s=1.0, retries=1) is CommandResult.ACCEPTED
     t.join()
     # the next command of that id goes unanswered: the duplicate must not answer it
-    assert link.command_long(1, mode, [1, 4, 3], timeout_s=0.2, retries=2) is \
-        CommandResult.TIMEOUT
+    assert link.command_long(1, mode, [1, 4, 3], timeout_s=0.2, retries=2) is CommandResult.TIMEOUT
     assert link.state(1).stray_acks == 1
 
 
@@ -201,6 +218,7 @@ def test_unsolicited_and_wrong_component_acks_are_strays(scripted):
     def answer_from_the_camera() -> None:
         assert vehicle.first("COMMAND_LONG")
         vehicle.ack(land, compid=100)
+
     t = threading.Thread(target=answer_from_the_camera)
     t.start()
     assert link.command_long(1, land, [], timeout_s=0.3, retries=1) is CommandResult.TIMEOUT
@@ -213,12 +231,16 @@ def test_another_ground_station_is_noticed(scripted):
     link, vehicle = scripted
     vehicle.ack(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, target=200)  # it answered sysid 200
     assert wait_until(lambda: link.state(1).other_gcs == {200}, 10.0)
-    other = mavutil.mavlink_connection(link.device.replace("udpin", "udpout"),
-                                       source_system=254, source_component=190)
+    other = mavutil.mavlink_connection(
+        link.device.replace("udpin", "udpout"), source_system=254, source_component=190
+    )
     try:
         gcs = mavlink.MAVLink(None, 254, 190)
-        other.write(gcs.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
-                                         0, 0, 0).pack(gcs))
+        other.write(
+            gcs.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(
+                gcs
+            )
+        )
         assert wait_until(lambda: link.other_gcs_heartbeats == {254}, 10.0)
     finally:
         other.close()

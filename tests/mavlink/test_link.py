@@ -17,16 +17,19 @@ from mock_vehicles import Faults, free_udp_port_block
 pytestmark = pytest.mark.integration
 
 
-@pytest.mark.parametrize(("url", "device"), [
-    ("udpin:0.0.0.0:14540", "udpin:0.0.0.0:14540"),
-    ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"),
-    ("udpin://0.0.0.0:14540", "udpin:0.0.0.0:14540"),
-    ("udpout://127.0.0.1:14550", "udpout:127.0.0.1:14550"),
-    ("udp://:14540", "udpin:0.0.0.0:14540"),
-    ("udp://192.168.1.5:14550", "udpout:192.168.1.5:14550"),
-    ("tcpout://127.0.0.1:5760", "tcp:127.0.0.1:5760"),
-    ("serial:///dev/ttyUSB0:57600", "/dev/ttyUSB0,57600"),
-])
+@pytest.mark.parametrize(
+    ("url", "device"),
+    [
+        ("udpin:0.0.0.0:14540", "udpin:0.0.0.0:14540"),
+        ("tcp:127.0.0.1:5760", "tcp:127.0.0.1:5760"),
+        ("udpin://0.0.0.0:14540", "udpin:0.0.0.0:14540"),
+        ("udpout://127.0.0.1:14550", "udpout:127.0.0.1:14550"),
+        ("udp://:14540", "udpin:0.0.0.0:14540"),
+        ("udp://192.168.1.5:14550", "udpout:192.168.1.5:14550"),
+        ("tcpout://127.0.0.1:5760", "tcp:127.0.0.1:5760"),
+        ("serial:///dev/ttyUSB0:57600", "/dev/ttyUSB0,57600"),
+    ],
+)
 def test_urls_in_pymavlink_and_mavsdk_forms(url, device):
     assert normalize_url(url) == device
 
@@ -38,8 +41,9 @@ def test_bad_urls_are_one_clear_error(url):
 
 
 @pytest.mark.timeout(30)
-@pytest.mark.parametrize(("autopilot", "expected"), [("px4", Autopilot.PX4),
-                                                      ("ardupilot", Autopilot.ARDUPILOT)])
+@pytest.mark.parametrize(
+    ("autopilot", "expected"), [("px4", Autopilot.PX4), ("ardupilot", Autopilot.ARDUPILOT)]
+)
 def test_heartbeat_identifies_the_autopilot(connect, autopilot, expected):
     _, link = connect(autopilot=autopilot)
     assert link.wait_vehicles(1, 5.0) == [1]
@@ -57,15 +61,19 @@ def test_command_results_accepted_denied_unsupported_and_timeout(connect):
     fleet, link = connect()
     link.wait_vehicles(1, 5.0)
     interval = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
-    assert link.set_message_interval(1, mavlink.MAVLINK_MSG_ID_ATTITUDE, 5.0) is \
-        CommandResult.ACCEPTED
+    assert (
+        link.set_message_interval(1, mavlink.MAVLINK_MSG_ID_ATTITUDE, 5.0) is CommandResult.ACCEPTED
+    )
     fleet.vehicles[0].faults.deny_commands.add(interval)
     assert link.command_long(1, interval, [30, 1e5]) is CommandResult.DENIED
-    assert link.command_long(1, mavlink.MAV_CMD_DO_SET_SERVO, [1, 1500]) is \
-        CommandResult.UNSUPPORTED
+    assert (
+        link.command_long(1, mavlink.MAV_CMD_DO_SET_SERVO, [1, 1500]) is CommandResult.UNSUPPORTED
+    )
     fleet.vehicles[0].faults.blackout_for(1e6)
-    assert link.command_long(1, interval, [31, 1e5], timeout_s=0.05, retries=3) is \
-        CommandResult.TIMEOUT
+    assert (
+        link.command_long(1, interval, [31, 1e5], timeout_s=0.05, retries=3)
+        is CommandResult.TIMEOUT
+    )
 
 
 @pytest.mark.timeout(30)
@@ -83,8 +91,9 @@ def test_retries_count_up_the_confirmation_field_until_the_ack(connect):
 
     link.add_tap(1, _Collect(count_and_heal))
     faults.loss_in = 1.0
-    result = link.command_long(1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, [30, 1e5],
-                               timeout_s=0.1, retries=10)
+    result = link.command_long(
+        1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, [30, 1e5], timeout_s=0.1, retries=10
+    )
     assert result is CommandResult.ACCEPTED
     assert len(sent) >= 3 and sent == list(range(len(sent)))
 
@@ -94,20 +103,32 @@ def test_gcs_heartbeat_goes_out_at_one_hertz_of_vehicle_time(connect):
     _, link = connect(speedup=20.0)
     link.wait_vehicles(1, 5.0)
     beats: list[float] = []
-    link.add_tap(1, _Collect(lambda m: m.get_type() == "HEARTBEAT"
-                             and m.get_srcSystem() == GCS_SYSID and beats.append(1.0)))
+    link.add_tap(
+        1,
+        _Collect(
+            lambda m: (
+                m.get_type() == "HEARTBEAT" and m.get_srcSystem() == GCS_SYSID and beats.append(1.0)
+            )
+        ),
+    )
     assert wait_until(lambda: len(beats) >= 10, 10.0)  # 20 per wall second at speedup 20
 
 
 @pytest.mark.timeout(30)
 def test_two_vehicles_behind_one_socket_keep_their_own_state(connect):
     port = free_udp_port_block(1)
-    fleet, link = connect(count=2, url=f"udpin:127.0.0.1:{port}",
-                          endpoints=[f"udpout:127.0.0.1:{port}"] * 2)
+    fleet, link = connect(
+        count=2, url=f"udpin:127.0.0.1:{port}", endpoints=[f"udpout:127.0.0.1:{port}"] * 2
+    )
     assert link.wait_vehicles(2, 5.0) == [1, 2]
     assert wait_until(lambda: origin_of(link, 1) and origin_of(link, 2), 5.0)
-    east = (origin_of(link, 2).lon - origin_of(link, 1).lon) * math.pi / 180 * 6378137.0 \
+    east = (
+        (origin_of(link, 2).lon - origin_of(link, 1).lon)
+        * math.pi
+        / 180
+        * 6378137.0
         * math.cos(math.radians(origin_of(link, 1).lat))
+    )
     assert east == pytest.approx(5.0, abs=0.05)  # the fleet spaces homes 5 m east
     link.set_message_interval(2, mavlink.MAVLINK_MSG_ID_ATTITUDE, 5.0)
     result = link.command_long(2, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1])

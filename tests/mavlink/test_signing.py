@@ -33,8 +33,9 @@ OTHER = passphrase_key("a stranger's key")
 mav = mavlink2
 
 
-def encoder(sysid: int = 1, compid: int = 1, key: bytes | None = None,
-            link_id: int = 0) -> mavlink2.MAVLink:
+def encoder(
+    sysid: int = 1, compid: int = 1, key: bytes | None = None, link_id: int = 0
+) -> mavlink2.MAVLink:
     """A pymavlink encoder, signing with ``key`` when given (pymavlink's own signing)."""
     m = mavlink2.MAVLink(None, sysid, compid)
     if key is not None:
@@ -125,8 +126,7 @@ def test_key_files_hex_raw_or_a_passphrase_as_mavproxy_hashes_it(tmp_path):
     (tmp_path / "raw").write_bytes(KEY)
     (tmp_path / "phrase").write_text("correct horse battery staple\n")
     assert read_key(tmp_path / "hex") == read_key(tmp_path / "raw") == KEY
-    assert read_key(tmp_path / "phrase") == hashlib.sha256(
-        b"correct horse battery staple").digest()
+    assert read_key(tmp_path / "phrase") == hashlib.sha256(b"correct horse battery staple").digest()
     (tmp_path / "empty").write_text("\n")
     for name in ("empty", "missing"):
         with pytest.raises(SigningKeyError, match=f"signing key .*{name}"):
@@ -135,8 +135,7 @@ def test_key_files_hex_raw_or_a_passphrase_as_mavproxy_hashes_it(tmp_path):
 
 def test_a_keyed_link_flies_a_keyed_mock_and_signs_every_frame_it_sends(opened):
     fleet = mock(opened, KEY)
-    link = opened(MavlinkLink(fleet.client_urls[0], time_scale=fleet.speedup,
-                              signing=Signing(KEY)))
+    link = opened(MavlinkLink(fleet.client_urls[0], time_scale=fleet.speedup, signing=Signing(KEY)))
     sent: list[bytes] = []
 
     class Tap:
@@ -150,9 +149,21 @@ def test_a_keyed_link_flies_a_keyed_mock_and_signs_every_frame_it_sends(opened):
     assert result.name == "ACCEPTED"
     # MAVSDK's frames come unsigned through send_raw; the link signs them on the way.
     mavsdk = encoder(245, 190)
-    link.send_raw(mavsdk.command_long_encode(
-        1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-        0, 0, 0, 0, 0, 0).pack(mavsdk))
+    link.send_raw(
+        mavsdk.command_long_encode(
+            1,
+            1,
+            mav.MAV_CMD_REQUEST_MESSAGE,
+            0,
+            mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+        ).pack(mavsdk)
+    )
     assert link.wait_for(lambda: mav.MAV_CMD_REQUEST_MESSAGE in link.state(1).acks, 5.0)
     assert sent and all(pymavlink_accepts(f, KEY) for f in sent)
     assert {f[5] for f in sent} == {255, 245}
@@ -162,8 +173,13 @@ def test_a_keyed_link_flies_a_keyed_mock_and_signs_every_frame_it_sends(opened):
 @pytest.mark.parametrize("require", [True, False])
 def test_unsigned_vehicle_frames_are_counted_and_dropped_when_required(opened, require):
     fleet = mock(opened, None)
-    link = opened(MavlinkLink(fleet.client_urls[0], time_scale=fleet.speedup,
-                              signing=Signing(KEY, require_signed=require)))
+    link = opened(
+        MavlinkLink(
+            fleet.client_urls[0],
+            time_scale=fleet.speedup,
+            signing=Signing(KEY, require_signed=require),
+        )
+    )
     assert link.wait_for(lambda: link.state(1).unsigned >= 20, 5.0)
     assert (link.state(1).heartbeat is not None) is not require
     assert ("frames without a valid signature were dropped" in link.dropped_note()) is require
@@ -204,8 +220,13 @@ def udpin_pair(opened: Callable[..., Any], keyed: bool) -> tuple[MavlinkLink, in
     """A mock sending to a udpin link (both keyed, or neither) that has heard it."""
     port = free_udp_port_block(1)
     fleet = mock(opened, KEY if keyed else None, port)
-    link = opened(MavlinkLink(f"udpin:127.0.0.1:{port}", time_scale=fleet.speedup,
-                              signing=Signing(KEY) if keyed else None))
+    link = opened(
+        MavlinkLink(
+            f"udpin:127.0.0.1:{port}",
+            time_scale=fleet.speedup,
+            signing=Signing(KEY) if keyed else None,
+        )
+    )
     assert link.wait_vehicles(1, 5.0) == [1]
     return link, port
 
@@ -217,8 +238,13 @@ def test_udpin_answers_only_its_vehicle_not_a_listener(opened, keyed):
     try:
         spy.send(b"\x00")
         spy.send(heartbeat(encoder(77, 190), mav.MAV_TYPE_GCS))  # a ground station's hello
-        assert link.wait_for(lambda: 77 in link.other_gcs_heartbeats  # read (or dropped)
-                             or link.state(77).unsigned > 0, 5.0)
+        assert link.wait_for(
+            lambda: (
+                77 in link.other_gcs_heartbeats  # read (or dropped)
+                or link.state(77).unsigned > 0
+            ),
+            5.0,
+        )
         _heard_after(link, 3)
         assert _received(spy) == []
     finally:

@@ -25,11 +25,18 @@ SIMPLE_ITEM = {
     "required": ["type", "command", "frame", "params", "autoContinue", "doJumpId"],
     "properties": {
         "type": {"const": "SimpleItem"},
-        "command": {"type": "integer"}, "frame": {"type": "integer"},
-        "autoContinue": {"type": "boolean"}, "doJumpId": {"type": "integer"},
-        "params": {"type": "array", "minItems": 7, "maxItems": 7,
-                   "items": {"type": ["number", "null"]}},
-        "Altitude": {"type": "number"}, "AltitudeMode": {"type": "integer"},
+        "command": {"type": "integer"},
+        "frame": {"type": "integer"},
+        "autoContinue": {"type": "boolean"},
+        "doJumpId": {"type": "integer"},
+        "params": {
+            "type": "array",
+            "minItems": 7,
+            "maxItems": 7,
+            "items": {"type": ["number", "null"]},
+        },
+        "Altitude": {"type": "number"},
+        "AltitudeMode": {"type": "integer"},
     },
 }
 LAT_LON = {"type": "array", "minItems": 2, "maxItems": 2, "items": {"type": "number"}}
@@ -37,42 +44,81 @@ PLAN_SCHEMA = {  # QGroundControl developer guide, "Plan File Format" (version 1
     "type": "object",
     "required": ["fileType", "version", "groundStation", "mission", "geoFence", "rallyPoints"],
     "properties": {
-        "fileType": {"const": "Plan"}, "version": {"const": 1},
+        "fileType": {"const": "Plan"},
+        "version": {"const": 1},
         "groundStation": {"type": "string"},
         "mission": {
             "type": "object",
-            "required": ["version", "firmwareType", "vehicleType", "cruiseSpeed", "hoverSpeed",
-                         "plannedHomePosition", "items"],
+            "required": [
+                "version",
+                "firmwareType",
+                "vehicleType",
+                "cruiseSpeed",
+                "hoverSpeed",
+                "plannedHomePosition",
+                "items",
+            ],
             "properties": {
-                "version": {"const": 2}, "firmwareType": {"type": "integer"},
-                "vehicleType": {"type": "integer"}, "cruiseSpeed": {"type": "number"},
+                "version": {"const": 2},
+                "firmwareType": {"type": "integer"},
+                "vehicleType": {"type": "integer"},
+                "cruiseSpeed": {"type": "number"},
                 "hoverSpeed": {"type": "number"},
-                "plannedHomePosition": {"type": "array", "minItems": 3, "maxItems": 3,
-                                        "items": {"type": "number"}},
+                "plannedHomePosition": {
+                    "type": "array",
+                    "minItems": 3,
+                    "maxItems": 3,
+                    "items": {"type": "number"},
+                },
                 "items": {"type": "array", "items": SIMPLE_ITEM},
             },
         },
         "geoFence": {
-            "type": "object", "required": ["version", "circles", "polygons"],
+            "type": "object",
+            "required": ["version", "circles", "polygons"],
             "properties": {
-                "version": {"const": 2}, "circles": {"type": "array"},
-                "polygons": {"type": "array", "items": {
-                    "type": "object", "required": ["inclusion", "polygon", "version"],
-                    "properties": {"inclusion": {"type": "boolean"}, "version": {"const": 1},
-                                   "polygon": {"type": "array", "minItems": 3,
-                                               "items": LAT_LON}}}},
+                "version": {"const": 2},
+                "circles": {"type": "array"},
+                "polygons": {
+                    "type": "array",
+                    "items": {
+                        "type": "object",
+                        "required": ["inclusion", "polygon", "version"],
+                        "properties": {
+                            "inclusion": {"type": "boolean"},
+                            "version": {"const": 1},
+                            "polygon": {"type": "array", "minItems": 3, "items": LAT_LON},
+                        },
+                    },
+                },
             },
         },
-        "rallyPoints": {"type": "object", "required": ["version", "points"],
-                        "properties": {"version": {"const": 2}, "points": {"type": "array"}}},
+        "rallyPoints": {
+            "type": "object",
+            "required": ["version", "points"],
+            "properties": {"version": {"const": 2}, "points": {"type": "array"}},
+        },
     },
 }
 
 
 def export(run_dir: str, tmp_path: Path) -> tuple[Path, Path, Path]:
     files = tmp_path / "out" / "m.kml", tmp_path / "out" / "m.geojson", tmp_path / "m.plan"
-    assert main(["report", run_dir, "--kml", str(files[0]), "--geojson", str(files[1]),
-                 "--plan", str(files[2])]) == 0
+    assert (
+        main(
+            [
+                "report",
+                run_dir,
+                "--kml",
+                str(files[0]),
+                "--geojson",
+                str(files[1]),
+                "--plan",
+                str(files[2]),
+            ]
+        )
+        == 0
+    )
     return files
 
 
@@ -91,10 +137,16 @@ def test_exports_of_a_geo_referenced_run_open_in_the_libraries(fly, tmp_path):
     checked = geojson.loads(gj.read_text())  # (it rounds coordinates to 6 decimals)
     assert checked.is_valid, checked.errors()
     collection = json.loads(gj.read_text())
-    features = {f["properties"]["kind"]: f for f in collection["features"]
-                if f["properties"]["kind"] != "track"}
-    tracks = {f["properties"]["name"]: f["geometry"] for f in collection["features"]
-              if f["properties"]["kind"] == "track"}
+    features = {
+        f["properties"]["kind"]: f
+        for f in collection["features"]
+        if f["properties"]["kind"] != "track"
+    }
+    tracks = {
+        f["properties"]["name"]: f["geometry"]
+        for f in collection["features"]
+        if f["properties"]["kind"] == "track"
+    }
     assert set(tracks) == {"low vehicle", "high vehicle"}
     low = tracks["low vehicle"]["coordinates"]
     assert all(len(p) == 3 for p in low)
@@ -116,8 +168,16 @@ def test_exports_of_a_geo_referenced_run_open_in_the_libraries(fly, tmp_path):
     root = etree.parse(str(kml)).getroot()
     assert root.tag == f"{KML}kml"
     marks = {m.findtext(f"{KML}name"): m for m in root.iter(f"{KML}Placemark")}
-    assert {"low vehicle", "high vehicle", "map", "fence", "obstacles", "rings", "start",
-            "target"} <= set(marks)
+    assert {
+        "low vehicle",
+        "high vehicle",
+        "map",
+        "fence",
+        "obstacles",
+        "rings",
+        "start",
+        "target",
+    } <= set(marks)
     line = marks["high vehicle"].find(f"{KML}LineString")
     assert line.findtext(f"{KML}altitudeMode") == "absolute"
     points = [tuple(map(float, p.split(","))) for p in line.findtext(f"{KML}coordinates").split()]
@@ -152,8 +212,9 @@ def test_a_run_without_an_origin_is_placed_where_the_low_vehicle_took_off(fly, t
 def test_exporting_a_folder_without_tlogs_is_one_sentence(tmp_path, capsys):
     run = tmp_path / "run"
     run.mkdir()
-    (run / "mission.jsonl").write_text(json.dumps(
-        {"type": "config", "config": {"name": "x"}}) + "\n")
+    (run / "mission.jsonl").write_text(
+        json.dumps({"type": "config", "config": {"name": "x"}}) + "\n"
+    )
     assert main(["report", str(run), "--kml", str(tmp_path / "x.kml")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("coopnav: error: ") and "Traceback" not in err

@@ -51,9 +51,11 @@ def all_down(fleet) -> bool:
 
 def at_step(step: int, act):
     """A progress hook that calls ``act(fleet)`` after step ``step``."""
+
     def hook(fleet, record):
         if record.step == step:
             act(fleet)
+
     return hook
 
 
@@ -92,13 +94,17 @@ def test_telemetry_that_stays_unbelievable_aborts_and_lands_both(fly, tmp_path, 
 
 
 @pytest.mark.timeout(60)
-def test_an_absurd_global_position_before_take_off_never_becomes_a_setpoint(fleet_factory,
-                                                                          tmp_path):
+def test_an_absurd_global_position_before_take_off_never_becomes_a_setpoint(
+    fleet_factory, tmp_path
+):
     config = mission("simple_example", preflight_timeout_s=1.0)
     fleet = fleet_factory(config, faults=[Faults(), Faults(garbage_global=True)])
     with pytest.raises(RunError, match=r"high vehicle .* no position estimate") as raised:
-        run_mission(with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path,
-                    speedup=fleet.speedup)
+        run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"),
+            log_dir=tmp_path,
+            speedup=fleet.speedup,
+        )
     assert not raised.value.summary.get("flight_time_s")
     assert not any(v.armed for v in fleet.vehicles)
     assert fleet.vehicles[1].first_setpoint_s is None  # nothing was ever sent to it
@@ -120,16 +126,34 @@ def test_a_refused_or_unanswered_land_falls_back_to_rtl(fly, how):
 
 
 @pytest.mark.timeout(90)
-def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(fleet_factory,
-                                                                     tmp_path, capsys):
+def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(
+    fleet_factory, tmp_path, capsys
+):
     config = mission("simple_example", 3)
     fleet = fleet_factory(config, faults=[Faults(), Faults(deny_commands={LAND, RTL})])
     path = tmp_path / "refuses.toml"
-    path.write_text((CONFIGS / "simple_example.toml").read_text()
-                    + "\n[ground_station]\nlanding_timeout_s = 2.0\n")
+    path.write_text(
+        (CONFIGS / "simple_example.toml").read_text()
+        + "\n[ground_station]\nlanding_timeout_s = 2.0\n"
+    )
     low, high = fleet.client_urls
-    status = main(["run", str(path), "--radius", "3", "--low", low, "--high", high,
-                   "--speedup", "50", "--log-dir", str(tmp_path / "runs"), "--json"])
+    status = main(
+        [
+            "run",
+            str(path),
+            "--radius",
+            "3",
+            "--low",
+            low,
+            "--high",
+            high,
+            "--speedup",
+            "50",
+            "--log-dir",
+            str(tmp_path / "runs"),
+            "--json",
+        ]
+    )
     out, err = capsys.readouterr()
     assert status == EXIT_AIRBORNE
     summary = json.loads(out)
@@ -155,8 +179,9 @@ def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
 
 @pytest.mark.timeout(90)
 def test_a_link_that_never_returns_is_reported_as_unknown_exit_3(fly):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5,
-                     landing_timeout_s=1.5)
+    config = mission(
+        "complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5, landing_timeout_s=1.5
+    )
     cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(60.0 * f.speedup))
     with pytest.raises(RunError, match=r"high vehicle may still be in the air .*no link") as e:
         fly(config, progress=cut)
@@ -177,8 +202,7 @@ def test_stray_acks_answer_nothing_and_the_mission_completes(fly, autopilot):
 
 
 @pytest.mark.timeout(90)
-def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_factory,
-                                                                       tmp_path):
+def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_factory, tmp_path):
     # 1 s of wall time without a link just after the high vehicle first enters OFFBOARD:
     # PX4's offboard-loss failsafe takes it to POSCTL, a change the ground station never sees.
     # The blackout starts once that entry's ACK is out (a step later), so no retry of the
@@ -194,11 +218,15 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
     def once() -> None:  # the first entry only: the next ones keep their link
         if wait_until(entered_and_acked, 30.0, period_s=0.0005):
             high.faults.blackout_for(50.0)
+
     watcher = threading.Thread(target=once)
     watcher.start()
     try:
-        summary = run_mission(with_urls(config, fleet.client_urls, "pymavlink"),
-                              log_dir=tmp_path, speedup=fleet.speedup)
+        summary = run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"),
+            log_dir=tmp_path,
+            speedup=fleet.speedup,
+        )
     finally:
         watcher.join()
     assert summary["reached"]
@@ -213,8 +241,9 @@ class OtherGcs:
     """A second ground station (sysid 200) on the vehicles' own ports, heartbeating."""
 
     def __init__(self, urls: list[str]) -> None:
-        self.conns = [mavutil.mavlink_connection(u, source_system=200, source_component=190)
-                      for u in urls]
+        self.conns = [
+            mavutil.mavlink_connection(u, source_system=200, source_component=190) for u in urls
+        ]
 
     def beat(self) -> None:
         for c in self.conns:
@@ -228,7 +257,8 @@ class OtherGcs:
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("allowed", [False, True])
 def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
-        fleet_factory, tmp_path, capsys, allowed):
+    fleet_factory, tmp_path, capsys, allowed
+):
     config = mission("simple_example")
     fleet = fleet_factory(config, link="udpin")  # the mocks listen; ground stations dial in
     low, high = fleet.client_urls
@@ -239,11 +269,25 @@ def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
     def beat() -> None:
         while not beating.wait(0.05):
             other.beat()
+
     beater = threading.Thread(target=beat)
     beater.start()
     try:
-        status = main(["run", str(CONFIGS / "simple_example.toml"), "--low", low, "--high",
-                       high, "--speedup", "50", "--log-dir", str(tmp_path), *flags])
+        status = main(
+            [
+                "run",
+                str(CONFIGS / "simple_example.toml"),
+                "--low",
+                low,
+                "--high",
+                high,
+                "--speedup",
+                "50",
+                "--log-dir",
+                str(tmp_path),
+                *flags,
+            ]
+        )
     finally:
         beating.set()
         beater.join()
@@ -267,8 +311,7 @@ def test_an_unexpected_error_inside_the_step_cycle_lands_both(fly):
 
     with pytest.raises(RunError, match="internal error: ZeroDivisionError: a bug") as raised:
         fly(mission("simple_example", 3), progress=broken)
-    assert raised.value.summary["vehicles"] == {"high": {"state": "down"},
-                                                "low": {"state": "down"}}
+    assert raised.value.summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
 
 
 @pytest.mark.timeout(60)
@@ -276,8 +319,21 @@ def test_json_prints_the_summary_of_an_abort(fleet_factory, tmp_path, capsys):
     config = mission("simple_example")
     fleet = fleet_factory(config, faults=Faults(deny_commands={400}))
     low, high = fleet.client_urls
-    status = main(["run", str(CONFIGS / "simple_example.toml"), "--low", low, "--high", high,
-                   "--speedup", "50", "--log-dir", str(tmp_path), "--json"])
+    status = main(
+        [
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--low",
+            low,
+            "--high",
+            high,
+            "--speedup",
+            "50",
+            "--log-dir",
+            str(tmp_path),
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert status == EXIT_ERROR
     assert out["status"] == "aborted" and "refused to arm: DENIED" in out["reason"]
@@ -289,14 +345,30 @@ def test_ctrl_c_while_waiting_for_heartbeats_exits_2_with_a_summary(tmp_path):
     port = free_udp_port_block(2)
     log_dir = tmp_path / "runs"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "coopnav_mav.cli", "run", str(CONFIGS / "simple_example.toml"),
-         "--low", f"udpin:127.0.0.1:{port}", "--high", f"udpin:127.0.0.1:{port + 1}",
-         "--log-dir", str(log_dir), "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "coopnav_mav.cli",
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--low",
+            f"udpin:127.0.0.1:{port}",
+            "--high",
+            f"udpin:127.0.0.1:{port + 1}",
+            "--log-dir",
+            str(log_dir),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 30
-        while not list(log_dir.glob("*/mission.jsonl")) or '"config"' not in \
-                next(log_dir.glob("*/mission.jsonl")).read_text():
+        while (
+            not list(log_dir.glob("*/mission.jsonl"))
+            or '"config"' not in next(log_dir.glob("*/mission.jsonl")).read_text()
+        ):
             assert time.monotonic() < deadline, "coopnav run never started"
             time.sleep(0.05)
         proc.send_signal(2)  # SIGINT
@@ -313,9 +385,18 @@ def test_a_taken_port_is_one_clear_error(tmp_path, capsys):
     port = free_udp_port_block(2)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", port))
-        status = main(["run", str(CONFIGS / "simple_example.toml"),
-                       "--low", f"udpin:127.0.0.1:{port}", "--high",
-                       f"udpin:127.0.0.1:{port + 1}", "--log-dir", str(tmp_path)])
+        status = main(
+            [
+                "run",
+                str(CONFIGS / "simple_example.toml"),
+                "--low",
+                f"udpin:127.0.0.1:{port}",
+                "--high",
+                f"udpin:127.0.0.1:{port + 1}",
+                "--log-dir",
+                str(tmp_path),
+            ]
+        )
     err = capsys.readouterr().err.strip().splitlines()
     assert status == EXIT_ERROR and len(err) == 1
     assert f"cannot open udpin:127.0.0.1:{port} for the low vehicle" in err[0]
@@ -325,8 +406,7 @@ def test_a_taken_port_is_one_clear_error(tmp_path, capsys):
 @pytest.mark.parametrize("where", ["logs", "logs/runs"])
 def test_a_log_folder_that_cannot_be_written_is_one_clear_error(tmp_path, capsys, where):
     (tmp_path / "logs").write_text("a file, not a folder")
-    status = main(["run", str(CONFIGS / "simple_example.toml"), "--log-dir",
-                   str(tmp_path / where)])
+    status = main(["run", str(CONFIGS / "simple_example.toml"), "--log-dir", str(tmp_path / where)])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == EXIT_ERROR and len(err) == 1
     assert err[0].startswith(f"coopnav: error: cannot write the mission logs under {tmp_path}")
@@ -336,17 +416,20 @@ def test_a_log_folder_that_cannot_be_written_is_one_clear_error(tmp_path, capsys
 def test_the_setpoint_audit_flags_what_should_never_have_left(tmp_path_factory):
     tmp_path = tmp_path_factory.mktemp("fabricated")  # not a run the suite-wide audit reads
     log = MissionLog(tmp_path / "mission.jsonl")
-    log.write(ConfigRecord(config=mission("simple_example").to_dict(), urls={},
-                           time_scale=1.0))
+    log.write(ConfigRecord(config=mission("simple_example").to_dict(), urls={}, time_scale=1.0))
     box = Fence((-5.0, 5.0), (-5.0, 5.0), (-20.0, 1.0))
     log.write(FenceEvent(mission=box, local={"low": box, "high": box}))
     log.close()
     from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
     enc = mavlink.MAVLink(None, 255, 190)
     tlog = TlogWriter(tmp_path / "low.tlog")
     for n in (1.0, 50.0, math.nan):
-        tlog.write_frame(enc.set_position_target_local_ned_encode(
-            0, 1, 1, 1, 0x09F8, n, 0, -2, 0, 0, 0, 0, 0, 0, 0, 0).pack(enc))
+        tlog.write_frame(
+            enc.set_position_target_local_ned_encode(
+                0, 1, 1, 1, 0x09F8, n, 0, -2, 0, 0, 0, 0, 0, 0, 0, 0
+            ).pack(enc)
+        )
     tlog.close()
     bad = audit_run(Path(tmp_path))
     assert len(bad) == 2

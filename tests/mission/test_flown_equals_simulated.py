@@ -54,8 +54,11 @@ def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
     steps = log.steps
     for role, sysid in (("low", 1), ("high", 2)):
         messages = read_tlog(run / f"{role}.tlog")
-        sent = {(round(m.x, 3), round(m.y, 3), round(m.z, 3)) for m in messages
-                if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.target_system == sysid}
+        sent = {
+            (round(m.x, 3), round(m.y, 3), round(m.z, 3))
+            for m in messages
+            if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.target_system == sysid
+        }
         for step in steps:
             assert step.setpoints[role] in sent
         positions = [m for m in messages if m.get_type() == "LOCAL_POSITION_NED"]
@@ -80,8 +83,9 @@ def test_report_command_rebuilds_the_summary_and_draws_the_picture(fly, tmp_path
     report = json.loads(capsys.readouterr().out)
     assert status == 0
     assert report["matches_summary"] is True
-    assert {k: report[k] for k in ("reached", "steps", "time", "path")} == \
-        {k: summary[k] for k in ("reached", "steps", "time", "path")}
+    assert {k: report[k] for k in ("reached", "steps", "time", "path")} == {
+        k: summary[k] for k in ("reached", "steps", "time", "path")
+    }
     assert report["ratio"] == pytest.approx(summary["time"] / summary["optimal_time"])
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -106,8 +110,19 @@ def test_default_run_starts_the_bundled_mocks_and_prints_the_summary(tmp_path, c
 @pytest.mark.parametrize("planner", ["poi-lookahead", "dstar-lite"])
 def test_run_flies_the_planner_named_on_the_command_line(tmp_path, capsys, planner):
     config = Path(__file__).resolve().parents[2] / "mission_configs/thesis/optimization_issue.toml"
-    status = main(["run", str(config), "--planner", planner, "--radius", "4", "--json",
-                   "--log-dir", str(tmp_path)])
+    status = main(
+        [
+            "run",
+            str(config),
+            "--planner",
+            planner,
+            "--radius",
+            "4",
+            "--json",
+            "--log-dir",
+            str(tmp_path),
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert status == 0
     expected = simulate(mission("optimization_issue", 4).replace(planner=planner)).to_json()
@@ -117,8 +132,7 @@ def test_run_flies_the_planner_named_on_the_command_line(tmp_path, capsys, plann
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disarm(
-        fly, autopilot):
+def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disarm(fly, autopilot):
     summary, fleet = fly(mission("simple_example", 3), autopilot)
     for role in ("low", "high"):
         mine = [e for e in summary["events"] if e.get("vehicle") == role]
@@ -130,7 +144,7 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
         changes = [e for e in mine if e["event"] == "mode"]
         modes = [e["mode"] for e in changes]
         setpoint_mode = "OFFBOARD" if autopilot == "px4" else "GUIDED"
-        assert setpoint_mode in modes and "LAND" in modes[modes.index(setpoint_mode):]
+        assert setpoint_mode in modes and "LAND" in modes[modes.index(setpoint_mode) :]
         # PX4 goes back to the last mode a user chose once it disarmed; ArduPilot stays
         assert modes[-1] == ("OFFBOARD" if autopilot == "px4" else "LAND")
         assert [e["previous"] for e in changes[1:]] == modes[:-1]  # no change missed
@@ -147,11 +161,16 @@ def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly, backend):
         frames = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
         vehicle = next(m.get_srcSystem() for m in frames if m.get_type() == "HEARTBEAT")
         sent = [m for m in frames if m.get_srcSystem() != vehicle]  # MAVSDK's id is its own
-        first_setpoint = next(m._timestamp for m in sent
-                              if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED")
-        mode_request = next(m._timestamp for m in sent if m.get_type() == "COMMAND_LONG"
-                            and m.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE
-                            and (m.param2, m.param3) == tuple(offboard[1:]))
+        first_setpoint = next(
+            m._timestamp for m in sent if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
+        )
+        mode_request = next(
+            m._timestamp
+            for m in sent
+            if m.get_type() == "COMMAND_LONG"
+            and m.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE
+            and (m.param2, m.param3) == tuple(offboard[1:])
+        )
         assert (mode_request - first_setpoint) * speedup >= 0.9 * PX4.setpoint_lead_in_s
     for mock in fleet.vehicles:  # and the vehicle saw setpoints before the switch
         offboard_at = next(t for t, mode in mock.mode_history if mode == "OFFBOARD")

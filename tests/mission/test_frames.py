@@ -21,8 +21,13 @@ def test_cell_centres_follow_the_design_convention():
     assert frame.cell_center((2, 1), 4.0) == Ned(-5.0, 0.0, -4.0)  # y is north
 
 
-@given(st.integers(1, 200), st.integers(1, 200), st.floats(0.5, 10.0),
-       st.floats(-0.49, 0.49), st.floats(-0.49, 0.49))
+@given(
+    st.integers(1, 200),
+    st.integers(1, 200),
+    st.floats(0.5, 10.0),
+    st.floats(-0.49, 0.49),
+    st.floats(-0.49, 0.49),
+)
 def test_nearest_cell_inverts_cell_center_within_half_a_cell(x, y, size, dn, de):
     frame = MissionFrame(start=(1, 1), cell_size_m=size)
     c = frame.cell_center((x, y), 3.0)

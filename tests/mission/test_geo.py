@@ -17,12 +17,21 @@ from coopnav_mav.mission.geo import GeoGrid
 
 
 def config(**map_fields):
-    return parse_config({"map": {"width": 6, "height": 4, **map_fields},
-                         "mission": {"start": [2, 1], "target": [6, 4]}})
+    return parse_config(
+        {
+            "map": {"width": 6, "height": 4, **map_fields},
+            "mission": {"start": [2, 1], "target": [6, 4]},
+        }
+    )
 
 
-@given(st.floats(-80, 80), st.floats(-179, 179), st.floats(-360, 360),
-       st.floats(-3000, 3000), st.floats(-3000, 3000))
+@given(
+    st.floats(-80, 80),
+    st.floats(-179, 179),
+    st.floats(-360, 360),
+    st.floats(-3000, 3000),
+    st.floats(-3000, 3000),
+)
 def test_plane_and_wgs84_invert_each_other(lat, lon, heading, north, east):
     geo = GeoGrid((lat, lon), heading, 2.0)
     back = geo.from_wgs84(*geo.to_wgs84(north, east))
@@ -47,15 +56,23 @@ def test_heading_turns_the_grid_clockwise_from_north():
     assert north == pytest.approx(-1.0) and east == pytest.approx(0.0, abs=1e-12)
 
 
-@given(st.integers(1, 50), st.integers(1, 50), st.floats(-360, 360),
-       st.floats(-0.49, 0.49), st.floats(-0.49, 0.49))
+@given(
+    st.integers(1, 50),
+    st.integers(1, 50),
+    st.floats(-360, 360),
+    st.floats(-0.49, 0.49),
+    st.floats(-0.49, 0.49),
+)
 def test_nearest_cell_inverts_cell_center_on_a_turned_grid(x, y, heading, du, dv):
     frame = MissionFrame((3, 2), 2.0, GeoGrid((10.0, 20.0), heading, 2.0))
     c = frame.cell_center((x, y), 5.0)
     h = math.radians(heading)
     du, dv = du * 2.0, dv * 2.0
-    moved = Ned(c.north + dv * math.cos(h) - du * math.sin(h),
-                c.east + dv * math.sin(h) + du * math.cos(h), c.down)
+    moved = Ned(
+        c.north + dv * math.cos(h) - du * math.sin(h),
+        c.east + dv * math.sin(h) + du * math.cos(h),
+        c.down,
+    )
     assert frame.nearest_cell(moved) == (x, y)
 
 
@@ -94,23 +111,30 @@ def test_vehicle_origins_are_placed_against_the_start_cell_on_the_earth():
 
 
 def test_config_reads_origin_heading_and_end_action():
-    c = parse_config({"map": {"width": 6, "height": 4, "origin": [47.5, 8], "heading_deg": 15},
-                      "mission": {"start": [2, 1], "target": [6, 4], "end_action": "rtl"}})
+    c = parse_config(
+        {
+            "map": {"width": 6, "height": 4, "origin": [47.5, 8], "heading_deg": 15},
+            "mission": {"start": [2, 1], "target": [6, 4], "end_action": "rtl"},
+        }
+    )
     assert c.geo == GeoReference((47.5, 8.0), 15.0) and c.end_action == "rtl"
     assert c.to_dict()["map"]["origin"] == [47.5, 8.0]
     assert config().geo is None and config().end_action == "land"
     assert "origin" not in config().to_dict()["map"]
 
 
-@pytest.mark.parametrize(("fields", "message"), [
-    ({"heading_deg": 10}, "heading_deg needs [map] origin"),
-    ({"origin": [91.0, 0.0]}, "origin latitude must be a finite number >= -89"),
-    ({"origin": [0.0, 200]}, "origin longitude must be a finite number >= -180"),
-    ({"origin": [1.0]}, "origin must be [lat, lon]"),
-    ({"origin": [1.0, 2.0], "heading_deg": 400}, "heading_deg must be a finite number"),
-    ({"origin": [1.0, 2.0], "heading_deg": "north"}, "heading_deg must be a number"),
-    ({"origin": [1.0, 2.0], "datum": "osgb"}, "unknown key 'datum' in [map]"),
-])
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"heading_deg": 10}, "heading_deg needs [map] origin"),
+        ({"origin": [91.0, 0.0]}, "origin latitude must be a finite number >= -89"),
+        ({"origin": [0.0, 200]}, "origin longitude must be a finite number >= -180"),
+        ({"origin": [1.0]}, "origin must be [lat, lon]"),
+        ({"origin": [1.0, 2.0], "heading_deg": 400}, "heading_deg must be a finite number"),
+        ({"origin": [1.0, 2.0], "heading_deg": "north"}, "heading_deg must be a number"),
+        ({"origin": [1.0, 2.0], "datum": "osgb"}, "unknown key 'datum' in [map]"),
+    ],
+)
 def test_bad_geo_fields_are_one_sentence(fields, message):
     with pytest.raises(ConfigError, match=message.replace("[", r"\[")):
         config(**fields)
@@ -118,5 +142,9 @@ def test_bad_geo_fields_are_one_sentence(fields, message):
 
 def test_bad_end_action_is_one_sentence():
     with pytest.raises(ConfigError, match="end_action must be one of land, rtl"):
-        parse_config({"map": {"width": 3, "height": 3},
-                      "mission": {"start": [1, 1], "target": [3, 3], "end_action": "hover"}})
+        parse_config(
+            {
+                "map": {"width": 3, "height": 3},
+                "mission": {"start": [1, 1], "target": [3, 3], "end_action": "hover"},
+            }
+        )

@@ -33,8 +33,13 @@ GEOFENCE = 1 << 20  # MAV_SYS_STATUS_GEOFENCE
 @pytest.fixture
 def fleet(request):
     autopilot = request.param
-    with Fleet(count=1, autopilot=autopilot, speedup=20.0, base_port=free_udp_port_block(1),
-               params=mock_params(autopilot, 20.0)) as f:
+    with Fleet(
+        count=1,
+        autopilot=autopilot,
+        speedup=20.0,
+        base_port=free_udp_port_block(1),
+        params=mock_params(autopilot, 20.0),
+    ) as f:
         yield f
 
 
@@ -47,8 +52,10 @@ def link(fleet):
 
 def square(home, half_m):
     """A square of side 2 * ``half_m`` around ``home`` (lat, lon), counter-clockwise."""
-    return [offset(home[0], home[1], n, e) for n, e in
-            ((-half_m, -half_m), (-half_m, half_m), (half_m, half_m), (half_m, -half_m))]
+    return [
+        offset(home[0], home[1], n, e)
+        for n, e in ((-half_m, -half_m), (-half_m, half_m), (half_m, half_m), (half_m, -half_m))
+    ]
 
 
 @pytest.mark.timeout(60)
@@ -63,16 +70,22 @@ def test_fence_is_uploaded_read_back_and_in_force(fleet, link):
     assert [(i.x, i.y) for i in back] == [(round(a * 1e7), round(b * 1e7)) for a, b in polygon]
     assert {i.params[0] for i in back} == {4.0}
     assert mock.params.get("fence_alt_max") == 25.0
-    assert link.wait_for(lambda: (s := link.last(1, "SYS_STATUS")) is not None
-                         and s.onboard_control_sensors_enabled & GEOFENCE
-                         and s.onboard_control_sensors_health & GEOFENCE, 5.0)
+    assert link.wait_for(
+        lambda: (
+            (s := link.last(1, "SYS_STATUS")) is not None
+            and s.onboard_control_sensors_enabled & GEOFENCE
+            and s.onboard_control_sensors_health & GEOFENCE
+        ),
+        5.0,
+    )
     mission = MissionClient(link, 1).download(MissionType.MISSION)  # a list of its own:
     assert len(mission) == (1 if autopilot is Autopilot.ARDUPILOT else 0)  # (ArduPilot: home)
 
 
 @pytest.mark.timeout(90)
-@pytest.mark.parametrize(("fleet", "mode"), [("px4", "LOITER"), ("ardupilot", "BRAKE")],
-                         indirect=["fleet"])
+@pytest.mark.parametrize(
+    ("fleet", "mode"), [("px4", "LOITER"), ("ardupilot", "BRAKE")], indirect=["fleet"]
+)
 def test_a_vehicle_breaching_the_fence_stops_as_its_autopilot_would(fleet, link, mode):
     autopilot = Autopilot(fleet.vehicles[0].personality.name)
     mock = fleet.vehicles[0]
@@ -110,8 +123,9 @@ def test_a_geo_referenced_run_installs_the_fence_before_arming(fly):
     names = [e.event for e in events]
     fenced = [e for e in events if isinstance(e, AutopilotFenceEvent)]
     assert {e.vehicle for e in fenced} == {"low", "high"}
-    assert max(names.index("autopilot_fence"), len(names) - 1 - names[::-1].index(
-        "autopilot_fence")) < names.index("armed")
+    assert max(
+        names.index("autopilot_fence"), len(names) - 1 - names[::-1].index("autopilot_fence")
+    ) < names.index("armed")
     for v in fleet.vehicles:
         assert v.params.get("fence_enable") == 1
         assert not any(mode in ("BRAKE", "RTL") for _, mode in v.mode_history)
@@ -122,6 +136,9 @@ def test_a_geo_referenced_run_installs_the_fence_before_arming(fly):
 @pytest.mark.timeout(60)
 def test_a_fence_the_autopilot_refuses_stops_the_run_before_arming(fly):
     config = geo_mission(30.0, max_altitude_m=8.0)  # ArduPilot's FENCE_ALT_MAX is 10 .. 1000
-    with pytest.raises(RunError, match=r"high vehicle \(sysid 2, .*\) did not take the "
-                       "geofence: vehicle 2 kept FENCE_ALT_MAX at 100, not 8"):
+    with pytest.raises(
+        RunError,
+        match=r"high vehicle \(sysid 2, .*\) did not take the "
+        "geofence: vehicle 2 kept FENCE_ALT_MAX at 100, not 8",
+    ):
         fly(config, "ardupilot", speedup=25.0)

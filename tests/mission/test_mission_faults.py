@@ -53,12 +53,14 @@ def test_no_heartbeat_is_one_clear_error_and_a_nonzero_exit(fleet_factory, tmp_p
     fleet = fleet_factory(config, faults=Faults(no_heartbeat=True))
     low, high = fleet.client_urls
     path = config_file(tmp_path, "simple_example", heartbeat_timeout_s=1.0)
-    status = main(["run", str(path), "--low", low, "--high", high, "--log-dir",
-                   str(tmp_path / "runs")])
+    status = main(
+        ["run", str(path), "--low", low, "--high", high, "--log-dir", str(tmp_path / "runs")]
+    )
     err = capsys.readouterr().err
     assert status == 2
     assert err.strip().splitlines() == [
-        f"coopnav: error: no heartbeat from the low vehicle at {low} within 1 s"]
+        f"coopnav: error: no heartbeat from the low vehicle at {low} within 1 s"
+    ]
     assert not any(v.armed for v in fleet.vehicles)
 
 
@@ -70,13 +72,17 @@ def test_arm_denied_aborts_with_its_reason_and_leaves_nothing_armed(fly):
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize(("action", "mode"), [("land", "LAND"), ("rtl", "RTL")])
-def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(fleet_factory, tmp_path,
-                                                                   action, mode):
+def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(
+    fleet_factory, tmp_path, action, mode
+):
     config = mission("simple_example", abort_action=action)
     fleet = fleet_factory(config, faults=[Faults(deny_commands={DENY_ARM}), Faults()])
     with pytest.raises(RunError, match="refused to arm: DENIED"):
-        run_mission(with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path,
-                    speedup=fleet.speedup)
+        run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"),
+            log_dir=tmp_path,
+            speedup=fleet.speedup,
+        )
     summary = last_summary(tmp_path)
     assert summary["status"] == "aborted"
     assert ("takeoff", "high") in events(summary) and ("landed", "high") in events(summary)
@@ -104,25 +110,42 @@ def test_vehicles_booting_without_a_position_are_waited_for_then_flown(fly, auto
     frames = next(e for e in summary["events"] if e["event"] == "frames")
     (ln, le, _), (hn, he, _) = frames["origins"]["low"], frames["origins"]["high"]
     assert abs(hn - ln) < 0.1 and abs(he - le - 5.0) < 0.1  # the mocks stand 5 m apart
-    assert not [e for e in summary["events"] if e["event"] == "telemetry_rejected"
-                and "jump" in e["reason"]]
+    assert not [
+        e for e in summary["events"] if e["event"] == "telemetry_rejected" and "jump" in e["reason"]
+    ]
 
 
 @pytest.mark.timeout(60)
-def test_no_position_within_the_preflight_timeout_is_one_clear_error(fleet_factory, tmp_path,
-                                                                    capsys):
+def test_no_position_within_the_preflight_timeout_is_one_clear_error(
+    fleet_factory, tmp_path, capsys
+):
     config = mission("simple_example")
     fleet = fleet_factory(config, faults=Faults(position_delay_s=10_000.0))
     low, high = fleet.client_urls
     path = config_file(tmp_path, "simple_example", preflight_timeout_s=0.5)
-    status = main(["run", str(path), "--low", low, "--high", high, "--speedup", "50",
-                   "--log-dir", str(tmp_path / "runs")])
+    status = main(
+        [
+            "run",
+            str(path),
+            "--low",
+            low,
+            "--high",
+            high,
+            "--speedup",
+            "50",
+            "--log-dir",
+            str(tmp_path / "runs"),
+        ]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
     assert len(err) == 1 and err[0].startswith(
-        "coopnav: error: mission aborted before take-off: high vehicle (sysid 2")
-    assert ("has no position estimate after the pre-flight timeout of 0.5 s; both vehicles are "
-            "on the ground and disarmed (logs in") in err[0]
+        "coopnav: error: mission aborted before take-off: high vehicle (sysid 2"
+    )
+    assert (
+        "has no position estimate after the pre-flight timeout of 0.5 s; both vehicles are "
+        "on the ground and disarmed (logs in"
+    ) in err[0]
     assert not any(v.armed for v in fleet.vehicles)
     assert last_summary(tmp_path / "runs")["status"] == "aborted"
 
@@ -131,8 +154,9 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(fleet_facto
 # ArduPilot's GCS failsafe (RTL) to bring the vehicle home and land it, so that personality
 # flies with the failsafe off (the ground station's own pause and resume are under test).
 @pytest.mark.timeout(90)
-@pytest.mark.parametrize(("autopilot", "params"), [("px4", None),
-                                                   ("ardupilot", {"FS_GCS_ENABLE": 0})])
+@pytest.mark.parametrize(
+    ("autopilot", "params"), [("px4", None), ("ardupilot", {"FS_GCS_ENABLE": 0})]
+)
 def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopilot, params):
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
 
@@ -172,8 +196,9 @@ def test_ten_percent_packet_loss_both_ways_completes(fly, autopilot):
     lossy = Faults(loss_in=0.1, loss_out=0.1)
     summary, fleet = fly(config, autopilot, faults=lossy, seed=7)
     assert summary["path"] == simulate(config).to_json()["path"]
-    assert all(v.counters["dropped_in"] > 0 and v.counters["dropped_out"] > 0
-               for v in fleet.vehicles)
+    assert all(
+        v.counters["dropped_in"] > 0 and v.counters["dropped_out"] > 0 for v in fleet.vehicles
+    )
     assert all(v.landed and not v.armed for v in fleet.vehicles)
 
 
@@ -184,9 +209,26 @@ def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, t
     low, high = fleet.client_urls
     log_dir = tmp_path / "runs"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "coopnav_mav.cli", "run", str(CONFIGS / "complex_01.toml"),
-         "--low", low, "--high", high, "--speedup", "10", "--log-dir", str(log_dir), "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "coopnav_mav.cli",
+            "run",
+            str(CONFIGS / "complex_01.toml"),
+            "--low",
+            low,
+            "--high",
+            high,
+            "--speedup",
+            "10",
+            "--log-dir",
+            str(log_dir),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -210,34 +252,58 @@ def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, t
 
 @pytest.mark.parametrize("speedup", ["0", "-5", "nan", "fast"])
 def test_a_speedup_that_is_not_a_positive_number_is_refused_before_anything_flies(
-        tmp_path, speedup):
-    proc = subprocess.run([sys.executable, "-m", "coopnav_mav.cli", "run",
-                           str(CONFIGS / "simple_example.toml"), "--low", "udpin:127.0.0.1:9",
-                           "--high", "udpin:127.0.0.1:9", "--speedup", speedup,
-                           "--log-dir", str(tmp_path)], capture_output=True, text=True)
+    tmp_path, speedup
+):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coopnav_mav.cli",
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--low",
+            "udpin:127.0.0.1:9",
+            "--high",
+            "udpin:127.0.0.1:9",
+            "--speedup",
+            speedup,
+            "--log-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines()[-1] == (
-        f"coopnav run: error: argument --speedup: expected a number > 0, not '{speedup}'")
+        f"coopnav run: error: argument --speedup: expected a number > 0, not '{speedup}'"
+    )
     assert not any(tmp_path.iterdir())
 
 
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize(("backend", "speedup"), [("pymavlink", 50.0), ("mavsdk", 5.0)])
-def test_a_take_off_whose_ack_was_lost_is_not_taken_for_a_refusal(fleet_factory, tmp_path,
-                                                                  backend, speedup):
+def test_a_take_off_whose_ack_was_lost_is_not_taken_for_a_refusal(
+    fleet_factory, tmp_path, backend, speedup
+):
     # ArduPilot answers the retry FAILED: it is already climbing on the first try
     config = mission("simple_example", 3)
     ground = free_udp_port_block(2)
     takeoff = mavutil.mavlink.MAV_CMD_NAV_TAKEOFF
     with UdpRelay(ground + 1, first_ack_of(takeoff)) as relay:
-        fleet = fleet_factory(config, "ardupilot", speedup, endpoints=[
-            f"udpout:127.0.0.1:{ground}", f"udpout:127.0.0.1:{relay.port}"])
+        fleet = fleet_factory(
+            config,
+            "ardupilot",
+            speedup,
+            endpoints=[f"udpout:127.0.0.1:{ground}", f"udpout:127.0.0.1:{relay.port}"],
+        )
         urls = [f"udpin:127.0.0.1:{ground}", f"udpin:127.0.0.1:{ground + 1}"]
-        summary = run_mission(with_urls(config, urls, backend), log_dir=tmp_path,
-                              speedup=speedup)
+        summary = run_mission(with_urls(config, urls, backend), log_dir=tmp_path, speedup=speedup)
     assert [m.result for m in relay.dropped] == [mavutil.mavlink.MAV_RESULT_ACCEPTED]
-    answers = [m.result for m in read_tlog(Path(summary["run_dir"]) / "high.tlog")
-               if m.get_type() == "COMMAND_ACK" and m.command == takeoff]
+    answers = [
+        m.result
+        for m in read_tlog(Path(summary["run_dir"]) / "high.tlog")
+        if m.get_type() == "COMMAND_ACK" and m.command == takeoff
+    ]
     assert mavutil.mavlink.MAV_RESULT_FAILED in answers  # the retry, refused in the air
     assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
     assert all(v.landed and not v.armed for v in fleet.vehicles)

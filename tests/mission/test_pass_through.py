@@ -23,27 +23,37 @@ pytestmark = pytest.mark.integration
 
 def realistic(config, accel: float = 2.5, noise: float = 0.3):
     """``config`` with mocks that accelerate at ``accel`` and wander ``noise`` metres."""
-    return config.replace(world=dataclasses.replace(config.world, accel_m_s2=accel,
-                                                    position_noise_m=noise))
+    return config.replace(
+        world=dataclasses.replace(config.world, accel_m_s2=accel, position_noise_m=noise)
+    )
 
 
 def sent_setpoints(run_dir: Path, role: str) -> list:
     """The SET_POSITION_TARGET_LOCAL_NED frames we sent to ``role`` (from its tlog)."""
-    return [m for m in read_tlog(run_dir / f"{role}.tlog")
-            if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.get_srcSystem() == 255]
+    return [
+        m
+        for m in read_tlog(run_dir / f"{role}.tlog")
+        if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.get_srcSystem() == 255
+    ]
 
 
 @pytest.mark.timeout(180)
-@pytest.mark.parametrize(("name", "radius", "speedup", "autopilot"), [
-    ("complex_01", 5, 50.0, "px4"), ("complex_01", 8, 50.0, "ardupilot"),
-    ("fig3_1", 3, 1.0, "px4")])
+@pytest.mark.parametrize(
+    ("name", "radius", "speedup", "autopilot"),
+    [
+        ("complex_01", 5, 50.0, "px4"),
+        ("complex_01", 8, 50.0, "ardupilot"),
+        ("fig3_1", 3, 1.0, "px4"),
+    ],
+)
 def test_flown_equals_simulated_with_pass_through_on_realistic_mocks(
-        fleet_factory, tmp_path, name, radius, speedup, autopilot):
+    fleet_factory, tmp_path, name, radius, speedup, autopilot
+):
     config = realistic(mission(name, radius))
-    fleet = fleet_factory(config, autopilot, speedup, accel_m_s2=2.5, position_noise_m=0.3,
-                          seed=3)
-    summary = run_mission(with_urls(config, fleet.client_urls, "pymavlink"),
-                          log_dir=tmp_path, speedup=speedup)
+    fleet = fleet_factory(config, autopilot, speedup, accel_m_s2=2.5, position_noise_m=0.3, seed=3)
+    summary = run_mission(
+        with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path, speedup=speedup
+    )
     assert summary["path"] == simulate(config).to_json()["path"]
     assert all(v.landed and not v.armed for v in fleet.vehicles)
 
@@ -84,8 +94,9 @@ def test_the_low_vehicle_lifts_off_before_the_high_one_reaches_its_altitude(fly)
     config = mission("simple_example", 5)  # the high vehicle climbs to 10 m
     summary, _ = fly(config)
     run = Path(summary["run_dir"])
-    armed_low = next(e["t"] for e in summary["events"]
-                     if e["event"] == "armed" and e["vehicle"] == "low")
+    armed_low = next(
+        e["t"] for e in summary["events"] if e["event"] == "armed" and e["vehicle"] == "low"
+    )
     high = [m for m in read_tlog(run / "high.tlog") if m.get_type() == "LOCAL_POSITION_NED"]
     at_arming = min(high, key=lambda m: abs(m._timestamp - armed_low))
     clear = summary["altitudes"]["low"] + config.ground_station.separation_m

@@ -40,8 +40,10 @@ def frames_we_sent(tlog: Path) -> list[bytes]:
 
 
 @pytest.mark.timeout(120)
-@pytest.mark.parametrize(("autopilot", "backend", "speedup"), [
-    ("px4", "pymavlink", 50.0), ("ardupilot", "pymavlink", 50.0), ("px4", "mavsdk", 5.0)])
+@pytest.mark.parametrize(
+    ("autopilot", "backend", "speedup"),
+    [("px4", "pymavlink", 50.0), ("ardupilot", "pymavlink", 50.0), ("px4", "mavsdk", 5.0)],
+)
 def test_a_signed_mission_flies_keyed_mocks(fly, key_file, autopilot, backend, speedup):
     config = mission("simple_example", 3, signing_key=str(key_file))
     summary, fleet = fly(config, autopilot, backend, speedup, signing_key=KEY)
@@ -55,13 +57,25 @@ def test_a_signed_mission_flies_keyed_mocks(fly, key_file, autopilot, backend, s
 
 def _run(fleet, tmp_path: Path, *flags: str) -> int:
     low, high = fleet.client_urls
-    return main(["run", str(CONFIGS / "simple_example.toml"), "--low", low, "--high", high,
-                 "--speedup", str(fleet.speedup), "--log-dir", str(tmp_path), *flags])
+    return main(
+        [
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--low",
+            low,
+            "--high",
+            high,
+            "--speedup",
+            str(fleet.speedup),
+            "--log-dir",
+            str(tmp_path),
+            *flags,
+        ]
+    )
 
 
 @pytest.mark.timeout(60)
-def test_a_keyed_mock_without_the_key_fails_before_take_off(fleet_factory, tmp_path,
-                                                             capsys):
+def test_a_keyed_mock_without_the_key_fails_before_take_off(fleet_factory, tmp_path, capsys):
     fleet = fleet_factory(mission("simple_example"), signing_key=KEY)
     assert _run(fleet, tmp_path) == EXIT_ERROR
     err = capsys.readouterr().err.strip().splitlines()
@@ -77,8 +91,11 @@ def test_another_key_fails_before_take_off(fleet_factory, tmp_path):
     config = mission("simple_example", signing_key=str(other), heartbeat_timeout_s=2.0)
     fleet = fleet_factory(config, signing_key=KEY)
     with pytest.raises(RunError) as raised:
-        run_mission(with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path,
-                    speedup=fleet.speedup)
+        run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"),
+            log_dir=tmp_path,
+            speedup=fleet.speedup,
+        )
     message = str(raised.value)
     assert "\n" not in message and message.startswith("no heartbeat from the low vehicle")
     assert "a bad signature (another key?)" in message
@@ -94,8 +111,9 @@ def test_signing_setup_keys_a_mock_and_checks_it_took(fleet_factory, key_file, c
 
 
 @pytest.mark.timeout(60)
-def test_signing_setup_over_a_keyed_link_needs_the_current_key(fleet_factory, key_file,
-                                                                tmp_path, capsys):
+def test_signing_setup_over_a_keyed_link_needs_the_current_key(
+    fleet_factory, key_file, tmp_path, capsys
+):
     fleet = fleet_factory(mission("simple_example"), signing_key=KEY)
     new = tmp_path / "new.key"
     new.write_text("a fresh passphrase\n")
@@ -110,8 +128,16 @@ def test_signing_setup_over_a_keyed_link_needs_the_current_key(fleet_factory, ke
 
 def test_an_unreadable_key_file_is_one_sentence_before_anything_flies(tmp_path, capsys):
     missing = tmp_path / "nope.key"
-    status = main(["run", str(CONFIGS / "simple_example.toml"), "--signing-key", str(missing),
-                   "--log-dir", str(tmp_path)])
+    status = main(
+        [
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--signing-key",
+            str(missing),
+            "--log-dir",
+            str(tmp_path),
+        ]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert status == EXIT_ERROR and len(err) == 1
     assert f"signing key {missing} cannot be read" in err[0]
@@ -120,7 +146,9 @@ def test_an_unreadable_key_file_is_one_sentence_before_anything_flies(tmp_path, 
 def test_the_config_takes_a_key_file_and_require_signed(tmp_path):
     text = (CONFIGS / "simple_example.toml").read_text()
     good = tmp_path / "good.toml"
-    good.write_text(text + '\n[ground_station]\nsigning_key = "fleet.key"\nrequire_signed = false\n')
+    good.write_text(
+        text + '\n[ground_station]\nsigning_key = "fleet.key"\nrequire_signed = false\n'
+    )
     gs = load_config(good).ground_station
     assert (gs.signing_key, gs.require_signed) == ("fleet.key", False)
     bad = tmp_path / "bad.toml"

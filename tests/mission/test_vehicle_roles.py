@@ -19,8 +19,13 @@ pytestmark = pytest.mark.integration
 def with_sysids(config, low: int, high: int):
     """``config`` with explicit system ids for both vehicles."""
     v = config.vehicles
-    return config.replace(vehicles=dataclasses.replace(
-        v, low=dataclasses.replace(v.low, sysid=low), high=dataclasses.replace(v.high, sysid=high)))
+    return config.replace(
+        vehicles=dataclasses.replace(
+            v,
+            low=dataclasses.replace(v.low, sysid=low),
+            high=dataclasses.replace(v.high, sysid=high),
+        )
+    )
 
 
 @pytest.mark.timeout(90)
@@ -46,12 +51,14 @@ def test_configured_sysids_pick_the_vehicles_on_one_socket(fleet_factory, tmp_pa
 def drop_out_of_offboard_at(step: int):
     """A progress hook that, after ``step``, cuts the low vehicle's incoming link until its
     autopilot leaves OFFBOARD by its setpoint-loss failsafe, then restores the link."""
+
     def hook(fleet, record):
         if record.step == step:
             low = fleet.vehicles[0]
             low.faults.loss_in = 1.0
             assert wait_until(lambda: low.mode_name != "OFFBOARD", 10.0)
             low.faults.loss_in = 0.0
+
     return hook
 
 
@@ -63,8 +70,9 @@ def test_a_failsafe_mode_change_is_reengaged_by_default(fly):
     assert summary["path"] == [list(c) for c in simulate(config).path]
     failsafes = [e for e in summary["events"] if e["event"] == "failsafe"]
     assert failsafes and failsafes[0]["vehicle"] == "low"
-    low_modes = [e["mode"] for e in summary["events"]
-                 if e["event"] == "mode" and e["vehicle"] == "low"]
+    low_modes = [
+        e["mode"] for e in summary["events"] if e["event"] == "mode" and e["vehicle"] == "low"
+    ]
     left = low_modes.index(failsafes[0]["mode"])
     assert low_modes[left + 1] == "OFFBOARD"  # the switch back is logged too
 

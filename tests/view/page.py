@@ -39,8 +39,9 @@ def dom_state(driver: Any) -> dict[str, Any]:
     return driver.execute_script(DOM_STATE)
 
 
-def wait_for(driver: Any, condition: Callable[[dict[str, Any]], Any], what: str,
-             timeout: float = 60.0) -> dict[str, Any]:
+def wait_for(
+    driver: Any, condition: Callable[[dict[str, Any]], Any], what: str, timeout: float = 60.0
+) -> dict[str, Any]:
     """Poll the page's DOM state until ``condition`` holds (at most ``timeout`` s); it."""
     from selenium.common.exceptions import TimeoutException
     from selenium.webdriver.support.ui import WebDriverWait

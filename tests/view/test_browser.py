@@ -42,8 +42,9 @@ def live_run(browser: Any, tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
     """Fly simple_example against the bundled mocks with a live view open in the browser;
     read the page through the flight, reload it once mid-mission, read it at the end."""
     config = load_config(CONFIG)
-    config = config.replace(ground_station=dataclasses.replace(config.ground_station,
-                                                               speedup=SPEEDUP))
+    config = config.replace(
+        ground_station=dataclasses.replace(config.ground_station, speedup=SPEEDUP)
+    )
     seen: dict[str, set[tuple[float, float, float]]] = {"low": set(), "high": set()}
     reload: tuple[dict[str, Any], dict[str, Any]] | None = None
     view = LiveView().start()
@@ -51,8 +52,9 @@ def live_run(browser: Any, tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
         browser.get(view.url)
         wait_for(browser, lambda s: s["connection"] == "live", "a live connection")
         with concurrent.futures.ThreadPoolExecutor(1) as pool:
-            flight = pool.submit(run_mission, config, log_dir=tmp_path_factory.mktemp("runs"),
-                                 observers=[view])
+            flight = pool.submit(
+                run_mission, config, log_dir=tmp_path_factory.mktemp("runs"), observers=[view]
+            )
             while not flight.done():
                 state = dom_state(browser)
                 for name, v in state["vehicles"].items():
@@ -60,17 +62,24 @@ def live_run(browser: Any, tmp_path_factory: pytest.TempPathFactory) -> LiveRun:
                 if reload is None and state["steps"] >= 5 and state["status"] is None:
                     screenshot(browser, "live")
                     browser.refresh()
-                    reload = (state, wait_for(
-                        browser, lambda s, n=state["steps"]: s["connection"] == "live"
-                        and s["steps"] >= n, "the state again after the reload"))
+                    reload = (
+                        state,
+                        wait_for(
+                            browser,
+                            lambda s, n=state["steps"]: (
+                                s["connection"] == "live" and s["steps"] >= n
+                            ),
+                            "the state again after the reload",
+                        ),
+                    )
                 concurrent.futures.wait([flight], timeout=0.05)
             summary = flight.result()
     finally:
         view.close()
-    final = wait_for(browser, lambda s: s["connection"] == "closed",
-                     "the end of the stream")
+    final = wait_for(browser, lambda s: s["connection"] == "closed", "the end of the stream")
     fetched = browser.execute_script(
-        "return performance.getEntriesByType('resource').map((e) => e.name)")
+        "return performance.getEntriesByType('resource').map((e) => e.name)"
+    )
     assert reload is not None, "the mission ended before the page could be reloaded"
     run_dir = Path(summary["run_dir"])
     log, warning = load_run(run_dir)
@@ -135,10 +144,15 @@ def test_replay_plays_to_the_last_step(browser: Any, live_run: LiveRun) -> None:
     start = list(live_run.log.setup.start)
     with replay_view(live_run.run_dir) as view:
         browser.get(view.url)
-        wait_for(browser, lambda s: s["connection"] == "live" and s["steps"] == len(steps),
-                 "every step of the log")
-        browser.execute_script("const s = document.getElementById('slider');"
-                               "s.value = 0; s.dispatchEvent(new Event('input'));")
+        wait_for(
+            browser,
+            lambda s: s["connection"] == "live" and s["steps"] == len(steps),
+            "every step of the log",
+        )
+        browser.execute_script(
+            "const s = document.getElementById('slider');"
+            "s.value = 0; s.dispatchEvent(new Event('input'));"
+        )
         first = wait_for(browser, lambda s: s["index"] == 0, "the first step")
         assert first["path"] == [start, list(steps[0].reached)]
         assert sorted(first["pois"]) == sorted(_lists(steps[0].pois))
@@ -149,8 +163,9 @@ def test_replay_plays_to_the_last_step(browser: Any, live_run: LiveRun) -> None:
         assert_shows_the_end(end, live_run.log)
 
 
-def test_replay_follows_a_log_still_being_written(browser: Any, live_run: LiveRun,
-                                                  tmp_path: Path) -> None:
+def test_replay_follows_a_log_still_being_written(
+    browser: Any, live_run: LiveRun, tmp_path: Path
+) -> None:
     lines = (live_run.run_dir / "mission.jsonl").read_text().splitlines(keepends=True)
     first_steps = next(i for i, line in enumerate(lines) if '"step":3,' in line)
     log = tmp_path / "mission.jsonl"
@@ -163,4 +178,3 @@ def test_replay_follows_a_log_still_being_written(browser: Any, live_run: LiveRu
             f.write("".join(lines[first_steps:]))
         end = wait_for(browser, lambda s: s["status"] is not None, "the rest of the log")
         assert_shows_the_end(end, live_run.log)
-

@@ -83,12 +83,11 @@ def test_coopnav_view_of_a_missing_run_is_one_clear_error(tmp_path, capsys):
     assert err.count("\n") == 1 and "no mission.jsonl" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize(("flag", "message"), [
-    ("0.0.0.0:0", "add --view-public"), ("nope", "expected HOST:PORT")])
-def test_coopnav_run_with_a_bad_view_stops_before_anything_flies(tmp_path, capsys, flag,
-                                                                 message):
-    argv = ["run", str(CONFIGS / "simple_example.toml"), "--log-dir", str(tmp_path),
-            "--view", flag]
+@pytest.mark.parametrize(
+    ("flag", "message"), [("0.0.0.0:0", "add --view-public"), ("nope", "expected HOST:PORT")]
+)
+def test_coopnav_run_with_a_bad_view_stops_before_anything_flies(tmp_path, capsys, flag, message):
+    argv = ["run", str(CONFIGS / "simple_example.toml"), "--log-dir", str(tmp_path), "--view", flag]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
@@ -98,9 +97,23 @@ def test_coopnav_run_with_a_bad_view_stops_before_anything_flies(tmp_path, capsy
 @pytest.mark.integration
 def test_coopnav_run_view_prints_a_loopback_url_on_stderr_and_serves_it(tmp_path):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "coopnav_mav.cli", "run", str(CONFIGS / "simple_example.toml"),
-         "--log-dir", str(tmp_path), "--speedup", "10", "--json", "--view"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "coopnav_mav.cli",
+            "run",
+            str(CONFIGS / "simple_example.toml"),
+            "--log-dir",
+            str(tmp_path),
+            "--speedup",
+            "10",
+            "--json",
+            "--view",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         first = proc.stderr.readline()
         url = re.fullmatch(r"live view: (http://127\.0\.0\.1:(\d+)/)\n", first)

@@ -109,11 +109,16 @@ def test_close_sends_what_is_left_and_ends_every_stream(served):
     assert any(d.get("summary") for n, d in rest if n == "update")
 
 
-@pytest.mark.parametrize(("text", "address"), [
-    ("8765", ("127.0.0.1", 8765)), (":0", ("127.0.0.1", 0)),
-    ("localhost:80", ("localhost", 80)), ("[::1]:9000", ("::1", 9000)),
-    ("0.0.0.0:8000", ("0.0.0.0", 8000)),
-])
+@pytest.mark.parametrize(
+    ("text", "address"),
+    [
+        ("8765", ("127.0.0.1", 8765)),
+        (":0", ("127.0.0.1", 0)),
+        ("localhost:80", ("localhost", 80)),
+        ("[::1]:9000", ("::1", 9000)),
+        ("0.0.0.0:8000", ("0.0.0.0", 8000)),
+    ],
+)
 def test_view_addresses(text, address):
     assert parse_address(text) == address
 
