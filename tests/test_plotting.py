@@ -198,7 +198,7 @@ def test_a_sweep_with_an_odd_number_of_panels_labels_every_column() -> None:
 
 
 def test_animation_frames_keep_the_map_in_one_place(tmp_path: Path) -> None:
-    config = load_config(THESIS / "complex_01.toml").replace(radius=5)
+    config = load_config(THESIS / "fig3_1.toml").replace(radius=3)
     boxes = []
     for fig in plotting.mission_frames(config):
         fig.draw_without_rendering()
@@ -215,14 +215,14 @@ def test_animation_frames_keep_the_map_in_one_place(tmp_path: Path) -> None:
 
 
 def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
-    config = THESIS / "complex_01.toml"
+    config = THESIS / "fig3_1.toml"  # short: the GIF has a frame per step
     assert (
         main(
             [
                 "plot",
                 str(config),
                 "--radius",
-                "5",
+                "3",
                 "--step",
                 "3",
                 "--out",
@@ -233,8 +233,8 @@ def test_cli_writes_png_and_gif(tmp_path: Path) -> None:
         )
         == 0
     )
-    assert main(["plot", str(config), "--compare", "5,8", "--out", str(tmp_path / "p.png")]) == 0
-    steps = simulate(load_config(config).replace(radius=5)).steps
+    assert main(["plot", str(config), "--compare", "3,5", "--out", str(tmp_path / "p.png")]) == 0
+    steps = simulate(load_config(config).replace(radius=3)).steps
     with Image.open(tmp_path / "a.gif") as gif:
         assert gif.n_frames == steps + 1
     for name in ("s.png", "p.png"):

@@ -43,7 +43,7 @@ def sent_setpoints(run_dir: Path, role: str) -> list:
     [
         ("complex_01", 5, 50.0, "px4"),
         ("complex_01", 8, 50.0, "ardupilot"),
-        ("fig3_1", 3, 1.0, "px4"),
+        ("fig3_1", 3, 5.0, "px4"),
     ],
 )
 def test_flown_equals_simulated_with_pass_through_on_realistic_mocks(
