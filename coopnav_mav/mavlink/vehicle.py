@@ -50,6 +50,10 @@ class Vehicle(Protocol):
     def telemetry(self) -> Telemetry:
         """What the vehicle reported last."""
 
+    def clock_s(self) -> float | None:
+        """The vehicle's own clock: seconds since its boot in its latest LOCAL_POSITION_NED
+        (None before one came)."""
+
     def link_report(self) -> LinkReport:
         """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""
 
@@ -137,6 +141,12 @@ class LinkedVehicle(Vehicle):
                 ),
             }
         return {"alive": True, "heartbeat_ok": True, "stale_reason": None}
+
+    def clock_s(self) -> float | None:
+        """The vehicle's own clock: seconds since its boot in its latest LOCAL_POSITION_NED
+        (None before one came)."""
+        local = self._link.state(self.sysid).messages.get("LOCAL_POSITION_NED")
+        return None if local is None else local.time_boot_ms / 1000.0
 
     def link_report(self) -> LinkReport:
         """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""

@@ -171,8 +171,10 @@ class MissionManager:
         """Vehicle name -> time of its last link event and the counts it reported."""
         self._takeoff_time: float | None = None
         self._landed_time: float | None = None
-        self._marks: dict[str, float] = {"start": time.monotonic()}
-        """Wall (monotonic) times at which the mission's phases began or ended."""
+        self._marks: dict[str, tuple[float, float | None]] = {}
+        """When the mission's phases began or ended: wall (monotonic) time and the low
+        vehicle's own clock (None before it sent a position)."""
+        self._mark("start")
         self._high_cell: Coord | None = None
         """The cell the high vehicle was captured over in the last step."""
         flavours = tuple(v.flavour for v in self.vehicles)
@@ -340,14 +342,16 @@ class MissionManager:
         targets: dict[Vehicle, Ned],
         velocities: dict[Vehicle, Ned] | None = None,
         send: bool = True,
-        passing: bool = False,
+        step: bool = False,
         extra_s: float = 0.0,
     ) -> tuple[dict[str, Arrival], float]:
         """Stream the targets (unless ``send`` is False), with feed-forward ``velocities``,
-        and wait for every arrival (up to ``step_timeout_s`` plus ``extra_s``): within the
-        capture distance horizontally when ``passing`` through, else within the acceptance
+        and wait for every arrival (up to ``step_timeout_s`` plus ``extra_s``): for a
+        ``step``, within ``step_reach_m`` (horizontally, or past the target, when passing
+        through), so the vehicle is seen inside its next cell; else within the acceptance
         radius. When and where each vehicle arrived, and the milliseconds it took to put
         the setpoints on the wire."""
+        passing = step and self.gs.pass_through
         t0 = time.perf_counter()
         self._targets, self._velocities = targets, velocities
         if send:
@@ -355,7 +359,7 @@ class MissionManager:
             for v in targets:
                 self._check_link(v)
         latency_ms = (time.perf_counter() - t0) * 1e3
-        radius = self.step_reach_m if passing else self.acceptance_m
+        radius = self.step_reach_m if step else self.acceptance_m
         arrivals = wait_arrival(
             targets,
             radius,
@@ -515,7 +519,7 @@ class MissionManager:
         altitude (plus the separation), the low one; both go over the start cell."""
         self._preflight()
         self._align()
-        self._marks["preflight"] = time.monotonic()
+        self._mark("preflight")
         for v in self.vehicles:
             arm_when_ready(
                 v,
@@ -539,7 +543,7 @@ class MissionManager:
         self._fly(
             self._targets_for(self.config.start, self.config.start), extra_s=self._transit_s()
         )
-        self._marks["takeoff"] = time.monotonic()
+        self._mark("takeoff")
 
     def _transit_s(self) -> float:
         """Wall seconds the flight from the farthest launch point to the start cell takes at
@@ -571,9 +575,9 @@ class MissionManager:
         plan_ms = (time.perf_counter() - t0) * 1e3
         if rec is None or rec.next_cell is None:
             return False
-        self._marks.setdefault("steps_start", time.monotonic())
+        self._mark("steps_start", again=False)
         targets = self._targets_for(rec.next_cell, rec.high_next_cell or rec.next_cell)
-        at, latency_ms = self._fly(targets, self._feed_forward(rec), passing=self.gs.pass_through)
+        at, latency_ms = self._fly(targets, self._feed_forward(rec), step=True)
         arrivals = {name: a.seconds for name, a in at.items()}
         # a vehicle seen past its cell's centre along its heading flew through that cell
         reached, self._high_cell = (
@@ -584,7 +588,7 @@ class MissionManager:
             )
         )
         self.mission.advance(reached, self._high_cell)
-        self._marks["steps"] = time.monotonic()
+        self._mark("steps")
         record = FlownStepRecord.of(
             rec,
             observed=high_cell,
@@ -647,9 +651,9 @@ class MissionManager:
                     self._command(v, actions[n % 2])
             return not waiting
 
-        self._marks.setdefault("landing_start", time.monotonic())
+        self._mark("landing_start", again=False)
         wait_until(settle, self.gs.landing_timeout_s, 0.01)
-        self._marks["landing"] = time.monotonic()
+        self._mark("landing")
         for v in self.vehicles:
             t = v.telemetry()
             if v.name not in self._outcome:
@@ -711,12 +715,25 @@ class MissionManager:
             raise MissionAborted(reason or "a vehicle did not land", summary)
         return summary
 
+    def _mark(self, name: str, again: bool = True) -> None:
+        """Note that phase mark ``name`` is now (unless it was noted already and not
+        ``again``)."""
+        if again or name not in self._marks:
+            self._marks[name] = (time.monotonic(), self.low.clock_s())
+
     def phases(self) -> Phases:
-        """Seconds of vehicle time each phase took; a phase that never ran is 0."""
+        """Seconds of vehicle time each phase took; a phase that never ran is 0. Read off the
+        low vehicle's own clock where it sent one at both ends (a mock or SITL that fell
+        behind and caught up ran faster than wall time x speedup), else scaled wall time."""
         m, scale = self._marks, self.low.time_scale
 
         def span(begin: str, end: str) -> float:
-            return round((m[end] - m[begin]) * scale, 3) if begin in m and end in m else 0.0
+            if begin not in m or end not in m:
+                return 0.0
+            (wall0, clock0), (wall1, clock1) = m[begin], m[end]
+            if clock0 is not None and clock1 is not None and clock1 >= clock0:
+                return round(clock1 - clock0, 3)
+            return round((wall1 - wall0) * scale, 3)
 
         return Phases(
             preflight_s=span("start", "preflight"),

@@ -159,7 +159,7 @@ def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly, backend):
     offboard = PX4.set_mode_params("OFFBOARD")
     for role in ("low", "high"):  # the ground station's own send times, from its tlog
         frames = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
-        vehicle = next(m.get_srcSystem() for m in frames if m.get_type() == "HEARTBEAT")
+        vehicle = next(m.get_srcSystem() for m in frames if m.get_type() == "LOCAL_POSITION_NED")
         sent = [m for m in frames if m.get_srcSystem() != vehicle]  # MAVSDK's id is its own
         first_setpoint = next(
             m._timestamp for m in sent if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"

@@ -92,7 +92,9 @@ def test_the_summary_times_each_phase_in_vehicle_time(fly, pass_through):
 @pytest.mark.timeout(90)
 def test_the_low_vehicle_lifts_off_before_the_high_one_reaches_its_altitude(fly):
     config = mission("simple_example", 5)  # the high vehicle climbs to 10 m
-    summary, _ = fly(config)
+    # at speedup 10 the climb from clear to 10 m lasts a few tenths of a wall second: room
+    # for the ground station's reaction on a loaded host (at 50 it had a few hundredths)
+    summary, _ = fly(config, speedup=10.0)
     run = Path(summary["run_dir"])
     armed_low = next(
         e["t"] for e in summary["events"] if e["event"] == "armed" and e["vehicle"] == "low"
