@@ -111,7 +111,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         versus = f" ({steps_s / ideal:.2f} x ideal)" if ideal else ""
         print(
             f"{config.name}: {s.status} in {s.steps} steps, grid time {s.time:.2f} (minimum "
-            f"{s.optimal_time:.2f}), flight {s.flight_time_s:.1f} s, steps {steps_s:.1f} s "
-            f"of vehicle time{versus}; logs in {summary['run_dir']}"
+            f"{s.optimal_time:.2f}), flight {s.flight_time_s:.1f} s of wall time, steps "
+            f"{steps_s:.1f} s of vehicle time{versus}; logs in {summary['run_dir']}"
         )
     return EXIT_REACHED if summary["reached"] else EXIT_STOPPED
