@@ -25,3 +25,13 @@ def with_urls(config: MissionConfig, urls: list[str], backend: str) -> MissionCo
         for v, u in zip((config.vehicles.low, config.vehicles.high), urls, strict=True)
     )
     return config.replace(vehicles=dataclasses.replace(config.vehicles, low=low, high=high))
+
+
+def run_argv(
+    config: Path | str, urls: list[str], log_dir: Path | str, *flags: str, speedup: float = 50.0
+) -> list[str]:
+    """``coopnav run`` arguments flying ``config`` with the vehicles at ``urls`` (low, high)
+    running at ``speedup``, logging under ``log_dir``; ``flags`` go last."""
+    low, high = urls
+    return ["run", str(config), "--low", low, "--high", high, "--speedup", f"{speedup:g}",
+            "--log-dir", str(log_dir), *flags]  # fmt: skip

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission, with_urls
+from flying import CONFIGS, mission, run_argv, with_urls
 from pymavlink import mavutil
 from setpoint_audit import audit_run
 
@@ -137,23 +137,7 @@ def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(
         + "\n[ground_station]\nlanding_timeout_s = 2.0\n"
     )
     low, high = fleet.client_urls
-    status = main(
-        [
-            "run",
-            str(path),
-            "--radius",
-            "3",
-            "--low",
-            low,
-            "--high",
-            high,
-            "--speedup",
-            "50",
-            "--log-dir",
-            str(tmp_path / "runs"),
-            "--json",
-        ]
-    )
+    status = main(run_argv(path, [low, high], tmp_path / "runs", "--radius", "3", "--json"))
     out, err = capsys.readouterr()
     assert status == EXIT_AIRBORNE
     summary = json.loads(out)
@@ -273,21 +257,7 @@ def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
     beater = threading.Thread(target=beat)
     beater.start()
     try:
-        status = main(
-            [
-                "run",
-                str(CONFIGS / "simple_example.toml"),
-                "--low",
-                low,
-                "--high",
-                high,
-                "--speedup",
-                "50",
-                "--log-dir",
-                str(tmp_path),
-                *flags,
-            ]
-        )
+        status = main(run_argv(CONFIGS / "simple_example.toml", [low, high], tmp_path, *flags))
     finally:
         beating.set()
         beater.join()
@@ -319,21 +289,7 @@ def test_json_prints_the_summary_of_an_abort(fleet_factory, tmp_path, capsys):
     config = mission("simple_example")
     fleet = fleet_factory(config, faults=Faults(deny_commands={400}))
     low, high = fleet.client_urls
-    status = main(
-        [
-            "run",
-            str(CONFIGS / "simple_example.toml"),
-            "--low",
-            low,
-            "--high",
-            high,
-            "--speedup",
-            "50",
-            "--log-dir",
-            str(tmp_path),
-            "--json",
-        ]
-    )
+    status = main(run_argv(CONFIGS / "simple_example.toml", [low, high], tmp_path, "--json"))
     out = json.loads(capsys.readouterr().out)
     assert status == EXIT_ERROR
     assert out["status"] == "aborted" and "refused to arm: DENIED" in out["reason"]

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission, with_urls
+from flying import CONFIGS, mission, run_argv, with_urls
 from pymavlink import mavutil
 from udp_proxy import UdpRelay, first_ack_of
 
@@ -123,20 +123,7 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
     fleet = fleet_factory(config, faults=Faults(position_delay_s=10_000.0))
     low, high = fleet.client_urls
     path = config_file(tmp_path, "simple_example", preflight_timeout_s=0.5)
-    status = main(
-        [
-            "run",
-            str(path),
-            "--low",
-            low,
-            "--high",
-            high,
-            "--speedup",
-            "50",
-            "--log-dir",
-            str(tmp_path / "runs"),
-        ]
-    )
+    status = main(run_argv(path, [low, high], tmp_path / "runs"))
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
     assert len(err) == 1 and err[0].startswith(
@@ -213,17 +200,7 @@ def test_sigint_mid_mission_lands_both_and_leaves_complete_logs(fleet_factory, t
             sys.executable,
             "-m",
             "coopnav_mav.cli",
-            "run",
-            str(CONFIGS / "complex_01.toml"),
-            "--low",
-            low,
-            "--high",
-            high,
-            "--speedup",
-            "10",
-            "--log-dir",
-            str(log_dir),
-            "--json",
+            *run_argv(CONFIGS / "complex_01.toml", [low, high], log_dir, "--json", speedup=10),
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

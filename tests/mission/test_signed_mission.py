@@ -8,7 +8,7 @@ import hashlib
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission, with_urls
+from flying import CONFIGS, mission, run_argv, with_urls
 from pymavlink import mavutil
 
 from coopnav_mav.cli import main
@@ -58,19 +58,9 @@ def test_a_signed_mission_flies_keyed_mocks(fly, key_file, autopilot, backend, s
 def _run(fleet, tmp_path: Path, *flags: str) -> int:
     low, high = fleet.client_urls
     return main(
-        [
-            "run",
-            str(CONFIGS / "simple_example.toml"),
-            "--low",
-            low,
-            "--high",
-            high,
-            "--speedup",
-            str(fleet.speedup),
-            "--log-dir",
-            str(tmp_path),
-            *flags,
-        ]
+        run_argv(
+            CONFIGS / "simple_example.toml", [low, high], tmp_path, *flags, speedup=fleet.speedup
+        )
     )
 
 
