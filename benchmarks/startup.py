@@ -9,8 +9,8 @@ Goals (issue 14, on the 2-core machine): --help within 0.15 s, sim within 0.3 s.
 three commands interleave, so drift on a shared machine hits all three alike. The commands
 run as an installed ``coopnav`` does after its first run: with bytecode caches (written by
 the warm-up run even where ``PYTHONDONTWRITEBYTECODE`` is set). It also lists which of the
-heavy libraries each command imported (none for --help; numpy and scipy, which the planner
-needs, for sim).
+heavy libraries each command imported (none for --help; numpy alone for sim: the planner
+searches graphs this small without scipy, see ``SMALL_GRAPH`` in planning/graph.py).
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def main() -> None:
         "bare": [sys.executable, "-c", "pass"],
         "--help": [*coopnav, "--help"],
         "sim": [*coopnav, "sim", str(THESIS / f"{args.config}.toml")],
-        "libraries": [sys.executable, "-c", "import numpy, scipy.sparse.csgraph"],
+        "numpy": [sys.executable, "-c", "import numpy"],
     }
     for argv in commands.values():
         wall(argv)  # warm the file cache and write the bytecode caches
@@ -81,11 +81,8 @@ def main() -> None:
             f"coopnav {name}: {extra * 1000:.0f} ms over bare python ({verdict} the "
             f"{GOALS[name] * 1000:.0f} ms goal; imports {', '.join(heavy)})"
         )
-    floor = statistics.median(times["libraries"]) - bare
-    print(
-        f"of which the planner's libraries alone (import numpy, scipy.sparse.csgraph): "
-        f"{floor * 1000:.0f} ms"
-    )
+    floor = statistics.median(times["numpy"]) - bare
+    print(f"of which import numpy alone: {floor * 1000:.0f} ms")
 
 
 if __name__ == "__main__":

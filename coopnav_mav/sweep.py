@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.errors import UserError
+from coopnav_mav.planning.graph import load_compiled_search
 from coopnav_mav.sim import simulate
 
 KEY = ("config", "planner", "graph", "free_space_threshold", "max_steps", "radius")
@@ -42,6 +43,8 @@ COLUMNS = (
     "back_and_forth",
 )
 TIMING = ("wall_ms", "ms_per_step", "plan_ms_per_step")
+COMPILED_BATCH = 80
+"""From this many runs on, scipy's faster search repays its import (``SMALL_GRAPH``)."""
 
 
 @dataclass(frozen=True)
@@ -221,16 +224,21 @@ def run_sweep(
 def _execute(
     tasks: Sequence[Task], jobs: int, scheduler: str | None, timing: bool
 ) -> Iterator[dict[str, str]]:
-    """Rows of the tasks in completion order: in-process, in a process pool, or on Dask."""
+    """Rows of the tasks in completion order: in-process, in a process pool, or on Dask.
+    Batches of ``COMPILED_BATCH`` runs or more search with scipy (``load_compiled_search``)."""
     if not tasks:
         return
+    compiled = len(tasks) >= COMPILED_BATCH
     if scheduler is not None:
         yield from _on_dask(tasks, scheduler, timing)
     elif jobs <= 1:
+        if compiled:
+            load_compiled_search()
         for t in tasks:
             yield run_task(t, timing)
     else:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+        start = load_compiled_search if compiled else None
+        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), initializer=start) as pool:
             futures = [pool.submit(run_task, t, timing) for t in tasks]
             for fut in as_completed(futures):
                 yield fut.result()

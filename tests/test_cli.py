@@ -63,10 +63,10 @@ def test_help_lists_every_command_and_imports_no_subcommand_or_heavy_library() -
         assert f"    {name} " in out
 
 
-def test_sim_imports_only_what_the_planner_needs() -> None:
+def test_sim_of_a_small_map_imports_only_numpy() -> None:
     seen = imported_after(f"from coopnav_mav.cli import main\nmain(['sim', {COMPLEX!r}])")
-    assert {"numpy", "scipy"} <= seen
-    assert not seen & {"matplotlib", "networkx", "pymavlink", "mavsdk", "PIL", "tqdm"}
+    assert "numpy" in seen
+    assert not seen & {"scipy", "matplotlib", "networkx", "pymavlink", "mavsdk", "PIL", "tqdm"}
 
 
 def test_library_modules_never_import_the_cli() -> None:

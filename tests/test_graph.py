@@ -5,13 +5,13 @@ import math
 
 import networkx as nx
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from strategies import grids
 
 from coopnav_mav.grid import Cell, GridMap, Obstacle
 from coopnav_mav.planning import GridGraph, Weights, to_networkx
-from coopnav_mav.planning.graph import cell_weights
+from coopnav_mav.planning.graph import cell_weights, dijkstra
 
 
 def test_3x2_map_has_opposite_edges_weighted_by_the_entered_cell():
@@ -59,6 +59,22 @@ def test_csr_dijkstra_equals_networkx(grid, data):
             assert math.isclose(total, ref[c], rel_tol=1e-9)
         else:
             assert math.isinf(dist[i])
+
+
+@settings(max_examples=80, deadline=None)
+@given(grids(max_side=12), st.data())
+def test_the_python_and_scipy_searches_give_the_same_floats_both_ways(grid, data):
+    lam = data.draw(st.sampled_from([Weights(), Weights(1.0, 3.7, 0.3), Weights(0.1, 1e4, 1.0)]))
+    keep = data.draw(st.lists(st.booleans(), min_size=grid.flat.size, max_size=grid.flat.size))
+    gg = GridGraph(grid.width, grid.height, np.array(keep), cell_weights(grid, lam))
+    assume(gg.ids.size > 0)
+    src = int(gg.local[gg.ids[data.draw(st.integers(0, gg.ids.size - 1))]])
+    heap = dijkstra(gg.indptr, gg.indices, gg.data, src, compiled=False)
+    assert np.array_equal(heap, dijkstra(gg.indptr, gg.indices, gg.data, src, compiled=True))
+    target = int(gg.ids[src])
+    to = gg.distances_to(target)
+    for cell in gg.ids.tolist():
+        assert math.isclose(to[cell], gg.distances(cell)[target], rel_tol=1e-12)
 
 
 def test_equal_cost_paths_take_the_lowest_numbered_predecessor():

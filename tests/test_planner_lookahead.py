@@ -14,7 +14,7 @@ from coopnav_mav.grid import Cell, GridMap, KnownMap, dilate
 from coopnav_mav.planning import Problem, make_planner, points_of_interest
 from coopnav_mav.planning.edges import edge_loops
 from coopnav_mav.planning.lookahead import ring_weights
-from coopnav_mav.planning.support import cost_to_go, passable_weights, weighted_graph
+from coopnav_mav.planning.support import passable_weights, weighted_graph
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
@@ -43,8 +43,8 @@ def test_unknown_cells_are_assumed_no_dearer_than_they_are(case):
     assert np.all(assumed <= true)
     # And the estimate built on them never exceeds the true cost-to-go.
     target = grid.index(problem.target)
-    estimate = cost_to_go(weighted_graph(problem, assumed), target)
-    truth = cost_to_go(weighted_graph(problem, true), target)
+    estimate = weighted_graph(problem, assumed).distances_to(target)
+    truth = weighted_graph(problem, true).distances_to(target)
     finite = np.isfinite(truth)
     assert np.all(estimate[finite] <= truth[finite] + 1e-9)
 

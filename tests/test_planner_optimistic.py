@@ -16,7 +16,7 @@ from coopnav_mav.planning import Problem, make_planner
 from coopnav_mav.planning.edges import frontier
 from coopnav_mav.planning.lookahead import ring_weights
 from coopnav_mav.planning.optimistic import LearnedPlanner, stop_share
-from coopnav_mav.planning.support import cost_to_go, passable_weights, weighted_graph
+from coopnav_mav.planning.support import passable_weights, weighted_graph
 from coopnav_mav.sim import simulate
 
 
@@ -31,8 +31,8 @@ def test_its_cost_is_poi_lookaheads_j_minimised_over_every_frontier_cell(case):
     known.reveal(at, 1)
     problem = Problem(grid, at, (grid.width, grid.height))
     decision = make_planner("optimistic", problem).plan(known, at)
-    h = cost_to_go(
-        weighted_graph(problem, ring_weights(problem, known.mask)), grid.index(problem.target)
+    h = weighted_graph(problem, ring_weights(problem, known.mask)).distances_to(
+        grid.index(problem.target)
     )
     d = weighted_graph(problem, passable_weights(problem), known.mask).distances(grid.index(at))
     cands = frontier(known.mask).tolist()

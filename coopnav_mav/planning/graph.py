@@ -8,15 +8,15 @@ planners use (a CSR matrix over a subset of cells, searched with scipy's Dijkstr
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
+import sys
 from dataclasses import dataclass
 from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from coopnav_mav.grid import Cell, GridMap
 
@@ -37,6 +37,17 @@ MOVES: tuple[tuple[int, int], ...] = (
     (-1, -1),
 )
 MOVE_LENGTH = np.array([1.0 if dx == 0 or dy == 0 else SQRT2 for dx, dy in MOVES])
+
+SMALL_GRAPH = 1024
+"""Graphs of at most this many nodes are searched in Python unless scipy is already loaded:
+importing scipy's Dijkstra costs about 0.23 s, more than a 16 x 16 run's searches in Python
+(about 3 ms more than scipy's per run)."""
+
+
+def load_compiled_search() -> None:
+    """Import scipy's Dijkstra now, so that every later search in this process uses it: worth
+    its import for a batch of more than about 80 small runs."""
+    import scipy.sparse.csgraph  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -105,6 +116,46 @@ def _neighbours(width: int, height: int) -> np.ndarray:
     return out
 
 
+def dijkstra(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    data: np.ndarray,
+    source: int,
+    compiled: bool | None = None,
+) -> np.ndarray:
+    """Single-source path costs over the CSR graph (``indptr``, ``indices``, ``data``, weights
+    > 0), inf where unreachable.
+
+    ``compiled`` picks scipy's search (True) or a heap search in Python (False); None picks
+    the heap for graphs of up to ``SMALL_GRAPH`` nodes while scipy is not loaded. Both give
+    the same floats: each cost is the least d(u) + w(u, v) over the settled predecessors.
+    """
+    n = indptr.size - 1
+    if compiled is None:
+        compiled = n > SMALL_GRAPH or "scipy.sparse.csgraph" in sys.modules
+    if compiled:
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra as search
+
+        return search(csr_matrix((data, indices, indptr), shape=(n, n)), indices=source)
+    first, head, weight = indptr.tolist(), indices.tolist(), data.tolist()
+    dist = [math.inf] * n
+    dist[source] = 0.0
+    settled = [False] * n
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if settled[u]:
+            continue
+        settled[u] = True
+        for k in range(first[u], first[u + 1]):
+            v, dv = head[k], d + weight[k]
+            if dv < dist[v]:
+                dist[v] = dv
+                heapq.heappush(heap, (dv, v))
+    return np.array(dist)
+
+
 class GridGraph:
     """Algorithm 1's digraph restricted to the cells where ``nodes`` is True, in CSR form.
 
@@ -123,19 +174,31 @@ class GridGraph:
         nbr = _neighbours(width, height)[self.ids]
         nbr_local = self.local[nbr]
         ok = nbr_local >= 0
-        data = (MOVE_LENGTH[None, :] * self.cell_weight[nbr])[ok]
-        indptr = np.concatenate(([0], np.cumsum(ok.sum(axis=1))))
-        self.matrix = csr_matrix(
-            (data, nbr_local[ok], indptr), shape=(self.ids.size, self.ids.size)
-        )
+        self.data = (MOVE_LENGTH[None, :] * self.cell_weight[nbr])[ok]
+        self.indices = nbr_local[ok]
+        self.indptr = np.concatenate(([0], np.cumsum(ok.sum(axis=1))))
 
     def distances(self, source: int) -> np.ndarray:
         """Single-source Dijkstra from flat index ``source``: a flat (N + 1) array of path
         costs, inf for cells outside the graph or unreachable."""
-        n = self.width * self.height
-        out = np.full(n + 1, np.inf)
-        if self.ids.size:
-            out[self.ids] = dijkstra(self.matrix, directed=True, indices=int(self.local[source]))
+        return self._flat(source, self.indptr, self.indices, self.data)
+
+    def distances_to(self, target: int) -> np.ndarray:
+        """Cheapest cost from every cell to flat index ``target`` (flat, N + 1 long, inf where
+        there is none): one Dijkstra from the target over the reversed edges."""
+        tails = np.repeat(np.arange(self.ids.size), np.diff(self.indptr))
+        order = np.argsort(self.indices, kind="stable")
+        counts = np.bincount(self.indices, minlength=self.ids.size)
+        indptr = np.concatenate(([0], np.cumsum(counts)))
+        return self._flat(target, indptr, tails[order], self.data[order])
+
+    def _flat(
+        self, cell: int, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray
+    ) -> np.ndarray:
+        """``dijkstra`` from flat index ``cell`` spread onto the flat (N + 1) cell array."""
+        out = np.full(self.width * self.height + 1, np.inf)
+        if self.local[cell] >= 0:
+            out[self.ids] = dijkstra(indptr, indices, data, int(self.local[cell]))
         return out
 
     def trace(self, dist: np.ndarray, source: int, target: int) -> list[int] | None:

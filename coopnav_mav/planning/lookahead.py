@@ -31,7 +31,6 @@ from coopnav_mav.planning.edges import edge_loops, frontier
 from coopnav_mav.planning.poi import points_of_interest
 from coopnav_mav.planning.support import (
     GoalPlanner,
-    cost_to_go,
     passable_weights,
     weighted_graph,
 )
@@ -95,7 +94,7 @@ class LookaheadPlanner(GoalPlanner):
         weight = ring_weights(self.problem, known.mask)
         if self._weight is None or not np.array_equal(weight, self._weight):
             self._weight = weight
-            self._h = cost_to_go(weighted_graph(self.problem, weight), self.target)
+            self._h = weighted_graph(self.problem, weight).distances_to(self.target)
         return self._h
 
     def reported_pois(self, candidates: list[int]) -> list[int]:

@@ -32,7 +32,7 @@ import numpy as np
 from coopnav_mav.grid import Cell, Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
 from coopnav_mav.planning.lookahead import ring_weights
-from coopnav_mav.planning.support import cost_to_go, descend, passable_weights, weighted_graph
+from coopnav_mav.planning.support import descend, passable_weights, weighted_graph
 
 
 class OptimisticPlanner:
@@ -56,7 +56,7 @@ class OptimisticPlanner:
         weight = self._true if self._true is not None else self.assumed_weights(known)
         if self._weight is None or not np.array_equal(weight, self._weight):
             self._weight = weight
-            self._field = cost_to_go(weighted_graph(self.problem, weight), self._target)
+            self._field = weighted_graph(self.problem, weight).distances_to(self._target)
         return self._weight, self._field
 
     def path(self, known: KnownMap, at: Coord) -> tuple[Coord, ...]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from coopnav_mav.grid import Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
-from coopnav_mav.planning.support import cost_to_go, descend, passable_weights, weighted_graph
+from coopnav_mav.planning.support import descend, passable_weights, weighted_graph
 
 
 class OraclePlanner:
@@ -20,7 +20,7 @@ class OraclePlanner:
         self.problem = problem
         self._weight = passable_weights(problem)
         self._target = problem.world.index(problem.target)
-        self._field = cost_to_go(weighted_graph(problem, self._weight), self._target)
+        self._field = weighted_graph(problem, self._weight).distances_to(self._target)
         self._path: tuple[Coord, ...] = ()
         self._where: dict[Coord, int] = {}
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse.csgraph import dijkstra
 
 from coopnav_mav.grid import Cell, Coord, KnownMap
 from coopnav_mav.planning.base import Decision, Problem
@@ -43,17 +42,6 @@ def weighted_graph(
     if nodes is not None:
         ok &= nodes.ravel()
     return GridGraph(problem.world.width, problem.world.height, ok, weight)
-
-
-def cost_to_go(graph: GridGraph, target: int) -> np.ndarray:
-    """Cheapest cost from every cell to ``target`` (flat, N + 1 long, inf where there is
-    none): one Dijkstra from the target over the reversed edges."""
-    out = np.full(graph.width * graph.height + 1, np.inf)
-    if graph.local[target] >= 0:
-        out[graph.ids] = dijkstra(
-            graph.matrix.T.tocsr(), directed=True, indices=int(graph.local[target])
-        )
-    return out
 
 
 def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
