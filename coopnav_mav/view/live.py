@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import collections
-import sys
+import logging
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -13,6 +13,8 @@ from coopnav_mav.logs import Record, RecordTail, VehicleSampler
 from coopnav_mav.mission.report import load_run
 from coopnav_mav.view.model import ViewModel
 from coopnav_mav.view.server import DEFAULT_HOST, ViewServer
+
+logger = logging.getLogger(__name__)
 
 PUMP_S = 0.2
 """How often new records reach the model and the vehicles are sampled (5 Hz)."""
@@ -72,13 +74,13 @@ class View:
                 for record in self._source():
                     self.model.add(record)
             except ValueError as exc:  # a replayed log that went bad: keep what was read
-                print(f"warning: {exc}; the view stops reading it", file=sys.stderr)
+                logger.warning("%s; the view stops reading it", exc)
                 self._source = list
             if self._sample is not None and self.model.summary is None and self.server.clients:
                 try:
                     self.model.set_vehicles(self._sample())
                 except Exception as exc:  # the view must never take the mission down
-                    print(f"warning: the view stops sampling the vehicles: {exc}", file=sys.stderr)
+                    logger.warning("the view stops sampling the vehicles: %s", exc)
                     self._sample = None
             if stopping:
                 return

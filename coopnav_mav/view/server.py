@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import ipaddress
 import json
+import logging
 import socket
-import sys
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -23,6 +23,8 @@ from coopnav_mav.errors import UserError
 
 if TYPE_CHECKING:
     from coopnav_mav.view.model import ViewModel
+
+logger = logging.getLogger(__name__)
 
 UPDATE_HZ = 4.0
 """Most messages a second one page gets."""
@@ -97,10 +99,8 @@ class ViewServer:
             daemon=True,
         )
         if not is_loopback(host):
-            print(
-                f"warning: the view at {self.url} is open to other machines, without "
-                "authentication",
-                file=sys.stderr,
+            logger.warning(
+                "the view at %s is open to other machines, without authentication", self.url
             )
 
     @property

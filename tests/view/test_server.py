@@ -136,10 +136,11 @@ def test_loopback_only_unless_asked():
         ViewServer(ViewModel(), "0.0.0.0", 0)
 
 
-def test_a_public_view_warns(capsys):
+def test_a_public_view_warns(caplog):
     server = ViewServer(ViewModel(), "0.0.0.0", 0, public=True)
     server.close()
-    assert "open to other machines, without authentication" in capsys.readouterr().err
+    assert [r.levelname for r in caplog.records] == ["WARNING"]
+    assert "open to other machines, without authentication" in caplog.text
 
 
 def test_a_taken_port_is_one_clear_error(served):
