@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.calibration import CalibrationRun
 from mock_vehicles.mission import MissionProtocol
 from mock_vehicles.navigation import (
     INT32_MAX,
@@ -215,6 +216,29 @@ def _request_message(v: MockVehicle, cmd: Command) -> int:
     return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
 
 
+def _preflight_calibration(v: MockVehicle, cmd: Command) -> int:
+    """MAV_CMD_PREFLIGHT_CALIBRATION as the personality's rules say: refused armed or busy,
+    all zeros cancel (PX4), else the kind asked for starts its texts (UNSUPPORTED if none)."""
+    rules, run, now = v.personality.calibration, v._calibration, v._now
+    zero = all(as_int(p) == 0 for p in cmd.params[:6])
+    if zero and run is not None and run.pending and rules.cancel_text is not None:
+        run.cancel(now, mavlink.MAV_SEVERITY_CRITICAL, rules.cancel_text)
+        return mavlink.MAV_RESULT_ACCEPTED
+    if v._armed:
+        for _, severity, text in rules.armed.texts:
+            v._statustext(severity, text)
+        return rules.armed.result
+    if run is not None and run.busy(now):
+        return rules.busy_result
+    if zero:
+        return rules.zero_result
+    kind = rules.kind(cmd.params)
+    if kind is None:
+        return mavlink.MAV_RESULT_UNSUPPORTED
+    v._calibration = CalibrationRun(kind, now)
+    return kind.result
+
+
 def _autopilot_capabilities(v: MockVehicle, _cmd: Command) -> int:
     return mavlink.MAV_RESULT_ACCEPTED
 
@@ -239,6 +263,7 @@ COMMAND_HANDLERS: dict[int, Callable[[Any, Command], int]] = {
     mavlink.MAV_CMD_DO_FENCE_ENABLE: _fence_enable,
     mavlink.MAV_CMD_INJECT_FAILURE: _inject_failure,
     mavlink.MAV_CMD_GET_MESSAGE_INTERVAL: _get_message_interval,
+    mavlink.MAV_CMD_PREFLIGHT_CALIBRATION: _preflight_calibration,
     mavlink.MAV_CMD_MISSION_START: MissionProtocol._cmd_mission_start,
     mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: MissionProtocol._cmd_set_mission_current,
 }

@@ -8,7 +8,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from mock_vehicles.dynamics import SpeedLimits, Vec3, add, integrate, wrap_pi
+from mock_vehicles.dynamics import SpeedLimits, Vec3, add, integrate, scale, sub, wrap_pi
 from mock_vehicles.navigation import MANUAL_TIMEOUT_S, Orbit, follow_point, manual_velocity
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import Setpoint
@@ -40,6 +40,7 @@ class Flight:
 
     def _fly(self: Any, dt: float) -> None:
         limits = self._limits()
+        before, yaw_before = self._vel, self._yaw
         vel, lift = self._command_velocity(limits, dt)
         if not self._armed:
             vel = (0.0, 0.0, limits.down if not self.landed else 0.0)
@@ -56,6 +57,11 @@ class Flight:
             self._yaw = sp.yaw
         elif sp and sp.yaw_rate is not None and self._armed and not self.landed:
             self._yaw = wrap_pi(self._yaw + sp.yaw_rate * dt)
+        # What the IMU senses of this step: the velocity change only under an acceleration
+        # limit (first order, the velocity jumps), and the heading change.
+        limited = limits.accel is not None
+        self._accel_ned = scale(sub(vel, before), 1 / dt) if limited else (0.0, 0.0, 0.0)
+        self._yaw_rate = wrap_pi(self._yaw - yaw_before) / dt
         if self._armed and not self.landed:
             self._flown = True
         elif was_airborne and self._mode.behaviour in self.personality.disarm_on_touchdown:
@@ -120,13 +126,17 @@ class Flight:
         return sp.velocity_command(pos, limits, dt, gains, wander), lift
 
     def _manual_velocity(self: Any, limits: SpeedLimits) -> Vec3 | None:
-        """Velocity from fresh stick input in a stick mode (PX4 POSCTL, ArduPilot LOITER)."""
-        if self._manual is None or self._mode.name not in self.personality.manual_modes:
+        """Velocity from fresh stick input in a stick mode: every stick in PX4 POSCTL and
+        ArduPilot LOITER / POSHOLD, the throttle alone in PX4 ALTCTL and ArduPilot ALT_HOLD."""
+        p, name = self.personality, self._mode.name
+        altitude_only = name in p.altitude_stick_modes
+        if self._manual is None or not (altitude_only or name in p.manual_modes):
             return None
         since, msg = self._manual
         if self._now - since > MANUAL_TIMEOUT_S:
             return None
-        speed = self.params.get("manual_speed_h")  # MPC_VEL_MANUAL / LOIT_SPEED
+        # MPC_VEL_MANUAL / LOIT_SPEED
+        speed = 0.0 if altitude_only else self.params.get("manual_speed_h")
         return manual_velocity(msg, self._yaw, speed, limits.up, limits.down)
 
     def _descend(self: Any, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:

@@ -8,8 +8,10 @@ from enum import Enum
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.calibration import ARDUPILOT_CALIBRATION, PX4_CALIBRATION, CalibrationRules
 from mock_vehicles.dynamics import Home
 from mock_vehicles.param_tables import ARDUPILOT_PARAMS, PX4_PARAMS, ParamSpec
+from mock_vehicles.telemetry import ImuStyle
 
 
 class Behaviour(Enum):
@@ -89,6 +91,7 @@ class Personality:
     low_battery_actions: dict[int, str]  # battery_action parameter value -> mode
     low_battery_text: str  # STATUSTEXT (warning) when the battery turns low; {volts}, {mah}
     manual_modes: frozenset[str]  # modes in which MANUAL_CONTROL sticks move the vehicle
+    altitude_stick_modes: frozenset[str]  # ... in which only the throttle stick does (climb)
     mission_mode: str  # the mode that flies the stored mission
     mission_home_item: bool  # ArduPilot: mission item 0 is home, flown from item 1
     mission_end_mode: str | None  # the mode after the last item (None: hold in the mission mode)
@@ -113,6 +116,8 @@ class Personality:
     failsafe_hold_mode: str | None  # where a failsafe waits out failsafe_delay (PX4 Hold)
     gcs_failsafe_actions: dict[int, str]
     capabilities: int
+    imu: ImuStyle  # how HIGHRES_IMU is filled
+    calibration: CalibrationRules  # how PREFLIGHT_CALIBRATION is answered
     zero_global_before_fix: bool = False
     """GLOBAL_POSITION_INT goes out with lat = lon = 0 before a position fix (ArduPilot
     SITL does so for its first seconds), instead of not at all (PX4)."""
@@ -241,6 +246,7 @@ PX4 = Personality(
     low_battery_actions={2: "LAND", 3: "RTL"},  # COM_LOW_BAT_ACT: 0 warn, 2 land, 3 return
     low_battery_text="Low battery level! Return advised",
     manual_modes=frozenset({"POSCTL"}),
+    altitude_stick_modes=frozenset({"ALTCTL"}),
     mission_mode="MISSION",
     mission_home_item=False,
     mission_end_mode="LOITER",  # PX4 holds (AUTO_LOITER) when a mission ends
@@ -264,6 +270,9 @@ PX4 = Personality(
     failsafe_hold_mode="LOITER",
     gcs_failsafe_actions={},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
+    # MavlinkStreamHighresIMU: pressure in Pa (not hPa), no airspeed sensor's bit 10
+    imu=ImuStyle(pascal_per_unit=1.0, fields_updated=0x1BFF, diff_from_ground=False),
+    calibration=PX4_CALIBRATION,
 )
 
 ARDUPILOT = Personality(
@@ -323,7 +332,8 @@ ARDUPILOT = Personality(
     battery_cells=3,
     low_battery_actions={1: "LAND", 2: "RTL", 3: "RTL", 4: "LAND"},  # BATT_FS_LOW_ACT
     low_battery_text="Battery 1 is low {volts:.2f}V used {mah:.0f} mAh",
-    manual_modes=frozenset({"LOITER"}),
+    manual_modes=frozenset({"LOITER", "POSHOLD"}),  # POSHOLD's braking is not modelled
+    altitude_stick_modes=frozenset({"ALT_HOLD"}),
     mission_mode="AUTO",
     mission_home_item=True,
     mission_end_mode=None,  # ArduCopter hovers in AUTO at the end of a mission
@@ -347,6 +357,9 @@ ARDUPILOT = Personality(
     failsafe_hold_mode=None,
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
+    # GCS_MAVLINK::send_highres_imu: hPa, diff_pressure = the change since the ground
+    imu=ImuStyle(pascal_per_unit=100.0, fields_updated=0x1FFF, diff_from_ground=True),
+    calibration=ARDUPILOT_CALIBRATION,
     zero_global_before_fix=True,
 )
 

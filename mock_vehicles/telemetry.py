@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.dynamics import wrap_pi
+from mock_vehicles.dynamics import rotate_by_yaw, wrap_pi
 
 if TYPE_CHECKING:
     from mock_vehicles.vehicle import MockVehicle
@@ -52,6 +53,32 @@ POSITION_MESSAGES = frozenset(
         mavlink.MAVLINK_MSG_ID_HOME_POSITION,
     }
 )
+
+
+# HIGHRES_IMU: gravity (PX4's CONSTANTS_ONE_G), a fixed Earth field in gauss (WMM at PX4
+# SITL's home, NED) and the ISA barometer (sea-level pressure, lapse rate, exponent).
+ONE_G = 9.80665
+EARTH_FIELD_NED_GA = (0.216, 0.009, 0.424)
+ISA_SEA_LEVEL_PA = 101325.0
+ISA_LAPSE_K_M = 0.0065
+ISA_SEA_LEVEL_C = 15.0
+ISA_EXPONENT = 5.25588
+ISA_T0_K = 288.15
+
+
+@dataclass(frozen=True)
+class ImuStyle:
+    """How an autopilot fills HIGHRES_IMU: the pressure unit (Pa per unit sent), the
+    fields_updated bits, and whether diff_pressure is the change since the ground."""
+
+    pascal_per_unit: float
+    fields_updated: int
+    diff_from_ground: bool
+
+
+def isa_pressure_pa(amsl_m: float) -> float:
+    """Static pressure of the ISA standard atmosphere at an AMSL altitude (troposphere)."""
+    return ISA_SEA_LEVEL_PA * (1 - ISA_LAPSE_K_M * amsl_m / ISA_T0_K) ** ISA_EXPONENT
 
 
 def _ms(v: MockVehicle) -> int:
@@ -140,6 +167,37 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
 
 def _attitude(v: MockVehicle) -> mavlink.MAVLink_message:
     return v.mav.attitude_encode(_ms(v), 0.0, 0.0, wrap_pi(v.yaw), 0.0, 0.0, 0.0)
+
+
+def _highres_imu(v: MockVehicle) -> mavlink.MAVLink_message:
+    """Level attitude: the specific force (the step's acceleration minus gravity), the heading
+    change as the z rate, the Earth field, all turned into the body frame (FRD) by the
+    heading; the ISA barometer at the AMSL altitude."""
+    an, ae, ad = v._accel_ned
+    fwd, right = rotate_by_yaw(an, ae, -v.yaw)
+    mag_fwd, mag_right = rotate_by_yaw(*EARTH_FIELD_NED_GA[:2], -v.yaw)
+    amsl = v.global_position[2]
+    style = v.personality.imu
+    pressure = isa_pressure_pa(amsl)
+    ground = isa_pressure_pa(v.home.alt)
+    diff = (pressure - ground) / style.pascal_per_unit if style.diff_from_ground else 0.0
+    return v.mav.highres_imu_encode(
+        int(v.sim_time * 1e6),
+        fwd,
+        right,
+        ad - ONE_G,
+        0.0,
+        0.0,
+        v._yaw_rate,
+        mag_fwd,
+        mag_right,
+        EARTH_FIELD_NED_GA[2],
+        pressure / style.pascal_per_unit,
+        diff,
+        amsl,
+        ISA_SEA_LEVEL_C - ISA_LAPSE_K_M * amsl,
+        style.fields_updated,
+    )
 
 
 def _local_position_ned(v: MockVehicle) -> mavlink.MAVLink_message:
@@ -231,9 +289,11 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
     mavlink.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,
+    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: _highres_imu,
 }
 
-# Rates in Hz of simulated time; messages absent here are sent only on request.
+# Rates in Hz of simulated time; messages absent here are sent only on request (HIGHRES_IMU:
+# neither ArduCopter nor PX4's normal-mode link streams it unasked).
 DEFAULT_RATES: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 5.0,

@@ -13,6 +13,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.battery import Battery
+from mock_vehicles.calibration import CalibrationRun
 from mock_vehicles.dynamics import Home, Vec3, Wander
 from mock_vehicles.faults import DelayLine, Faults, dropped
 from mock_vehicles.flight import Flight
@@ -115,6 +116,8 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         self._pos: Vec3 = (0.0, 0.0, 0.0)
         self._vel: Vec3 = (0.0, 0.0, 0.0)
         self._yaw = 0.0
+        self._accel_ned: Vec3 = (0.0, 0.0, 0.0)  # of the last step (HIGHRES_IMU)
+        self._yaw_rate = 0.0  # rad/s, of the last step (HIGHRES_IMU)
         self._armed = False
         self._mode = self.personality.mode(self.personality.boot_mode)
         self._mode_history: list[tuple[float, str]] = [(0.0, self._mode.name)]
@@ -132,6 +135,7 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         self._manual: tuple[float, Any] | None = None  # the last MANUAL_CONTROL and its time
         self._orbit: Orbit | None = None  # the circle PX4's Orbit flies
         self._follow_target: Vec3 | None = None  # the newest FOLLOW_TARGET, local NED
+        self._calibration: CalibrationRun | None = None  # the last PREFLIGHT_CALIBRATION
         self.gps_blocked = False
         """Whether an injected failure (MAV_CMD_INJECT_FAILURE) turned the GPS off."""
         self._mission_init()
@@ -225,6 +229,11 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         return self._now - self._setpoint.time < timeout
 
     @property
+    def calibrating(self) -> bool:
+        """Whether a PREFLIGHT_CALIBRATION keeps the autopilot busy (another is refused)."""
+        return self._calibration is not None and self._calibration.busy(self._now)
+
+    @property
     def sim_time(self) -> float:
         """Simulated seconds since the fleet started."""
         return self._now
@@ -263,6 +272,9 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         for msg, origin in self._inbox.pop_due(now):
             self._handle(msg, origin)
         self._mission_transfer_step()
+        if self._calibration is not None:
+            for severity, text in self._calibration.due(now):
+                self._statustext(severity, text)
         self._battery_step(dt)
         self._check_failsafes()
         self._fly(dt)

@@ -172,6 +172,7 @@ class Gcs:
 
 
 PX4_MODES = {
+    "ALTCTL": (2, 0),
     "POSCTL": (3, 0),
     "LOITER": (4, 3),
     "MISSION": (4, 4),
@@ -181,11 +182,13 @@ PX4_MODES = {
 }
 ARDUPILOT_MODES = {
     "STABILIZE": 0,
+    "ALT_HOLD": 2,
     "AUTO": 3,
     "GUIDED": 4,
     "LOITER": 5,
     "RTL": 6,
     "LAND": 9,
+    "POSHOLD": 16,
     "BRAKE": 17,
 }
 

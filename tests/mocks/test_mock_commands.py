@@ -132,7 +132,8 @@ def test_get_message_interval(one_vehicle):
 
 
 @pytest.mark.parametrize(
-    ("autopilot", "stick_mode", "speed"), [("px4", "POSCTL", 10.0), ("ardupilot", "LOITER", 12.5)]
+    ("autopilot", "stick_mode", "speed"),
+    [("px4", "POSCTL", 10.0), ("ardupilot", "LOITER", 12.5), ("ardupilot", "POSHOLD", 12.5)],
 )
 def test_manual_control_moves_the_vehicle_in_its_stick_mode(
     one_vehicle, autopilot, stick_mode, speed
@@ -158,6 +159,25 @@ def test_manual_control_moves_the_vehicle_in_its_stick_mode(
     held, since = vehicle.position_ned, vehicle.sim_time
     wait_until(lambda: vehicle.sim_time > since + 1.0, 5)
     assert vehicle.position_ned == held
+
+
+@pytest.mark.parametrize(("autopilot", "mode"), [("px4", "ALTCTL"), ("ardupilot", "ALT_HOLD")])
+def test_altitude_modes_take_only_the_throttle_stick(one_vehicle, autopilot, mode):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=5.0)
+    _airborne(gcs, vehicle, autopilot)
+    assert gcs.set_mode(1, autopilot, mode) == ACCEPTED
+
+    def sticks(x: int, y: int, z: int) -> object:
+        gcs.mav.manual_control_send(1, x, y, z, 0, 0)
+        return gcs.recv("LOCAL_POSITION_NED", 1)
+
+    up = vehicle.params.get("speed_up")
+    wait_until(lambda: sticks(1000, 1000, 1000).vz < 0, 5)
+    m = sticks(1000, 1000, 1000)  # full forward, right and throttle: only the climb
+    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, -up))
+    m = sticks(1000, 0, 0)  # throttle down: descend, still no horizontal motion
+    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, vehicle.params.get("speed_down")))
+    assert vehicle.position_ned[:2] == pytest.approx((0.0, 0.0))
 
 
 def _quaternion(pitch: float, yaw: float) -> list[float]:
