@@ -217,25 +217,23 @@ def _request_message(v: MockVehicle, cmd: Command) -> int:
 
 
 def _preflight_calibration(v: MockVehicle, cmd: Command) -> int:
-    """MAV_CMD_PREFLIGHT_CALIBRATION as the personality's rules say: refused armed or busy,
-    all zeros cancel (PX4), else the kind asked for starts its texts (UNSUPPORTED if none)."""
+    """MAV_CMD_PREFLIGHT_CALIBRATION as the personality's rules say: all zeros cancel a running
+    one (PX4); refused armed or busy; else the kind asked for runs (UNSUPPORTED if none)."""
     rules, run, now = v.personality.calibration, v._calibration, v._now
     zero = all(as_int(p) == 0 for p in cmd.params[:6])
     if zero and run is not None and run.pending and rules.cancel_text is not None:
         run.cancel(now, mavlink.MAV_SEVERITY_CRITICAL, rules.cancel_text)
         return mavlink.MAV_RESULT_ACCEPTED
-    if v._armed:
-        for _, severity, text in rules.armed.texts:
-            v._statustext(severity, text)
-        return rules.armed.result
+    kind = rules.armed if v._armed else rules.kind(cmd.params)
     if run is not None and run.busy(now):
         return rules.busy_result
-    if zero:
-        return rules.zero_result
-    kind = rules.kind(cmd.params)
     if kind is None:
-        return mavlink.MAV_RESULT_UNSUPPORTED
-    v._calibration = CalibrationRun(kind, now)
+        return rules.zero_result if zero and cmd.params[6] == 0 else mavlink.MAV_RESULT_UNSUPPORTED
+    if kind.busy_s == 0:  # done at once: the texts go out before the ACK
+        for _, severity, text in kind.texts:
+            v._statustext(severity, text)
+    else:
+        v._calibration = CalibrationRun(kind, now)
     return kind.result
 
 

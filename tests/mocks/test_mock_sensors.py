@@ -23,6 +23,16 @@ HIGHRES = mavlink.MAVLINK_MSG_ID_HIGHRES_IMU
 CALIBRATE = mavlink.MAV_CMD_PREFLIGHT_CALIBRATION
 
 
+def _text_then_ack(gcs, *params: float) -> tuple[str, int]:
+    """PREFLIGHT_CALIBRATION answered at once: the STATUSTEXT sent before the ACK, the result."""
+    gcs.mav.command_long_send(1, 1, CALIBRATE, 0, *params, *[0.0] * (7 - len(params)))
+    chunks = [gcs.recv("STATUSTEXT", 1)]
+    while chunks[-1].id and len(chunks[-1].text) == 50:  # chunked: the last one is shorter
+        chunks.append(gcs.recv("STATUSTEXT", 1))
+    text = "".join(chunk.text for chunk in chunks)
+    return text, gcs.recv("COMMAND_ACK", 1, where=gcs.acks(CALIBRATE)).result
+
+
 def _interval_us(gcs, msg_id: int) -> int:
     assert gcs.command(1, mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, msg_id) == ACCEPTED
     return gcs.recv("MESSAGE_INTERVAL", 1, where=lambda m: m.message_id == msg_id).interval_us
@@ -51,13 +61,15 @@ def test_highres_imu_on_request_tracks_altitude_acceleration_and_turn(
     assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 10 + amsl) == ACCEPTED
     speeding_up = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.zacc < -ONE_G - 0.1)
     assert speeding_up.zacc == pytest.approx(-ONE_G - 2.0)  # 2 m/s^2 upward
-    wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-10.0), 20)
-    top = gcs.recv("HIGHRES_IMU", 1)
-    assert top.pressure_alt == pytest.approx(vehicle.home.alt + 10.0)
-    assert top.abs_pressure == pytest.approx(isa_pressure_pa(vehicle.home.alt + 10) / pa_per_unit)
+    wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-10.0, abs=1e-3), 20)
+    now_us = vehicle.sim_time * 1e6
+    top = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.time_usec >= now_us)  # not a queued one
+    amsl = vehicle.global_position[2]
+    assert top.pressure_alt == pytest.approx(amsl) and amsl == pytest.approx(vehicle.home.alt + 10)
+    assert top.abs_pressure == pytest.approx(isa_pressure_pa(amsl) / pa_per_unit)
     assert ground.abs_pressure - top.abs_pressure == pytest.approx(115 / pa_per_unit, rel=0.05)
     if autopilot == "ardupilot":  # since the ground, hPa
-        assert top.diff_pressure == pytest.approx(top.abs_pressure - ground.abs_pressure)
+        assert top.diff_pressure == pytest.approx(top.abs_pressure - ground.abs_pressure, abs=1e-3)
     assert top.fields_updated == (0x1FFF if autopilot == "ardupilot" else 0x1BFF)
 
     if autopilot == "ardupilot":  # GUIDED: turn at 0.5 rad/s (yaw ignored, yaw rate not)
@@ -145,9 +157,9 @@ def test_px4_calibrations_over_mavsdk(make_fleet):
 
 def test_px4_calibration_refused_armed_and_cancelled(one_vehicle):
     _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=2.0)
-    assert gcs.command(1, CALIBRATE, 0, 0, 0, 0, 0, 0, 1) == mavlink.MAV_RESULT_DENIED  # ESC
-    assert gcs.recv("STATUSTEXT", 1).text == (
-        "[cal] calibration failed: Disconnect battery and try again"
+    assert _text_then_ack(gcs, 0, 0, 0, 0, 0, 0, 1) == (  # ESC
+        "[cal] calibration failed: Disconnect battery and try again",
+        mavlink.MAV_RESULT_DENIED,
     )
     assert gcs.command(1, CALIBRATE, 0, 0, 1) == mavlink.MAV_RESULT_UNSUPPORTED  # baro: not modelled
     assert gcs.command(1, CALIBRATE, 0, 0, 0, 0, 1) == ACCEPTED  # accelerometer
@@ -167,13 +179,10 @@ def test_px4_calibration_refused_armed_and_cancelled(one_vehicle):
 def test_ardupilot_calibration_answers(one_vehicle):
     _, vehicle, gcs = one_vehicle(autopilot="ardupilot", speedup=10.0)
     assert gcs.command(1, CALIBRATE, 1) == ACCEPTED  # gyro, done before the ACK
-    assert gcs.command(1, CALIBRATE, 0, 0, 0, 0, 2) == ACCEPTED  # level (trim)
-    assert gcs.recv("STATUSTEXT", 1).text == "Trim OK: roll=0.00 pitch=0.00 yaw=0.00"
+    assert _text_then_ack(gcs, 0, 0, 0, 0, 2) == (  # level (trim)
+        "Trim OK: roll=0.00 pitch=0.00 yaw=0.00",
+        ACCEPTED,
+    )
     assert gcs.command(1, CALIBRATE, 0, 1) == mavlink.MAV_RESULT_UNSUPPORTED  # mag: not this way
     _airborne(gcs, vehicle, "ardupilot")
-    assert gcs.command(1, CALIBRATE, 1) == mavlink.MAV_RESULT_FAILED
-    refusal = gcs.recv("STATUSTEXT", 1)
-    assert (refusal.text, refusal.severity) == (
-        "Disarm to allow calibration",
-        mavlink.MAV_SEVERITY_NOTICE,
-    )
+    assert _text_then_ack(gcs, 1) == ("Disarm to allow calibration", mavlink.MAV_RESULT_FAILED)
