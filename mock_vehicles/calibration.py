@@ -81,13 +81,19 @@ def _px4(build: Callable[[_Script], None]) -> Calibration:
     return Calibration(mavlink.MAV_RESULT_ACCEPTED, tuple(script.texts), busy)
 
 
-def _px4_gyro(s: _Script) -> None:
-    """gyro_calibration.cpp: progress every 10 % of the 250 samples."""
-    s.say("[cal] calibration started: 2 gyro")
-    for percent in range(0, 101, 10):
-        s.say(f"[cal] progress <{percent}>")
-        s.wait(GYRO_S / 10)
-    s.say("[cal] calibration done: gyro")
+def _px4_sampled(sensor: str, seconds: float, every: int) -> Callable[[_Script], None]:
+    """A PX4 calibration that only samples for `seconds`, reporting progress every `every` %:
+    gyro_calibration.cpp (10 %, 250 samples), level_calibration.cpp (20 %, 0.5 s)."""
+
+    def build(s: _Script) -> None:
+        s.say(f"[cal] calibration started: 2 {sensor}")
+        for percent in range(0, 100, every):
+            s.say(f"[cal] progress <{percent}>")
+            s.wait(seconds * every / 100)
+        s.say("[cal] progress <100>")
+        s.say(f"[cal] calibration done: {sensor}")
+
+    return build
 
 
 def _px4_sides(s: _Script, still_s: float, worker: Callable[[_Script, int, str], None]) -> None:
@@ -157,16 +163,6 @@ def _px4_mag(s: _Script) -> None:
     s.say("[cal] calibration done: mag")
 
 
-def _px4_level(s: _Script) -> None:
-    """level_calibration.cpp: 0.5 s of attitude, progress every 20 %."""
-    s.say("[cal] calibration started: 2 level")
-    for percent in range(0, 100, 20):
-        s.say(f"[cal] progress <{percent}>")
-        s.wait(LEVEL_S / 5)
-    s.say("[cal] progress <100>")
-    s.say("[cal] calibration done: level")
-
-
 def _texts(*texts: tuple[int, str]) -> Texts:
     return tuple((0.0, severity, text) for severity, text in texts)
 
@@ -190,10 +186,10 @@ class CalibrationRules:
 
 PX4_CALIBRATION = CalibrationRules(  # Commander::handle_command, VEHICLE_CMD_PREFLIGHT_CALIBRATION
     kinds=(
-        (0, 1, _px4(_px4_gyro)),
+        (0, 1, _px4(_px4_sampled("gyro", GYRO_S, 10))),
         (1, 1, _px4(_px4_mag)),
         (4, 1, _px4(_px4_accel)),
-        (4, 2, _px4(_px4_level)),
+        (4, 2, _px4(_px4_sampled("level", LEVEL_S, 20))),
         (  # ESC: check_battery_disconnected refuses with the battery in
             6,
             1,
