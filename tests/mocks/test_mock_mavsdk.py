@@ -1,4 +1,5 @@
-"""MAVSDK-Python 4.x (mavsdk.asyncio) discovers, arms, takes off, flies offboard and lands mocks."""
+"""MAVSDK-Python 4.x (mavsdk.asyncio) discovers, arms, takes off, flies offboard, by sticks and
+lands mocks."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import Any
 import pytest
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.manual_control import ManualControlAsync
 from mavsdk.asyncio.plugins.mission import MissionAsync
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 from mavsdk.asyncio.plugins.offboard import OffboardAsync
@@ -438,5 +440,26 @@ def test_do_orbit_over_mavsdk(make_fleet, autopilot):
         await until(lambda: vehicle.sim_time > since + 5.0, 10)
         assert on_circle()
         assert math.hypot(*vehicle.velocity_ned[:2]) == pytest.approx(2.0, abs=0.05)
+
+    _fly(fleet, program, take_off=True)
+
+
+@pytest.mark.parametrize(("autopilot", "mode"), [("px4", "POSCTL"), ("ardupilot", "POSHOLD")])
+def test_manual_control_over_mavsdk(make_fleet, autopilot, mode):
+    # As manual_control: sticks centred, start_position_control() (POSHOLD on ArduPilot), then
+    # full pitch (x) flies forward (north at heading 0) until the sticks stop, then it holds.
+    fleet = make_fleet(1, autopilot=autopilot, speedup=2.0)
+
+    async def program(system: Any, vehicle: Any) -> None:
+        manual = ManualControlAsync(system)
+        await manual.set_manual_control_input(0.0, 0.0, 0.5, 0.0)
+        await manual.start_position_control()
+        assert vehicle.mode_name == mode
+        async with asyncio.timeout(20):
+            while vehicle.position_ned[0] < 5.0:
+                await manual.set_manual_control_input(1.0, 0.0, 0.5, 0.0)
+                await asyncio.sleep(0.05)
+        assert vehicle.velocity_ned[0] == pytest.approx(vehicle.params.get("manual_speed_h"))
+        await until(lambda: vehicle.velocity_ned == (0.0, 0.0, 0.0), 5)  # stale sticks: hold
 
     _fly(fleet, program, take_off=True)
