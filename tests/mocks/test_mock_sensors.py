@@ -57,12 +57,18 @@ def test_highres_imu_on_request_tracks_altitude_acceleration_and_turn(
     if autopilot == "ardupilot":
         assert gcs.set_mode(1, "ardupilot", "GUIDED") == ACCEPTED
     assert gcs.command(1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
-    amsl = vehicle.home.alt if autopilot == "px4" else 0.0
-    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 10 + amsl) == ACCEPTED
+    offset = vehicle.home.alt if autopilot == "px4" else 0.0  # PX4 reads param7 as AMSL
+    assert gcs.command(1, mavlink.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 10 + offset) == ACCEPTED
     speeding_up = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.zacc < -ONE_G - 0.1)
     assert speeding_up.zacc == pytest.approx(-ONE_G - 2.0)  # 2 m/s^2 upward
-    wait_until(lambda: vehicle.position_ned[2] == pytest.approx(-10.0, abs=1e-3), 20)
-    now_us = vehicle.sim_time * 1e6
+    braking = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.zacc > -ONE_G + 0.1)
+    assert braking.zacc <= -ONE_G + 2.0 + 1e-4  # slowing the climb, at most at 2 m/s^2
+    wait_until(
+        lambda: vehicle.velocity_ned == (0, 0, 0)
+        and vehicle.position_ned[2] == pytest.approx(-10.0, abs=1e-3),
+        20,
+    )
+    now_us = (vehicle.sim_time + 0.05) * 1e6  # a step after it stopped
     top = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.time_usec >= now_us)  # not a queued one
     amsl = vehicle.global_position[2]
     assert top.pressure_alt == pytest.approx(amsl) and amsl == pytest.approx(vehicle.home.alt + 10)
@@ -71,6 +77,7 @@ def test_highres_imu_on_request_tracks_altitude_acceleration_and_turn(
     if autopilot == "ardupilot":  # since the ground, hPa
         assert top.diff_pressure == pytest.approx(top.abs_pressure - ground.abs_pressure, abs=1e-3)
     assert top.fields_updated == (0x1FFF if autopilot == "ardupilot" else 0x1BFF)
+    assert (top.zacc, top.zgyro) == pytest.approx((-ONE_G, 0.0))  # hovering: unaccelerated
 
     if autopilot == "ardupilot":  # GUIDED: turn at 0.5 rad/s (yaw ignored, yaw rate not)
         gcs.mav.set_position_target_local_ned_send(
