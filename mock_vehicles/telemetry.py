@@ -293,7 +293,7 @@ BUILDERS: dict[int, Builder] = {
 }
 
 # Rates in Hz of simulated time; messages absent here are sent only on request (HIGHRES_IMU:
-# neither ArduCopter nor PX4's normal-mode link streams it unasked).
+# neither ArduCopter, which has it since 4.6.0, nor PX4's normal-mode link streams it unasked).
 DEFAULT_RATES: dict[int, float] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 5.0,
