@@ -223,9 +223,7 @@ ARDUPILOT_CALIBRATION = CalibrationRules(  # GCS_MAVLINK::_handle_command_prefli
         (4, 2, Calibration(_AP_ACCEPTED, _texts((INFO, "Trim OK: roll=0.00 pitch=0.00 yaw=0.00")))),
         (4, 4, Calibration(_AP_ACCEPTED)),  # simple accelerometer calibration
     ),
-    armed=Calibration(
-        mavlink.MAV_RESULT_FAILED, _texts((NOTICE, "Disarm to allow calibration"))
-    ),
+    armed=Calibration(mavlink.MAV_RESULT_FAILED, _texts((NOTICE, "Disarm to allow calibration"))),
     busy_result=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
     zero_result=mavlink.MAV_RESULT_UNSUPPORTED,
     cancel_text=None,

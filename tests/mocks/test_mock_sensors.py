@@ -64,8 +64,10 @@ def test_highres_imu_on_request_tracks_altitude_acceleration_and_turn(
     braking = gcs.recv("HIGHRES_IMU", 1, where=lambda m: m.zacc > -ONE_G + 0.1)
     assert braking.zacc <= -ONE_G + 2.0 + 1e-4  # slowing the climb, at most at 2 m/s^2
     wait_until(
-        lambda: vehicle.velocity_ned == (0, 0, 0)
-        and vehicle.position_ned[2] == pytest.approx(-10.0, abs=1e-3),
+        lambda: (
+            vehicle.velocity_ned == (0, 0, 0)
+            and vehicle.position_ned[2] == pytest.approx(-10.0, abs=1e-3)
+        ),
         20,
     )
     now_us = (vehicle.sim_time + 0.05) * 1e6  # a step after it stopped
@@ -145,8 +147,9 @@ def test_px4_calibrations_over_mavsdk(make_fleet):
             progress, texts = await _progress(calibration.calibrate_accelerometer())
             assert progress == pytest.approx([0.0, 0.17, 0.34, 0.51, 0.68, 0.85])
             detected = [t.split()[0] for t in texts if t.endswith("orientation detected")]
-            assert detected == [s for s in ("down", "back", "front", "left", "right", "up")
-                                for _ in range(2)]
+            assert detected == [
+                s for s in ("down", "back", "front", "left", "right", "up") for _ in range(2)
+            ]
             assert texts[0] == "pending: back front left right up down"
             assert "progress <102>" in texts  # PX4's 17 % x 6, beyond MAVSDK's 0-100
             await until(lambda: not vehicle.calibrating, 5)
@@ -168,7 +171,9 @@ def test_px4_calibration_refused_armed_and_cancelled(one_vehicle):
         "[cal] calibration failed: Disconnect battery and try again",
         mavlink.MAV_RESULT_DENIED,
     )
-    assert gcs.command(1, CALIBRATE, 0, 0, 1) == mavlink.MAV_RESULT_UNSUPPORTED  # baro: not modelled
+    assert (
+        gcs.command(1, CALIBRATE, 0, 0, 1) == mavlink.MAV_RESULT_UNSUPPORTED
+    )  # baro: not modelled
     assert gcs.command(1, CALIBRATE, 0, 0, 0, 0, 1) == ACCEPTED  # accelerometer
     started = gcs.recv("STATUSTEXT", 1)
     assert started.text == "[cal] calibration started: 2 accel"
