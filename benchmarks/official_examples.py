@@ -188,9 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     if not options.examples.is_dir():
         print(f"official_examples: {options.examples} is not a folder.", file=sys.stderr)
         return 2
-    if shutil.which(options.python) is None:
+    found = shutil.which(options.python)
+    if found is None:
         print(f"official_examples: no interpreter {options.python}.", file=sys.stderr)
         return 2
+    options.python = os.path.abspath(found)  # the examples run in their own folder
     names = options.names or [
         n for n in DEFAULT_EXAMPLES if (options.examples / f"{n}.py").is_file()
     ]

@@ -31,12 +31,17 @@ def endpoint_specs(link: str, host: str, base_port: int | None, count: int) -> l
     return [EndpointSpec(link, host, base + PORT_STRIDE[link] * i) for i in range(count)]
 
 
+EPHEMERAL_START = 32768
+"""The lowest port Linux hands out to unbound sockets by default (ip_local_port_range)."""
+
+
 def free_port_block(n: int, *, tcp: bool = False, stride: int = 1, host: str = "127.0.0.1") -> int:
-    """A base port such that base + stride*i (i < n) are all free on `host` right now."""
+    """A base port such that base + stride*i (i < n) are all free on `host` right now, below
+    the ephemeral range (Linux's starts at 32768) so no client's own socket takes it later."""
     kind = socket.SOCK_STREAM if tcp else socket.SOCK_DGRAM
     rng = random.Random()
     for _ in range(200):
-        base = rng.randrange(20000, 60000 - stride * n)
+        base = rng.randrange(20000, EPHEMERAL_START - stride * n)
         socks: list[socket.socket] = []
         try:
             for i in range(n):

@@ -17,7 +17,7 @@ ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 
 
-@pytest.mark.parametrize(("autopilot", "version"), [("px4", (1, 15, 0)), ("ardupilot", (4, 5, 7))])
+@pytest.mark.parametrize(("autopilot", "version"), [("px4", (1, 15, 0)), ("ardupilot", (4, 6, 2))])
 def test_autopilot_version_per_personality(one_vehicle, autopilot, version):
     _, _, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
     request = (mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
