@@ -191,7 +191,13 @@ class MissionProtocol:
         if msg.seq != len(up.items):  # a repeat or a gap: ask for the one expected
             self._request_item(len(up.items))
             return
-        up.items.append(Item.from_message(msg))
+        item = Item.from_message(msg)
+        refused = self._item_refusal(up.kind, item)
+        if refused is not None:  # the upload ends; the stored list stays as it was
+            self._upload = None
+            self._mission_ack(msg, refused)
+            return
+        up.items.append(item)
         up.last_heard = self._now
         if len(up.items) < up.count:
             self._request_item(len(up.items))
@@ -199,6 +205,18 @@ class MissionProtocol:
         self._upload = None
         self._store(up.kind, up.items)
         self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
+
+    def _item_refusal(self: Any, kind: int, item: Item) -> int | None:
+        """MAV_MISSION_INVALID_PARAMn for the first of params 1-4 that is inf, or NaN where
+        the personality allows none (ArduPilot's mission items); None if the item passes."""
+        allowed = self.personality.mission_nan_params
+        if kind != MISSION or allowed is None:
+            return None
+        nan_ok = allowed.get(item.command, frozenset())
+        for n, value in enumerate(item.params, start=1):
+            if math.isinf(value) or (math.isnan(value) and n not in nan_ok):
+                return int(getattr(mavlink, f"MAV_MISSION_INVALID_PARAM{n}"))
+        return None
 
     def _store(self: Any, kind: int, items: list[Item]) -> None:
         self._lists[kind] = list(items)

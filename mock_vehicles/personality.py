@@ -101,6 +101,8 @@ class Personality:
     mission_timeout_s: float  # upload: given up after this long without an item
     mission_timeout_text: str | None  # STATUSTEXT (critical) when an upload is given up
     mission_timeout_ack: int | None  # MISSION_ACK result sent when an upload is given up
+    mission_nan_params: dict[int, frozenset[int]] | None  # command -> params 1-4 that may be
+    # NaN; any other NaN or an inf there refuses the item (ArduPilot); None: no check (PX4)
     fence_type_bits: dict[str, int] | None  # which fence_type bits enable "alt", "circle",
     # "zones"; None: each limit is on when its parameter is positive, the zones always
     fence_actions: dict[int, str]  # fence_action parameter value -> the mode a breach selects
@@ -256,6 +258,7 @@ PX4 = Personality(
     mission_timeout_s=5.0,  # MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT
     mission_timeout_text="Operation timeout",
     mission_timeout_ack=None,
+    mission_nan_params=None,
     fence_type_bits=None,  # GF_MAX_HOR_DIST / GF_MAX_VER_DIST 0 = off; fence items always
     fence_actions={2: "LOITER", 3: "RTL", 5: "LAND"},  # GF_ACTION: 0 none, 1 warn, 4 terminate
     fence_names=None,  # PX4's breach is a failsafe: failsafe_text
@@ -343,6 +346,14 @@ ARDUPILOT = Personality(
     mission_timeout_s=8.0,  # MissionItemProtocol upload_timeout_ms
     mission_timeout_text=None,
     mission_timeout_ack=mavlink.MAV_MISSION_OPERATION_CANCELLED,
+    mission_nan_params={  # AP_Mission::sanity_check_params; other commands: none
+        mavlink.MAV_CMD_NAV_WAYPOINT: frozenset({4}),
+        mavlink.MAV_CMD_NAV_LOITER_UNLIM: frozenset({4}),
+        mavlink.MAV_CMD_NAV_LAND: frozenset({4}),
+        mavlink.MAV_CMD_NAV_TAKEOFF: frozenset({4}),
+        mavlink.MAV_CMD_NAV_VTOL_TAKEOFF: frozenset({4}),
+        mavlink.MAV_CMD_NAV_VTOL_LAND: frozenset({3, 4}),
+    },
     fence_type_bits={"alt": 1, "circle": 2, "zones": 4},  # FENCE_TYPE, with FENCE_ENABLE
     fence_actions={1: "RTL", 2: "LAND", 3: "RTL", 4: "BRAKE", 5: "RTL"},  # FENCE_ACTION
     fence_names={"alt": "Max Alt", "distance": "Circle", "zones": "Polygon"},  # AC_Fence

@@ -109,6 +109,24 @@ def test_upload_download_clear_for_mission_fence_and_rally(one_vehicle, autopilo
     assert [len(download(gcs, k)) for k in (0, FENCE, RALLY)] == [int(home_item), 0, 0]
 
 
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_ardupilot_refuses_an_item_with_a_nan_where_its_command_takes_none(one_vehicle, autopilot):
+    _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=10.0)
+    kept = [_item(vehicle, mavlink.MAV_CMD_NAV_WAYPOINT, (0, 0, 0))] * 2
+    assert upload(gcs, kept) == mavlink.MAV_MISSION_ACCEPTED
+    nan = math.nan
+    rtl = _item(vehicle, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, None, (nan, nan, nan, nan))
+    answer = upload(gcs, [*kept, rtl])  # MAVSDK's mission ends so on ArduPilot
+    if autopilot == "px4":
+        assert answer == mavlink.MAV_MISSION_ACCEPTED
+        assert len(download(gcs)) == 3
+    else:  # AP_Mission::sanity_check_params; the upload ends, the old mission stays
+        assert answer == mavlink.MAV_MISSION_INVALID_PARAM1
+        assert len(download(gcs)) == 2
+        inf_speed = _item(vehicle, mavlink.MAV_CMD_DO_CHANGE_SPEED, None, (1, math.inf, -1, 0))
+        assert upload(gcs, [kept[0], inf_speed]) == mavlink.MAV_MISSION_INVALID_PARAM2
+
+
 def test_px4_flies_a_mission(one_vehicle):
     params = {"MPC_LAND_SPEED": 3.0, "NAV_ACC_RAD": 0.5}
     _, vehicle, gcs = one_vehicle(autopilot="px4", speedup=10.0, params=params)
