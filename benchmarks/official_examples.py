@@ -179,7 +179,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--examples", type=Path, required=True, help="folder of example .py")
     parser.add_argument("--python", required=True, help="interpreter with the MAVSDK package")
-    parser.add_argument("--autopilot", nargs="+", default=["px4", "ardupilot"])
+    parser.add_argument(
+        "--autopilot",
+        nargs="+",
+        choices=("px4", "ardupilot"),
+        default=["px4", "ardupilot"],
+        help="personalities (put the example names before this option)",
+    )
     parser.add_argument("--speedup", type=float, default=1.0)
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per example")
     parser.add_argument("--home", default=PX4_SITL_HOME, help="the mock's home LAT,LON,ALT")
