@@ -180,7 +180,11 @@ def test_unsigned_vehicle_frames_are_counted_and_dropped_when_required(opened, r
             signing=Signing(KEY, require_signed=require),
         )
     )
-    assert link.wait_for(lambda: link.state(1).unsigned >= 20, 5.0)
+    start = fleet.sim_time
+    # 3 s of vehicle time: the 1 Hz heartbeat has gone out, not only the faster streams
+    assert link.wait_for(
+        lambda: link.state(1).unsigned >= 20 and fleet.sim_time - start >= 3.0, 5.0
+    )
     assert (link.state(1).heartbeat is not None) is not require
     assert ("frames without a valid signature were dropped" in link.dropped_note()) is require
     report = PymavlinkVehicle("low", link, 1, PX4, time_scale=fleet.speedup).link_report()
