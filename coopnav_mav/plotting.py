@@ -29,9 +29,9 @@ from coopnav_mav.config import MissionConfig
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
 from coopnav_mav.outputs import output_file, writing
-from coopnav_mav.planning import Problem, ThesisPlanner, edge_loops, path_time
+from coopnav_mav.planning import ThesisPlanner, edge_loops, path_time
 from coopnav_mav.planning.graph import obstacle_free
-from coopnav_mav.sim import SimResult, simulate
+from coopnav_mav.sim import SimResult, problem_of, simulate
 
 
 class LineStyle(TypedDict, total=False):
@@ -250,16 +250,7 @@ def step_view(config: MissionConfig, result: SimResult, step: int) -> StepView:
     rec = result.records[step]
     known = KnownMap(config.grid.width, config.grid.height)
     known.mask[...] = _seen(config, result.path[: step + 1])
-    planner = ThesisPlanner(
-        Problem(
-            config.grid,
-            config.start,
-            config.target,
-            config.free_space_threshold,
-            config.graph,
-            config.weights,
-        )
-    )
+    planner = ThesisPlanner(problem_of(config))
     graph = planner.graph(known)
     src = config.grid.index(rec.cell)
     dist = graph.distances(src)

@@ -121,6 +121,21 @@ class SimResult:
         }
 
 
+def problem_of(config: MissionConfig, start: Coord | None = None) -> Problem:
+    """What a planner needs of a mission config, from its start or from ``start``; the scout
+    leash is ``[vehicles.high] max_lead_cells``, by default r - 1."""
+    lead = config.vehicles.high.max_lead_cells
+    return Problem(
+        config.grid,
+        config.start if start is None else start,
+        config.target,
+        config.free_space_threshold,
+        config.graph,
+        config.weights,
+        max_lead_cells=config.radius - 1 if lead is None else lead,
+    )
+
+
 def reference(grid: GridMap, start: Coord, target: Coord, problem: Problem) -> Reference:
     """Minimum-weight path on the full true map (the r = max(m, n) run) and the geometric
     shortest path over non-obstacle cells."""
@@ -144,16 +159,7 @@ class GridMission:
 
     def __init__(self, config: MissionConfig) -> None:
         self.config = config
-        lead = config.vehicles.high.max_lead_cells
-        self.problem = Problem(
-            config.grid,
-            config.start,
-            config.target,
-            config.free_space_threshold,
-            config.graph,
-            config.weights,
-            max_lead_cells=config.radius - 1 if lead is None else lead,
-        )
+        self.problem = problem_of(config)
         self.planner = make_planner(config.planner, self.problem)
         self.known = KnownMap(config.grid.width, config.grid.height)
         self.position: Coord = config.start

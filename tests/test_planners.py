@@ -12,7 +12,7 @@ from strategies import MODES, missions, sealed_targets
 from coopnav_mav.config import load_config
 from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
 from coopnav_mav.planning import PLANNERS, Decision, Problem, make_planner, path_cost
-from coopnav_mav.sim import simulate
+from coopnav_mav.sim import problem_of, simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 NEW = (
@@ -129,14 +129,7 @@ def test_the_same_mission_gives_the_same_path(planner, graph):
 @pytest.mark.parametrize("planner", ["poi-lookahead", "frontier"])
 def test_a_goal_planner_reports_a_trajectory_that_starts_here_and_costs_what_it_says(planner):
     config = load_config(THESIS / "complex_01.toml").replace(planner=planner)
-    problem = Problem(
-        config.grid,
-        config.start,
-        config.target,
-        config.free_space_threshold,
-        config.graph,
-        config.weights,
-    )
+    problem = problem_of(config)
     known = KnownMap(config.grid.width, config.grid.height)
     known.reveal(config.start, config.radius)
     d = make_planner(planner, problem).plan(known, config.start)
@@ -149,14 +142,7 @@ def test_a_goal_planner_reports_a_trajectory_that_starts_here_and_costs_what_it_
 
 def test_poi_lookahead_candidates_are_the_thesis_pois():
     config = load_config(THESIS / "fig3_1.toml")
-    problem = Problem(
-        config.grid,
-        config.start,
-        config.target,
-        config.free_space_threshold,
-        config.graph,
-        config.weights,
-    )
+    problem = problem_of(config)
     known = KnownMap(config.grid.width, config.grid.height)
     known.reveal(config.start, config.radius)
     thesis = make_planner("thesis", problem).plan(known, config.start)

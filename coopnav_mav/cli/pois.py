@@ -13,7 +13,8 @@ from coopnav_mav.cli.common import (
 )
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import KnownMap
-from coopnav_mav.planning import Problem, make_planner
+from coopnav_mav.planning import make_planner
+from coopnav_mav.sim import problem_of
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -34,10 +35,7 @@ def cmd_pois(args: argparse.Namespace) -> int:
         )
     known = KnownMap(config.grid.width, config.grid.height)
     known.reveal(at, config.radius)
-    problem = Problem(
-        config.grid, at, config.target, config.free_space_threshold, config.graph, config.weights
-    )
-    decision = make_planner(config.planner, problem).plan(known, at)
+    decision = make_planner(config.planner, problem_of(config, at)).plan(known, at)
     if args.json:
         print_json({"pois": [list(p) for p in decision.pois]})
         return 0
