@@ -75,21 +75,8 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     c = task.config
     row: dict[str, Any] = dict(zip(KEY, task.key, strict=True))
-    row.update(
-        width=c.grid.width,
-        height=c.grid.height,
-        reached=r.reached,
-        status=r.status,
-        steps=r.steps,
-        time=r.time,
-        cost=r.cost,
-        optimal_time=r.reference.optimal_time,
-        optimal_cost=r.reference.optimal_cost,
-        shortest_time=r.reference.shortest_time,
-        ratio=r.ratio,
-        revisits=r.revisits,
-        back_and_forth=r.back_and_forth,
-    )
+    row.update((k, v) for k, v in r.to_json().items() if k in COLUMNS)
+    row.update(width=c.grid.width, height=c.grid.height, ratio=r.ratio)
     if timing:
         row.update(
             wall_ms=round(wall * 1000, 3),
