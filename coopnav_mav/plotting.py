@@ -75,6 +75,21 @@ POI_STYLE: LineStyle = {
     "markeredgecolor": "black",
     "linestyle": "none",
 }
+START_STYLE: LineStyle = {
+    "marker": "s",
+    "markersize": 9,
+    "color": "white",
+    "markeredgecolor": "black",
+    "linestyle": "none",
+}
+VEHICLE_STYLE: LineStyle = {"marker": "o", "markersize": 10, "color": "black", "linestyle": "none"}
+TARGET_STYLE: LineStyle = {
+    "marker": "*",
+    "markersize": 16,
+    "color": "gold",
+    "markeredgecolor": "black",
+    "linestyle": "none",
+}
 RADIUS_LABEL = "radius of view r (cells)"
 FRAME_MAP_BOX = (0.07, 0.08, 0.62, 0.82)
 """Where an animation frame's map sits (left, bottom, width, height; figure fractions):
@@ -162,55 +177,15 @@ def draw_mission(
         ax.plot(*_xy(pois), **POI_STYLE)
         handles.append(Line2D([], [], label=pois_label or "point of interest", **POI_STYLE))
     here = path[-1] if path else start
-    if start is not None:
-        ax.plot(
-            *start,
-            marker="s",
-            markersize=9,
-            color="white",
-            markeredgecolor="black",
-            linestyle="none",
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                marker="s",
-                markersize=9,
-                color="white",
-                markeredgecolor="black",
-                linestyle="none",
-                label="start",
-            )
-        )
-    if here is not None and here not in (start, target):
-        ax.plot(*here, marker="o", markersize=10, color="black", linestyle="none")
-        handles.append(
-            Line2D(
-                [], [], marker="o", markersize=10, color="black", linestyle="none", label="vehicles"
-            )
-        )
-    if target is not None:
-        ax.plot(
-            *target,
-            marker="*",
-            markersize=16,
-            color="gold",
-            markeredgecolor="black",
-            linestyle="none",
-        )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                marker="*",
-                markersize=16,
-                color="gold",
-                markeredgecolor="black",
-                linestyle="none",
-                label="target",
-            )
-        )
+    marks = (
+        (start, START_STYLE, "start"),
+        (here if here not in (start, target) else None, VEHICLE_STYLE, "vehicles"),
+        (target, TARGET_STYLE, "target"),
+    )
+    for cell, style, label in marks:
+        if cell is not None:
+            ax.plot(*cell, **style)
+            handles.append(Line2D([], [], label=label, **style))
     ax.set_xlim(0.5, w + 0.5)
     ax.set_ylim(0.5, h + 0.5)
     ax.set_aspect("equal")
