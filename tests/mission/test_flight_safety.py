@@ -299,22 +299,10 @@ def test_json_prints_the_summary_of_an_abort(fleet_factory, tmp_path, capsys):
 @pytest.mark.timeout(60)
 def test_ctrl_c_while_waiting_for_heartbeats_exits_2_with_a_summary(tmp_path):
     port = free_udp_port_block(2)
+    config, urls = CONFIGS / "simple_example.toml", [f"udpin:127.0.0.1:{port + i}" for i in (0, 1)]
     log_dir = tmp_path / "runs"
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "coopnav_mav.cli",
-            "run",
-            str(CONFIGS / "simple_example.toml"),
-            "--low",
-            f"udpin:127.0.0.1:{port}",
-            "--high",
-            f"udpin:127.0.0.1:{port + 1}",
-            "--log-dir",
-            str(log_dir),
-            "--json",
-        ],
+        [sys.executable, "-m", "coopnav_mav.cli", *run_argv(config, urls, log_dir, "--json")],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -341,18 +329,8 @@ def test_a_taken_port_is_one_clear_error(tmp_path, capsys):
     port = free_udp_port_block(2)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", port))
-        status = main(
-            [
-                "run",
-                str(CONFIGS / "simple_example.toml"),
-                "--low",
-                f"udpin:127.0.0.1:{port}",
-                "--high",
-                f"udpin:127.0.0.1:{port + 1}",
-                "--log-dir",
-                str(tmp_path),
-            ]
-        )
+        urls = [f"udpin:127.0.0.1:{port + i}" for i in (0, 1)]
+        status = main(run_argv(CONFIGS / "simple_example.toml", urls, tmp_path))
     err = capsys.readouterr().err.strip().splitlines()
     assert status == EXIT_ERROR and len(err) == 1
     assert f"cannot open udpin:127.0.0.1:{port} for the low vehicle" in err[0]
