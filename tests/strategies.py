@@ -25,9 +25,10 @@ def grids(draw: st.DrawFn, min_side: int = 2, max_side: int = 9, cells: str = ".
 
 
 @st.composite
-def missions(draw: st.DrawFn) -> MissionConfig:
-    """A small solvable mission on a random grid, in either graph mode."""
-    grid = draw(grids(4, 12))
+def missions(draw: st.DrawFn, max_side: int = 12, max_radius: int = 4) -> MissionConfig:
+    """A small solvable mission on a random grid of 4 to ``max_side`` cells a side, in either
+    graph mode, with r and Algorithm 2's threshold up to ``max_radius``."""
+    grid = draw(grids(4, max_side))
     free = [grid.coord(int(i)) for i in np.flatnonzero(grid.flat != Cell.OBSTACLE)]
     assume(len(free) >= 2)
     start, target = draw(st.sampled_from(free)), draw(st.sampled_from(free))
@@ -39,8 +40,8 @@ def missions(draw: st.DrawFn) -> MissionConfig:
                 grid,
                 start,
                 target,
-                radius=draw(st.integers(1, 4)),
-                free_space_threshold=draw(st.integers(1, 4)),
+                radius=draw(st.integers(1, max_radius)),
+                free_space_threshold=draw(st.integers(1, max_radius)),
                 graph=draw(st.sampled_from(MODES)),
             )
         )

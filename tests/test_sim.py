@@ -6,12 +6,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings
+from strategies import missions
 
-from coopnav_mav.config import ConfigError, MissionConfig, load_config, validated
+from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.grid import Cell, GridMap
 from coopnav_mav.planning import edge_loops, edge_mask
 from coopnav_mav.sim import GridMission, simulate
@@ -51,34 +50,8 @@ def check_path(config: MissionConfig, result) -> None:
         assert result.time >= result.reference.shortest_time - 1e-9
 
 
-@st.composite
-def missions(draw):
-    w, h = draw(st.integers(4, 14)), draw(st.integers(4, 14))
-    rows = ["".join(draw(st.sampled_from("....#")) for _ in range(w)) for _ in range(h)]
-    grid = GridMap.from_rows(rows)
-    free = [grid.coord(i) for i in np.flatnonzero(grid.flat != Cell.OBSTACLE)]
-    assume(len(free) >= 2)
-    start = draw(st.sampled_from(free))
-    target = draw(st.sampled_from(free))
-    assume(start != target)
-    try:
-        return validated(
-            MissionConfig(
-                "prop",
-                grid,
-                start,
-                target,
-                radius=draw(st.integers(1, 5)),
-                free_space_threshold=draw(st.integers(1, 5)),
-                graph=draw(st.sampled_from(["known", "true-map"])),
-            )
-        )
-    except ConfigError:  # no feasible path between start and target
-        assume(False)
-
-
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(missions())
+@given(missions(max_side=14, max_radius=5))
 def test_runs_terminate_with_valid_paths_and_pois_on_the_edge(config):
     mission = GridMission(config)
     mission.observe(config.start)
@@ -95,7 +68,7 @@ def test_runs_terminate_with_valid_paths_and_pois_on_the_edge(config):
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(missions())
+@given(missions(max_side=14, max_radius=5))
 def test_full_view_gives_the_minimum_weighted_cost(config):
     config = config.replace(radius=max(config.grid.width, config.grid.height))
     result = simulate(config)
