@@ -35,6 +35,9 @@ from coopnav_mav.planning.graph import free_space_distances
 AUTOPILOTS = ("px4", "ardupilot")
 BACKENDS = ("pymavlink", "mavsdk")
 ABORT_ACTIONS = ("land", "rtl")
+HIGH_LANDINGS = ("aside", "launch")
+"""Where the high vehicle lands: the nearest known free cell ``horizontal_separation_m``
+from the low one, or its own launch point."""
 END_ACTIONS = ("land", "rtl")
 DEFAULT_HOME = (36.9990, -122.0600, 0.0)
 MAX_MAP_SIDE = 1024
@@ -178,6 +181,14 @@ class GroundStationConfig:
     ``max_transit_m``: on a geo-referenced map, the farthest a vehicle may stand from the
     start cell (a wrong ``[map] origin`` must not send the vehicles kilometres away).
 
+    Separation (docs/ground_station.md): every move keeps the two vehicles ``separation_m``
+    apart in altitude or ``horizontal_separation_m`` over the ground. At the end the high
+    vehicle lands ``high_landing``: ``aside`` (the nearest known free cell that far from
+    the low one) or at its ``launch`` point. With ``configure_failsafes`` each autopilot's
+    own link-loss failsafe is set before take-off (low: land in place; high: return at its
+    own altitude), and put back afterwards with ``restore_failsafes``. A mode a vehicle
+    reports counts only once it was seen ``mode_confirm_s`` (vehicle seconds) steadily.
+
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
     setpoints carry the cruise velocity along the planned trajectory, so the vehicles fly
@@ -210,6 +221,11 @@ class GroundStationConfig:
     require_signed: bool = True
     autopilot_fence: bool = True
     max_transit_m: float = 500.0
+    horizontal_separation_m: float = 4.0
+    high_landing: str = "aside"
+    configure_failsafes: bool = True
+    restore_failsafes: bool = False
+    mode_confirm_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -361,11 +377,19 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
                 "preflight_timeout_s",
                 "telemetry_timeout_s",
                 "landing_timeout_s",
+                "mode_confirm_s",
             ),
             SECONDS,
         ),
         **dict.fromkeys(
-            ("separation_m", "fence_margin_m", "max_altitude_m", "jump_margin_m", "max_transit_m"),
+            (
+                "separation_m",
+                "horizontal_separation_m",
+                "fence_margin_m",
+                "max_altitude_m",
+                "jump_margin_m",
+                "max_transit_m",
+            ),
             METRES,
         ),
         **dict.fromkeys(
@@ -475,6 +499,7 @@ def validate(c: MissionConfig) -> None:
             check_url(v.url, f"[vehicles.{which}] url")
     gs = c.ground_station
     _choice(gs.abort_action, ABORT_ACTIONS, "[ground_station] abort_action")
+    _choice(gs.high_landing, HIGH_LANDINGS, "[ground_station] high_landing")
     _choice(c.end_action, END_ACTIONS, "[mission] end_action")
     if gs.max_speed_m_s < c.world.speed_m_s:
         raise ConfigError(

@@ -8,6 +8,7 @@ from coopnav_mav.logs.jsonl import (
     read_records,
 )
 from coopnav_mav.logs.records import (
+    Approach,
     AutopilotFenceEvent,
     ConfigRecord,
     EventRecord,
@@ -25,6 +26,7 @@ from coopnav_mav.logs.records import (
 from coopnav_mav.logs.tlog import TlogWriter, read_tlog
 
 __all__ = [
+    "Approach",
     "AutopilotFenceEvent",
     "ConfigRecord",
     "EventRecord",

@@ -286,6 +286,17 @@ class Phases:
     landing_s: float
 
 
+@dataclass(frozen=True)
+class Approach:
+    """How close our two vehicles came (3-D, from telemetry in the mission frame), its
+    horizontal and vertical parts, and the phase it happened in."""
+
+    closest_approach_m: float
+    horizontal_m: float
+    vertical_m: float
+    phase: str
+
+
 @dataclass(frozen=True, kw_only=True)
 class SummaryRecord(LogRecord):
     """The last record, also ``coopnav run --json``: the sim result's fields, the flight's
@@ -314,6 +325,12 @@ class SummaryRecord(LogRecord):
     events: tuple[EventRecord, ...] | None = None
     altitudes: dict[str, float] | None = None
     vehicles: dict[str, VehicleOutcome] | None = None
+    closest_approach_m: float | None = None
+    """The smallest 3-D distance between the two vehicles from the first take-off to the
+    end of the landing (None: never both seen)."""
+    approach: Approach | None = None
+    landed_apart_m: float | None = None
+    """How far apart (horizontally) the two vehicles ended on the ground."""
     abort_reason: str | None = None
     reason: str | None = None
 

@@ -148,6 +148,38 @@ class Flavour:
             ("FENCE_ENABLE", 1, int8),
         ]
 
+    def separation_failsafes(self, role: str, return_alt_m: float) -> list[tuple[str, float, int]]:
+        """(name, value, MAV_PARAM_TYPE) that make the autopilot's own link-loss failsafes
+        keep two stacked vehicles apart. The low vehicle lands where it is (PX4
+        NAV_DLL_ACT 3 and COM_OBL_RC_ACT 4, ArduPilot FS_GCS_ENABLE 5): it is over a known
+        free cell, and coming down only widens the gap to the vehicle above. The high one
+        returns home (NAV_DLL_ACT 2, COM_OBL_RC_ACT 3; FS_GCS_ENABLE 1) at no less than
+        its flight altitude, ``return_alt_m`` above its home, with no cone that would lower
+        it (PX4 RTL_RETURN_ALT, RTL_DESCEND_ALT, RTL_CONE_ANG 0; ArduPilot RTL_ALT in cm,
+        RTL_CLIMB_MIN 0, RTL_CONE_SLOPE 0): both autopilots climb to the return altitude
+        unless higher already, and never descend before the return."""
+        int32, real32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
+        low = role == "low"
+        if self.autopilot is Autopilot.PX4:
+            if low:
+                return [("NAV_DLL_ACT", 3, int32), ("COM_OBL_RC_ACT", 4, int32)]
+            return [
+                ("NAV_DLL_ACT", 2, int32),
+                ("COM_OBL_RC_ACT", 3, int32),
+                ("RTL_RETURN_ALT", return_alt_m, real32),
+                ("RTL_DESCEND_ALT", return_alt_m, real32),
+                ("RTL_CONE_ANG", 0, int32),
+            ]
+        int8, int16 = mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_INT16
+        if low:
+            return [("FS_GCS_ENABLE", 5, int8)]
+        return [
+            ("FS_GCS_ENABLE", 1, int8),
+            ("RTL_ALT", round(return_alt_m * 100), int32),
+            ("RTL_CLIMB_MIN", 0, int16),
+            ("RTL_CONE_SLOPE", 0.0, real32),
+        ]
+
     def failsafe_params(self, link_loss_s: float, ground_disarm_s: float) -> dict[str, float]:
         """Parameters for how long the vehicle goes on without the ground station's
         setpoints (PX4 COM_OF_LOSS_T) or heartbeat (ArduPilot FS_GCS_TIMEOUT) before its

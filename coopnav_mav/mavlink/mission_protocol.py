@@ -214,15 +214,43 @@ class MissionClient:
             else float(value)
         )
         mav = self.link.encoder()
+        return self._param_value(
+            mav.param_set_encode(self.sysid, self.compid, name.encode(), wire, param_type),
+            name,
+            bytewise,
+        )
+
+    def get_param(self, name: str, bytewise: bool) -> float:
+        """Read one parameter (PARAM_REQUEST_READ by name)."""
+        mav = self.link.encoder()
+        return self._param_value(
+            mav.param_request_read_encode(self.sysid, self.compid, name.encode(), -1),
+            name,
+            bytewise,
+        )
+
+    def _param_value(self, request: Message, name: str, bytewise: bool) -> float:
+        """Send ``request`` until the PARAM_VALUE of ``name`` comes; its value."""
         with self.link.receive(self.sysid, ("PARAM_VALUE",)) as inbox:
-            msg = self._await(
-                inbox,
-                mav.param_set_encode(self.sysid, self.compid, name.encode(), wire, param_type),
-                lambda m: _param_name(m) == name,
-            )
+            msg = self._await(inbox, request, lambda m: _param_name(m) == name)
         if bytewise and msg.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
             return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
         return float(msg.param_value)
+
+    def write_params(
+        self, params: Sequence[tuple[str, float, int]], bytewise: bool
+    ) -> dict[str, float]:
+        """Write each (name, value, MAV_PARAM_TYPE) in order and compare its echo; the
+        values they had before. ``MissionProtocolError`` if one is kept at another value."""
+        before = {}
+        for name, value, ptype in params:
+            before[name] = self.get_param(name, bytewise)
+            echoed = self.set_param(name, value, ptype, bytewise)
+            if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
+                raise MissionProtocolError(
+                    f"vehicle {self.sysid} kept {name} at {echoed:g}, not {value:g}"
+                )
+        return before
 
 
 def _param_name(msg: Message) -> str:
@@ -252,7 +280,12 @@ def install_geofence(
             f"uploaded ({len(back)} items read back, {len(items)} sent)"
         )
     flavour = flavour_of(autopilot)
-    for name, value, ptype in flavour.fence_params(ceiling_m):
-        echoed = client.set_param(name, value, ptype, flavour.bytewise_params)
-        if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
-            raise MissionProtocolError(f"vehicle {sysid} kept {name} at {echoed:g}, not {value:g}")
+    client.write_params(flavour.fence_params(ceiling_m), flavour.bytewise_params)
+
+
+def install_params(
+    link: MavlinkLink, sysid: int, autopilot: Autopilot, params: Sequence[tuple[str, float, int]]
+) -> dict[str, float]:
+    """Write ``params`` ((name, value, MAV_PARAM_TYPE)) to the vehicle, each echo compared;
+    the values they had before, for putting them back."""
+    return MissionClient(link, sysid).write_params(params, flavour_of(autopilot).bytewise_params)

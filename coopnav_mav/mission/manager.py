@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
+import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -24,13 +26,12 @@ from coopnav_mav.logs import (
 )
 from coopnav_mav.logs.records import Triple
 from coopnav_mav.mavlink.flavour import Flavour
-from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
+from coopnav_mav.mavlink.types import Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
     Arrival,
     Vehicle,
     arm_when_ready,
     describe,
-    is_down,
     send_targets,
     wait_arrival,
     wait_until,
@@ -42,13 +43,15 @@ from coopnav_mav.mission.frames import (
     high_altitude,
 )
 from coopnav_mav.mission.geo import GeoGrid
+from coopnav_mav.mission.landing import Descent, Landing, ModeWatch, aside_cell, retrace
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
+from coopnav_mav.mission.separation import ClosestApproach, Leg, Separation
 from coopnav_mav.sim import GridMission, StepRecord
+
+logger = logging.getLogger(__name__)
 
 REPORT_PERIOD_S = 1.0
 """Wall seconds between two ``telemetry_rejected`` / ``stray_acks`` events of one vehicle."""
-MODE_SETTLE_HEARTBEATS = 2
-"""Heartbeats after a mode command before the heartbeat's mode counts as the vehicle's."""
 CAPTURE_CELLS = 0.4
 """Default capture distance of a pass-through step, in cells: well inside the next cell
 (whose nearest centre it is), so the vehicle is seen there before it starts braking."""
@@ -57,6 +60,9 @@ CAPTURE_CELLS = 0.4
 GeofenceInstaller = Callable[[list[tuple[float, float]], float], None]
 """Puts an inclusion polygon of (lat, lon) vertices and a ceiling (metres above the
 vehicle's home) on one vehicle's autopilot, verified; raises ``VehicleError``."""
+ParamInstaller = Callable[[list[tuple[str, float, int]]], dict[str, float]]
+"""Writes (name, value, MAV_PARAM_TYPE) parameters to one vehicle, each echo compared; the
+values they had before. Raises ``VehicleError``."""
 
 
 def step_reach_m(config: MissionConfig, flavours: tuple[Flavour, ...]) -> float:
@@ -100,6 +106,10 @@ class LinkLost(VehicleError):
     """A vehicle's heartbeat (or believable telemetry) stayed away past the grace period."""
 
 
+class TooClose(VehicleError):
+    """A move would bring the two vehicles closer than the separation rule allows."""
+
+
 @dataclass(frozen=True)
 class Altitudes:
     """The two vehicles' flight altitudes, metres above the start cell's ground."""
@@ -131,6 +141,7 @@ class MissionManager:
         sensor: WindowSensor | None = None,
         progress: Callable[[FlownStepRecord], None] | None = None,
         geofences: Mapping[str, GeofenceInstaller] | None = None,
+        params: Mapping[str, ParamInstaller] | None = None,
     ) -> None:
         self.config = config
         self.low, self.high = low, high
@@ -141,7 +152,19 @@ class MissionManager:
         self.geofences = geofences or {}
         """Vehicle name -> what puts a fence on its autopilot (``[ground_station]
         autopilot_fence``; none: the ground station's own fence only)."""
+        self.params = params or {}
+        """Vehicle name -> what writes parameters to its autopilot (the failsafes that keep
+        the vehicles apart, ``[ground_station] configure_failsafes``)."""
         self.gs = config.ground_station
+        self.separation = Separation(self.gs.separation_m, self.gs.horizontal_separation_m)
+        self.legs: dict[str, Leg] = {}
+        """Vehicle name -> what it was last commanded to do (mission frame): every new leg
+        must be apart from the other vehicle's (``separation.py``)."""
+        self.approach = ClosestApproach()
+        self._phase = "takeoff"
+        self._ground: dict[str, Ned] = {}
+        """Where each vehicle stood before take-off, in the mission frame."""
+        self._failsafes_before: dict[str, dict[str, float]] = {}
         self.altitudes = Altitudes.of(config)
         self.grid_frame = MissionFrame(
             config.start,
@@ -165,8 +188,12 @@ class MissionManager:
         self._seen: dict[str, Telemetry] = {}
         self._airborne = False
         self._reengaged: dict[str, int] = {}
-        self._engaged: dict[str, int] = {}
-        """Vehicle name -> heartbeat count when it was put in the setpoint mode."""
+        self._engaged: set[str] = set()
+        """Vehicles put in their setpoint mode (so a steady other mode is a failsafe)."""
+        self.modes = {
+            v.name: ModeWatch(self.gs.mode_confirm_s / v.time_scale) for v in self.vehicles
+        }
+        """Vehicle name -> fresh evidence of its mode since its last command's ACK."""
         self._reported: dict[str, tuple[float, dict[str, int]]] = {}
         """Vehicle name -> time of its last link event and the counts it reported."""
         self._takeoff_time: float | None = None
@@ -180,7 +207,7 @@ class MissionManager:
         flavours = tuple(v.flavour for v in self.vehicles)
         self.acceptance_m = acceptance_m(config, flavours)
         self.step_reach_m = step_reach_m(config, flavours)
-        self._outcome: dict[str, VehicleOutcome] = {}
+        self.outcome: dict[str, VehicleOutcome] = {}
 
     # -- events -----------------------------------------------------------------------
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None:
@@ -211,6 +238,7 @@ class MissionManager:
             self._report_link(v)
             before = self._seen.get(v.name)
             self._seen[v.name] = t
+            self.modes[v.name].observe(t.mode, t.heartbeats)
             if before is None:
                 continue
             if t.mode != before.mode:
@@ -218,7 +246,29 @@ class MissionManager:
             if t.armed != before.armed:
                 self.event("armed" if t.armed else "disarmed", v)
             looked.append((v, before, t))
+        self._measure()
         return looked
+
+    def observe_vehicles(self) -> None:
+        """Log changes of both vehicles and measure how close they are (the landing's poll)."""
+        self._log_changes()
+
+    def _measure(self) -> None:
+        """Take one look at how close the two vehicles are, while either is armed."""
+        if not any(t.armed for t in self._seen.values()):
+            return
+        positions = {v.name: self.mission_position(v) for v in self.vehicles}
+        if all(p is not None for p in positions.values()):
+            self.approach.update({n: p for n, p in positions.items() if p is not None}, self._phase)
+
+    def mission_position(self, v: Vehicle) -> Ned | None:
+        """Where ``v`` is in the mission frame (None before the frames or a position)."""
+        frame, p = self.frames.get(v.name), v.telemetry().position
+        return None if frame is None or p is None else frame.to_mission(p)
+
+    def to_local(self, v: Vehicle, point: Ned) -> Ned:
+        """A mission-frame point in ``v``'s local frame."""
+        return self.frames[v.name].to_local(point)
 
     def _report_link(self, v: Vehicle) -> None:
         """Log samples the guard dropped, stray ACKs and frames without a valid signature,
@@ -273,23 +323,25 @@ class MissionManager:
                 raise VehicleError(f"{describe(v)} disarmed in flight")
             if not t.alive:
                 self._pause_for(v, t.stale_reason)
-            elif self._out_of_setpoint_mode(v, t):
-                self._reengage(v, t.mode)
+            elif mode := self._out_of_setpoint_mode(v):
+                self._reengage(v, mode)
 
     def _engage(self, v: Vehicle) -> None:
-        """Note that ``v`` was just put in its setpoint mode."""
-        self._engaged[v.name] = v.telemetry().heartbeats
+        """Note that ``v`` was just put in its setpoint mode (its command answered)."""
+        self._engaged.add(v.name)
+        self.modes[v.name].commanded(v.telemetry().heartbeats)
 
-    def _out_of_setpoint_mode(self, v: Vehicle, t: Telemetry) -> bool:
-        """Whether an engaged vehicle's heartbeats, well after the mode command, show
-        another mode (a failsafe, a pilot, or a change we never saw happen)."""
-        engaged = self._engaged.get(v.name)
-        return (
+    def _out_of_setpoint_mode(self, v: Vehicle) -> str | None:
+        """The other mode an engaged vehicle's heartbeats show steadily since the mode
+        command (a failsafe, a pilot, or a change we never saw happen); else None."""
+        steady = self.modes[v.name].steady()
+        if (
             self._airborne
-            and engaged is not None
-            and t.mode != v.flavour.setpoint_mode
-            and t.heartbeats >= engaged + MODE_SETTLE_HEARTBEATS
-        )
+            and v.name in self._engaged
+            and steady not in (None, v.flavour.setpoint_mode)
+        ):
+            return steady
+        return None
 
     def _reengage(self, v: Vehicle, mode: str) -> None:
         """The vehicle left the setpoint mode on its own: switch back, at most
@@ -332,8 +384,6 @@ class MissionManager:
                 f"{describe(lost)} came back landed and disarmed (its own "
                 f"failsafe, mode {t.mode}) after the link loss"
             )
-        if self._airborne and t.mode != lost.flavour.setpoint_mode:
-            self._reengage(lost, t.mode)
         send_targets(self._targets, self._velocities)
 
     # -- flying -----------------------------------------------------------------------
@@ -353,8 +403,9 @@ class MissionManager:
         the setpoints on the wire."""
         passing = step and self.gs.pass_through
         t0 = time.perf_counter()
-        self._targets, self._velocities = targets, velocities
         if send:
+            self._claim({v: self.frames[v.name].to_mission(p) for v, p in targets.items()})
+            self._targets, self._velocities = targets, velocities
             send_targets(targets, velocities)
             for v in targets:
                 self._check_link(v)
@@ -368,7 +419,26 @@ class MissionManager:
             horizontal=passing,
             headings=velocities,
         )
+        for v in targets:
+            self.legs[v.name] = Leg.at(self.legs[v.name].end)
         return arrivals, latency_ms
+
+    def _claim(self, ends: Mapping[Vehicle, Ned]) -> None:
+        """Give each vehicle in ``ends`` its new leg (from its last leg's end to its end,
+        mission frame) if every pair of current legs stays apart; else raise ``TooClose``
+        and nothing is sent: separation is checked here for every move in flight."""
+        legs = dict(self.legs)
+        for v, end in ends.items():
+            legs[v.name] = legs[v.name].then(end)
+        names = list(legs)
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                if (a in ends or b in ends) and not self.separation.apart(legs[a], legs[b]):
+                    raise TooClose(
+                        f"the {a} and {b} vehicles would come within the separation: their "
+                        f"next moves are {self.separation.why_not(legs[a], legs[b])}"
+                    )
+        self.legs = legs
 
     def _feed_forward(self, rec: StepRecord) -> dict[Vehicle, Ned] | None:
         """Cruise velocity along the planned trajectory beyond the next cell, for each
@@ -441,6 +511,8 @@ class MissionManager:
         for v in self.vehicles:
             frame = self.frames[v.name]
             here = frame.to_mission(self._position(v))
+            self._ground[v.name] = here
+            self.legs[v.name] = Leg.at(here)
             if not self.fence.contains(here):
                 raise VehicleError(
                     f"{describe(v)} stands {abs(here.north):.0f} m north / "
@@ -458,6 +530,46 @@ class MissionManager:
         )
         self._log_event(FenceEvent(mission=self.fence, local=fences))
         self._install_geofences()
+        self._install_failsafes()
+
+    def _install_failsafes(self) -> None:
+        """Before arming, set each autopilot's own link-loss failsafe so that it keeps the
+        vehicles apart (``Flavour.separation_failsafes``: the low one lands in place, the
+        high one returns at its own altitude), each written and read back; logged as a
+        ``failsafes`` event with the values they had."""
+        if not (self.params and self.gs.configure_failsafes):
+            return
+        for v in self.vehicles:
+            above_home = self.frames[v.name].altitude_m + self.frames[v.name].origin_in_mission.down
+            wanted = v.flavour.separation_failsafes(v.name, round(above_home, 2))
+            try:
+                self._failsafes_before[v.name] = self.params[v.name](wanted)
+            except VehicleError as exc:
+                raise VehicleError(f"{describe(v)} did not take its failsafes: {exc}") from None
+            self.event(
+                "failsafes",
+                v,
+                params={n: value for n, value, _ in wanted},
+                before=self._failsafes_before[v.name],
+            )
+            self._poll()
+
+    def _restore_failsafes(self) -> None:
+        """Put back the failsafe parameters of every vehicle that is down (``[ground_station]
+        restore_failsafes``); a vehicle that does not take them is an event, not an error."""
+        if not self.gs.restore_failsafes:
+            return
+        for v in self.vehicles:
+            before = self._failsafes_before.get(v.name)
+            if not before or self.outcome.get(v.name, VehicleOutcome("unknown")).state != "down":
+                continue
+            kinds = {n: kind for n, _, kind in v.flavour.separation_failsafes(v.name, 0.0)}
+            try:
+                self.params[v.name]([(n, value, kinds[n]) for n, value in before.items()])
+            except VehicleError as exc:
+                self.event("refused", v, action="restore_failsafes", reason=str(exc))
+                continue
+            self.event("failsafes_restored", v, params=before)
 
     def _install_geofences(self) -> None:
         """Before arming, put the mission area (the map plus ``fence_margin_m``, and the
@@ -521,6 +633,8 @@ class MissionManager:
         self._align()
         self._mark("preflight")
         for v in self.vehicles:
+            altitude, ground = self.frames[v.name].altitude_m, self._ground[v.name]
+            self._claim({v: Ned(ground.north, ground.east, ground.down - altitude)})
             arm_when_ready(
                 v,
                 self.gs.preflight_timeout_s,
@@ -529,7 +643,6 @@ class MissionManager:
             self._airborne = True
             self._takeoff_time = self._takeoff_time or time.monotonic()
             self._log_changes()  # the arming, unless a poll caught it already
-            altitude = self.frames[v.name].altitude_m
             here = self._position(v)  # on the ground, before the climb starts
             v.takeoff(altitude)
             self._engage(v)
@@ -539,11 +652,18 @@ class MissionManager:
                 if v is self.low
                 else min(altitude, self.altitudes.low + self.gs.separation_m)
             )
-            self._climb(v, here.down - clear)
+            # the high vehicle must be seen above the low one's band before that one lifts
+            self._climb(v, here.down - clear, 0.0 if clear < altitude else self.acceptance_m)
+            if v is self.high:
+                leg = self.legs[v.name]
+                self.legs[v.name] = Leg(
+                    Ned(ground.north, ground.east, ground.down - clear), leg.end
+                )
         self._fly(
             self._targets_for(self.config.start, self.config.start), extra_s=self._transit_s()
         )
         self._mark("takeoff")
+        self._phase = "steps"
 
     def _transit_s(self) -> float:
         """Wall seconds the flight from the farthest launch point to the start cell takes at
@@ -551,13 +671,13 @@ class MissionManager:
         farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()), default=0.0)
         return farthest / self.config.world.speed_m_s / self.low.time_scale
 
-    def _climb(self, v: Vehicle, down: float) -> None:
+    def _climb(self, v: Vehicle, down: float, tolerance_m: float) -> None:
         """Wait, watching both vehicles, until ``v`` climbed to ``down`` of its local frame
-        (within the acceptance radius)."""
+        (within ``tolerance_m`` below it)."""
 
         def high_enough() -> bool:
             p = v.telemetry().position
-            return p is not None and p.down <= down + self.acceptance_m
+            return p is not None and p.down <= down + tolerance_m
 
         if not wait_until(high_enough, self.gs.step_timeout_s, 0.002, on_poll=self._watch):
             raise VehicleError(
@@ -605,7 +725,7 @@ class MissionManager:
         return True
 
     # -- landing ----------------------------------------------------------------------
-    def _altitude(self, v: Vehicle, t: Telemetry) -> float | None:
+    def altitude_of(self, v: Vehicle, t: Telemetry) -> float | None:
         """Metres above the start cell's ground, from the last believable position."""
         frame = self.frames.get(v.name)
         if t.position is None or frame is None:
@@ -613,64 +733,84 @@ class MissionManager:
         return round(-frame.to_mission(t.position).down, 2)
 
     def _land(self, action: str = "land") -> None:
-        """Bring both vehicles down and see them there: each vehicle not yet on the ground
-        and disarmed is told to ``action`` (``land`` or ``rtl``), the other action when it
-        refuses or does not answer, again when it leaves the landing modes (a vehicle whose
-        link is gone is commanded once it is back); once on the ground it is disarmed if
-        its autopilot did not. Waits up to ``landing_timeout_s``; where each vehicle ended
-        up is in ``self._outcome``."""
+        """Bring both vehicles down apart and see them there (``landing.py``): the low one
+        where it is (``land``) or back over its flown cells at the start cell (``rtl``); the
+        high one at its own altitude to a landing point ``horizontal_separation_m`` from
+        the low one's, down there once the low one is. Waits up to ``landing_timeout_s``;
+        where each vehicle ended up is in ``self.outcome``."""
         self._airborne = False
-        actions = (action, "rtl" if action == "land" else "land")
-        tries: dict[str, int] = {}
-        commanded_at: dict[str, int] = {}
-
-        def settle() -> bool:
-            self._log_changes()
-            waiting = False
-            for v in self.vehicles:
-                t = v.telemetry()
-                if is_down(t):
-                    if v.name in commanded_at and v.name not in self._outcome:
-                        self.event("landed", v)
-                    self._outcome.setdefault(v.name, VehicleOutcome("down"))
-                    continue
-                waiting = True
-                if not t.heartbeat_ok:
-                    continue  # no command reaches it; wait for the link to come back
-                if (
-                    t.heartbeats
-                    < commanded_at.get(v.name, -MODE_SETTLE_HEARTBEATS) + MODE_SETTLE_HEARTBEATS
-                ):
-                    continue  # the last command may not show in its heartbeat yet
-                commanded_at[v.name] = t.heartbeats
-                if t.landed is LandedState.ON_GROUND:
-                    self._command(v, "disarm")
-                elif t.mode not in v.flavour.landing_modes:
-                    n = tries.get(v.name, 0)
-                    tries[v.name] = n + 1
-                    self._command(v, actions[n % 2])
-            return not waiting
-
+        self._phase = "landing"
         self._mark("landing_start", again=False)
-        wait_until(settle, self.gs.landing_timeout_s, 0.01)
+        plans = self._descents(action) if self.frames else {}
+        Landing(self, plans, self.acceptance_m, self.gs.landing_timeout_s / 2).run(
+            self.gs.landing_timeout_s
+        )
         self._mark("landing")
         for v in self.vehicles:
             t = v.telemetry()
-            if v.name not in self._outcome:
+            if v.name not in self.outcome:
                 state = "airborne" if t.heartbeats and t.alive else "unknown"
-                self._outcome[v.name] = VehicleOutcome(state, t.armed, t.mode, self._altitude(v, t))
-                self.event("not_landed", v, **self._outcome[v.name].to_json())
+                self.outcome[v.name] = VehicleOutcome(
+                    state, t.armed, t.mode, self.altitude_of(v, t)
+                )
+                self.event("not_landed", v, **self.outcome[v.name].to_json())
         self._landed_time = time.monotonic()
 
-    def _command(self, v: Vehicle, action: str) -> None:
-        """Send one landing-phase command; a refusal is logged, never raised."""
-        run = {"land": v.land, "rtl": v.return_to_launch, "disarm": v.disarm}[action]
+    def _descents(self, action: str) -> dict[str, Descent]:
+        """Each vehicle's way down for ``action`` (``land`` or ``rtl``), mission frame."""
+        low_alt, high_alt = -self.legs["low"].end.down, -self.legs["high"].end.down
+        here = self.mission_position(self.low) or self.legs["low"].end
+        if action == "rtl" and low_alt > 0:
+            back = [self.grid_frame.cell_center(c, low_alt) for c in retrace(self.mission.path)]
+            low = Descent(back, Ned(back[-1].north, back[-1].east, 0.0))
+        else:
+            low = Descent([], Ned(here.north, here.east, 0.0))
+        spot = self._high_landing_spot(low.touchdown, action)
+        high = Descent(
+            [Ned(spot.north, spot.east, -high_alt)] if high_alt > 0 else [], spot, after="low"
+        )
+        return {"low": low, "high": high}
+
+    def _high_landing_spot(self, low_touchdown: Ned, action: str) -> Ned:
+        """Where the high vehicle comes down: its launch point (``rtl``, or ``high_landing
+        = "launch"``) if that is ``horizontal_separation_m`` from where the low one lands,
+        else the nearest known free cell that is (``landing.aside_cell``), else its launch
+        point all the same (the separation rule then holds it until the low one is down)."""
+        launch = self._ground["high"]
+        far = self.separation.horizontal_m
+
+        def apart(p: Ned) -> bool:
+            return math.hypot(p.north - low_touchdown.north, p.east - low_touchdown.east) >= far
+
+        if (action == "rtl" or self.gs.high_landing == "launch") and apart(launch):
+            return launch
+        cell = aside_cell(
+            self.config.grid,
+            self.mission.known,
+            lambda c: self.grid_frame.cell_center(c, 0.0),
+            low_touchdown,
+            self.legs["high"].end,
+            far,
+        )
+        return self.grid_frame.cell_center(cell, 0.0) if cell is not None else launch
+
+    def command(self, v: Vehicle, action: str, target: Ned | None = None) -> bool:
+        """Send one landing-phase command (``goto`` or ``descend``: the setpoint ``target``,
+        in the setpoint mode; ``land``; ``disarm``); a refusal is logged, never raised;
+        whether the vehicle took it."""
         try:
-            run()
+            if target is not None:
+                v.set_target(self.to_local(v, target))
+                if v.telemetry().mode != v.flavour.setpoint_mode:
+                    v.resume()
+            else:
+                {"land": v.land, "disarm": v.disarm}[action]()
         except VehicleError as exc:
             self.event("refused", v, action=action, reason=str(exc))
-            return
-        self.event(action, v)
+            return False
+        self.modes[v.name].commanded(v.telemetry().heartbeats)
+        self.event(action, v, **({"to": _triple(target)} if target is not None else {}))
+        return True
 
     # -- observers ----------------------------------------------------------------------
     def vehicle_states(self) -> dict[str, dict[str, Any]]:
@@ -698,6 +838,7 @@ class MissionManager:
         unexpected error brings both vehicles down before ``MissionAborted`` is raised
         with the reason and the summary."""
         reason: str | None = None
+        trace: dict[str, Any] = {}
         try:
             self._take_off()
             while self._step():
@@ -706,9 +847,14 @@ class MissionManager:
             reason = str(exc) if isinstance(exc, VehicleError) else "interrupted (Ctrl-C)"
         except Exception as exc:  # whatever broke, the vehicles come down first
             reason = f"internal error: {type(exc).__name__}: {exc}"
-        if reason is not None:
-            self.event("abort", reason=reason, action=self.gs.abort_action)
-        self._land(self.gs.abort_action if reason else self.config.end_action)
+            trace["traceback"] = traceback.format_exc()
+            logger.error("internal error in the mission manager\n%s", trace["traceback"])
+        try:
+            if reason is not None:
+                self.event("abort", reason=reason, action=self.gs.abort_action, **trace)
+        finally:  # a log that cannot be written must not keep the vehicles up
+            self._land(self.gs.abort_action if reason else self.config.end_action)
+        self._restore_failsafes()
         summary = self.summary(reason)
         self.log.write(summary)
         if reason is not None or not self.all_down:
@@ -745,7 +891,16 @@ class MissionManager:
     @property
     def all_down(self) -> bool:
         """Whether both vehicles were seen on the ground and disarmed at the end."""
-        return all(o.state == "down" for o in self._outcome.values()) and bool(self._outcome)
+        return all(o.state == "down" for o in self.outcome.values()) and bool(self.outcome)
+
+    def _landed_apart(self) -> float | None:
+        """How far apart (horizontally) the two vehicles stand once both are down."""
+        if not self.all_down:
+            return None
+        low, high = (self.mission_position(v) for v in (self.low, self.high))
+        if low is None or high is None:
+            return None
+        return round(math.hypot(low.north - high.north, low.east - high.east), 2)
 
     def _altitudes(self) -> dict[str, float]:
         return {"low": self.altitudes.low, "high": self.altitudes.high}
@@ -765,6 +920,7 @@ class MissionManager:
         elif not self.all_down:
             status, reason = "not_landed", "a vehicle did not land"
         ref = result.reference
+        approach = self.approach.record()
         return SummaryRecord(
             status=status,
             reached=reached,
@@ -785,8 +941,11 @@ class MissionManager:
             events=tuple(self.events),
             altitudes=self._altitudes(),
             vehicles={
-                v.name: self._outcome.get(v.name, VehicleOutcome("unknown")) for v in self.vehicles
+                v.name: self.outcome.get(v.name, VehicleOutcome("unknown")) for v in self.vehicles
             },
+            closest_approach_m=approach.closest_approach_m if approach else None,
+            approach=approach,
+            landed_apart_m=self._landed_apart(),
             abort_reason=abort_reason,
             reason=reason,
         )

@@ -33,9 +33,14 @@ from coopnav_mav.mavlink import (
     make_vehicle,
 )
 from coopnav_mav.mavlink.guard import Plausibility
-from coopnav_mav.mavlink.mission_protocol import install_geofence
+from coopnav_mav.mavlink.mission_protocol import install_geofence, install_params
 from coopnav_mav.mavlink.signing import Signing, SigningKeyError, read_key
-from coopnav_mav.mission.manager import GeofenceInstaller, MissionAborted, MissionManager
+from coopnav_mav.mission.manager import (
+    GeofenceInstaller,
+    MissionAborted,
+    MissionManager,
+    ParamInstaller,
+)
 
 ROLES = ("low", "high")
 logger = logging.getLogger(__name__)
@@ -169,12 +174,13 @@ def connect(
     run_dir: Path,
     stack: contextlib.ExitStack,
     geofences: dict[str, GeofenceInstaller] | None = None,
+    params: dict[str, ParamInstaller] | None = None,
 ) -> dict[str, Vehicle]:
     """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
     each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
     sharing a URL otherwise take its remaining system ids in order (low first). Into
-    ``geofences`` goes, per vehicle, what installs a geofence on it over its pymavlink link
-    (the MAVSDK backend's vehicles too)."""
+    ``geofences`` and ``params`` go, per vehicle, what installs a geofence on it and what
+    writes its parameters, over its pymavlink link (the MAVSDK backend's vehicles too)."""
     gs = config.ground_station
     key = signing_key(config)
     links: dict[str, MavlinkLink] = {}
@@ -250,6 +256,8 @@ def connect(
         vehicles[role] = vehicle
         if geofences is not None:
             geofences[role] = functools.partial(install_geofence, link, sysid, autopilot)
+        if params is not None:
+            params[role] = functools.partial(install_params, link, sysid, autopilot)
     return vehicles
 
 
@@ -326,12 +334,14 @@ def run_mission(
                 )
             )
             geofences: dict[str, GeofenceInstaller] = {}
+            params: dict[str, ParamInstaller] = {}
             vehicles = connect(
                 endpoints,
                 config,
                 run_dir,
                 stack,
                 geofences if config.ground_station.autopilot_fence else None,
+                params,
             )
             manager = MissionManager(
                 config,
@@ -340,6 +350,7 @@ def run_mission(
                 log,
                 progress=progress,
                 geofences=geofences,
+                params=params,
             )
             for observer in observers:
                 observer.on_vehicles(manager.vehicle_states)

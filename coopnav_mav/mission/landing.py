@@ -1,0 +1,241 @@
+"""Bringing both vehicles down without stacking: where each one lands, the route it flies
+there, fresh evidence of its mode, and the landing state machine that sees each vehicle on
+the ground and disarmed.
+
+The low vehicle lands where it is (``land``), or flies back over the cells it came by to
+the start cell and lands there (``rtl``). The high vehicle flies at its own altitude to a
+point ``horizontal_separation_m`` from the low vehicle's landing point (the nearest known
+free cell, or its launch point) and comes down there once the low one is down. Every leg
+of either route starts only when the separation rule clears it against the other vehicle's
+current leg, so neither a landing nor a return ever crosses the other vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
+from coopnav_mav.logs import VehicleOutcome
+from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry
+from coopnav_mav.mavlink.vehicle import Vehicle, is_down, wait_until
+from coopnav_mav.mission.separation import Leg, Separation
+
+MODE_CONFIRM_HEARTBEATS = 3
+"""Heartbeats in a row, after a command's ACK, that must show a mode before it counts."""
+
+
+class ModeWatch:
+    """Fresh evidence of one vehicle's mode: what its heartbeats showed after the last
+    command was answered, and since when without a break. A stale heartbeat that arrived
+    before the ACK, or one forged heartbeat among the real ones, never makes a steady mode."""
+
+    def __init__(self, confirm_s: float, clock: Callable[[], float] = time.monotonic) -> None:
+        self.confirm_s = confirm_s
+        """Wall seconds a mode must be seen without a break."""
+        self._clock = clock
+        self._after = -1
+        self._mode: str | None = None
+        self._first = (0, 0.0)  # heartbeat count and time the current mode was first seen
+        self._last = 0
+
+    def commanded(self, heartbeats: int) -> None:
+        """A command was answered when ``heartbeats`` heartbeats had come: only later ones
+        count from now."""
+        self._after, self._mode = heartbeats, None
+
+    def observe(self, mode: str, heartbeats: int) -> None:
+        """One look at the vehicle: the mode of its latest heartbeat and how many came."""
+        if heartbeats <= self._after or heartbeats == self._last:
+            return
+        if mode != self._mode:
+            self._mode, self._first = mode, (heartbeats, self._clock())
+        self._last = heartbeats
+
+    def steady(self) -> str | None:
+        """The mode every fresh heartbeat showed for ``confirm_s`` and at least
+        ``MODE_CONFIRM_HEARTBEATS`` heartbeats; None while there is no such evidence."""
+        if self._mode is None:
+            return None
+        count, since = self._first
+        if self._last - count + 1 < MODE_CONFIRM_HEARTBEATS:
+            return None
+        return self._mode if self._clock() - since >= self.confirm_s else None
+
+
+def retrace(path: Sequence[Coord]) -> list[Coord]:
+    """The flown ``path`` backwards from its last cell to its first, loops cut out and only
+    the corners kept: every straight run between two kept cells passes cells flown over."""
+    back: list[Coord] = []
+    for cell in reversed(path):
+        if cell in back:
+            del back[back.index(cell) + 1 :]
+        else:
+            back.append(cell)
+    corners = back[:1]
+    for i in range(1, len(back) - 1):
+        a, b, c = back[i - 1], back[i], back[i + 1]
+        if (b[0] - a[0], b[1] - a[1]) != (c[0] - b[0], c[1] - b[1]):
+            corners.append(b)
+    return corners + back[1:][-1:]
+
+
+def aside_cell(
+    grid: GridMap,
+    known: KnownMap,
+    center: Callable[[Coord], Ned],
+    away_from: Ned,
+    near: Ned,
+    distance_m: float,
+) -> Coord | None:
+    """The known, non-obstacle cell whose centre lies at least ``distance_m`` from
+    ``away_from`` and nearest to ``near`` (ties: the lowest row, then column); None if no
+    known cell is that far."""
+    best: tuple[float, int, int] | None = None
+    ys, xs = np.nonzero(known.mask)
+    for y0, x0 in zip(ys.tolist(), xs.tolist(), strict=True):
+        cell = (x0 + 1, y0 + 1)
+        if grid[cell] is Cell.OBSTACLE:
+            continue
+        p = center(cell)
+        if math.hypot(p.north - away_from.north, p.east - away_from.east) < distance_m:
+            continue
+        key = (round(math.hypot(p.north - near.north, p.east - near.east), 9), cell[1], cell[0])
+        if best is None or key < best:
+            best = key
+    return None if best is None else (best[2], best[1])
+
+
+@dataclass
+class Descent:
+    """One vehicle's way down: the points it flies through at its altitude (mission frame),
+    then the point it lands on; ``after`` names a vehicle that must be down first."""
+
+    route: list[Ned]
+    touchdown: Ned
+    after: str | None = None
+    landing: bool = False
+    """Whether the touchdown was commanded."""
+    tries: int = 0
+    commanded_at: int = field(default=-(10**9))
+    """Heartbeat count at the last command (a new one waits for two more)."""
+
+
+class Crew(Protocol):
+    """What the landing needs from the mission manager."""
+
+    separation: Separation
+    legs: dict[str, Leg]
+    modes: dict[str, ModeWatch]
+    outcome: dict[str, VehicleOutcome]
+
+    @property
+    def vehicles(self) -> tuple[Vehicle, ...]: ...
+    def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None: ...
+    def observe_vehicles(self) -> None: ...
+    def mission_position(self, v: Vehicle) -> Ned | None: ...
+    def to_local(self, v: Vehicle, point: Ned) -> Ned: ...
+    def command(self, v: Vehicle, action: str, target: Ned | None = None) -> bool: ...
+    def altitude_of(self, v: Vehicle, t: Telemetry) -> float | None: ...
+
+
+class Landing:
+    """The landing state machine: each vehicle flies its ``Descent`` leg by leg, each leg
+    cleared by the separation rule; its touchdown is LAND (or, refused, a descent on the
+    setpoint), re-commanded only on fresh evidence that it left the landing modes; once on
+    the ground it is disarmed if its autopilot did not. A vehicle without a link is
+    commanded once it is back."""
+
+    def __init__(
+        self,
+        crew: Crew,
+        plans: dict[str, Descent],
+        acceptance_m: float,
+        patience_s: float,
+    ) -> None:
+        self.crew = crew
+        self.plans = plans
+        self.acceptance_m = acceptance_m
+        self.patience_s = patience_s
+        """Wall seconds a vehicle waits for the one it lands ``after`` before it lands
+        anyway (where the separation rule allows)."""
+        self._start = time.monotonic()
+
+    def run(self, timeout_s: float) -> None:
+        """Poll until both vehicles are down or ``timeout_s`` passed; outcomes to the crew."""
+        self._start = time.monotonic()
+        wait_until(self._settle, timeout_s, 0.005)
+
+    def _settle(self) -> bool:
+        crew = self.crew
+        crew.observe_vehicles()
+        waiting = False
+        for v in crew.vehicles:
+            t = v.telemetry()
+            if is_down(t):
+                if self.plans[v.name].landing and v.name not in crew.outcome:
+                    crew.event("landed", v)
+                crew.outcome.setdefault(v.name, VehicleOutcome("down"))
+                continue
+            waiting = True
+            if t.heartbeat_ok:
+                self._advance(v, t)
+        return not waiting
+
+    def _clear(self, v: Vehicle, leg: Leg) -> bool:
+        """Whether ``leg`` of ``v`` is apart from every other vehicle's current leg."""
+        crew = self.crew
+        return all(
+            crew.separation.apart(leg, crew.legs[o.name])
+            for o in crew.vehicles
+            if o is not v and o.name in crew.legs
+        )
+
+    def _advance(self, v: Vehicle, t: Telemetry) -> None:
+        crew, plan = self.crew, self.plans[v.name]
+        here = crew.mission_position(v)
+        if plan.route:
+            target = plan.route[0]
+            if here is not None and here.distance(target) <= self.acceptance_m:
+                plan.route.pop(0)
+                crew.legs[v.name] = Leg.at(target)
+            elif crew.legs[v.name].end != target:
+                leg = crew.legs[v.name].then(target)
+                if self._clear(v, leg) and crew.command(v, "goto", target):
+                    crew.legs[v.name] = leg
+            return
+        if t.heartbeats < plan.commanded_at + 2:
+            return  # the last command may not show in its heartbeat yet
+        if t.landed is LandedState.ON_GROUND:
+            plan.commanded_at = t.heartbeats
+            crew.command(v, "disarm")
+            return
+        if plan.landing:
+            steady = crew.modes[v.name].steady()
+            expected = v.flavour.landing_modes if plan.tries % 2 else (v.flavour.setpoint_mode,)
+            if steady is None or steady in expected:
+                return  # still landing, or no fresh evidence that it stopped
+        elif not self._may_touch_down(v, plan):
+            return
+        leg = crew.legs[v.name].then(plan.touchdown)
+        if not self._clear(v, leg):
+            return
+        plan.tries += 1
+        plan.commanded_at = t.heartbeats
+        descend = plan.tries % 2 == 0
+        if crew.command(v, "descend" if descend else "land", plan.touchdown if descend else None):
+            crew.legs[v.name], plan.landing = leg, True
+
+    def _may_touch_down(self, v: Vehicle, plan: Descent) -> bool:
+        """Whether the vehicle ``v`` lands after is down, unreachable, or waited for long
+        enough."""
+        if plan.after is None:
+            return True
+        other = next(o for o in self.crew.vehicles if o.name == plan.after)
+        t = other.telemetry()
+        return is_down(t) or not t.heartbeat_ok or time.monotonic() - self._start > self.patience_s
