@@ -67,6 +67,46 @@ def _armed_reader(vehicle: MockVehicle) -> Callable[[], bool]:
     return lambda: vehicle.armed
 
 
+class SeparationWatch:
+    """The closest 3-D approach of any two vehicles of a fleet while either was in the air,
+    in the frame of the first vehicle's home (each home offset once, flat earth)."""
+
+    def __init__(self, vehicles: Sequence[MockVehicle]) -> None:
+        self.vehicles = list(vehicles)
+        first = self.vehicles[0].home
+        self._offsets = [first.to_local(v.home.lat, v.home.lon, v.home.alt) for v in vehicles]
+        self.closest_m = math.inf
+        """The smallest distance seen, metres."""
+        self.at_s: float | None = None
+        """Simulated time of that look."""
+        self.pair: tuple[int, int] | None = None
+        """The two vehicles' sysids."""
+
+    def _points(self) -> list[tuple[float, ...]]:
+        """Every vehicle's position in the first one's home frame."""
+        return [
+            tuple(p + o for p, o in zip(v.position_ned, off, strict=True))
+            for v, off in zip(self.vehicles, self._offsets, strict=True)
+        ]
+
+    def look(self, sim_s: float) -> None:
+        """One look at every pair of vehicles of which at least one is in the air."""
+        points = self._points()
+        for i, a in enumerate(self.vehicles):
+            for j in range(i + 1, len(self.vehicles)):
+                b = self.vehicles[j]
+                if a.landed and b.landed:
+                    continue
+                d = math.dist(points[i], points[j])
+                if d < self.closest_m:
+                    self.closest_m, self.at_s, self.pair = d, sim_s, (a.sysid, b.sysid)
+
+    def final_apart_m(self) -> float:
+        """How far apart (horizontally) the first two vehicles stand now."""
+        a, b = self._points()[:2]
+        return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
 class Fleet:
     """Mock vehicles with sysids 1..count, their links, and the one thread that runs them."""
 
@@ -157,6 +197,14 @@ class Fleet:
         self._stop = threading.Event()
         self._steps = 0
         self._error: BaseException | None = None
+        self._separation: SeparationWatch | None = None
+
+    def watch_separation(self) -> SeparationWatch:
+        """Measure, every physics step from now on, how close any two vehicles come while
+        either is in the air (the truth a ground station's own figure is checked against)."""
+        if self._separation is None:
+            self._separation = SeparationWatch(self.vehicles)
+        return self._separation
 
     @property
     def client_urls(self) -> list[str]:
@@ -256,5 +304,7 @@ class Fleet:
                     sim = self._steps * self.dt
                     for vehicle in self.vehicles:
                         vehicle.step(sim, self.dt, now)
+                    if self._separation is not None:
+                        self._separation.look(sim)
         except BaseException as exc:  # surfaced by stop(), never lost in a daemon thread
             self._error = exc

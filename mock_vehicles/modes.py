@@ -89,6 +89,7 @@ class ModesAndFailsafes:
             and self._gcs_last is not None
             and not self._gcs_failsafe
             and self._now - self._gcs_last > self.params.get("gcs_timeout")
+            and not (p.gcs_failsafe_spares_landing and self._mode.behaviour is Behaviour.LAND)
         ):
             action = p.gcs_failsafe_actions.get(int(self.params.get("gcs_action")))
             if action:

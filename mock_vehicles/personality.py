@@ -117,6 +117,7 @@ class Personality:
     offboard_loss_actions: dict[int, str]  # offboard_loss_action value -> mode after the hold
     failsafe_hold_mode: str | None  # where a failsafe waits out failsafe_delay (PX4 Hold)
     gcs_failsafe_actions: dict[int, str]
+    gcs_failsafe_spares_landing: bool  # PX4: no data-link-loss action while in Land
     capabilities: int
     imu: ImuStyle  # how HIGHRES_IMU is filled
     calibration: CalibrationRules  # how PREFLIGHT_CALIBRATION is answered
@@ -271,7 +272,9 @@ PX4 = Personality(
     params=PX4_PARAMS,
     offboard_loss_actions={0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "RTL", 4: "LAND", 5: "LOITER"},
     failsafe_hold_mode="LOITER",
-    gcs_failsafe_actions={},
+    # NAV_DLL_ACT: 0 disabled, 1 hold, 2 return, 3 land (5 terminate, 6 disarm not modelled)
+    gcs_failsafe_actions={1: "LOITER", 2: "RTL", 3: "LAND"},
+    gcs_failsafe_spares_landing=True,  # failsafe.cpp checkStateAndMode
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
     # MavlinkStreamHighresIMU: pressure in Pa (not hPa), no airspeed sensor's bit 10
     imu=ImuStyle(pascal_per_unit=1.0, fields_updated=0x1BFF, diff_from_ground=False),
@@ -367,6 +370,7 @@ ARDUPILOT = Personality(
     offboard_loss_actions={},
     failsafe_hold_mode=None,
     gcs_failsafe_actions={1: "RTL", 2: "RTL", 3: "RTL", 4: "LAND", 5: "LAND", 6: "RTL", 7: "LAND"},
+    gcs_failsafe_spares_landing=False,  # unless FS_OPTIONS bit 3 (not modelled)
     capabilities=_CAPS_COMMON | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,
     # GCS_MAVLINK::send_highres_imu: hPa, diff_pressure = the change since the ground
     imu=ImuStyle(pascal_per_unit=100.0, fields_updated=0x1FFF, diff_from_ground=True),

@@ -57,7 +57,9 @@ class Protocol:
         self._emit_frame(bytes(msg.get_msgbuf()), exclude=self._origin)
         if msg.type == mavlink.MAV_TYPE_GCS:
             self._peer = (msg.get_srcSystem(), msg.get_srcComponent())
-        if msg.get_srcSystem() == int(self._param_or("gcs_sysid", -1)):
+        # ArduPilot takes heartbeats from SYSID_MYGCS only; PX4 any ground station's
+        gcs = int(self._param_or("gcs_sysid", -1))
+        if msg.get_srcSystem() == gcs if gcs >= 0 else msg.type == mavlink.MAV_TYPE_GCS:
             self._gcs_last = self._now
             self._gcs_failsafe = False
 

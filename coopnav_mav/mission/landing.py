@@ -177,14 +177,17 @@ class Landing:
         waiting = False
         for v in crew.vehicles:
             t = v.telemetry()
+            plan = self.plans.get(v.name)
             if is_down(t):
-                if self.plans[v.name].landing and v.name not in crew.outcome:
+                if plan is not None and plan.landing and v.name not in crew.outcome:
                     crew.event("landed", v)
                 crew.outcome.setdefault(v.name, VehicleOutcome("down"))
+                if (here := crew.mission_position(v)) is not None:
+                    crew.legs[v.name] = Leg.at(here)  # it stays where it stands
                 continue
             waiting = True
-            if t.heartbeat_ok:
-                self._advance(v, t)
+            if t.heartbeat_ok and plan is not None:
+                self._advance(v, plan, t)
         return not waiting
 
     def _clear(self, v: Vehicle, leg: Leg) -> bool:
@@ -196,8 +199,10 @@ class Landing:
             if o is not v and o.name in crew.legs
         )
 
-    def _advance(self, v: Vehicle, t: Telemetry) -> None:
-        crew, plan = self.crew, self.plans[v.name]
+    def _advance(self, v: Vehicle, plan: Descent, t: Telemetry) -> None:
+        """One step of ``v``'s way down: the next route point, its touchdown (re-commanded
+        on fresh evidence that it stopped landing), or its disarming on the ground."""
+        crew = self.crew
         here = crew.mission_position(v)
         if plan.route:
             target = plan.route[0]

@@ -741,6 +741,9 @@ class MissionManager:
         self._airborne = False
         self._phase = "landing"
         self._mark("landing_start", again=False)
+        for v in self.vehicles:  # each is commanded from where it is now
+            if (here := self.mission_position(v)) is not None and v.name in self.legs:
+                self.legs[v.name] = Leg.at(here)
         plans = self._descents(action) if self.frames else {}
         Landing(self, plans, self.acceptance_m, self.gs.landing_timeout_s / 2).run(
             self.gs.landing_timeout_s

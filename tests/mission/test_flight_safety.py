@@ -113,45 +113,58 @@ def test_an_absurd_global_position_before_take_off_never_becomes_a_setpoint(
 # -- landing --------------------------------------------------------------------------
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize("how", ["deny_commands", "silent_commands"])
-def test_a_refused_or_unanswered_land_falls_back_to_rtl(fly, how):
+def test_a_refused_or_unanswered_land_falls_back_to_a_descent_on_the_setpoint(fly, how):
+    # never RTL: the low vehicle's return would climb through the high one
     config = mission("simple_example", 3)
     summary, fleet = fly(config, faults=Faults(**{how: {LAND}}))
     assert summary["reached"]
     for role in ("low", "high"):
         mine = [e["event"] for e in summary["events"] if e.get("vehicle") == role]
-        assert mine.index("refused") < mine.index("rtl") < mine.index("landed")
-    assert all("RTL" in [m for _, m in v.mode_history] for v in fleet.vehicles)
+        assert mine.index("refused") < mine.index("landed") and "rtl" not in mine
+        if how == "deny_commands":  # unanswered, the wait lets the offboard-loss failsafe act first
+            assert mine.index("refused") < mine.index("descend") < mine.index("landed")
+    # the low vehicle's own failsafe (an unanswered LAND stops its setpoints) lands it too
+    assert "RTL" not in [m for _, m in fleet.vehicles[0].mode_history]
     assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
+    assert summary["landed_apart_m"] >= config.ground_station.horizontal_separation_m - 0.5
     assert all_down(fleet)
 
 
 @pytest.mark.timeout(90)
-def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(
-    fleet_factory, tmp_path, capsys
-):
-    config = mission("simple_example", 3)
+def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(fleet_factory, tmp_path):
+    # the high vehicle refuses LAND and, once a failsafe put it in Hold, its setpoint mode
+    config = mission("simple_example", 3, landing_timeout_s=2.0)
     fleet = fleet_factory(config, faults=[Faults(), Faults(deny_commands={LAND, RTL})])
-    path = tmp_path / "refuses.toml"
-    path.write_text(
-        (CONFIGS / "simple_example.toml").read_text()
-        + "\n[ground_station]\nlanding_timeout_s = 2.0\n"
-    )
-    low, high = fleet.client_urls
-    status = main(run_argv(path, [low, high], tmp_path / "runs", "--radius", "3", "--json"))
-    out, err = capsys.readouterr()
-    assert status == EXIT_AIRBORNE
-    summary = json.loads(out)
+    high = fleet.vehicles[1]
+
+    def hold_there(record) -> None:
+        if record.step == 2:
+            high.faults.deny_commands.add(mavutil.mavlink.MAV_CMD_DO_SET_MODE)
+            high._set_mode(high.personality.mode("LOITER"))
+
+    with pytest.raises(RunError) as raised:
+        run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"),
+            log_dir=tmp_path,
+            speedup=fleet.speedup,
+            progress=hold_there,
+        )
+    assert raised.value.exit_status == EXIT_AIRBORNE
+    summary = raised.value.summary
     assert summary["vehicles"]["low"] == {"state": "down"}
     high_state = summary["vehicles"]["high"]
     assert high_state["state"] == "airborne" and high_state["armed"]
     assert math.isclose(high_state["altitude_m"], summary["altitudes"]["high"], abs_tol=0.5)
-    assert "the high vehicle may still be in the air (last altitude" in err
+    assert "the high vehicle may still be in the air (last altitude" in str(raised.value)
     assert fleet.vehicles[0].landed and not fleet.vehicles[1].landed
 
 
 @pytest.mark.timeout(90)
 def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5)
+    # the autopilot's own failsafe left alone (Position hold), so it is still up when back
+    config = mission(
+        "complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5, configure_failsafes=False
+    )
     cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(2.0 * f.speedup))
     with pytest.raises(RunError, match="lost the high vehicle") as raised:
         fly(config, progress=cut)
@@ -191,7 +204,9 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
     # PX4's offboard-loss failsafe takes it to POSCTL, a change the ground station never sees.
     # The blackout starts once that entry's ACK is out (a step later), so no retry of the
     # mode command is in flight to race the mock's wall-clock retry window.
-    config = mission("simple_example", 3, step_timeout_s=8.0, link_grace_s=5.0)
+    config = mission(
+        "simple_example", 3, step_timeout_s=8.0, link_grace_s=5.0, configure_failsafes=False
+    )
     fleet = fleet_factory(config)
     high = fleet.vehicles[1]
 

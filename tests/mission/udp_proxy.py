@@ -1,6 +1,7 @@
-"""A UDP relay between a mock vehicle and the ground station that loses chosen frames: the
-vehicle sends to the relay, the relay to the ground station, and the answers go back the
-same way. Deterministic loss (this frame, once) where the mocks' own loss is random."""
+"""A UDP relay between a mock vehicle and the ground station that loses, reorders or forges
+chosen frames, or cuts the link: the vehicle sends to the relay, the relay to the ground
+station, and the answers go back the same way. Deterministic faults (this frame, once)
+where the mocks' own loss is random."""
 
 from __future__ import annotations
 
@@ -16,17 +17,25 @@ from mock_vehicles import free_udp_port_block
 
 Drop = Callable[[Any], bool]
 """Whether to lose a datagram holding this message (sent by the vehicle)."""
+Shape = Callable[[Any, bytes], list[bytes]]
+"""The datagrams to deliver to the ground station in place of this one from the vehicle
+(its message and bytes): ``[data]`` passes it, ``[]`` holds it back, more adds others."""
 
 
 class UdpRelay:
     """Relay ``vehicle -> 127.0.0.1:port`` to ``ground_url``'s port; frames from the vehicle
-    for which ``drop(message)`` is true are lost (the whole datagram)."""
+    for which ``drop(message)`` is true are lost (the whole datagram), the rest go through
+    ``shape``. While ``cut`` is set nothing passes either way (a lost link)."""
 
-    def __init__(self, ground_port: int, drop: Drop) -> None:
+    def __init__(
+        self, ground_port: int, drop: Drop | None = None, shape: Shape | None = None
+    ) -> None:
         self.port = free_udp_port_block(1)
         self.dropped: list[Any] = []
+        self.cut = threading.Event()
         self._ground = ("127.0.0.1", ground_port)
-        self._drop = drop
+        self._drop = drop or (lambda _: False)
+        self._shape = shape or (lambda _, data: [data])
         self._parser = mavlink2.MAVLink(None)
         self._parser.robust_parsing = True
         self._from_vehicle = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -54,6 +63,8 @@ class UdpRelay:
             while not self._stop.is_set():
                 for key, _ in sel.select(0.05):
                     data, addr = key.fileobj.recvfrom(65535)  # type: ignore[union-attr]
+                    if self.cut.is_set():
+                        continue
                     if key.fileobj is self._from_vehicle:
                         self._vehicle = addr
                         messages = self._parser.parse_buffer(data) or []
@@ -61,7 +72,8 @@ class UdpRelay:
                         if lost:
                             self.dropped += lost
                             continue
-                        self._to_ground.sendto(data, self._ground)
+                        for out in self._shape(messages[0], data) if messages else [data]:
+                            self._to_ground.sendto(out, self._ground)
                     elif self._vehicle is not None:
                         self._from_vehicle.sendto(data, self._vehicle)
 
