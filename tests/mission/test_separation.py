@@ -3,6 +3,7 @@ of the ground station, in milliseconds, with no sockets (an injected clock where
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
@@ -161,7 +162,7 @@ def test_retrace_goes_back_over_flown_cells_without_loops_keeping_corners():
     assert (3, 3) not in back  # the dead end at (3, 3) was a loop
     assert back == [(3, 5), (2, 4), (2, 3), (1, 3), (1, 1)]
     flown = set(path)
-    for a, b in zip(back, back[1:], strict=False):  # every straight run is over flown cells
+    for a, b in itertools.pairwise(back):  # every straight run is over flown cells
         n = max(abs(b[0] - a[0]), abs(b[1] - a[1]))
         for k in range(n + 1):
             cell = (a[0] + (b[0] - a[0]) * k // n, a[1] + (b[1] - a[1]) * k // n)
