@@ -81,6 +81,8 @@ class MissionSetup:
     heading_deg: float = 0.0
     origin: tuple[float, float] | None = None
     """The start cell's centre (lat, lon) on a geo-referenced map; None: not referenced."""
+    separation_m: float = 3.0
+    horizontal_separation_m: float = 4.0
 
 
 SETUP_KEYS = {
@@ -95,6 +97,8 @@ SETUP_KEYS = {
     "end_action": ("mission", "end_action"),
     "heading_deg": ("map", "heading_deg"),
     "origin": ("map", "origin"),
+    "separation_m": ("ground_station", "separation_m"),
+    "horizontal_separation_m": ("ground_station", "horizontal_separation_m"),
 }
 """Where each ``MissionSetup`` field sits in ``MissionConfig.to_dict()``."""
 

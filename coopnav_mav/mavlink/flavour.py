@@ -148,7 +148,9 @@ class Flavour:
             ("FENCE_ENABLE", 1, int8),
         ]
 
-    def separation_failsafes(self, role: str, return_alt_m: float) -> list[tuple[str, float, int]]:
+    def separation_failsafes(
+        self, role: str, return_alt_m: float, after_s: float
+    ) -> list[tuple[str, float, int]]:
         """(name, value, MAV_PARAM_TYPE) that make the autopilot's own link-loss failsafes
         keep two stacked vehicles apart. The low vehicle lands where it is (PX4
         NAV_DLL_ACT 3 and COM_OBL_RC_ACT 4, ArduPilot FS_GCS_ENABLE 5): it is over a known
@@ -157,13 +159,26 @@ class Flavour:
         its flight altitude, ``return_alt_m`` above its home, with no cone that would lower
         it (PX4 RTL_RETURN_ALT, RTL_DESCEND_ALT, RTL_CONE_ANG 0; ArduPilot RTL_ALT in cm,
         RTL_CLIMB_MIN 0, RTL_CONE_SLOPE 0): both autopilots climb to the return altitude
-        unless higher already, and never descend before the return."""
+        unless higher already, and never descend before the return. They act only once the
+        ground station has given up (``after_s`` of vehicle time without it: its link-loss
+        timeout plus grace period), within each timeout's range and never sooner than the
+        autopilot's default (PX4 COM_OF_LOSS_T 1-60 s, COM_DL_LOSS_T 10-300 s; ArduPilot
+        FS_GCS_TIMEOUT 5-120 s)."""
         int32, real32 = mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_REAL32
         low = role == "low"
+
+        def wait(default: float, longest: float) -> float:
+            return float(round(min(max(after_s, default), longest)))
+
         if self.autopilot is Autopilot.PX4:
+            timeouts = [
+                ("COM_OF_LOSS_T", wait(1.0, 60.0), real32),
+                ("COM_DL_LOSS_T", wait(10.0, 300.0), int32),
+            ]
             if low:
-                return [("NAV_DLL_ACT", 3, int32), ("COM_OBL_RC_ACT", 4, int32)]
+                return [*timeouts, ("NAV_DLL_ACT", 3, int32), ("COM_OBL_RC_ACT", 4, int32)]
             return [
+                *timeouts,
                 ("NAV_DLL_ACT", 2, int32),
                 ("COM_OBL_RC_ACT", 3, int32),
                 ("RTL_RETURN_ALT", return_alt_m, real32),
@@ -171,9 +186,11 @@ class Flavour:
                 ("RTL_CONE_ANG", 0, int32),
             ]
         int8, int16 = mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_INT16
+        timeout = ("FS_GCS_TIMEOUT", wait(5.0, 120.0), real32)
         if low:
-            return [("FS_GCS_ENABLE", 5, int8)]
+            return [timeout, ("FS_GCS_ENABLE", 5, int8)]
         return [
+            timeout,
             ("FS_GCS_ENABLE", 1, int8),
             ("RTL_ALT", round(return_alt_m * 100), int32),
             ("RTL_CLIMB_MIN", 0, int16),

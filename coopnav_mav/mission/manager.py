@@ -541,7 +541,8 @@ class MissionManager:
             return
         for v in self.vehicles:
             above_home = self.frames[v.name].altitude_m + self.frames[v.name].origin_in_mission.down
-            wanted = v.flavour.separation_failsafes(v.name, round(above_home, 2))
+            after_s = (self.gs.link_loss_timeout_s + self.gs.link_grace_s) * v.time_scale
+            wanted = v.flavour.separation_failsafes(v.name, round(above_home, 2), after_s)
             try:
                 self._failsafes_before[v.name] = self.params[v.name](wanted)
             except VehicleError as exc:
@@ -563,7 +564,7 @@ class MissionManager:
             before = self._failsafes_before.get(v.name)
             if not before or self.outcome.get(v.name, VehicleOutcome("unknown")).state != "down":
                 continue
-            kinds = {n: kind for n, _, kind in v.flavour.separation_failsafes(v.name, 0.0)}
+            kinds = {n: kind for n, _, kind in v.flavour.separation_failsafes(v.name, 0.0, 0.0)}
             try:
                 self.params[v.name]([(n, value, kinds[n]) for n, value in before.items()])
             except VehicleError as exc:
@@ -744,7 +745,8 @@ class MissionManager:
         for v in self.vehicles:  # each is commanded from where it is now
             if (here := self.mission_position(v)) is not None and v.name in self.legs:
                 self.legs[v.name] = Leg.at(here)
-        plans = self._descents(action) if self.frames else {}
+        aligned = all(v.name in self.legs for v in self.vehicles)
+        plans = self._descents(action) if aligned else {}
         Landing(self, plans, self.acceptance_m, self.gs.landing_timeout_s / 2).run(
             self.gs.landing_timeout_s
         )
@@ -760,12 +762,16 @@ class MissionManager:
         self._landed_time = time.monotonic()
 
     def _descents(self, action: str) -> dict[str, Descent]:
-        """Each vehicle's way down for ``action`` (``land`` or ``rtl``), mission frame."""
+        """Each vehicle's way down for ``action``, mission frame: ``land`` where the low one
+        is, the high one aside; ``rtl`` both back to where they took off, the low one over
+        its flown cells and the straight transit it came by."""
         low_alt, high_alt = -self.legs["low"].end.down, -self.legs["high"].end.down
         here = self.mission_position(self.low) or self.legs["low"].end
         if action == "rtl" and low_alt > 0:
             back = [self.grid_frame.cell_center(c, low_alt) for c in retrace(self.mission.path)]
-            low = Descent(back, Ned(back[-1].north, back[-1].east, 0.0))
+            launch = self._ground["low"]  # and on the line it came by from where it stood
+            back.append(Ned(launch.north, launch.east, -low_alt))
+            low = Descent(back, launch)
         else:
             low = Descent([], Ned(here.north, here.east, 0.0))
         spot = self._high_landing_spot(low.touchdown, action)

@@ -115,6 +115,14 @@ def _report(run_dir: str | Path, run: RunLog, warning: str | None) -> dict[str, 
     }
     if summary is not None and summary.abort_reason is not None:
         report["abort_reason"] = summary.abort_reason
+    if summary is not None and summary.approach is not None:
+        report["approach"] = dataclasses.asdict(summary.approach)
+        report["landed_apart_m"] = summary.landed_apart_m
+        if summary.approach.closest_approach_m < setup.separation_m:
+            report["warnings"].append(
+                f"the vehicles came {summary.approach.closest_approach_m:g} m close, within "
+                f"the separation of {setup.separation_m:g} m"
+            )
     if summary is not None and summary.phases is not None:
         report["phases"] = dataclasses.asdict(summary.phases)
         report["path_length_m"] = time * setup.cell_size_m
@@ -160,6 +168,13 @@ def format_report(report: dict[str, Any]) -> str:
             f"vehicle time: pre-flight {p['preflight_s']:.1f} s, take-off "
             f"{p['takeoff_s']:.1f} s, steps {p['steps_s']:.1f} s{against}, landing "
             f"{p['landing_s']:.1f} s; path {report['path_length_m']:.1f} m"
+        )
+    if "approach" in report:
+        a, apart = report["approach"], report["landed_apart_m"]
+        lines.append(
+            f"closest approach {a['closest_approach_m']:.1f} m ({a['horizontal_m']:.1f} m over "
+            f"the ground, {a['vertical_m']:.1f} m in altitude, {a['phase']})"
+            + (f"; landed {apart:.1f} m apart" if apart is not None else "")
         )
     if "abort_reason" in report:
         lines.append(f"aborted: {report['abort_reason']}")

@@ -126,8 +126,8 @@ def test_geo_referenced_mission_flies_over_the_cells_on_the_earth(
     target = centre(config.geo, size, config.target)
     assert metres(fixes[-1][1], target) <= capture  # landed at the target
     assert all(v.landed and not v.armed for v in fleet.vehicles)
-    high_end = fleet.vehicles[1].global_position
-    assert metres(high_end[:2], target) <= 1.0
+    high_end = fleet.vehicles[1].global_position  # beside the low one, never on it
+    assert metres(high_end[:2], target) >= config.ground_station.horizontal_separation_m - 0.5
 
 
 @pytest.mark.timeout(180)
@@ -136,9 +136,11 @@ def test_end_action_rtl_brings_both_vehicles_back_to_their_launch_points(fly):
     summary, fleet = fly(config, "ardupilot", speedup=25.0)
     assert summary["reached"]
     run = Path(summary["run_dir"])
-    rtl = [e for e in summary["events"] if e["event"] == "rtl"]
-    assert {e["vehicle"] for e in rtl} == {"low", "high"}
+    # the ground station flies both home (the low one over its flown cells), never RTL
+    landed = [e["vehicle"] for e in summary["events"] if e["event"] == "land"]
+    assert sorted(landed) == ["high", "low"] and landed.index("low") < landed.index("high")
     for v in fleet.vehicles:
+        assert "RTL" not in [m for _, m in v.mode_history]
         lat, lon, _ = v.global_position
         assert metres((lat, lon), (v.home.lat, v.home.lon)) < 1.5
         assert v.landed and not v.armed

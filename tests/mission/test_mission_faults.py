@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
@@ -71,10 +72,8 @@ def test_arm_denied_aborts_with_its_reason_and_leaves_nothing_armed(fly):
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.parametrize(("action", "mode"), [("land", "LAND"), ("rtl", "RTL")])
-def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(
-    fleet_factory, tmp_path, action, mode
-):
+@pytest.mark.parametrize("action", ["land", "rtl"])
+def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(fleet_factory, tmp_path, action):
     config = mission("simple_example", abort_action=action)
     fleet = fleet_factory(config, faults=[Faults(deny_commands={DENY_ARM}), Faults()])
     with pytest.raises(RunError, match="refused to arm: DENIED"):
@@ -86,10 +85,13 @@ def test_arm_denied_after_the_high_vehicle_took_off_brings_it_down(
     summary = last_summary(tmp_path)
     assert summary["status"] == "aborted"
     assert ("takeoff", "high") in events(summary) and ("landed", "high") in events(summary)
-    assert (action, "high") in events(summary)
+    # nothing is known yet, so the high vehicle comes down where it took off, by LAND
+    assert ("land", "high") in events(summary)
     high = fleet.vehicles[1]
-    assert mode in [name for _, name in high.mode_history]
+    assert "LAND" in [name for _, name in high.mode_history]
+    assert "RTL" not in [name for _, name in high.mode_history]
     assert high.landed and not high.armed
+    assert math.hypot(*high.position_ned[:2]) < 1.0
 
 
 @pytest.mark.timeout(60)
@@ -137,15 +139,19 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
     assert last_summary(tmp_path / "runs")["status"] == "aborted"
 
 
-# A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for
-# ArduPilot's GCS failsafe (RTL) to bring the vehicle home and land it, so that personality
-# flies with the failsafe off (the ground station's own pause and resume are under test).
+# A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for the
+# autopilots' own failsafes (ArduPilot's GCS failsafe, and the ones the ground station sets
+# to keep the vehicles apart) to bring the vehicle home and land it, so both fly with the
+# failsafes left as they are and ArduPilot's off (the ground station's own pause and
+# resume are under test).
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize(
     ("autopilot", "params"), [("px4", None), ("ardupilot", {"FS_GCS_ENABLE": 0})]
 )
 def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopilot, params):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
+    config = mission(
+        "complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0, configure_failsafes=False
+    )
 
     def cut_high_link(fleet, record):
         if record.step == 3:
