@@ -430,10 +430,10 @@ class MissionManager:
         legs = dict(self.legs)
         for v, end in ends.items():
             legs[v.name] = legs[v.name].then(end)
-        names = list(legs)
+        moved, names = {v.name for v in ends}, list(legs)
         for i, a in enumerate(names):
             for b in names[i + 1 :]:
-                if (a in ends or b in ends) and not self.separation.apart(legs[a], legs[b]):
+                if (a in moved or b in moved) and not self.separation.apart(legs[a], legs[b]):
                     raise TooClose(
                         f"the {a} and {b} vehicles would come within the separation: their "
                         f"next moves are {self.separation.why_not(legs[a], legs[b])}"
@@ -635,7 +635,17 @@ class MissionManager:
         self._mark("preflight")
         for v in self.vehicles:
             altitude, ground = self.frames[v.name].altitude_m, self._ground[v.name]
-            self._claim({v: Ned(ground.north, ground.east, ground.down - altitude)})
+            try:
+                self._claim({v: Ned(ground.north, ground.east, ground.down - altitude)})
+            except TooClose:
+                low, high = self._ground["low"], self._ground["high"]
+                apart = math.hypot(low.north - high.north, low.east - high.east)
+                raise TooClose(
+                    f"the high vehicle stands {apart:.1f} m from the low one, closer than "
+                    f"[ground_station] horizontal_separation_m "
+                    f"{self.gs.horizontal_separation_m:g} m: it would climb out over it; "
+                    "park them farther apart"
+                ) from None
             arm_when_ready(
                 v,
                 self.gs.preflight_timeout_s,

@@ -5,6 +5,7 @@ on a UDP relay between a vehicle and the ground station."""
 from __future__ import annotations
 
 import itertools
+import math
 import threading
 from pathlib import Path
 
@@ -190,3 +191,79 @@ def test_a_ground_station_lost_in_flight_leaves_each_autopilots_failsafe_to_keep
     assert "RTL" in [m for _, m in high.mode_history]
     assert "RTL" not in [m for _, m in low.mode_history]
     assert_apart(config, fleet, watch)
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("autopilot", AUTOPILOTS)
+def test_an_abort_with_rtl_flies_the_low_vehicle_back_over_its_own_cells(
+    fleet_factory, tmp_path, autopilot
+):
+    config = mission("complex_01", 5, abort_action="rtl")
+
+    def interrupt(fleet, relays, record):
+        if record.step == 9:
+            raise KeyboardInterrupt
+
+    error, fleet, watch = fly_relayed(
+        fleet_factory, tmp_path, config, autopilot, progress=interrupt
+    )
+    assert isinstance(error, RunError)
+    summary = error.summary
+    flown = {tuple(c) for c in summary["path"]}
+    size = config.world.cell_size_m
+    route = [e["to"] for e in summary["events"] if e["event"] == "goto" and e["vehicle"] == "low"]
+    assert route and all(r[2] == -2.0 for r in route)  # at its own altitude all the way
+    for north, east, _ in route:  # every corner of the way back is a cell it flew over
+        cell = (config.start[0] + round(east / size), config.start[1] + round(north / size))
+        assert cell in flown
+    low, high = fleet.vehicles
+    assert math.hypot(*low.position_ned[:2]) < 1.0 and math.hypot(*high.position_ned[:2]) < 1.0
+    assert not any("RTL" in [m for _, m in v.mode_history] for v in fleet.vehicles)
+    assert_apart(config, fleet, watch, summary)
+
+
+@pytest.mark.timeout(60)
+def test_vehicles_parked_too_close_are_refused_before_anything_arms(fleet_factory, tmp_path):
+    config = mission("simple_example", 3)
+    fleet = fleet_factory(config, spacing_m=1.5)
+    with pytest.raises(
+        RunError,
+        match=r"the high vehicle stands 1\.5 m from the low one, closer "
+        r"than \[ground_station\] horizontal_separation_m 4 m",
+    ) as raised:
+        run_mission(
+            with_urls(config, fleet.client_urls, "pymavlink"), log_dir=tmp_path, speedup=50.0
+        )
+    assert raised.value.exit_status == 2
+    assert not any(v.armed or v.arming_history for v in fleet.vehicles)
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("autopilot", AUTOPILOTS)
+def test_the_failsafes_are_read_back_set_per_role_and_restored_when_asked(
+    fleet_factory, tmp_path, autopilot
+):
+    config = mission("simple_example", 3, restore_failsafes=True)
+    fleet = fleet_factory(config, autopilot)
+    seen = {}
+
+    def during(record):
+        seen.update({v.sysid: v.params.get("gcs_action") for v in fleet.vehicles})
+
+    summary = run_mission(
+        with_urls(config, fleet.client_urls, "pymavlink"),
+        log_dir=tmp_path,
+        speedup=50.0,
+        progress=during,
+    )
+    land, rtl = (3, 2) if autopilot == "px4" else (5, 1)
+    assert seen == {1: land, 2: rtl}  # in flight: low lands in place, high returns
+    set_ = {e["vehicle"]: e for e in summary["events"] if e["event"] == "failsafes"}
+    assert set(set_) == {"low", "high"}
+    restored = {e["vehicle"] for e in summary["events"] if e["event"] == "failsafes_restored"}
+    assert restored == {"low", "high"}
+    for v, role in zip(fleet.vehicles, ("low", "high"), strict=True):
+        assert (
+            v.params.get("gcs_action")
+            == set_[role]["before"]["NAV_DLL_ACT" if autopilot == "px4" else "FS_GCS_ENABLE"]
+        )
