@@ -157,6 +157,7 @@ class Landing:
         plans: dict[str, Descent],
         acceptance_m: float,
         patience_s: float,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.crew = crew
         self.plans = plans
@@ -164,14 +165,16 @@ class Landing:
         self.patience_s = patience_s
         """Wall seconds a vehicle waits for the one it lands ``after`` before it lands
         anyway (where the separation rule allows)."""
-        self._start = time.monotonic()
+        self._clock = clock
+        self._start = clock()
 
     def run(self, timeout_s: float) -> None:
         """Poll until both vehicles are down or ``timeout_s`` passed; outcomes to the crew."""
-        self._start = time.monotonic()
-        wait_until(self._settle, timeout_s, 0.005)
+        self._start = self._clock()
+        wait_until(self.settle, timeout_s, 0.005)
 
-    def _settle(self) -> bool:
+    def settle(self) -> bool:
+        """One look at both vehicles, each moved on its way down; whether both are down."""
         crew = self.crew
         crew.observe_vehicles()
         waiting = False
@@ -243,4 +246,4 @@ class Landing:
             return True
         other = next(o for o in self.crew.vehicles if o.name == plan.after)
         t = other.telemetry()
-        return is_down(t) or not t.heartbeat_ok or time.monotonic() - self._start > self.patience_s
+        return is_down(t) or not t.heartbeat_ok or self._clock() - self._start > self.patience_s
