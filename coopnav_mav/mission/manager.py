@@ -353,6 +353,8 @@ class MissionManager:
                 f"{describe(v)} left {v.flavour.setpoint_mode} for {mode} "
                 f"{self._reengaged[v.name]} times"
             )
+        if v.name in self.legs:  # its failsafe took it off its leg: back from where it is
+            self._claim({v: self.legs[v.name].end}, from_here=True)
         v.resume()
         self._engage(v)
         self.event("reengaged", v, mode=v.flavour.setpoint_mode)
@@ -423,13 +425,15 @@ class MissionManager:
             self.legs[v.name] = Leg.at(self.legs[v.name].end)
         return arrivals, latency_ms
 
-    def _claim(self, ends: Mapping[Vehicle, Ned]) -> None:
-        """Give each vehicle in ``ends`` its new leg (from its last leg's end to its end,
-        mission frame) if every pair of current legs stays apart; else raise ``TooClose``
-        and nothing is sent: separation is checked here for every move in flight."""
+    def _claim(self, ends: Mapping[Vehicle, Ned], from_here: bool = False) -> None:
+        """Give each vehicle in ``ends`` its new leg (from its last leg's end, or with
+        ``from_here`` from where it is now, to its end; mission frame) if every pair of
+        current legs stays apart; else raise ``TooClose`` and nothing is sent: separation
+        is checked here for every move in flight."""
         legs = dict(self.legs)
         for v, end in ends.items():
-            legs[v.name] = legs[v.name].then(end)
+            here = self.mission_position(v) if from_here else None
+            legs[v.name] = Leg(here, end) if here is not None else legs[v.name].then(end)
         moved, names = {v.name for v in ends}, list(legs)
         for i, a in enumerate(names):
             for b in names[i + 1 :]:
