@@ -289,7 +289,9 @@ def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
 
 # -- the step cycle and the command line ---------------------------------------------
 @pytest.mark.timeout(60)
-def test_an_unexpected_error_inside_the_step_cycle_lands_both(fly):
+def test_an_unexpected_error_inside_the_step_cycle_lands_both_and_keeps_its_traceback(
+    fly, caplog
+):
     def broken(fleet, record):
         if record.step == 2:
             raise ZeroDivisionError("a bug")
@@ -297,6 +299,9 @@ def test_an_unexpected_error_inside_the_step_cycle_lands_both(fly):
     with pytest.raises(RunError, match="internal error: ZeroDivisionError: a bug") as raised:
         fly(mission("simple_example", 3), progress=broken)
     assert raised.value.summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
+    abort = next(e for e in raised.value.summary["events"] if e["event"] == "abort")
+    assert "in broken" in abort["traceback"] and "ZeroDivisionError: a bug" in abort["traceback"]
+    assert any("in broken" in r.getMessage() for r in caplog.records if r.levelname == "ERROR")
 
 
 @pytest.mark.timeout(60)
