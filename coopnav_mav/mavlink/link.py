@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import queue
 import select
 import socket
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -24,7 +25,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
 from coopnav_mav.mavlink.signing import STX_V2, Signing, is_signed
 from coopnav_mav.mavlink.types import CommandResult
-from coopnav_mav.mavlink.urls import normalize_url
+from coopnav_mav.mavlink.urls import normalize_url, serial_device
 
 mavlink = mavutil.mavlink
 logger = logging.getLogger(__name__)
@@ -54,6 +55,26 @@ BACKLOG_FRAMES = 2000
 
 Message = Any
 """A pymavlink message object (``MAVLink_*_message``)."""
+
+SERIAL_SETPOINT_HZ = 5.0
+"""Setpoint stream rate on a serial link, Hz of vehicle time: above the 2 Hz PX4's OFFBOARD
+needs, a quarter of the 20 Hz a network link streams (docs/ground_station.md, serial links)."""
+SERIAL_TELEMETRY_HZ: dict[int, float] = {
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 10.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 2.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 1.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 0.0,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: 0.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 0.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.0,
+}
+"""The most of each message a serial link asks for, Hz of vehicle time (0: stopped, as
+nothing of ours reads it), so that two vehicles fit a 57600-baud telemetry radio; a
+message not listed is asked for at most 1 Hz."""
+SERIAL_OTHER_HZ = 1.0
 
 
 class FrameTap(Protocol):
@@ -109,11 +130,12 @@ class SystemState:
 
 
 def probe_udp_port(device: str) -> None:
-    """Raise ``OSError`` (EADDRINUSE) if the ``udpin`` port of ``device`` is taken: pymavlink
-    binds with SO_REUSEADDR, so a second ground station on the same port would not notice."""
-    kind, host, port = device.split(":")
-    if kind != "udpin":
+    """Raise ``OSError`` (EADDRINUSE) if ``device`` is a ``udpin`` URL whose port is taken:
+    pymavlink binds with SO_REUSEADDR, so a second ground station on the same port would
+    not notice. Any other kind of device (tcp, serial) is left alone."""
+    if not device.startswith("udpin:"):
         return
+    _, host, port = device.split(":")
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind((host, int(port)))
 
@@ -147,6 +169,10 @@ class MavlinkLink:
     speedup): heartbeat and stream rates are scaled by it, so the vehicles see the same
     rates in their own time (the stream is capped at 1 / MIN_STREAM_PERIOD_S).
 
+    A serial device (a telemetry radio) streams setpoints at ``SERIAL_SETPOINT_HZ`` at
+    most, MAVSDK's repeats of an unchanged setpoint included, and ``telemetry_rates``
+    thins what the vehicles are asked for, so two vehicles fit a 57600-baud radio.
+
     With ``signing`` every frame leaving is signed (MAVSDK's too, in ``send_raw``) and
     every frame arriving is checked; a ``udpin`` link sends only to the addresses its
     vehicles' heartbeats (signed ones, when signatures are required) came from.
@@ -165,6 +191,8 @@ class MavlinkLink:
     ) -> None:
         self.url = url
         self.device = normalize_url(url)
+        self.serial = serial_device(self.device)
+        """(device, baud) of a serial link; None for a network one."""
         self.signing = signing
         self._udpin = self.device.startswith("udpin:")
         self._addresses: dict[int, tuple[str, int]] = {}
@@ -180,7 +208,11 @@ class MavlinkLink:
         self._fences: dict[int, Fence] = {}
         self._heartbeat = heartbeat
         self._heartbeat_period = 1.0 / time_scale
+        if self.serial is not None:
+            stream_hz = min(stream_hz, SERIAL_SETPOINT_HZ)
         self._stream_period = max(1.0 / (stream_hz * time_scale), MIN_STREAM_PERIOD_S)
+        self._last_setpoint: dict[int, tuple[float, tuple[object, ...]]] = {}
+        """Per target system: when the last setpoint left and what it said (serial links)."""
         self._conn: Any = None
         self._states: dict[int, SystemState] = {}
         self._taps: dict[int, list[FrameTap]] = {}
@@ -197,15 +229,26 @@ class MavlinkLink:
 
     # -- life cycle -------------------------------------------------------------------
     def open(self) -> MavlinkLink:
-        """Open the socket and start the reader and ticker threads; ``OSError`` if a
-        ``udpin`` port is already taken."""
+        """Open the socket (or serial device) and start the reader and ticker threads;
+        ``OSError`` if a ``udpin`` port is already taken or the device cannot be opened."""
         probe_udp_port(self.device)
-        self._conn = mavutil.mavlink_connection(
-            self.device,
-            source_system=self.gcs_sysid,
-            source_component=GCS_COMPID,
-            autoreconnect=True,
-        )
+        device, baud = self.serial or (self.device, 0)
+        try:
+            self._conn = mavutil.mavlink_connection(
+                device,
+                baud=baud,
+                source_system=self.gcs_sysid,
+                source_component=GCS_COMPID,
+                autoreconnect=True,
+            )
+        except OSError as exc:
+            if self.serial is None or not isinstance(exc.errno, int):
+                raise
+            raise OSError(  # pyserial's message repeats the device; say what to check
+                exc.errno,
+                f"{os.strerror(exc.errno)} (is the radio plugged in, and may this user "
+                "open it: the dialout group on Linux?)",
+            ) from None
         if self.signing is not None:  # MAVLink 2 from the first frame: only it is signed
             self._conn.auto_mavlink_version(bytes([STX_V2]))
         for target in (self._read_loop, self._tick_loop):
@@ -347,6 +390,21 @@ class MavlinkLink:
             state.blocked_reason = reason
         return True
 
+    def _repeated(self, msg: Message) -> bool:
+        """Whether ``msg`` is a setpoint a serial link keeps back: the same as the last one
+        to its target, less than a stream period (``SERIAL_SETPOINT_HZ``) after it. MAVSDK
+        repeats its offboard setpoint at 20 Hz of wall time; a changed one always leaves."""
+        if self.serial is None or msg.get_type() not in SETPOINT_TYPES:
+            return False
+        said = tuple(getattr(msg, name) for name in msg.get_fieldnames() if name != "time_boot_ms")
+        now = time.monotonic()
+        with self._cond:
+            last = self._last_setpoint.get(msg.target_system)
+            if last is not None and last[1] == said and now - last[0] < self._stream_period:
+                return True
+            self._last_setpoint[msg.target_system] = (now, said)
+        return False
+
     def send(self, msg: Message) -> bool:
         """Pack and send one message, unless it is a setpoint the fence blocks; tap it for
         its target system (all, if broadcast). Whether it was sent."""
@@ -368,7 +426,7 @@ class MavlinkLink:
         with self._send_lock:
             frames = self._parser.parse_buffer(data) or []
         for msg in frames:
-            if msg.get_type() == "BAD_DATA" or self._blocked(msg):
+            if msg.get_type() == "BAD_DATA" or self._repeated(msg) or self._blocked(msg):
                 continue
             target = getattr(msg, "target_system", 0)
             with self._send_lock:
@@ -444,12 +502,26 @@ class MavlinkLink:
             pending.result = mavlink.MAV_RESULT_FAILED  # late ACKs of it are strays
         return CommandResult.TIMEOUT
 
+    def telemetry_rates(self, wanted: Mapping[int, float]) -> dict[int, float]:
+        """The rates (message id -> Hz of vehicle time; 0 stops it) to ask a vehicle for,
+        given the ones ``wanted``: those on a network link; on a serial link each capped at
+        its ``SERIAL_TELEMETRY_HZ`` entry (``SERIAL_OTHER_HZ`` if it has none), and every
+        other stream of that table too (an autopilot sends them unasked, at its own rates,
+        or a backend reads them without asking), the ones nothing reads stopped."""
+        if self.serial is None:
+            return dict(wanted)
+        return {
+            **SERIAL_TELEMETRY_HZ,
+            **{m: min(hz, SERIAL_TELEMETRY_HZ.get(m, SERIAL_OTHER_HZ)) for m, hz in wanted.items()},
+        }
+
     def set_message_interval(self, sysid: int, msg_id: int, rate_hz: float) -> CommandResult:
-        """Ask ``sysid`` for message ``msg_id`` at ``rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL)."""
+        """Ask ``sysid`` for message ``msg_id`` at ``rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL;
+        0 or less stops it)."""
         return self.command_long(
             sysid,
             mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
-            [msg_id, 1e6 / rate_hz],
+            [msg_id, 1e6 / rate_hz if rate_hz > 0 else -1],
             timeout_s=0.3,
             retries=3,
         )

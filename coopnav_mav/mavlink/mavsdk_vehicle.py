@@ -144,11 +144,16 @@ class MavsdkVehicle(LinkedVehicle):
         self._set_rates(time_scale)
 
     def _set_rates(self, time_scale: float) -> None:
+        """The rated topics at the rates the link carries (thinner on a serial radio, which
+        also stops the streams nothing reads: those go over the link itself)."""
+        rates = self._link.telemetry_rates({m: TELEMETRY_HZ[m] for m in _RATED_TOPICS.values()})
         for topic, msg_id in _RATED_TOPICS.items():
             with contextlib.suppress(TelemetryError):  # else the vehicle's default rate
                 getattr(self._telemetry, f"set_rate_{topic}")(
-                    min(TELEMETRY_HZ[msg_id], MAX_WALL_HZ / time_scale)
+                    min(rates.pop(msg_id), MAX_WALL_HZ / time_scale)
                 )
+        for msg_id, hz in rates.items():
+            self._link.set_message_interval(self.sysid, msg_id, hz)
 
     def _store(self, value: Any, topic: str) -> None:
         with self._lock:

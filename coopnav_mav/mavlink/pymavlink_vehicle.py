@@ -28,9 +28,11 @@ from coopnav_mav.mavlink.vehicle import (
 def request_telemetry(
     link: MavlinkLink, sysid: int, flavour: Flavour, time_scale: float = 1.0
 ) -> None:
-    """Ask ``sysid`` for the telemetry the ground station uses, and what its flavour adds
-    (refusals are harmless)."""
-    for msg_id, hz in {**TELEMETRY_HZ, **flavour.extra_telemetry_hz}.items():
+    """Ask ``sysid`` for the telemetry the ground station uses, and what its flavour adds,
+    at the rates its link carries (``MavlinkLink.telemetry_rates``: thinner on a serial
+    radio); refusals are harmless."""
+    wanted = {**TELEMETRY_HZ, **flavour.extra_telemetry_hz}
+    for msg_id, hz in link.telemetry_rates(wanted).items():
         link.set_message_interval(sysid, msg_id, min(hz, MAX_WALL_HZ / time_scale))
 
 

@@ -195,10 +195,9 @@ def connect(
             try:
                 links[e.url] = stack.enter_context(link)
             except OSError as exc:
+                hint = "" if link.serial else " (is another ground station using it?)"
                 raise RunError(
-                    f"cannot open {e.url} for the {role} vehicle: "
-                    f"{exc.strerror or exc} (is another ground station using "
-                    "it?)"
+                    f"cannot open {e.url} for the {role} vehicle: {exc.strerror or exc}{hint}"
                 ) from None
     taken: dict[str, int] = {}
     for url, link in links.items():

@@ -4,9 +4,14 @@ GCS heartbeat, taps, and two vehicles behind one socket."""
 from __future__ import annotations
 
 import math
+import os
+import select
 import threading
+import time
+import tty
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.mavlink import Autopilot, CommandResult, UrlError, normalize_url
 from coopnav_mav.mavlink.link import GCS_SYSID, MavlinkLink, mavlink
@@ -28,16 +33,70 @@ pytestmark = pytest.mark.integration
         ("udp://192.168.1.5:14550", "udpout:192.168.1.5:14550"),
         ("tcpout://127.0.0.1:5760", "tcp:127.0.0.1:5760"),
         ("serial:///dev/ttyUSB0:57600", "/dev/ttyUSB0,57600"),
+        ("serial:///dev/ttyACM0", "/dev/ttyACM0,57600"),
+        ("/dev/ttyUSB0", "/dev/ttyUSB0,57600"),
+        ("/dev/ttyUSB0,115200", "/dev/ttyUSB0,115200"),
+        ("COM3", "COM3,57600"),
+        ("COM12,921600", "COM12,921600"),
     ],
 )
 def test_urls_in_pymavlink_and_mavsdk_forms(url, device):
     assert normalize_url(url) == device
 
 
-@pytest.mark.parametrize("url", ["14540", "http://x:1", "udpin:host", "udpout://:14550"])
+@pytest.mark.parametrize("url", ["14540", "http://x:1", "udpin:host", "udpout://:14550", "COM"])
 def test_bad_urls_are_one_clear_error(url):
     with pytest.raises(UrlError, match=r"connection URL .* (is not understood|needs a host)"):
         normalize_url(url)
+
+
+@pytest.mark.parametrize("url", ["/dev/ttyUSB0,57601", "COM3,fast", "serial:///dev/ttyS0:0"])
+def test_a_baud_rate_no_serial_port_offers_is_one_clear_error(url):
+    with pytest.raises(UrlError, match=r"names baud rate \w+; use one of 9600, .*921600"):
+        normalize_url(url)
+
+
+def test_a_serial_device_opens_at_its_baud_rate_and_carries_mavlink_both_ways():
+    """A pty pair: the link opens the device end through pymavlink; a peer on the other end
+    sends a heartbeat and answers the link's SET_MESSAGE_INTERVAL with an ACK."""
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    peer = mavlink2.MAVLink(None, 1, 1)
+    asked: list[float] = []
+    link = MavlinkLink(f"{os.ttyname(slave)},115200", heartbeat=False)
+    assert link.serial == (os.ttyname(slave), 115200)
+    try:
+        link.open()
+        assert link._conn.port.baudrate == 115200
+        parser = mavlink2.MAVLink(None)
+
+        def answer() -> None:
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline:
+                if not select.select([master], [], [], 0.1)[0]:
+                    continue
+                for msg in parser.parse_buffer(os.read(master, 4096)) or []:
+                    if msg.get_type() == "COMMAND_LONG":
+                        asked.append(msg.param2)
+                        ack = peer.command_ack_encode(msg.command, 0, 0, 0, 255, 190)
+                        os.write(master, ack.pack(peer))
+                        return
+
+        answering = threading.Thread(target=answer, daemon=True)
+        answering.start()
+        os.write(master, peer.heartbeat_encode(2, 12, 0, 0, 3).pack(peer))
+        assert link.wait_vehicles(1, 5.0) == [1]
+        rates = link.telemetry_rates({mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 50.0})
+        assert rates[mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED] == 10.0
+        assert rates[mavlink.MAVLINK_MSG_ID_ATTITUDE] == 0.0  # streamed unasked, unread
+        result = link.set_message_interval(1, mavlink.MAVLINK_MSG_ID_ATTITUDE, 0.0)
+        assert result is CommandResult.ACCEPTED
+        assert asked == [-1]  # interval -1: stop the stream
+        answering.join(timeout=5)
+    finally:
+        link.close()
+        os.close(master)
+        os.close(slave)
 
 
 @pytest.mark.timeout(30)
