@@ -22,7 +22,7 @@ from coopnav_mav.logs.records import (
     VehicleOutcome,
     record_from_json,
 )
-from coopnav_mav.logs.tlog import TlogWriter, read_tlog
+from coopnav_mav.logs.tlog import TlogWriter, Traffic, read_tlog, traffic
 
 __all__ = [
     "AutopilotFenceEvent",
@@ -40,9 +40,11 @@ __all__ = [
     "RecordTail",
     "SummaryRecord",
     "TlogWriter",
+    "Traffic",
     "VehicleOutcome",
     "VehicleSampler",
     "read_records",
     "read_tlog",
     "record_from_json",
+    "traffic",
 ]

@@ -6,6 +6,8 @@ from __future__ import annotations
 import struct
 import threading
 import time
+from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -49,3 +51,46 @@ def read_tlog(path: str | Path) -> list[Any]:
         return messages
     finally:
         log.close()
+
+
+@dataclass(frozen=True)
+class Traffic:
+    """The bytes one vehicle's .tlog saw each way between its first and last setpoint (the
+    flight, without the set-up exchanges before it), per message type."""
+
+    seconds: float
+    """Wall seconds from the first setpoint to the last."""
+    received: Counter[str]
+    sent: Counter[str]
+    """Bytes from the vehicle, and to it, by message type."""
+    frames: Counter[tuple[str, str]]
+    """Frames by (``"received"`` or ``"sent"``, message type)."""
+
+    def per_second(self, time_scale: float = 1.0) -> tuple[float, float]:
+        """Bytes per second of vehicle time received and sent (``time_scale``: how much
+        faster than real time the vehicle ran)."""
+        vehicle_s = self.seconds * time_scale
+        return sum(self.received.values()) / vehicle_s, sum(self.sent.values()) / vehicle_s
+
+    def rate_hz(self, direction: str, kind: str, time_scale: float = 1.0) -> float:
+        """Frames of ``kind`` per second of vehicle time, ``"received"`` or ``"sent"``."""
+        return self.frames[(direction, kind)] / (self.seconds * time_scale)
+
+
+def traffic(path: str | Path, sysid: int) -> Traffic:
+    """What the .tlog of vehicle ``sysid`` carried during the flight (between its first and
+    last SET_POSITION_TARGET_*): the figures of a telemetry radio's byte budget."""
+    messages = read_tlog(path)
+    stamps = [m._timestamp for m in messages if m.get_type().startswith("SET_POSITION_TARGET")]
+    if len(stamps) < 2:
+        raise ValueError(f"{path} holds fewer than two setpoints: no flight to measure")
+    first, last = stamps[0], stamps[-1]
+    received: Counter[str] = Counter()
+    sent: Counter[str] = Counter()
+    frames: Counter[tuple[str, str]] = Counter()
+    for m in messages:
+        if first <= m._timestamp < last:
+            direction = "received" if m.get_srcSystem() == sysid else "sent"
+            (received if direction == "received" else sent)[m.get_type()] += len(m.get_msgbuf())
+            frames[(direction, m.get_type())] += 1
+    return Traffic(last - first, received, sent, frames)
