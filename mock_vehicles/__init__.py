@@ -5,6 +5,7 @@ from mock_vehicles.faults import Faults
 from mock_vehicles.fleet import Fleet, endpoint_specs, free_port_block, free_udp_port_block
 from mock_vehicles.links import EndpointSpec
 from mock_vehicles.param_tables import ParamSpec
+from mock_vehicles.params import ParamRangeError
 from mock_vehicles.personality import (
     ARDUPILOT,
     PX4,
@@ -25,6 +26,7 @@ __all__ = [
     "Home",
     "MockVehicle",
     "Mode",
+    "ParamRangeError",
     "ParamSpec",
     "Personality",
     "SpeedLimits",

@@ -10,6 +10,19 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from mock_vehicles.param_tables import ParamSpec
 
 
+class ParamRangeError(ValueError):
+    """A value a parameter does not take (unknown, not finite or outside its range), as a
+    real autopilot refuses such a PARAM_SET; `role` is the SI role it was set by, if any."""
+
+    def __init__(self, spec: ParamSpec, native: float, role: str | None = None) -> None:
+        self.spec, self.native, self.role = spec, native, role
+        low, high = (f"{v * spec.scale:g}" for v in (spec.low, spec.high))
+        unit = "" if spec.scale == 1 else f" (x {spec.scale:g} in SI units: {low} .. {high})"
+        super().__init__(
+            f"{spec.name} = {native:g} is out of its range {spec.low:g} .. {spec.high:g}{unit}."
+        )
+
+
 class ParamTable:
     """Named values in native units, read by role in SI units, encoded as PARAM_VALUE expects."""
 
@@ -34,18 +47,22 @@ class ParamTable:
         """Set the parameter playing `role` from an SI value (constructor overrides)."""
         spec = self._by_role[role]
         if not self.set_native(spec.name, si_value / spec.scale):
-            raise ValueError(f"{spec.name} = {si_value / spec.scale:g} is out of its range.")
+            raise ParamRangeError(spec, si_value / spec.scale, role)
 
     def has_role(self, role: str) -> bool:
         """Whether this autopilot has a parameter for `role`."""
         return role in self._by_role
 
+    def spec(self, name: str) -> ParamSpec | None:
+        """The spec of parameter `name`, or None."""
+        index = self._index.get(name)
+        return None if index is None else self._specs[index]
+
     def set_native(self, name: str, value: float) -> bool:
-        """Set `name` in native units; False if unknown, not finite or out of its range."""
-        if name not in self._index or not math.isfinite(value):
-            return False
-        spec = self._specs[self._index[name]]
-        if not spec.low <= value <= spec.high:
+        """Set `name` in native units; False if unknown, not finite or out of its range (the
+        one rule for what the table takes: PARAM_SET, constructor overrides and roles)."""
+        spec = self.spec(name)
+        if spec is None or not (math.isfinite(value) and spec.low <= value <= spec.high):
             return False
         self._values[name] = float(round(value)) if spec.is_int else float(value)
         return True

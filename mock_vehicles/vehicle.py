@@ -20,7 +20,7 @@ from mock_vehicles.flight import Flight
 from mock_vehicles.mission import MissionProtocol
 from mock_vehicles.modes import ModesAndFailsafes
 from mock_vehicles.navigation import Orbit
-from mock_vehicles.params import ParamTable
+from mock_vehicles.params import ParamRangeError, ParamTable
 from mock_vehicles.personality import Behaviour, Mode, Personality
 from mock_vehicles.protocol import COMPONENT_ID, Protocol
 from mock_vehicles.setpoints import Setpoint
@@ -95,8 +95,9 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
         for name, value in config.params.items():
             if self.params.index_of(name) is None:
                 raise ValueError(f"{self.personality.name} has no parameter {name}.")
-            if not self.params.set_native(name, value):
-                raise ValueError(f"{name} = {value:g} is out of its range.")
+            spec = self.params.spec(name)
+            if spec is not None and not self.params.set_native(name, value):
+                raise ParamRangeError(spec, value)
         self.faults = replace(faults) if faults is not None else Faults()
         self.faults.deny_commands = set(self.faults.deny_commands)
         self.faults.silent_commands = set(self.faults.silent_commands)

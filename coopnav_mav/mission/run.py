@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from coopnav_mav.config import MissionConfig
+from coopnav_mav.config import ConfigError, MissionConfig
 from coopnav_mav.errors import UserError
 from coopnav_mav.logs import (
     ConfigRecord,
@@ -110,26 +110,43 @@ def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
     )
 
 
+MOCK_PARAM_FIELDS = {"speed_h": "[world] speed_m_s"}
+"""The mock parameter roles a config field sets, by the field's name in a TOML file: the
+mocks refuse a value out of the parameter's range, as a real autopilot refuses the
+PARAM_SET, and that refusal is a config error naming the field."""
+
+
 @contextlib.contextmanager
 def bundled_mocks(config: MissionConfig) -> Iterator[list[str]]:
     """Start two mock vehicles (low = sysid 1, high = sysid 2) cruising at ``[world]
     speed_m_s``, with its ``accel_m_s2`` and ``position_noise_m``; their client URLs."""
-    from mock_vehicles import Fleet, free_udp_port_block
+    from mock_vehicles import Fleet, ParamRangeError, free_udp_port_block
 
     autopilot, speedup = config.vehicles.autopilot, config.ground_station.speedup
     world = config.world
-    with Fleet(
-        count=2,
-        autopilot=autopilot,
-        speedup=speedup,
-        home=world.home,
-        base_port=free_udp_port_block(2),
-        max_speed_h=world.speed_m_s,
-        accel_m_s2=world.accel_m_s2,
-        position_noise_m=world.position_noise_m,
-        params=mock_params(autopilot, speedup),
-        signing_key=signing_key(config),
-    ) as fleet:
+    try:
+        fleet = Fleet(
+            count=2,
+            autopilot=autopilot,
+            speedup=speedup,
+            home=world.home,
+            base_port=free_udp_port_block(2),
+            max_speed_h=world.speed_m_s,
+            accel_m_s2=world.accel_m_s2,
+            position_noise_m=world.position_noise_m,
+            params=mock_params(autopilot, speedup),
+            signing_key=signing_key(config),
+        )
+    except ParamRangeError as exc:
+        if exc.role not in MOCK_PARAM_FIELDS:
+            raise
+        key, value = MOCK_PARAM_FIELDS[exc.role], exc.native * exc.spec.scale
+        where = f"{config.source}: " if config.source else ""
+        raise ConfigError(
+            f"{where}{key} {value:g} is outside what the bundled {autopilot} mock vehicles take: "
+            f"{str(exc).rstrip('.')}"
+        ) from None
+    with fleet:
         yield list(fleet.client_urls)
 
 
@@ -252,6 +269,27 @@ def connect(
     return vehicles
 
 
+HEARTBEAT_PERIODS = 2
+"""Shortest link-loss or telemetry timeout, in the vehicles' heartbeat periods (1 s of
+their time): one late heartbeat must not count as a lost link."""
+
+
+def check_liveness_timeouts(config: MissionConfig, time_scale: float) -> None:
+    """Raise RunError if ``[ground_station] link_loss_timeout_s`` or ``telemetry_timeout_s``
+    (wall seconds) is shorter than ``HEARTBEAT_PERIODS`` heartbeats of vehicles running
+    ``time_scale`` times faster than real time: every healthy link would count as lost."""
+    floor = HEARTBEAT_PERIODS / time_scale
+    where = f"{config.source}: " if config.source else ""
+    for key in ("link_loss_timeout_s", "telemetry_timeout_s"):
+        value = getattr(config.ground_station, key)
+        if value < floor:
+            raise RunError(
+                f"{where}[ground_station] {key} {value:g} is shorter than {HEARTBEAT_PERIODS} "
+                f"heartbeat periods of the vehicles ({floor:g} s at speedup {time_scale:g}), "
+                "so every healthy link would count as lost"
+            )
+
+
 def _where(summary: SummaryRecord) -> tuple[str, int]:
     """Where the vehicles ended up, in words, and the exit status that follows."""
     up = []
@@ -308,11 +346,14 @@ def run_mission(
                             config.ground_station, speedup=MAVSDK_MAX_SPEEDUP
                         )
                     )
-                urls = stack.enter_context(bundled_mocks(config))
                 scale = config.ground_station.speedup
             else:
-                urls = [low.url, high.url]
                 scale = speedup or 1.0
+            check_liveness_timeouts(config, scale)
+            if low.url is None or high.url is None:
+                urls = stack.enter_context(bundled_mocks(config))
+            else:
+                urls = [low.url, high.url]
             endpoints = {
                 role: Endpoint(url, v.backend, scale)
                 for role, url, v in zip(ROLES, urls, (low, high), strict=True)
