@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from coopnav_mav.errors import UserError
+from coopnav_mav.errors import UserError, parse_nested
 from coopnav_mav.grid import Cell, Coord, GridMap, MapError, Obstacle
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Weights
 from coopnav_mav.planning.graph import free_space_distances
@@ -320,6 +320,9 @@ CELLS = Range(1, math.inf, integer=True)
 """A count of cells (a radius of view, a run of free cells): any beyond the map's longest
 side acts as that side, so there is no upper bound (a flight's radius has the ceiling)."""
 
+LATITUDE = Range(-89, 89, label="latitude", note=" (at a pole north and east have no direction)")
+"""Where a map or a home may lie: off the poles, where local north and east are defined."""
+
 RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
     MissionConfig: {
         "radius": CELLS,
@@ -337,7 +340,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "cell_size_m": Range(0, 1000, low_open=True),
         "speed_m_s": SPEED,
         "home": (
-            Range(-90, 90, label="latitude"),
+            LATITUDE,
             Range(-180, 180, label="longitude"),
             Range(-500, 10000, label="altitude"),
         ),
@@ -346,7 +349,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
     },
     GeoReference: {
         "origin": (
-            Range(-89, 89, label="latitude", note=" (a grid at a pole has no north)"),
+            LATITUDE,
             Range(-180, 180, label="longitude"),
         ),
         "heading_deg": Range(-360, 360),
@@ -397,7 +400,7 @@ def load_config(path: str | Path) -> MissionConfig:
     except OSError as exc:
         raise ConfigError(f"{path}: cannot be read ({exc.strerror})") from None
     try:
-        data = tomllib.loads(text)
+        data = parse_nested(tomllib.loads, text, lambda why: ConfigError(f"{path}: {why}"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     try:

@@ -25,18 +25,28 @@ class Home:
         n, e, d = ned
         lat = self.lat + math.degrees(n / EARTH_RADIUS_M)
         lon = self.lon + math.degrees(e / (EARTH_RADIUS_M * math.cos(math.radians(self.lat))))
-        return lat, lon, self.alt - d
+        return lat, _wrap_lon(lon), self.alt - d
 
     def to_local(self, lat: float, lon: float, alt: float) -> Vec3:
         """Local NED point of a global position; the inverse of `to_global`."""
         n = math.radians(lat - self.lat) * EARTH_RADIUS_M
-        e = math.radians(lon - self.lon) * EARTH_RADIUS_M * math.cos(math.radians(self.lat))
+        e = (
+            math.radians(_wrap_lon(lon - self.lon))
+            * EARTH_RADIUS_M
+            * math.cos(math.radians(self.lat))
+        )
         return n, e, self.alt - alt
 
     def offset(self, north_m: float, east_m: float) -> Home:
         """The home `north_m`, `east_m` metres away, at the same altitude (for a second vehicle)."""
         lat, lon, _ = self.to_global((north_m, east_m, 0.0))
         return Home(lat, lon, self.alt)
+
+
+def _wrap_lon(lon: float) -> float:
+    """A longitude (or a difference of two) in [-180, 180): east of 180 is -180 onwards, as
+    an autopilot reports it across the antimeridian."""
+    return (lon + 180.0) % 360.0 - 180.0
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,13 @@ class Fleet:
             raise ValueError("accel_m_s2 must be a positive number of m/s^2 (or None).")
         if not 0 <= position_noise_m < math.inf:
             raise ValueError("position_noise_m must be a non-negative number of metres.")
+        if home is not None and not (
+            len(home) == 3 and -89 <= home[0] <= 89 and -180 <= home[1] <= 180
+        ):
+            raise ValueError(
+                "home must be LAT,LON,ALT with the latitude within -89 .. 89 (at a pole east "
+                "has no direction) and the longitude within -180 .. 180."
+            )
         kind = personality(autopilot)
         if endpoints is not None:
             specs = [EndpointSpec.parse(text) for text in endpoints]

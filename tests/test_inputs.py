@@ -111,7 +111,8 @@ def refused(argv: list[str], capsys: pytest.CaptureFixture) -> str:
         (
             "world",
             "home = [nan, -122.0, 0.0]",
-            "[world] home latitude must be a finite number >= -90 and <= 90, not nan",
+            "[world] home latitude must be a finite number >= -89 and <= 89 (at a pole north "
+            "and east have no direction), not nan",
         ),
         ("world", "home = [37.0, 180.5, 0.0]", "[world] home longitude must be"),
         (
@@ -156,12 +157,12 @@ def test_every_numeric_field_of_every_table_has_a_range():
 
 def test_the_defaults_and_the_bounds_themselves_are_accepted(tmp_path):
     extra = (
-        "\n[world]\nhome = [-90, 180, -500]\ncell_size_m = 1000\nspeed_m_s = 100\n"
+        "\n[world]\nhome = [-89, 180, -500]\ncell_size_m = 1000\nspeed_m_s = 100\n"
         "position_noise_m = 0\n[ground_station]\nspeedup = 1000\nheartbeat_timeout_s = 86400\n"
         "max_speed_m_s = 100\ngcs_sysid = 1\nreengage_attempts = 0\n"
     )
     config = load_config(write(tmp_path, GOOD + extra))
-    assert config.world.home == (-90.0, 180.0, -500.0) and config.ground_station.speedup == 1000
+    assert config.world.home == (-89.0, 180.0, -500.0) and config.ground_station.speedup == 1000
     assert load_config(write(tmp_path, GOOD, "plain.toml")).ground_station.max_altitude_m == 120
 
 
