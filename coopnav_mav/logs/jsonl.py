@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
+from coopnav_mav.errors import parse_nested
 from coopnav_mav.logs.records import Record, RecordError, record_from_json
 
 Subscriber = Callable[[Record], None]
@@ -89,7 +90,9 @@ def _parse(line: str, path: str | Path, number: int) -> Record:
     """One line of a mission log; ``LineError`` naming the line if it is not JSON, else
     ``RecordError`` naming it if it is not a record."""
     try:
-        obj = json.loads(line)
+        obj = parse_nested(
+            json.loads, line, lambda why: RecordError(f"{path}: line {number} {why}")
+        )
     except json.JSONDecodeError:
         raise LineError(f"{path}: line {number} is not valid JSON") from None
     try:
