@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from coopnav_mav.config import ConfigError, MissionConfig, parse_config
+from coopnav_mav.config import MAP_SIDE, ConfigError, MissionConfig, parse_config
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord
 
@@ -304,7 +304,9 @@ KINDS = ("simple", "rects", "boxes", "uniform", "maze", "city")
 
 
 def generate(kind: str, seed: int, size: int, **options: float) -> str:
-    """One map of ``kind`` (see ``KINDS``) from ``seed``, as mission TOML text."""
+    """One map of ``kind`` (see ``KINDS``) from ``seed``, as mission TOML text; a size no
+    map may have is refused before anything is drawn (every draw would be rejected)."""
+    MAP_SIDE.check(size, "--size")
     rng = random.Random(f"{kind}:{size}:{seed}")
     if kind == "simple":
         return simple(rng, size)

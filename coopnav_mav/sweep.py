@@ -9,10 +9,13 @@ sweep resumes: tasks whose key is already in the CSV are not rerun.
 from __future__ import annotations
 
 import csv
+import io
 import itertools
+import logging
+import re
 import sys
 import time
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +25,7 @@ from tqdm import tqdm
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.errors import UserError
+from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 from coopnav_mav.planning.graph import load_compiled_search
 from coopnav_mav.sim import simulate
 
@@ -43,6 +47,7 @@ COLUMNS = (
     "back_and_forth",
 )
 TIMING = ("wall_ms", "ms_per_step", "plan_ms_per_step")
+logger = logging.getLogger(__name__)
 COMPILED_BATCH = 80
 """From this many runs on, scipy's faster search repays its import (``SMALL_GRAPH``)."""
 
@@ -130,23 +135,84 @@ def make_tasks(
     return tasks
 
 
-def read_rows(path: Path, columns: Sequence[str]) -> list[dict[str, str]]:
-    """Rows of an existing sweep CSV (empty if there is none); its header must match."""
+INT_COLUMNS = frozenset(
+    {"free_space_threshold", "max_steps", "radius", "width", "height", "steps"}
+    | {"revisits", "back_and_forth"}
+)
+FLOAT_COLUMNS = frozenset(
+    {"time", "cost", "optimal_time", "optimal_cost", "shortest_time", "ratio", *TIMING}
+)
+CHOICES: dict[str, Collection[str]] = {
+    "planner": PLANNERS,
+    "graph": GRAPH_MODES,
+    "reached": ("True", "False"),
+}
+
+
+def row_problem(row: Mapping[str, str | None]) -> str | None:
+    """What makes a CSV row not one a sweep wrote (a missing field, an extra one, a value
+    of the wrong kind), or None: the check every row a resumed sweep keeps passes."""
+    if None in row:
+        return "it has more fields than the header"
+    for column, value in row.items():
+        if value is None or value == "":
+            return f"its {column} is missing"
+        if column in INT_COLUMNS and not value.isdigit():
+            return f"its {column} {value!r} is not a count"
+        if column in FLOAT_COLUMNS:
+            try:
+                float(value)
+            except ValueError:
+                return f"its {column} {value!r} is not a number"
+        if column in CHOICES and value not in CHOICES[column]:
+            return f"its {column} {value!r} is not one of {', '.join(sorted(CHOICES[column]))}"
+    return None
+
+
+def read_rows(path: Path, columns: Sequence[str], quiet: bool = False) -> list[dict[str, str]]:
+    """Rows of an existing sweep CSV (empty if there is none); its header must match, and
+    every row must pass ``row_problem``. A last line without its newline was cut off by a
+    killed sweep: it is left out (and so run again), whatever it holds, with a warning
+    unless ``quiet``."""
     if not path.exists():
         return []
     try:
-        with path.open(newline="", encoding="utf-8") as f:
-            reader = csv.DictReader(f)
-            if reader.fieldnames is None:
-                return []
-            if tuple(reader.fieldnames) != tuple(columns):
-                raise UserError(
-                    f"{path} has columns {','.join(reader.fieldnames)}, not this "
-                    "sweep's; write to another --out or delete it"
-                )
-            return list(reader)
+        text = path.read_text(encoding="utf-8")
+        if "\n" not in text and ",".join(columns).startswith(text):
+            return []  # the header of a sweep killed before its first row
+        reader = csv.DictReader(io.StringIO(text, newline=""))
+        if reader.fieldnames is None:
+            return []
+        if tuple(reader.fieldnames) != tuple(columns):
+            raise UserError(
+                f"{path} has columns {','.join(reader.fieldnames)}, not this "
+                "sweep's; write to another --out or delete it"
+            )
+        rows = list(reader)
     except (UnicodeDecodeError, csv.Error):
         raise UserError(f"{path} is not a sweep CSV; write to another --out or delete it") from None
+    if rows and not text.endswith("\n"):
+        if not quiet:
+            logger.warning("%s: its last row was cut off (a killed sweep?); it runs again", path)
+        rows.pop()
+    for number, row in enumerate(rows, start=2):
+        if problem := row_problem(row):
+            raise UserError(
+                f"{path} line {number} is not a row a sweep wrote ({problem}); write to "
+                "another --out or delete that line"
+            )
+    return rows
+
+
+def _cut_tail(path: Path) -> None:
+    """Drop what follows the last newline of ``path`` (a row cut off by a killed sweep), so
+    that rows appended next start on a line of their own."""
+    if not path.exists():
+        return
+    with path.open("rb+") as f:
+        data = f.read()
+        if data and not data.endswith(b"\n"):
+            f.truncate(data.rfind(b"\n") + 1)
 
 
 def row_key(row: Mapping[str, str]) -> tuple[str, ...]:
@@ -161,7 +227,7 @@ def columns_of(timing: bool = False) -> tuple[str, ...]:
 
 def pending(tasks: Sequence[Task], out: Path, timing: bool = False) -> list[Task]:
     """The tasks whose rows ``out`` does not hold yet (the ones ``run_sweep`` will run)."""
-    done = {row_key(r) for r in read_rows(out, columns_of(timing))}
+    done = {row_key(r) for r in read_rows(out, columns_of(timing), quiet=True)}
     return [t for t in tasks if t.key not in done]
 
 
@@ -176,8 +242,11 @@ def run_sweep(
     """Run the tasks not yet in ``out``, append each row as it finishes, then rewrite the
     CSV in task order (rows of other sweeps already in the file first); return the rows
     of ``tasks``."""
+    if scheduler is not None:
+        check_scheduler(scheduler)
     columns = columns_of(timing)
     existing = read_rows(out, columns)
+    _cut_tail(out)
     done = {row_key(r): r for r in existing}
     todo = [t for t in tasks if t.key not in done]
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -229,6 +298,20 @@ def _execute(
             futures = [pool.submit(run_task, t, timing) for t in tasks]
             for fut in as_completed(futures):
                 yield fut.result()
+
+
+_SCHEDULER = re.compile(r"^(?:(?:tcp|tls)://)?([^:/\s]+):(\d{1,5})$")
+
+
+def check_scheduler(address: str) -> None:
+    """Raise UserError naming ``--scheduler`` unless ``address`` is a dask.distributed
+    scheduler's address, ``[tcp://|tls://]HOST:PORT`` with a port in 1..65535."""
+    m = _SCHEDULER.match(address)
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise UserError(
+            f"--scheduler {address!r} is not a scheduler address; use tcp://HOST:PORT "
+            "(port 1..65535), as dask-scheduler prints it"
+        )
 
 
 def _on_dask(tasks: Sequence[Task], scheduler: str, timing: bool) -> Iterator[dict[str, str]]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -191,6 +192,15 @@ def _fleet(args: argparse.Namespace) -> Fleet:
     return Fleet(endpoints=[f"{o.kind}:{o.host}:{o.port}" for o in outs], **common)
 
 
+def _say(text: str) -> None:
+    """Print a line; once the reader of stdout has gone (``coopnav-mock | head -3``), the
+    rest goes nowhere and the vehicles fly on."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 class _Stop(Exception):
     """A stop signal arrived (SIGINT or SIGTERM)."""
 
@@ -219,18 +229,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             reason = exc.strerror or exc
             print(f"coopnav-mock: cannot open a vehicle link: {reason}.", file=sys.stderr)
             return 1
-        print(
+        _say(
             f"{args.count} {args.autopilot} mock vehicle(s) at speedup {args.speedup:g};"
             " Ctrl-C or SIGTERM stops."
         )
         for vehicle, url, mavsdk_url in zip(
             fleet.vehicles, fleet.client_urls, fleet.mavsdk_urls, strict=True
         ):
-            print(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}", flush=True)
-        print(LOOPBACK_NOTE + (" Signing on." if args.signing_key else ""), flush=True)
+            _say(f"  sysid {vehicle.sysid}: pymavlink {url}   MAVSDK {mavsdk_url}")
+        _say(LOOPBACK_NOTE + (" Signing on." if args.signing_key else ""))
         fleet.wait()
     except _Stop as stop:
-        print(f"coopnav-mock: {stop}: stopping the vehicles.", flush=True)
+        _say(f"coopnav-mock: {stop}: stopping the vehicles.")
     finally:
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, signal.SIG_IGN)  # the stop below is not interrupted again
@@ -242,7 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
-    print("coopnav-mock: stopped.", flush=True)
+    _say("coopnav-mock: stopped.")
     return 0
 
 

@@ -58,6 +58,8 @@ class EndpointSpec:
             raise ValueError(
                 f"Endpoint {text!r} is not udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT."
             )
+        if not 1 <= int(parts[2]) <= 65535:
+            raise ValueError(f"Endpoint {text!r} names port {parts[2]}; ports are 1..65535.")
         return cls(parts[0], parts[1], int(parts[2]))
 
 

@@ -21,7 +21,7 @@ from coopnav_mav.config import (
 from coopnav_mav.errors import UserError
 from coopnav_mav.generate import GeneratedMap
 from coopnav_mav.grid import Coord, GridMap, KnownMap
-from coopnav_mav.outputs import writing
+from coopnav_mav.outputs import refuse_overwrite, writing
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 
 MISSION_FLAGS = ("radius", "free_space_threshold", "graph", "planner")
@@ -51,10 +51,12 @@ FLAG_RANGES: dict[str, Range] = {
     "max_steps": _range_of(MissionConfig, "max_steps"),
     "speedup": _range_of(GroundStationConfig, "speedup"),
     "gcs_sysid": _range_of(GroundStationConfig, "gcs_sysid"),
+    "timeout": _range_of(GroundStationConfig, "heartbeat_timeout_s"),
     "jobs": Range(1, 256, integer=True),
 }
-"""Numeric flags (by argparse dest) and the range of the config field each overrides (or,
-for ``--jobs``, its own: worker processes are forked up front)."""
+"""Numeric flags (by argparse dest) and the range of the config field each overrides
+(``signing setup --timeout`` waits for heartbeats, as ``heartbeat_timeout_s`` does), or,
+for ``--jobs``, its own: worker processes are forked up front."""
 
 
 def flag_name(dest: str) -> str:
@@ -74,9 +76,51 @@ URL_FLAGS = ("low", "high")
 """Flags (by argparse dest) holding a vehicle's connection URL."""
 
 
+INPUT_FILES = {
+    "config": "the config CONFIG",
+    "configs": "the config",
+    "source": "the map SOURCE",
+    "scen": "the --scen file",
+    "key": "the --key file",
+    "current_key": "the --current-key file",
+    "signing_key": "the --signing-key file",
+}
+"""Arguments (by argparse dest) naming files a command reads, and how a message names each."""
+INPUT_FOLDERS = {"run_dir": (".jsonl", ".tlog"), "configs": (".toml",)}
+"""Arguments naming folders a command reads, and the suffixes of the files it reads there."""
+OUTPUT_FLAGS = ("out", "plot", "kml", "geojson", "plan", "animate")
+"""Flags (by dest) naming a file a command writes (``generate``'s ``--out`` folder too)."""
+
+
+def _paths(value: object) -> list[Path]:
+    """The paths an argument holds (one, or a list of them; none if not given)."""
+    values = value if isinstance(value, list) else [value]
+    return [Path(v) for v in values if isinstance(v, str | Path)]
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """No output flag may name a file the command reads (``refuse_overwrite``)."""
+    outputs = {flag_name(d): p for d in OUTPUT_FLAGS for p in _paths(getattr(args, d, None))}
+    if not outputs:
+        return
+    inputs = {
+        f"{label} {p}" if dest == "configs" else label: p
+        for dest, label in INPUT_FILES.items()
+        for p in _paths(getattr(args, dest, None))
+    }
+    folders = {
+        "the folder" if dest == "configs" else dest.upper(): (p, suffixes)
+        for dest, suffixes in INPUT_FOLDERS.items()
+        for p in _paths(getattr(args, dest, None))
+        if p.is_dir()
+    }
+    refuse_overwrite(outputs, inputs, folders)
+
+
 def check_flags(args: argparse.Namespace) -> None:
-    """Every numeric and URL flag given, before a command reads any file. Flags holding
-    text (a sweep's comma-separated lists) are checked value by value where parsed."""
+    """Every numeric and URL flag given, and that no output replaces an input, before a
+    command reads any file. Flags holding text (a sweep's comma-separated lists) are
+    checked value by value where parsed."""
     for dest in FLAG_RANGES:
         value = getattr(args, dest, None)
         if isinstance(value, int | float):
@@ -84,6 +128,7 @@ def check_flags(args: argparse.Namespace) -> None:
     for dest in URL_FLAGS:
         if (url := getattr(args, dest, None)) is not None:
             check_url(url, f"--{dest}")
+    check_outputs(args)
 
 
 def with_flags(config: MissionConfig, source: object, **changes: object) -> MissionConfig:
