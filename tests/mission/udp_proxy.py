@@ -4,25 +4,25 @@ same way. Deterministic loss (this frame, once) where the mocks' own loss is ran
 
 from __future__ import annotations
 
-import selectors
 import socket
-import threading
 from collections.abc import Callable
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from mock_vehicles import free_udp_port_block
+from mock_vehicles.radio import Relay
 
 Drop = Callable[[Any], bool]
 """Whether to lose a datagram holding this message (sent by the vehicle)."""
 
 
-class UdpRelay:
+class UdpRelay(Relay):
     """Relay ``vehicle -> 127.0.0.1:port`` to ``ground_url``'s port; frames from the vehicle
     for which ``drop(message)`` is true are lost (the whole datagram)."""
 
     def __init__(self, ground_port: int, drop: Drop) -> None:
+        super().__init__("udp-relay")
         self.port = free_udp_port_block(1)
         self.dropped: list[Any] = []
         self._ground = ("127.0.0.1", ground_port)
@@ -34,36 +34,26 @@ class UdpRelay:
         self._to_ground = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._to_ground.bind(("127.0.0.1", 0))
         self._vehicle: tuple[str, int] | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="udp-relay", daemon=True)
 
-    def __enter__(self) -> UdpRelay:
-        self._thread.start()
-        return self
+    def ends(self) -> list[Any]:
+        return [self._from_vehicle, self._to_ground]
 
-    def __exit__(self, *_: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5.0)
+    def on_readable(self, end: Any) -> None:
+        data, addr = end.recvfrom(65535)
+        if end is self._from_vehicle:
+            self._vehicle = addr
+            messages = self._parser.parse_buffer(data) or []
+            lost = [m for m in messages if self._drop(m)]
+            if lost:
+                self.dropped += lost
+                return
+            self._to_ground.sendto(data, self._ground)
+        elif self._vehicle is not None:
+            self._from_vehicle.sendto(data, self._vehicle)
+
+    def close(self) -> None:
         self._from_vehicle.close()
         self._to_ground.close()
-
-    def _run(self) -> None:
-        with selectors.DefaultSelector() as sel:
-            sel.register(self._from_vehicle, selectors.EVENT_READ)
-            sel.register(self._to_ground, selectors.EVENT_READ)
-            while not self._stop.is_set():
-                for key, _ in sel.select(0.05):
-                    data, addr = key.fileobj.recvfrom(65535)  # type: ignore[union-attr]
-                    if key.fileobj is self._from_vehicle:
-                        self._vehicle = addr
-                        messages = self._parser.parse_buffer(data) or []
-                        lost = [m for m in messages if self._drop(m)]
-                        if lost:
-                            self.dropped += lost
-                            continue
-                        self._to_ground.sendto(data, self._ground)
-                    elif self._vehicle is not None:
-                        self._from_vehicle.sendto(data, self._vehicle)
 
 
 def first_ack_of(command: int) -> Drop:
