@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import io
+import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -28,6 +29,8 @@ from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
 
 FAST = "\n[ground_station]\nheartbeat_timeout_s = 0.2\npreflight_timeout_s = 0.5\n"
+EXAMPLES = "COOPNAV_PROPERTY_EXAMPLES"
+"""Set it (say to 200) to search longer than the suite's 12 examples a command."""
 SECONDS_PER_CALL = 20.0
 """A command that takes longer than this hangs (the slowest legitimate call here is a
 sweep or a GIF of an 8 x 6 map: about a second)."""
@@ -299,7 +302,7 @@ def read_by(argv: list[str], ws: Workspace) -> list[Path]:
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 @settings(
-    max_examples=12,
+    max_examples=int(os.environ.get(EXAMPLES, "12")),
     deadline=None,
     phases=[Phase.explicit, Phase.generate],
     database=None,

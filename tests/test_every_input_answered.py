@@ -20,6 +20,7 @@ from test_inputs import refused
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
+from mock_vehicles import free_udp_port_block
 from mock_vehicles.cli import main as mock_main
 
 MOCK_CLI = Path(sys.executable).parent / "coopnav-mock"
@@ -122,7 +123,7 @@ def test_the_mock_cli_flies_on_when_its_reader_leaves():
     """``coopnav-mock | head -3``: the reader closes the pipe; no BrokenPipeError, and the
     mocks stop cleanly on SIGINT."""
     read, write_end = os.pipe()
-    port = 20000 + os.getpid() % 10000
+    port = free_udp_port_block(2)
     with subprocess.Popen(
         [str(MOCK_CLI), "--out", f"udpout:127.0.0.1:{port}"],
         stdout=write_end,
@@ -132,7 +133,8 @@ def test_the_mock_cli_flies_on_when_its_reader_leaves():
         os.close(write_end)
         with os.fdopen(read) as reader:
             assert reader.readline().startswith("2 px4 mock vehicle(s)")
-        time.sleep(0.3)  # the remaining lines meet a closed pipe
+        # Whichever line comes next (the URLs, or the one saying it stops) meets a closed
+        # pipe; the signal handlers are in place, since the first line was printed.
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0 and err == ""
