@@ -44,6 +44,8 @@ BAD = st.one_of(
     st.text(st.characters(blacklist_categories=["Cs"]), max_size=12),
 )
 """Values a careless user types: numbers out of range, not numbers, odd text."""
+LONG = "n" * 300
+"""A file name longer than the OS takes (ENAMETOOLONG)."""
 URLS = st.sampled_from(
     [
         "udpin:127.0.0.1:1",
@@ -104,7 +106,7 @@ class Workspace:
                 self.run,
                 r,
             )
-        ] + ["/proc/version", ""]
+        ] + ["/proc/version", "", LONG + ".png", str(r / LONG / "x.csv")]
 
 
 def mutations() -> st.SearchStrategy[str]:
@@ -156,7 +158,9 @@ def flags(draw: st.DrawFn, options: dict[str, st.SearchStrategy[str] | None]) ->
 
 
 def config(draw: st.DrawFn, ws: Workspace) -> str:
-    return draw(st.sampled_from([str(ws.good), str(ws.bad), str(ws.image), str(ws.run), "nope"]))
+    return draw(
+        st.sampled_from([str(ws.good), str(ws.bad), str(ws.image), str(ws.run), "nope", LONG])
+    )
 
 
 def mission_flags(ws: Workspace) -> dict[str, st.SearchStrategy[str] | None]:

@@ -140,6 +140,22 @@ def test_the_mock_cli_flies_on_when_its_reader_leaves():
     assert proc.returncode == 0 and err == ""
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sim", "n" * 300 + ".toml"],
+        ["report", "n" * 300],
+        ["sweep", "CFG", "--radius", "3", "--out", "n" * 300 + ".csv"],
+        ["plot", "CFG", "--out", "n" * 300 + ".png"],
+        ["generate", "simple", "--seed", "1", "--out", "n" * 300],
+    ],
+)
+def test_a_path_the_os_refuses_is_one_sentence_naming_it(tmp_path, capsys, argv):
+    cfg = str(write(tmp_path, GOOD))
+    message = refused([cfg if a == "CFG" else a for a in argv], capsys)
+    assert message.endswith(": File name too long") and "n" * 300 in message
+
+
 # --- hangs and wrong outcomes ---------------------------------------------------------
 
 

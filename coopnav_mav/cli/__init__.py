@@ -1,7 +1,8 @@
 """``coopnav ...``: the command-line interface, one module per subcommand.
 
 Each command is a function over parsed arguments returning an exit status; errors a user
-can cause (``UserError``) print one sentence and exit 2, without a traceback. Only the
+can cause (``UserError``, and an ``OSError`` naming a path the OS refused) print one
+sentence and exit 2, without a traceback. Only the
 parser of the command asked for is built (``COMMANDS`` names its module), so
 ``coopnav --help`` imports no subcommand and none of the numeric or MAVLink libraries.
 """
@@ -94,3 +95,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `coopnav sim ... | head`: the reader left, nothing to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        # The OS refused a path the user named (too long, a loop of links, a file where a
+        # folder must be, no permission) where the command first touched it: one sentence.
+        print(f"coopnav: error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
