@@ -290,16 +290,18 @@ COMMANDS: dict[str, Argv] = {
 
 
 def read_by(argv: list[str], ws: Workspace) -> list[Path]:
-    """The workspace files ``argv`` has the command read: every file named other than as
-    an output flag's value, and every file in a folder so named."""
+    """The workspace files ``argv`` has the command read: every file of the workspace named
+    other than as an output flag's value, and every file in a folder so named."""
     outputs = {"--out", "--plot", "--kml", "--geojson", "--plan", "--animate", "--log-dir"}
     named = [Path(a) for i, a in enumerate(argv) if i == 0 or argv[i - 1] not in outputs]
     found: list[Path] = []
     for p in named:
         with contextlib.suppress(OSError):  # a name too long, say: not a file
+            if not p.is_absolute() or ws.root not in p.parents:
+                continue  # not a workspace file (a flag's value, "", the workspace itself)
             if p.is_file():
                 found.append(p)
-            elif p.is_dir() and p != ws.root:
+            elif p.is_dir():
                 found += [f for f in p.rglob("*") if f.is_file()]
     return found
 

@@ -156,6 +156,32 @@ def test_a_path_the_os_refuses_is_one_sentence_naming_it(tmp_path, capsys, argv)
     assert message.endswith(": File name too long") and "n" * 300 in message
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["generate", "simple", "--seed", "1", "--out", ""],
+        ["sweep", "CFG", "--radius", "3", "--out", " "],
+        ["plot", "CFG", "--out", ""],
+        ["report", "RUN", "--kml", ""],
+        ["import", "CFG", "--out", ""],
+    ],
+)
+def test_an_empty_output_flag_is_refused_not_taken_for_the_current_folder(
+    tmp_path, capsys, monkeypatch, argv
+):
+    monkeypatch.chdir(tmp_path)  # where an empty --out would have written
+    cfg = str(write(tmp_path, GOOD))
+    with pytest.raises(SystemExit) as exit_:
+        main([{"CFG": cfg, "RUN": str(tmp_path)}.get(a, a) for a in argv])
+    assert exit_.value.code == 2
+    assert (
+        capsys.readouterr()
+        .err.splitlines()[-1]
+        .endswith(": is empty; name a file (or a folder) to write")
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.toml"]
+
+
 # --- hangs and wrong outcomes ---------------------------------------------------------
 
 

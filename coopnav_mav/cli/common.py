@@ -174,6 +174,14 @@ def render(grid: GridMap, known: KnownMap | None, marks: dict[Coord, str]) -> st
     return "\n".join(lines)
 
 
+def output_path(text: str) -> Path:
+    """The type of every output flag: a path, never an empty one (an unset shell variable,
+    ``--out "$DIR"``, would otherwise write into the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("is empty; name a file (or a folder) to write")
+    return Path(text)
+
+
 def parse_cell(text: str) -> Coord:
     """``X,Y`` -> (x, y)."""
     try:

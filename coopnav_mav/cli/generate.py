@@ -4,9 +4,8 @@ written as mission config files."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from coopnav_mav.cli.common import save_maps
+from coopnav_mav.cli.common import output_path, save_maps
 from coopnav_mav.errors import UserError
 from coopnav_mav.generate import FAMILIES, SPLITS, family_maps, generate_maps
 
@@ -36,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
             default=DEFAULT_SIZES[kind],
             help=f"map width = height (default {DEFAULT_SIZES[kind]})",
         )
-        k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
+        k.add_argument("--out", type=output_path, required=True, help="folder for the TOML files")
         if kind == "rects":
             k.add_argument(
                 "--density", type=float, default=0.2, help="obstacle cover fraction (default 0.2)"
@@ -66,7 +65,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     k.add_argument("name", choices=list(FAMILIES), help="the family")
     k.add_argument("--split", choices=SPLITS, required=True, help="which seeds")
-    k.add_argument("--out", type=Path, required=True, help="folder for the TOML files")
+    k.add_argument("--out", type=output_path, required=True, help="folder for the TOML files")
     k.set_defaults(func=cmd_family)
 
 

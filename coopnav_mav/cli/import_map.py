@@ -4,9 +4,8 @@ MovingAI ``.map`` (+ ``.scen``); the reading is ``coopnav_mav.importers``."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from coopnav_mav.cli.common import parse_cell, save_maps
+from coopnav_mav.cli.common import output_path, parse_cell, save_maps
 from coopnav_mav.importers import (
     DEFAULT_SCENARIOS,
     DEFAULT_THRESHOLD,
@@ -21,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", help="occupancy image (PNG, ...) or MovingAI .map file")
     p.add_argument(
         "--out",
-        type=Path,
+        type=output_path,
         required=True,
         metavar="PATH",
         help="the config file (a folder with --scen)",

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from coopnav_mav.cli.common import add_mission_options, mission_config, parse_radii
+from coopnav_mav.cli.common import add_mission_options, mission_config, output_path, parse_radii
 from coopnav_mav.errors import UserError
 from coopnav_mav.outputs import output_file
 
@@ -26,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--step", type=int, help="planning step drawn in the step panels (default 0)")
     p.add_argument(
         "--out",
-        type=Path,
+        type=output_path,
         help="write the picture here (PNG, or the format the suffix names: PDF, "
         "SVG, JPEG, ...); when neither --out nor --animate "
         "is given: <config stem>_r<R>.png in the current folder "
@@ -34,7 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "with --compare R1,R2)",
     )
     p.add_argument(
-        "--animate", type=Path, metavar="OUT.gif", help="also write a GIF of the whole mission"
+        "--animate",
+        type=output_path,
+        metavar="OUT.gif",
+        help="also write a GIF of the whole mission",
     )
     p.set_defaults(func=cmd_plot)
 

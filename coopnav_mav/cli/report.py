@@ -4,17 +4,32 @@ from __future__ import annotations
 
 import argparse
 
-from coopnav_mav.cli.common import print_json
+from coopnav_mav.cli.common import output_path, print_json
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav report``."""
     p.add_argument("run_dir", help="a run directory written by coopnav run")
-    p.add_argument("--plot", metavar="PNG", help="draw the true map, known map, POIs and path")
-    p.add_argument("--kml", metavar="FILE", help="write the flown mission as KML (Google Earth)")
-    p.add_argument("--geojson", metavar="FILE", help="write the flown mission as GeoJSON")
     p.add_argument(
-        "--plan", metavar="FILE", help="write the flown path and fence as a QGroundControl .plan"
+        "--plot",
+        type=output_path,
+        metavar="PNG",
+        help="draw the true map, known map, POIs and path",
+    )
+    p.add_argument(
+        "--kml",
+        type=output_path,
+        metavar="FILE",
+        help="write the flown mission as KML (Google Earth)",
+    )
+    p.add_argument(
+        "--geojson", type=output_path, metavar="FILE", help="write the flown mission as GeoJSON"
+    )
+    p.add_argument(
+        "--plan",
+        type=output_path,
+        metavar="FILE",
+        help="write the flown path and fence as a QGroundControl .plan",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_report)

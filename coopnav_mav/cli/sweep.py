@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from coopnav_mav.cli.common import FLAG_RANGES, check_flag, parse_radii
+from coopnav_mav.cli.common import FLAG_RANGES, check_flag, output_path, parse_radii
 from coopnav_mav.errors import UserError
 from coopnav_mav.outputs import output_file, writing
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
@@ -55,10 +55,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="tcp://HOST:PORT",
         help="run on this dask.distributed scheduler instead of local processes",
     )
-    p.add_argument("--out", type=Path, required=True, help="results CSV (resumed if present)")
+    p.add_argument(
+        "--out", type=output_path, required=True, help="results CSV (resumed if present)"
+    )
     p.add_argument(
         "--plot",
-        type=Path,
+        type=output_path,
         metavar="CURVES.png",
         help="also draw time vs radius per environment (PNG, or the format the suffix names)",
     )
