@@ -40,11 +40,15 @@ def test_a_mission_flies_over_serial_devices_within_a_radio_budget(
     total = 0.0
     for sysid, role in ((1, "low"), (2, "high")):
         flight = traffic(Path(summary["run_dir"]) / f"{role}.tlog", sysid)
-        # Positions at the serial rate (not the 50 Hz of a network link), no ATTITUDE (the
-        # mock streams it unasked; nothing reads it), setpoints at the serial rate.
-        assert flight.rate_hz("received", "LOCAL_POSITION_NED", speedup) == pytest.approx(
-            SERIAL_TELEMETRY_HZ[position], rel=0.25
+        # Positions at the serial rate (not the 50 Hz of a network link), counted against
+        # the vehicle's own 1 Hz heartbeat (so a busy host does not skew the figure), no
+        # ATTITUDE (the mock streams it unasked; nothing reads it), setpoints at the
+        # serial rate.
+        per_heartbeat = (
+            flight.frames[("received", "LOCAL_POSITION_NED")]
+            / flight.frames[("received", "HEARTBEAT")]
         )
+        assert per_heartbeat == pytest.approx(SERIAL_TELEMETRY_HZ[position], rel=0.2)
         assert flight.frames[("received", "ATTITUDE")] <= 2
         setpoints = flight.rate_hz("sent", "SET_POSITION_TARGET_LOCAL_NED", speedup)
         assert 2.0 < setpoints <= SERIAL_SETPOINT_HZ * 1.25
