@@ -5,6 +5,7 @@ command reads."""
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import signal
 import subprocess
@@ -76,11 +77,13 @@ def test_a_speed_the_mocks_parameter_table_refuses_names_the_field(
 ):
     extra = f'\n[world]\nspeed_m_s = 0.001\n[vehicles]\nautopilot = "{autopilot}"\n'
     cfg = with_tables(tmp_path, extra)
-    message = refused(["run", str(cfg), "--log-dir", str(tmp_path)], capsys)
+    message = refused(["run", str(cfg), "--log-dir", str(tmp_path / "runs")], capsys)
     assert message.startswith(
         f"{cfg}: [world] speed_m_s 0.001 is outside what the bundled {autopilot} mock "
         f"vehicles take: {param} is out of its range"
     )
+    (log,) = (tmp_path / "runs").glob("*/mission.jsonl")  # the run's log says why
+    assert json.loads(log.read_text().splitlines()[-1])["reason"] == message
 
 
 def test_a_config_nested_too_deeply_is_one_sentence(tmp_path, capsys):

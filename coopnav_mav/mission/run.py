@@ -393,8 +393,8 @@ def run_mission(
             exc.summary.to_summary(str(run_dir)),
             status,
         ) from None
-    except (RunError, KeyboardInterrupt) as exc:
-        reason = str(exc) if isinstance(exc, RunError) else "interrupted (Ctrl-C) before take-off"
+    except (UserError, KeyboardInterrupt) as exc:  # a config error the mocks raise, too
+        reason = str(exc) if isinstance(exc, UserError) else "interrupted (Ctrl-C) before take-off"
         failed = SummaryRecord(status="failed", reached=False, abort_reason=reason, reason=reason)
         log.write(failed)
         raise RunError(reason, failed.to_summary(str(run_dir))) from None
