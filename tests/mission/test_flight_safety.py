@@ -289,9 +289,7 @@ def test_another_ground_station_is_an_error_before_take_off_unless_allowed(
 
 # -- the step cycle and the command line ---------------------------------------------
 @pytest.mark.timeout(60)
-def test_an_unexpected_error_inside_the_step_cycle_lands_both_and_keeps_its_traceback(
-    fly, caplog
-):
+def test_an_unexpected_error_inside_the_step_cycle_lands_both_and_keeps_its_traceback(fly, caplog):
     def broken(fleet, record):
         if record.step == 2:
             raise ZeroDivisionError("a bug")
