@@ -557,8 +557,7 @@ def check_ceiling(c: MissionConfig, radius_from: str = "[mission] radius") -> No
     field or a flag) sets the high altitude. For flights only: the simulator has no
     ceiling. Compared exactly, as the mission fence compares setpoints: float rounding
     puts r = 60 of 2 m cells under a 90 degree camera at 120.00000000000001 m."""
-    from coopnav_mav.mission.frames import high_altitude
-    from coopnav_mav.mission.manager import Altitudes
+    from coopnav_mav.mission.frames import Altitudes, high_altitude
 
     v, gs = c.vehicles, c.ground_station
     ceiling = gs.max_altitude_m

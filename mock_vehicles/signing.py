@@ -11,28 +11,45 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import re
 import time
 from collections import Counter
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
-from coopnav_mav.mavlink.signing import SigningKeyError, read_key
 
 ALLOWED_UNSIGNED = frozenset({mavlink.MAVLINK_MSG_ID_RADIO_STATUS, mavlink.MAVLINK_MSG_ID_RADIO})
 """What ArduPilot takes unsigned on a keyed link: a telemetry radio's status."""
 SIGNING_EPOCH = 1420070400  # 2015-01-01 UTC
 NEW_STREAM_WINDOW = 6_000_000  # a new stream may start one minute (10 us units) behind us
+HEX_KEY = re.compile(r"[0-9a-fA-F]{64}")
 
 
 def read_key_file(path: str) -> bytes:
-    """`--signing-key FILE`: the key file format the ground station reads (one format for
-    both, so one file keys both)."""
+    """`--signing-key FILE`: the 32-byte key in FILE, written as 64 hex digits, as 32 raw
+    bytes, or else as a passphrase on its first line (SHA-256 of it, as MAVProxy's `signing
+    setup` derives it). The ground station reads the same format, so one file keys both; the
+    mocks keep their own reader so that they stay independent of coopnav_mav (a test feeds
+    both readers the same files)."""
     try:
-        return read_key(path)
-    except SigningKeyError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"signing key {path} cannot be read ({exc.strerror or exc})"
+        ) from None
+    text = data.decode("utf-8", errors="replace")
+    if HEX_KEY.fullmatch(text.strip()):
+        return bytes.fromhex(text.strip())
+    if len(data) == 32 and not text.isprintable():
+        return data
+    lines = text.strip().splitlines()
+    if not lines:
+        raise argparse.ArgumentTypeError(
+            f"signing key {path} is empty; write a passphrase or 64 hex digits in it"
+        )
+    return hashlib.sha256(lines[0].strip().encode("utf-8")).digest()
 
 
 def wall_timestamp() -> int:

@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.logs import ConfigRecord, FenceEvent, read_records
 from coopnav_mav.logs.tlog import read_tlog
-from coopnav_mav.mavlink.guard import SETPOINT_TYPES
+from coopnav_mav.mavlink.guard import SETPOINT_TYPES, setpoint_refusal
 from coopnav_mav.mavlink.link import GCS_SYSID
 from coopnav_mav.mavlink.mavsdk_vehicle import MAVSDK_SYSID
 from coopnav_mav.mavlink.signing import HEADER_LEN, SIGNATURE_LEN, STX_V2, frame_ids, is_signed
@@ -71,8 +71,8 @@ def audit_run(run_dir: Path) -> list[str]:
             values = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
             if not all(math.isfinite(v) for v in values):
                 bad.append(f"{path}: a non-finite setpoint left: {values}")
-            elif msg.type_mask & 0x7 != 0x7 and box.check(msg) is not None:
-                bad.append(f"{path}: {box.check(msg)}")
+            elif msg.type_mask & 0x7 != 0x7 and (why := setpoint_refusal(box, msg)) is not None:
+                bad.append(f"{path}: {why}")
     return bad
 
 

@@ -26,8 +26,7 @@ from coopnav_mav.config import (
     load_config,
 )
 from coopnav_mav.mavlink.urls import UrlError, normalize_url
-from coopnav_mav.mission.frames import high_altitude
-from coopnav_mav.mission.manager import Altitudes
+from coopnav_mav.mission.frames import Altitudes, high_altitude
 from coopnav_mav.planning import Weights
 
 

@@ -28,8 +28,8 @@ from typing import (
     get_type_hints,
 )
 
+from coopnav_mav.geometry import Fence
 from coopnav_mav.grid import Coord
-from coopnav_mav.mavlink.guard import Fence
 
 if TYPE_CHECKING:
     from coopnav_mav.sim import StepRecord

@@ -9,8 +9,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
-
 
 class TlogWriter:
     """Append-only .tlog file, flushed per frame, safe to share between threads."""
@@ -39,7 +37,10 @@ class TlogWriter:
 
 
 def read_tlog(path: str | Path) -> list[Any]:
-    """Every message of a .tlog, read back through pymavlink."""
+    """Every message of a .tlog, read back through pymavlink (imported here, so the records
+    and ``coopnav report`` without exports never load it)."""
+    from pymavlink import mavutil
+
     log = mavutil.mavlink_connection(str(path))
     try:
         messages = []

@@ -2,8 +2,9 @@
 
 Every position sample a vehicle sends passes :meth:`TelemetryGuard.admit` before anything
 else (the link's state, MAVSDK, the mission) sees it; every setpoint the ground station
-sends passes :meth:`Fence.check`. Both are plain functions of the message and a little
-per-vehicle state, so one rule serves the pymavlink and the MAVSDK backends alike.
+sends passes :func:`setpoint_refusal` against its vehicle's ``Fence`` (the box itself is
+pure geometry, ``coopnav_mav.geometry``). Both are plain functions of the message and a
+little per-vehicle state, so one rule serves the pymavlink and the MAVSDK backends alike.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
+from coopnav_mav.geometry import Fence, Geodetic, Ned, ned_offset
 
 POSITION_TYPES = ("LOCAL_POSITION_NED", "GLOBAL_POSITION_INT")
 SETPOINT_TYPES = ("SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT")
@@ -123,48 +124,18 @@ class TelemetryGuard:
         return None
 
 
-@dataclass(frozen=True)
-class Fence:
-    """An axis-aligned box in one vehicle's local NED frame, metres: where its setpoints may
-    point. ``down`` runs from ``-ceiling`` (highest) to ``floor`` (lowest)."""
-
-    north: tuple[float, float]
-    east: tuple[float, float]
-    down: tuple[float, float]
-
-    def contains(self, p: Ned) -> bool:
-        """Whether ``p`` is finite and inside the box."""
-        return all(
-            math.isfinite(v) and lo <= v <= hi
-            for v, (lo, hi) in ((p.north, self.north), (p.east, self.east), (p.down, self.down))
-        )
-
-    def shifted(self, by: Ned) -> Fence:
-        """The same box seen from a frame whose origin lies at ``-by`` (``p + by`` inside)."""
-        return Fence(
-            (self.north[0] + by.north, self.north[1] + by.north),
-            (self.east[0] + by.east, self.east[1] + by.east),
-            (self.down[0] + by.down, self.down[1] + by.down),
-        )
-
-    def to_json(self) -> dict[str, list[float]]:
-        """The box for the mission log."""
-        return {k: [round(v, 3) for v in getattr(self, k)] for k in ("north", "east", "down")}
-
-    def check(self, msg: Any) -> str | None:
-        """Why the setpoint ``msg`` must not be sent (None: it may). Only local-NED
-        position setpoints with finite fields inside the box pass; global setpoints are
-        never sent by the ground station."""
-        if msg.get_type() != "SET_POSITION_TARGET_LOCAL_NED":
-            return "global setpoints are not used by the ground station"
-        fields = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz, msg.afx, msg.afy, msg.afz)
-        if not all(math.isfinite(v) for v in fields):
-            return "a non-finite field"
-        if msg.type_mask & POSITION_IGNORED == POSITION_IGNORED:
-            return None  # velocity or acceleration only: finite is all a box can say
-        p = Ned(msg.x, msg.y, msg.z)
-        if not self.contains(p):
-            return (
-                f"target [{p.north:.1f}, {p.east:.1f}, {p.down:.1f}] lies outside the mission fence"
-            )
-        return None
+def setpoint_refusal(fence: Fence, msg: Any) -> str | None:
+    """Why the setpoint ``msg`` must not be sent (None: it may). Only local-NED position
+    setpoints with finite fields inside ``fence`` pass; global setpoints are never sent by
+    the ground station."""
+    if msg.get_type() != "SET_POSITION_TARGET_LOCAL_NED":
+        return "global setpoints are not used by the ground station"
+    fields = (msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz, msg.afx, msg.afy, msg.afz)
+    if not all(math.isfinite(v) for v in fields):
+        return "a non-finite field"
+    if msg.type_mask & POSITION_IGNORED == POSITION_IGNORED:
+        return None  # velocity or acceleration only: finite is all a box can say
+    p = Ned(msg.x, msg.y, msg.z)
+    if not fence.contains(p):
+        return f"target [{p.north:.1f}, {p.east:.1f}, {p.down:.1f}] lies outside the mission fence"
+    return None

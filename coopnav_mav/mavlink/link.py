@@ -21,7 +21,13 @@ from typing import Any, Protocol
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from coopnav_mav.mavlink.guard import SETPOINT_TYPES, Fence, Plausibility, TelemetryGuard
+from coopnav_mav.mavlink.guard import (
+    SETPOINT_TYPES,
+    Fence,
+    Plausibility,
+    TelemetryGuard,
+    setpoint_refusal,
+)
 from coopnav_mav.mavlink.signing import STX_V2, Signing, is_signed
 from coopnav_mav.mavlink.types import CommandResult
 from coopnav_mav.mavlink.urls import normalize_url
@@ -339,7 +345,7 @@ class MavlinkLink:
         sysid = msg.target_system
         with self._cond:
             fence = self._fences.get(sysid)
-            reason = "no mission fence is set" if fence is None else fence.check(msg)
+            reason = "no mission fence is set" if fence is None else setpoint_refusal(fence, msg)
             if reason is None:
                 return False
             state = self._states.setdefault(sysid, SystemState(sysid))

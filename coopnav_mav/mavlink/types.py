@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import Enum
 
 from pymavlink.dialects.v20 import common as mavlink
+
+from coopnav_mav.geometry import Geodetic, Ned
+from coopnav_mav.geometry import origin_from as origin_from  # the backends' import
 
 
 class CommandResult(Enum):
@@ -40,58 +42,6 @@ class LandedState(Enum):
     IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
     TAKEOFF = mavlink.MAV_LANDED_STATE_TAKEOFF
     LANDING = mavlink.MAV_LANDED_STATE_LANDING
-
-
-@dataclass(frozen=True)
-class Ned:
-    """A point in a local North-East-Down frame, metres."""
-
-    north: float
-    east: float
-    down: float
-
-    def distance(self, other: Ned) -> float:
-        """Euclidean distance in metres."""
-        return (
-            (self.north - other.north) ** 2
-            + (self.east - other.east) ** 2
-            + (self.down - other.down) ** 2
-        ) ** 0.5
-
-    def to_list(self) -> list[float]:
-        """``[north, east, down]`` rounded to the millimetre, for logs."""
-        return [round(self.north, 3), round(self.east, 3), round(self.down, 3)]
-
-
-@dataclass(frozen=True)
-class Geodetic:
-    """Latitude and longitude in degrees, altitude AMSL in metres."""
-
-    lat: float
-    lon: float
-    alt: float
-
-
-EARTH_RADIUS_M = 6_378_137.0
-
-
-def origin_from(position: Geodetic, local: Ned) -> Geodetic:
-    """Geodetic point of a local NED frame's origin, given one point known in both
-    (flat-earth, fine over a few kilometres)."""
-    lat = position.lat - math.degrees(local.north / EARTH_RADIUS_M)
-    lon = position.lon - math.degrees(
-        local.east / (EARTH_RADIUS_M * math.cos(math.radians(position.lat)))
-    )
-    return Geodetic(lat, lon, position.alt + local.down)
-
-
-def ned_offset(origin: Geodetic, point: Geodetic) -> Ned:
-    """NED position of ``point`` relative to ``origin``; the inverse of ``origin_from``."""
-    north = math.radians(point.lat - origin.lat) * EARTH_RADIUS_M
-    east = (
-        math.radians(point.lon - origin.lon) * EARTH_RADIUS_M * math.cos(math.radians(origin.lat))
-    )
-    return Ned(north, east, origin.alt - point.alt)
 
 
 @dataclass(frozen=True)

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+from coopnav_mav.geometry import Ned
 from coopnav_mav.grid import Cell, GridMap
 from coopnav_mav.logs import AutopilotFenceEvent, EventRecord, FenceEvent, FramesEvent
 from coopnav_mav.logs.tlog import read_tlog
-from coopnav_mav.mavlink.types import Ned
 from coopnav_mav.mission.frames import MissionFrame
 from coopnav_mav.mission.geo import GeoGrid, LatLon
 from coopnav_mav.mission.report import ReportError, RunLog, load_run, map_of

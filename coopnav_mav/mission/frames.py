@@ -17,11 +17,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+from coopnav_mav.geometry import Fence, Geodetic, Ned, ned_offset
 from coopnav_mav.grid import Coord
-from coopnav_mav.mavlink.guard import Fence
-from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset
 from coopnav_mav.mission.geo import GeoGrid, flat_earth_scale, rotate, unrotate
+
+if TYPE_CHECKING:
+    from coopnav_mav.config import MissionConfig
 
 DEFAULT_LOW_ALTITUDE_M = 2.0
 FENCE_FLOOR_M = 1.0
@@ -36,6 +39,25 @@ def high_altitude(
     vehicle's altitude plus the separation margin."""
     h = radius * cell_size_m / math.tan(math.radians(fov_deg) / 2)
     return max(h, low_altitude_m + separation_m)
+
+
+@dataclass(frozen=True)
+class Altitudes:
+    """The two vehicles' flight altitudes, metres above the start cell's ground."""
+
+    low: float
+    high: float
+
+    @classmethod
+    def of(cls, config: MissionConfig) -> Altitudes:
+        """Low: ``altitude_m`` or 2 m; high: ``altitude_m`` or r * s / tan(fov / 2), never
+        below the low altitude plus ``separation_m``."""
+        v, gs = config.vehicles, config.ground_station
+        low = v.low.altitude_m or DEFAULT_LOW_ALTITUDE_M
+        high = v.high.altitude_m or high_altitude(
+            config.radius, config.world.cell_size_m, v.high.fov_deg, low, gs.separation_m
+        )
+        return cls(low, max(high, low + gs.separation_m))
 
 
 def convex_hull(points: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 from geographiclib.geodesic import Geodesic
 
+from coopnav_mav.geometry import EARTH_RADIUS_M
 from coopnav_mav.grid import Coord
-from coopnav_mav.mavlink.types import EARTH_RADIUS_M
 
 WGS84 = Geodesic.WGS84
 

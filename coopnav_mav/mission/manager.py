@@ -6,7 +6,6 @@ import math
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 from coopnav_mav.config import MissionConfig
@@ -35,12 +34,7 @@ from coopnav_mav.mavlink.vehicle import (
     wait_arrival,
     wait_until,
 )
-from coopnav_mav.mission.frames import (
-    DEFAULT_LOW_ALTITUDE_M,
-    MissionFrame,
-    VehicleFrame,
-    high_altitude,
-)
+from coopnav_mav.mission.frames import Altitudes, MissionFrame, VehicleFrame
 from coopnav_mav.mission.geo import GeoGrid
 from coopnav_mav.mission.sensor import TrueMapWindow, WindowSensor
 from coopnav_mav.sim import GridMission, StepRecord
@@ -98,25 +92,6 @@ class MissionAborted(VehicleError):
 
 class LinkLost(VehicleError):
     """A vehicle's heartbeat (or believable telemetry) stayed away past the grace period."""
-
-
-@dataclass(frozen=True)
-class Altitudes:
-    """The two vehicles' flight altitudes, metres above the start cell's ground."""
-
-    low: float
-    high: float
-
-    @classmethod
-    def of(cls, config: MissionConfig) -> Altitudes:
-        """Low: ``altitude_m`` or 2 m; high: ``altitude_m`` or r * s / tan(fov / 2), never
-        below the low altitude plus ``separation_m``."""
-        v, gs = config.vehicles, config.ground_station
-        low = v.low.altitude_m or DEFAULT_LOW_ALTITUDE_M
-        high = v.high.altitude_m or high_altitude(
-            config.radius, config.world.cell_size_m, v.high.fov_deg, low, gs.separation_m
-        )
-        return cls(low, max(high, low + gs.separation_m))
 
 
 class MissionManager:

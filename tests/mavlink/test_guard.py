@@ -14,7 +14,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from coopnav_mav.mavlink import CommandResult, Ned
-from coopnav_mav.mavlink.guard import Fence, Plausibility, TelemetryGuard
+from coopnav_mav.mavlink.guard import Fence, Plausibility, TelemetryGuard, setpoint_refusal
 from coopnav_mav.mavlink.link import MavlinkLink
 from coopnav_mav.mavlink.vehicle import wait_until
 from mock_vehicles import free_udp_port_block
@@ -88,11 +88,11 @@ def test_the_jump_allowance_is_in_vehicle_time():
 
 
 def test_the_fence_passes_finite_setpoints_inside_it_only():
-    assert AREA.check(setpoint(1.0, -2.0, -5.0)) is None
-    assert "outside the mission fence" in AREA.check(setpoint(11.0, 0.0, -5.0))
-    assert "outside the mission fence" in AREA.check(setpoint(0.0, 0.0, -31.0))
-    assert AREA.check(setpoint(math.nan, 0.0, -5.0)) == "a non-finite field"
-    assert AREA.check(setpoint(0.0, math.inf, -5.0)) == "a non-finite field"
+    assert setpoint_refusal(AREA, setpoint(1.0, -2.0, -5.0)) is None
+    assert "outside the mission fence" in setpoint_refusal(AREA, setpoint(11.0, 0.0, -5.0))
+    assert "outside the mission fence" in setpoint_refusal(AREA, setpoint(0.0, 0.0, -31.0))
+    assert setpoint_refusal(AREA, setpoint(math.nan, 0.0, -5.0)) == "a non-finite field"
+    assert setpoint_refusal(AREA, setpoint(0.0, math.inf, -5.0)) == "a non-finite field"
     moved = AREA.shifted(Ned(5.0, -1.0, 0.5))
     assert (moved.north, moved.east, moved.down) == ((-5.0, 15.0), (-11.0, 9.0), (-29.5, 1.5))
 

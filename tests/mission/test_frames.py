@@ -9,9 +9,8 @@ from flying import mission
 from hypothesis import given
 from hypothesis import strategies as st
 
-from coopnav_mav.mavlink.types import Geodetic, Ned, ned_offset, origin_from
-from coopnav_mav.mission.frames import MissionFrame, high_altitude
-from coopnav_mav.mission.manager import Altitudes
+from coopnav_mav.geometry import Geodetic, Ned, ned_offset, origin_from
+from coopnav_mav.mission.frames import Altitudes, MissionFrame, high_altitude
 
 
 def test_cell_centres_follow_the_design_convention():

@@ -42,10 +42,21 @@ class Gcs:
         """Open `url` as GCS `sysid` (255 by default), component 190."""
         self.sysid = sysid
         self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190)
-        self.mav: mavlink.MAVLink = self.conn.mav
         # pymavlink's connection encodes MAVLink 1 (no extension fields such as mission_type);
         # messages that need them are packed here as MAVLink 2 (see `send2`).
         self.mav2 = mavlink.MAVLink(None, sysid, 190)
+
+    @property
+    def mav(self) -> mavlink.MAVLink:
+        """The connection's encoder: pymavlink replaces it when the connection turns to
+        MAVLink 2 (on the first v2 frame it reads, or in `sign`)."""
+        return self.conn.mav
+
+    def sign(self, key: bytes, link_id: int = 1) -> None:
+        """Sign every frame from now on with `key`: MAVLink 2 first (only it is signed), as
+        a connection of a process that has not read a v2 frame yet still encodes MAVLink 1."""
+        self.conn.auto_mavlink_version(bytes([mavlink.PROTOCOL_MARKER_V2]))
+        self.conn.setup_signing(key, sign_outgoing=True, link_id=link_id)
 
     def send2(self, msg: Any) -> None:
         """Send a message built with `self.mav2` (`..._encode`) as a MAVLink 2 frame."""

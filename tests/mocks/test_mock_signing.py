@@ -5,6 +5,7 @@ and the attacker are pymavlink ground stations on real sockets."""
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import socket
 
@@ -12,10 +13,11 @@ import pytest
 from mockgcs import wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from coopnav_mav.mavlink.signing import SigningKeyError, read_key
 from mock_vehicles import free_udp_port_block
 from mock_vehicles.cli import main as mock_main
 from mock_vehicles.links import MAX_PEERS, EndpointSpec, UdpEndpoint
-from mock_vehicles.signing import wall_timestamp
+from mock_vehicles.signing import read_key_file, wall_timestamp
 
 KEY = hashlib.sha256(b"owner's passphrase").digest()
 OTHER = hashlib.sha256(b"attacker's guess").digest()
@@ -39,7 +41,7 @@ def setup(make_fleet, gcs_factory):
         )
         owner = gcs_factory(fleet.client_urls[0])
         if keyed:
-            owner.conn.setup_signing(KEY, sign_outgoing=True, link_id=1)
+            owner.sign(KEY)
         owner.heartbeat(1)
         attacker = gcs_factory(fleet.client_urls[0])
         return fleet, fleet.vehicles[0], fleet.signing[0], owner, attacker
@@ -108,7 +110,7 @@ def test_replayed_arm_command(setup, keyed):
 def test_a_wrong_key_is_refused_and_the_owners_stream_survives_it(setup):
     _, vehicle, signing, owner, attacker = setup(True)
     arm(owner)
-    attacker.conn.setup_signing(OTHER, sign_outgoing=True, link_id=1)
+    attacker.sign(OTHER)
     attacker.mav.signing.timestamp = 2**48 - 100  # and try to move the owner's stream ahead
     force_disarm_send(attacker)
     wait_until(lambda: signing.rejected["bad signature"] >= 1, 5.0)
@@ -156,7 +158,7 @@ def test_setup_signing_keys_a_vehicle_for_its_lifetime_and_only_the_owner_rekeys
     _, vehicle, signing, owner, attacker = setup(False)
     owner.mav.setup_signing_send(1, 1, list(KEY), wall_timestamp())
     wait_until(lambda: signing.key == KEY, 5.0)
-    owner.conn.setup_signing(KEY, sign_outgoing=True, link_id=1)
+    owner.sign(KEY)
     assert owner.heartbeat(1).get_signed()
     attacker.mav.setup_signing_send(1, 1, list(OTHER), wall_timestamp())  # unsigned
     wait_until(lambda: signing.rejected["unsigned"] >= 1, 5.0)
@@ -183,6 +185,34 @@ def test_coopnav_mock_refuses_an_unusable_key_file_in_one_sentence(tmp_path, cap
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "is empty" in err and "Traceback" not in err
+
+
+KEY_FILES = {
+    "hex": b"00112233445566778899aabbccddeeff00112233445566778899AABBCCDDEEFF\n",
+    "raw": bytes(range(200, 232)),
+    "printable-32": b"a passphrase of exactly 32 bytes",
+    "phrase": b"  correct horse battery staple  \nsecond line\n",
+    "63-hex": b"0" * 63,
+    "spaced-hex": b"00 11 22 33 44 55 66 77 88 99 aa bb cc dd ee ff 00 11 22 33 44 5",
+}
+
+
+@pytest.mark.parametrize("name", [*KEY_FILES, "empty", "missing"])
+def test_the_mocks_read_a_key_file_as_the_ground_station_does(tmp_path, name):
+    """The mocks keep their own key reader (they import nothing of coopnav_mav): both
+    readers take the same files to the same key and refuse the same ones."""
+    path = tmp_path / name
+    if name != "missing":
+        path.write_bytes(KEY_FILES.get(name, b" \n"))
+    try:
+        expected: bytes | None = read_key(path)
+    except SigningKeyError:
+        expected = None
+    if expected is None:
+        with pytest.raises(argparse.ArgumentTypeError, match=f"signing key .*{name}"):
+            read_key_file(str(path))
+    else:
+        assert read_key_file(str(path)) == expected
 
 
 def test_a_udpout_vehicle_binds_loopback_for_a_local_ground_station():
