@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "mission_configs"
+
+# Hypothesis: no per-example deadline anywhere (a deadline is wall time, and a busy machine
+# stretches any example past 200 ms); in CI (CI set, as .ci/run has it) the examples are
+# derandomized, so a run is reproduced by running it again, and a failure prints its blob.
+settings.register_profile("dev", deadline=None)
+settings.register_profile("ci", deadline=None, derandomize=True, print_blob=True)
+settings.load_profile(
+    os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") else "dev")
+)
 
 
 @pytest.fixture

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +11,7 @@ import pytest
 from flying import with_urls
 
 from coopnav_mav.config import MissionConfig
+from coopnav_mav.logs import MissionObserver
 from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import Fleet, free_udp_port_block
 
@@ -55,7 +56,8 @@ def fly(
     fleet_factory: Callable[..., Fleet], tmp_path: Path
 ) -> Callable[..., tuple[dict[str, Any], Fleet]]:
     """Fly ``config`` against a fresh fleet (``fleet_options`` go to ``Fleet``); the run's
-    summary and the fleet. ``progress(fleet, step_record)`` runs after every step."""
+    summary and the fleet. ``progress(fleet, step_record)`` runs after every step;
+    ``observers`` get every log record as it is written."""
 
     def run(
         config: MissionConfig,
@@ -63,6 +65,7 @@ def fly(
         backend: str = "pymavlink",
         speedup: float = 50.0,
         progress: Progress | None = None,
+        observers: Sequence[MissionObserver] = (),
         **fleet_options: Any,
     ) -> tuple[dict[str, Any], Fleet]:
         fleet = fleet_factory(config, autopilot, speedup, **fleet_options)
@@ -72,6 +75,7 @@ def fly(
             log_dir=tmp_path,
             speedup=speedup,
             progress=hook,
+            observers=observers,
         )
         return summary, fleet
 

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from coopnav_mav.config import MissionConfig, load_config
+from coopnav_mav.logs import EventRecord, FlownStepRecord, Record, VehicleSampler
+from mock_vehicles import Fleet
 
 CONFIGS = Path(__file__).resolve().parents[2] / "mission_configs" / "thesis"
 
@@ -35,3 +40,49 @@ def run_argv(
     low, high = urls
     return ["run", str(config), "--low", low, "--high", high, "--speedup", f"{speedup:g}",
             "--log-dir", str(log_dir), *flags]  # fmt: skip
+
+
+class OnEvent:
+    """A mission observer that calls ``act()`` once, the first time the ground station logs
+    ``event`` (of ``vehicle``, if given). A fault a test ends on what the ground station
+    reported lasts as long as the ground station took to see it, on the ground station's
+    own clock, however far the vehicles fall behind their speedup (a fault window in vehicle
+    time against a grace period in wall time lets load turn a short fault into a long one)."""
+
+    def __init__(self, event: str, act: Callable[[], object], vehicle: str | None = None) -> None:
+        self.event, self.vehicle, self._act = event, vehicle, act
+        self.fired = threading.Event()
+
+    def on_record(self, record: Record) -> None:
+        """Act on the first matching event (called on the mission log's writer thread)."""
+        if (
+            isinstance(record, EventRecord)
+            and record.event == self.event
+            and self.vehicle in (None, record.vehicle)
+            and not self.fired.is_set()
+        ):
+            self.fired.set()
+            self._act()
+
+    def on_vehicles(self, sample: VehicleSampler) -> None:
+        """Not used: the observer watches the log only."""
+
+
+class Blackout:
+    """The high vehicle's link cut both ways from the end of step ``step`` until the ground
+    station logs ``until`` (of ``vehicle``): a window on the ground station's clock. Pass
+    ``progress`` as the run's progress hook and ``end`` among its observers."""
+
+    def __init__(self, until: str, vehicle: str | None = None, step: int = 3) -> None:
+        self.step = step
+        self.fleets: list[Fleet] = []
+        self.end = OnEvent(until, self._end, vehicle)
+
+    def progress(self, fleet: Fleet, record: FlownStepRecord) -> None:
+        """Start the blackout after step ``step``."""
+        if record.step == self.step:
+            self.fleets.append(fleet)
+            fleet.vehicles[1].faults.blackout_for(math.inf)
+
+    def _end(self) -> None:
+        self.fleets[0].vehicles[1].faults.blackout = None

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission, run_argv, with_urls
+from flying import CONFIGS, Blackout, OnEvent, mission, run_argv, with_urls
 from pymavlink import mavutil
 from setpoint_audit import audit_run
 
@@ -62,15 +62,22 @@ def at_step(step: int, act):
 # -- telemetry ------------------------------------------------------------------------
 @pytest.mark.timeout(90)
 def test_a_short_burst_of_nan_positions_is_dropped_and_the_mission_completes(fly):
+    # The burst ends when the ground station reports the first dropped sample: well inside
+    # its 2 s telemetry timeout on its own clock, however slowly the fleet runs.
     config = mission("complex_01", 5)
+    fleets = []
 
     def burst(fleet):
+        fleets.append(fleet)
         fleet.vehicles[1].faults.nan_position = True
-        start = fleet.sim_time  # 2 s of vehicle time: 0.04 s of wall, inside the 2 s timeout
-        assert wait_until(lambda: fleet.sim_time >= start + 2.0, 10.0, period_s=0.001)
-        fleet.vehicles[1].faults.nan_position = False
 
-    summary, fleet = fly(config, progress=at_step(3, burst))
+    end = OnEvent(
+        "telemetry_rejected",
+        lambda: setattr(fleets[0].vehicles[1].faults, "nan_position", False),
+        vehicle="high",
+    )
+    summary, fleet = fly(config, progress=at_step(3, burst), observers=[end])
+    assert end.fired.is_set() and not fleet.vehicles[1].faults.nan_position
     assert summary["reached"] and summary["path"] == simulate(config).to_json()["path"]
     rejected = [e for e in summary["events"] if e["event"] == "telemetry_rejected"]
     assert rejected and rejected[0]["vehicle"] == "high"
@@ -152,9 +159,9 @@ def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(
 @pytest.mark.timeout(90)
 def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5)
-    cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(2.0 * f.speedup))
+    cut = Blackout(until="abort")  # past the grace period: back to be landed
     with pytest.raises(RunError, match="lost the high vehicle") as raised:
-        fly(config, progress=cut)
+        fly(config, progress=cut.progress, observers=[cut.end])
     summary = raised.value.summary
     assert raised.value.exit_status == EXIT_ERROR
     assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
@@ -166,7 +173,7 @@ def test_a_link_that_never_returns_is_reported_as_unknown_exit_3(fly):
     config = mission(
         "complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5, landing_timeout_s=1.5
     )
-    cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(60.0 * f.speedup))
+    cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(math.inf))
     with pytest.raises(RunError, match=r"high vehicle may still be in the air .*no link") as e:
         fly(config, progress=cut)
     assert e.value.exit_status == EXIT_AIRBORNE
@@ -187,10 +194,11 @@ def test_stray_acks_answer_nothing_and_the_mission_completes(fly, autopilot):
 
 @pytest.mark.timeout(90)
 def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_factory, tmp_path):
-    # 1 s of wall time without a link just after the high vehicle first enters OFFBOARD:
-    # PX4's offboard-loss failsafe takes it to POSCTL, a change the ground station never sees.
-    # The blackout starts once that entry's ACK is out (a step later), so no retry of the
-    # mode command is in flight to race the mock's wall-clock retry window.
+    # No link from just after the high vehicle first enters OFFBOARD until PX4's offboard-loss
+    # failsafe has taken it to POSCTL, a change the ground station never sees. The blackout
+    # starts once that entry's ACK is out (a step later), so no retry of the mode command is
+    # in flight to race the mock's wall-clock retry window; it ends on the vehicle's own
+    # failover, so it is as short as it can be on either clock.
     config = mission("simple_example", 3, step_timeout_s=8.0, link_grace_s=5.0)
     fleet = fleet_factory(config)
     high = fleet.vehicles[1]
@@ -201,7 +209,9 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
 
     def once() -> None:  # the first entry only: the next ones keep their link
         if wait_until(entered_and_acked, 30.0, period_s=0.0005):
-            high.faults.blackout_for(50.0)
+            high.faults.blackout_for(math.inf)
+            wait_until(lambda: high.mode_name != "OFFBOARD", 30.0, period_s=0.0005)
+            high.faults.blackout = None
 
     watcher = threading.Thread(target=once)
     watcher.start()

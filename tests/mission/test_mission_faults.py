@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from flying import CONFIGS, mission, run_argv, with_urls
+from flying import CONFIGS, Blackout, mission, run_argv, with_urls
 from pymavlink import mavutil
 from udp_proxy import UdpRelay, first_ack_of
 
@@ -137,21 +137,20 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
     assert last_summary(tmp_path / "runs")["status"] == "aborted"
 
 
-# A blackout of one wall second is 50 s of vehicle time at speedup 50: long enough for
-# ArduPilot's GCS failsafe (RTL) to bring the vehicle home and land it, so that personality
-# flies with the failsafe off (the ground station's own pause and resume are under test).
+# The blackout ends as soon as the ground station reports the loss (after its 0.3 s loss
+# timeout), well inside the 4 s grace period. ArduPilot flies with its GCS failsafe off: the
+# ground station's own pause and resume are under test.
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize(
     ("autopilot", "params"), [("px4", None), ("ardupilot", {"FS_GCS_ENABLE": 0})]
 )
 def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopilot, params):
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
-
-    def cut_high_link(fleet, record):
-        if record.step == 3:
-            fleet.vehicles[1].faults.blackout_for(1.0 * fleet.speedup)  # one wall second
-
-    summary, fleet = fly(config, autopilot, progress=cut_high_link, params=params)
+    cut = Blackout(until="heartbeat_lost", vehicle="high")
+    summary, fleet = fly(
+        config, autopilot, progress=cut.progress, observers=[cut.end], params=params
+    )
+    assert cut.end.fired.is_set()
     assert summary["path"] == simulate(config).to_json()["path"]
     assert ("heartbeat_lost", "high") in events(summary)
     assert ("heartbeat_back", "high") in events(summary)
@@ -161,16 +160,10 @@ def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopi
 @pytest.mark.timeout(90)
 def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, tmp_path):
     config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=1.0)
-    fleets = []
-
-    def cut_high_link(fleet, record):
-        fleets.append(fleet)
-        if record.step == 3:
-            fleet.vehicles[1].faults.blackout_for(5.0 * fleet.speedup)  # 5 x the grace period
-
+    cut = Blackout(until="abort")  # the grace period ran out: the link comes back to land
     with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):
-        fly(config, progress=cut_high_link)
-    low = fleets[0].vehicles[0]
+        fly(config, progress=cut.progress, observers=[cut.end])
+    low = cut.fleets[0].vehicles[0]
     assert low.landed and not low.armed
     summary = last_summary(tmp_path)
     assert ("abort", None) in events(summary) and ("landed", "low") in events(summary)

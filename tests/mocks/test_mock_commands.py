@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import math
 import struct
+import time
+from collections.abc import Callable
 
 import pytest
-from mockgcs import near, wait_until
+from mockgcs import Gcs, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
@@ -131,6 +133,28 @@ def test_get_message_interval(one_vehicle):
     assert interval(9999) == 0  # not available
 
 
+def stick_response(gcs: Gcs) -> Callable[[tuple[int, int, int], tuple[float, ...]], None]:
+    """`sticks(xyz, velocity)`: hold the sticks at x, y, z (MANUAL_CONTROL, resent with each
+    position read) until the vehicle reports `velocity` (NED m/s); fail after 5 s of wall
+    time with the last report. Each report is judged, not only the first after a command:
+    that one may have left the vehicle before the command reached it."""
+
+    def sticks(xyz: tuple[int, int, int], velocity: tuple[float, ...]) -> None:
+        seen: list[tuple[float, float, float]] = []
+
+        def reports() -> bool:
+            gcs.mav.manual_control_send(1, *xyz, 0, 0)
+            m = gcs.recv("LOCAL_POSITION_NED", 1)
+            seen.append((m.vx, m.vy, m.vz))
+            return seen[-1] == pytest.approx(velocity, abs=1e-4)
+
+        deadline = time.monotonic() + 5.0
+        while not reports():
+            assert time.monotonic() < deadline, f"sticks {xyz}: reported {seen[-1]}, not {velocity}"
+
+    return sticks
+
+
 @pytest.mark.parametrize(
     ("autopilot", "stick_mode", "speed"),
     [("px4", "POSCTL", 10.0), ("ardupilot", "LOITER", 12.5), ("ardupilot", "POSHOLD", 12.5)],
@@ -145,16 +169,9 @@ def test_manual_control_moves_the_vehicle_in_its_stick_mode(
         gcs.recv("ATTITUDE", 1)
         assert vehicle.velocity_ned == (0.0, 0.0, 0.0)
     assert gcs.set_mode(1, autopilot, stick_mode) == ACCEPTED
-
-    def sticks(x: int, y: int, z: int) -> object:
-        gcs.mav.manual_control_send(1, x, y, z, 0, 0)
-        return gcs.recv("LOCAL_POSITION_NED", 1)
-
-    wait_until(lambda: sticks(500, -1000, 500).vx > 0, 5)
-    m = sticks(500, -1000, 500)  # half forward (north at heading 0), full left (west)
-    assert (m.vx, m.vy, m.vz) == pytest.approx((speed / 2, -speed, 0.0), abs=1e-4)
-    m = sticks(0, 0, 1000)  # full throttle: climb
-    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, -vehicle.params.get("speed_up")))
+    sticks = stick_response(gcs)
+    sticks((500, -1000, 500), (speed / 2, -speed, 0.0))  # half forward (north), full left
+    sticks((0, 0, 1000), (0.0, 0.0, -vehicle.params.get("speed_up")))  # full throttle: climb
     wait_until(lambda: vehicle.velocity_ned == (0.0, 0.0, 0.0), 5)  # sticks stopped: it holds
     held, since = vehicle.position_ned, vehicle.sim_time
     wait_until(lambda: vehicle.sim_time > since + 1.0, 5)
@@ -166,17 +183,9 @@ def test_altitude_modes_take_only_the_throttle_stick(one_vehicle, autopilot, mod
     _, vehicle, gcs = one_vehicle(autopilot=autopilot, speedup=5.0)
     _airborne(gcs, vehicle, autopilot)
     assert gcs.set_mode(1, autopilot, mode) == ACCEPTED
-
-    def sticks(x: int, y: int, z: int) -> object:
-        gcs.mav.manual_control_send(1, x, y, z, 0, 0)
-        return gcs.recv("LOCAL_POSITION_NED", 1)
-
-    up = vehicle.params.get("speed_up")
-    wait_until(lambda: sticks(1000, 1000, 1000).vz < 0, 5)
-    m = sticks(1000, 1000, 1000)  # full forward, right and throttle: only the climb
-    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, -up))
-    m = sticks(1000, 0, 0)  # throttle down: descend, still no horizontal motion
-    assert (m.vx, m.vy, m.vz) == pytest.approx((0.0, 0.0, vehicle.params.get("speed_down")))
+    sticks = stick_response(gcs)
+    sticks((1000, 1000, 1000), (0.0, 0.0, -vehicle.params.get("speed_up")))  # only the climb
+    sticks((1000, 0, 0), (0.0, 0.0, vehicle.params.get("speed_down")))  # descend, no drift
     assert vehicle.position_ned[:2] == pytest.approx((0.0, 0.0))
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import asyncio
 import math
+from collections.abc import Awaitable, Callable
+from typing import Any
 
 import pytest
 from mavsdk.asyncio.plugins.calibration import CalibrationAsync
@@ -129,40 +131,59 @@ async def _progress(stream) -> tuple[list[float], list[str]]:
     return progress, texts
 
 
-def test_px4_calibrations_over_mavsdk(make_fleet):
-    fleet = make_fleet(1, autopilot="px4", speedup=20.0)
-    vehicle = fleet.vehicles[0]
+def _after_a_gyro_calibration(
+    make_fleet, speedup: float, then: Callable[[CalibrationAsync, Any], Awaitable[None]]
+) -> None:
+    """Calibrate a PX4 mock's gyro over MAVSDK (its progress checked), then
+    `await then(calibration, vehicle)` on the same connection."""
+    fleet = make_fleet(1, autopilot="px4", speedup=speedup)
 
     async def run() -> None:
         async with first_vehicle(fleet) as system:
             calibration = CalibrationAsync(system)
             progress, _ = await _progress(calibration.calibrate_gyro())
             assert progress == pytest.approx([0.0, *(k / 10 for k in range(11))])  # started, 0-100
-            with pytest.raises(CalibrationError) as busy:  # commander's worker still busy
-                async for _ in calibration.calibrate_accelerometer():
-                    pass
-            assert busy.value.result == CalibrationResult.COMMAND_DENIED
-            await until(lambda: not vehicle.calibrating, 5)
-
-            progress, texts = await _progress(calibration.calibrate_accelerometer())
-            assert progress == pytest.approx([0.0, 0.17, 0.34, 0.51, 0.68, 0.85])
-            detected = [t.split()[0] for t in texts if t.endswith("orientation detected")]
-            assert detected == [
-                s for s in ("down", "back", "front", "left", "right", "up") for _ in range(2)
-            ]
-            assert texts[0] == "pending: back front left right up down"
-            assert "progress <102>" in texts  # PX4's 17 % x 6, beyond MAVSDK's 0-100
-            await until(lambda: not vehicle.calibrating, 5)
-
-            progress, texts = await _progress(calibration.calibrate_magnetometer())
-            assert progress == sorted(progress) and progress[-1] == 1.0
-            assert texts.count("Rotate vehicle") == 6
-            await until(lambda: not vehicle.calibrating, 5)
-
-            progress, _ = await _progress(calibration.calibrate_level_horizon())
-            assert progress == pytest.approx([0.0, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
+            await then(calibration, fleet.vehicles[0])
 
     asyncio.run(run())
+
+
+def test_px4_is_busy_just_after_a_calibration_over_mavsdk(make_fleet):
+    # PX4's worker stays busy 0.6 s of vehicle time after a calibration ends, and MAVSDK must
+    # ask again within it. At speedup 1 that window is 0.6 s of wall time too, the clock on
+    # which MAVSDK answers (at speedup 20 it was 30 ms, which a busy machine overruns).
+    async def again(calibration: CalibrationAsync, vehicle: Any) -> None:
+        with pytest.raises(CalibrationError) as busy:  # commander's worker still busy
+            async for _ in calibration.calibrate_accelerometer():
+                pass
+        assert busy.value.result == CalibrationResult.COMMAND_DENIED
+        await until(lambda: not vehicle.calibrating, 5)
+
+    _after_a_gyro_calibration(make_fleet, 1.0, again)
+
+
+def test_px4_calibrations_over_mavsdk(make_fleet):
+    async def the_others(calibration: CalibrationAsync, vehicle: Any) -> None:
+        await until(lambda: not vehicle.calibrating, 5)
+        progress, texts = await _progress(calibration.calibrate_accelerometer())
+        assert progress == pytest.approx([0.0, 0.17, 0.34, 0.51, 0.68, 0.85])
+        detected = [t.split()[0] for t in texts if t.endswith("orientation detected")]
+        assert detected == [
+            s for s in ("down", "back", "front", "left", "right", "up") for _ in range(2)
+        ]
+        assert texts[0] == "pending: back front left right up down"
+        assert "progress <102>" in texts  # PX4's 17 % x 6, beyond MAVSDK's 0-100
+        await until(lambda: not vehicle.calibrating, 5)
+
+        progress, texts = await _progress(calibration.calibrate_magnetometer())
+        assert progress == sorted(progress) and progress[-1] == 1.0
+        assert texts.count("Rotate vehicle") == 6
+        await until(lambda: not vehicle.calibrating, 5)
+
+        progress, _ = await _progress(calibration.calibrate_level_horizon())
+        assert progress == pytest.approx([0.0, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
+
+    _after_a_gyro_calibration(make_fleet, 20.0, the_others)
 
 
 def test_px4_calibration_refused_armed_and_cancelled(one_vehicle):
