@@ -13,6 +13,7 @@ import select
 import socket
 import threading
 import time
+import traceback
 from collections import deque
 from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
@@ -108,6 +109,8 @@ class SystemState:
     signing_reason: str | None = None
     """Frames from it without a signature, with a bad, replayed or stale one (dropped when
     signatures are required), and what was wrong with the last of them."""
+    internal_error: str | None = None
+    """The last bug met handling its frames or its setpoint stream (a sentence)."""
 
     def heartbeat_age(self) -> float:
         """Seconds since the last heartbeat (infinite if none yet)."""
@@ -133,6 +136,11 @@ def _log_bad_data(url: str, msg: Message, address: tuple[str, int] | None = None
         came,
         getattr(msg, "reason", "bad data"),
     )
+
+
+def _describe(exc: BaseException) -> str:
+    """``ValueError: what it says`` (the type alone when it says nothing)."""
+    return f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
 
 
 def _is_vehicle_heartbeat(msg: Message) -> bool:
@@ -200,6 +208,10 @@ class MavlinkLink:
         self._threads: list[threading.Thread] = []
         self._parser = mavlink2.MAVLink(None, srcSystem=gcs_sysid, srcComponent=GCS_COMPID)
         self._parser.robust_parsing = True
+        self.thread_failure: str | None = None
+        """Why a thread of the link stopped (a bug), once one did: the link then reads or
+        sends no more, which is not the vehicle's link being lost."""
+        self._errors_logged: set[tuple[str, str]] = set()
 
     # -- life cycle -------------------------------------------------------------------
     def open(self) -> MavlinkLink:
@@ -214,11 +226,53 @@ class MavlinkLink:
         )
         if self.signing is not None:  # MAVLink 2 from the first frame: only it is signed
             self._conn.auto_mavlink_version(bytes([STX_V2]))
-        for target in (self._read_loop, self._tick_loop):
-            thread = threading.Thread(target=target, name=f"mavlink-{target.__name__}", daemon=True)
+        for name, loop in (("reader", self._read_loop), ("ticker", self._tick_loop)):
+            thread = threading.Thread(
+                target=self._run_guarded, args=(name, loop), name=f"mavlink-{name}", daemon=True
+            )
             thread.start()
             self._threads.append(thread)
         return self
+
+    # -- bugs inside the link's threads -----------------------------------------------
+    def _run_guarded(self, name: str, loop: Callable[[], None]) -> None:
+        """Run one of the link's threads; if it dies of a bug, log its traceback and keep
+        what happened as ``thread_failure`` (so it is reported as an internal error, not as
+        a vehicle that stopped talking)."""
+        try:
+            loop()
+        except Exception as exc:
+            failure = f"internal error: the link's {name} thread stopped ({_describe(exc)})"
+            logger.error("%s: %s", self.url, failure, exc_info=exc)
+            with self._cond:
+                self.thread_failure = failure
+                self._cond.notify_all()
+
+    def _internal_error(self, thread: str, sysid: int, exc: Exception) -> None:
+        """A bug while handling one frame of, or one setpoint to, ``sysid``: kept on its
+        state; its traceback logged the first time (per thread and kind of error), later
+        ones (the same error at the same place) at debug level. The thread goes on with the
+        next frame or tick."""
+        what = f"internal error in the link's {thread} thread: {_describe(exc)}"
+        frames = traceback.extract_tb(exc.__traceback__)
+        where = f"{frames[-1].filename}:{frames[-1].lineno}" if frames else ""
+        key = (thread, f"{type(exc).__qualname__} at {where}")
+        with self._cond:
+            self._states.setdefault(sysid, SystemState(sysid)).internal_error = what
+            first = key not in self._errors_logged
+            self._errors_logged.add(key)
+        if first:
+            logger.error("%s: sysid %d: %s", self.url, sysid, what, exc_info=exc)
+        else:
+            logger.debug("%s: sysid %d: %s (again)", self.url, sysid, what)
+
+    def internal_error(self, sysid: int) -> str | None:
+        """The bug that keeps the link from serving ``sysid``, as a sentence (None: none
+        seen): a thread of the link that stopped, else the last error handling its frames
+        or its setpoint stream."""
+        with self._cond:
+            state = self._states.get(sysid)
+            return self.thread_failure or (state.internal_error if state else None)
 
     def close(self) -> None:
         """Stop the threads and close the socket (idempotent)."""
@@ -523,7 +577,7 @@ class MavlinkLink:
             if msg.get_type() == "BAD_DATA":
                 _log_bad_data(self.url, msg)
                 continue
-            self._on_message(msg)
+            self._on_message_guarded(msg)
 
     def _read_datagrams(self) -> None:
         """The ``udpin`` reader: each frame with the address its datagram came from (which
@@ -544,7 +598,15 @@ class MavlinkLink:
                     _log_bad_data(self.url, msg, address)
                     continue
                 conn.post_message(msg)
-                self._on_message(msg, address)
+                self._on_message_guarded(msg, address)
+
+    def _on_message_guarded(self, msg: Message, address: tuple[str, int] | None = None) -> None:
+        """``_on_message``; a bug in it (or in a listener or tap it calls) is an internal
+        error of the sender's, and the reader goes on with the next frame."""
+        try:
+            self._on_message(msg, address)
+        except Exception as exc:
+            self._internal_error("reader", msg.get_srcSystem(), exc)
 
     def _on_message(self, msg: Message, address: tuple[str, int] | None = None) -> None:
         sysid = msg.get_srcSystem()
@@ -646,8 +708,11 @@ class MavlinkLink:
                     )
                 )
             with self._cond:
-                makers = list(self._streams.values())
-            for make in makers:
-                msg = make()
-                if msg is not None:
-                    self.send(msg)  # a blocked setpoint is counted on its vehicle's state
+                makers = list(self._streams.items())
+            for sysid, make in makers:
+                try:
+                    msg = make()
+                    if msg is not None:
+                        self.send(msg)  # a blocked setpoint is counted on its vehicle's state
+                except Exception as exc:  # one vehicle's stream must not stop the heartbeat
+                    self._internal_error("ticker", sysid, exc)

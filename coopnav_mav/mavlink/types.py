@@ -86,6 +86,9 @@ class LinkReport:
     signing_reason: str | None = None
     """Frames from the vehicle without a valid signature (dropped when signatures are
     required): unsigned ones, ones with a bad, replayed or stale signature, the last why."""
+    internal_error: str | None = None
+    """A bug in the link around the vehicle (``MavlinkLink.internal_error``): a link
+    thread that stopped, or an error handling the vehicle's frames or setpoints."""
 
 
 class VehicleError(RuntimeError):

@@ -3,6 +3,7 @@ GCS heartbeat, taps, and two vehicles behind one socket."""
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 
@@ -164,6 +165,60 @@ def test_a_removed_listener_is_never_called_again(connect):
     beat = link.state(1).last_heartbeat
     assert wait_until(lambda: link.state(1).last_heartbeat > beat, 5.0)  # frames flow on
     assert late_calls == []
+
+
+@pytest.mark.timeout(30)
+def test_a_bug_handling_a_frame_is_an_internal_error_and_the_reader_goes_on(connect, caplog):
+    _, link = connect()
+    link.wait_vehicles(1, 5.0)
+    calls: list[bytes] = []
+
+    def broken(frame: bytes) -> None:
+        calls.append(frame)
+        raise ZeroDivisionError("a listener's bug")
+
+    with caplog.at_level(logging.DEBUG, logger="coopnav_mav.mavlink.link"):
+        link.add_listener(1, broken)
+        assert wait_until(lambda: len(calls) >= 20, 5.0)  # every frame still reaches it
+        beats = link.state(1).heartbeats
+        assert wait_until(lambda: link.state(1).heartbeats > beats, 5.0)  # the link is alive
+    assert link.internal_error(1) == (
+        "internal error in the link's reader thread: ZeroDivisionError: a listener's bug"
+    )
+    assert link.internal_error(2) is None and link.thread_failure is None
+    logged = [r for r in caplog.records if r.levelno == logging.ERROR]
+    assert len(logged) == 1  # the traceback once, the repeats at debug level
+    assert logged[0].exc_info is not None and "a listener's bug" in logged[0].getMessage()
+    assert "Traceback" in caplog.text and "in broken" in caplog.text
+
+
+@pytest.mark.timeout(30)
+def test_a_bug_in_one_setpoint_stream_keeps_the_heartbeat_going(connect):
+    fleet, link = connect()
+    link.wait_vehicles(1, 5.0)
+    link.stream(1, lambda: 1 / 0)
+    received = fleet.vehicles[0].counters["received"]
+    assert wait_until(lambda: fleet.vehicles[0].counters["received"] > received + 3, 5.0)
+    assert wait_until(lambda: link.internal_error(1) is not None, 5.0)
+    assert link.internal_error(1) == (
+        "internal error in the link's ticker thread: ZeroDivisionError: division by zero"
+    )
+
+
+@pytest.mark.timeout(30)
+def test_a_link_thread_that_dies_is_reported_as_an_internal_error(connect, caplog):
+    _, link = connect()
+    link.wait_vehicles(1, 5.0)
+
+    def parse_buffer(_data: bytes) -> None:
+        raise TypeError("parse_buffer() broke")
+
+    link._conn.mav.parse_buffer = parse_buffer  # the reader's loop, outside any one frame
+    assert wait_until(lambda: link.thread_failure is not None, 5.0)
+    assert link.internal_error(1) == (
+        "internal error: the link's reader thread stopped (TypeError: parse_buffer() broke)"
+    )
+    assert "Traceback" in caplog.text and "parse_buffer() broke" in caplog.text
 
 
 def test_closing_twice_is_harmless():
