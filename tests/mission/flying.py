@@ -43,20 +43,32 @@ def run_argv(
 
 
 class OnEvent:
-    """A mission observer that calls ``act()`` once, the first time the ground station logs
-    ``event`` (of ``vehicle``, if given). A fault a test ends on what the ground station
-    reported lasts as long as the ground station took to see it, on the ground station's
-    own clock, however far the vehicles fall behind their speedup (a fault window in vehicle
-    time against a grace period in wall time lets load turn a short fault into a long one)."""
+    """A mission observer that calls ``act()`` once, on the first ``event`` (of ``vehicle``,
+    if given) the ground station logs after ``arm()``. A fault a test ends on what the
+    ground station reported lasts as long as the ground station took to see it, on its own
+    clock, however far the vehicles fall behind their speedup (a fault window in vehicle
+    time against a grace period in wall time lets load turn a short fault into a long one).
+    Armed only once the fault is on: a loaded machine can make the ground station report,
+    say, a lost heartbeat before any fault was injected."""
 
-    def __init__(self, event: str, act: Callable[[], object], vehicle: str | None = None) -> None:
+    def __init__(
+        self, event: str, act: Callable[[], object], vehicle: str | None = None, armed: bool = True
+    ) -> None:
         self.event, self.vehicle, self._act = event, vehicle, act
+        self._armed = threading.Event()
+        if armed:
+            self._armed.set()
         self.fired = threading.Event()
 
+    def arm(self) -> None:
+        """Act on the next matching event (not on any logged before)."""
+        self._armed.set()
+
     def on_record(self, record: Record) -> None:
-        """Act on the first matching event (called on the mission log's writer thread)."""
+        """Act on the first matching event once armed (called on the log's writer thread)."""
         if (
-            isinstance(record, EventRecord)
+            self._armed.is_set()
+            and isinstance(record, EventRecord)
             and record.event == self.event
             and self.vehicle in (None, record.vehicle)
             and not self.fired.is_set()
@@ -76,13 +88,14 @@ class Blackout:
     def __init__(self, until: str, vehicle: str | None = None, step: int = 3) -> None:
         self.step = step
         self.fleets: list[Fleet] = []
-        self.end = OnEvent(until, self._end, vehicle)
+        self.end = OnEvent(until, self._end, vehicle, armed=False)
 
     def progress(self, fleet: Fleet, record: FlownStepRecord) -> None:
         """Start the blackout after step ``step``."""
         if record.step == self.step:
             self.fleets.append(fleet)
             fleet.vehicles[1].faults.blackout_for(math.inf)
+            self.end.arm()
 
     def _end(self) -> None:
         self.fleets[0].vehicles[1].faults.blackout = None

@@ -70,11 +70,13 @@ def test_a_short_burst_of_nan_positions_is_dropped_and_the_mission_completes(fly
     def burst(fleet):
         fleets.append(fleet)
         fleet.vehicles[1].faults.nan_position = True
+        end.arm()
 
     end = OnEvent(
         "telemetry_rejected",
         lambda: setattr(fleets[0].vehicles[1].faults, "nan_position", False),
         vehicle="high",
+        armed=False,
     )
     summary, fleet = fly(config, progress=at_step(3, burst), observers=[end])
     assert end.fired.is_set() and not fleet.vehicles[1].faults.nan_position
@@ -88,7 +90,7 @@ def test_a_short_burst_of_nan_positions_is_dropped_and_the_mission_completes(fly
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize("fault", ["nan_position", "position_offset"])
 def test_telemetry_that_stays_unbelievable_aborts_and_lands_both(fly, tmp_path, fault):
-    config = mission("complex_01", 5, telemetry_timeout_s=0.3, link_grace_s=0.5)
+    config = mission("complex_01", 5, link_grace_s=0.5)  # default 2 s telemetry timeout
     value = True if fault == "nan_position" else (40.0, 0.0, 0.0)  # a forged +40 m north
 
     with pytest.raises(RunError, match="no believable position") as raised:
@@ -158,7 +160,7 @@ def test_a_vehicle_that_will_not_come_down_is_reported_airborne_exit_3(
 
 @pytest.mark.timeout(90)
 def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5)
+    config = mission("complex_01", 5, link_grace_s=0.5)
     cut = Blackout(until="abort")  # past the grace period: back to be landed
     with pytest.raises(RunError, match="lost the high vehicle") as raised:
         fly(config, progress=cut.progress, observers=[cut.end])
@@ -170,9 +172,7 @@ def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
 
 @pytest.mark.timeout(90)
 def test_a_link_that_never_returns_is_reported_as_unknown_exit_3(fly):
-    config = mission(
-        "complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=0.5, landing_timeout_s=1.5
-    )
+    config = mission("complex_01", 5, link_grace_s=0.5, landing_timeout_s=1.5)
     cut = at_step(3, lambda f: f.vehicles[1].faults.blackout_for(math.inf))
     with pytest.raises(RunError, match=r"high vehicle may still be in the air .*no link") as e:
         fly(config, progress=cut)

@@ -137,15 +137,18 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
     assert last_summary(tmp_path / "runs")["status"] == "aborted"
 
 
-# The blackout ends as soon as the ground station reports the loss (after its 0.3 s loss
-# timeout), well inside the 4 s grace period. ArduPilot flies with its GCS failsafe off: the
+# The blackout ends as soon as the ground station reports the loss (after its default 2 s
+# link-loss timeout), well inside the 4 s grace period. A shorter loss timeout is no test of
+# the pause: the vehicles heartbeat once a second of vehicle time, 20 ms of wall time at
+# speedup 50 only while the fleet keeps up, and a loaded machine stretches that gap past
+# 0.3 s, pausing the mission again and again until a take-off times out. ArduPilot flies with its GCS failsafe off: the
 # ground station's own pause and resume are under test.
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize(
     ("autopilot", "params"), [("px4", None), ("ardupilot", {"FS_GCS_ENABLE": 0})]
 )
 def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopilot, params):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=4.0)
+    config = mission("complex_01", 5, link_grace_s=4.0)
     cut = Blackout(until="heartbeat_lost", vehicle="high")
     summary, fleet = fly(
         config, autopilot, progress=cut.progress, observers=[cut.end], params=params
@@ -159,7 +162,7 @@ def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopi
 
 @pytest.mark.timeout(90)
 def test_blackout_longer_than_the_grace_period_aborts_and_lands_the_other(fly, tmp_path):
-    config = mission("complex_01", 5, link_loss_timeout_s=0.3, link_grace_s=1.0)
+    config = mission("complex_01", 5, link_grace_s=1.0)
     cut = Blackout(until="abort")  # the grace period ran out: the link comes back to land
     with pytest.raises(RunError, match=r"lost the high vehicle .* 1 s grace period"):
         fly(config, progress=cut.progress, observers=[cut.end])
