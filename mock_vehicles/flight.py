@@ -6,12 +6,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from mock_vehicles.dynamics import SpeedLimits, Vec3, add, integrate, scale, sub, wrap_pi
 from mock_vehicles.navigation import MANUAL_TIMEOUT_S, Orbit, follow_point, manual_velocity
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import Setpoint
+
+if TYPE_CHECKING:
+    from mock_vehicles.state import VehicleState
 
 REACHED_M = 1e-3
 
@@ -22,7 +25,7 @@ class Flight:
     _guided_takeoff: Setpoint | None
     _orbit: Orbit | None
 
-    def _change_speed(self: Any, role: str, speed: float | None) -> None:
+    def _change_speed(self: VehicleState, role: str, speed: float | None) -> None:
         """Replace the limit `role` by `speed` m/s until the next mode change (None: back to
         its parameter), as DO_CHANGE_SPEED does."""
         if speed is None:
@@ -30,7 +33,7 @@ class Flight:
         else:
             self._speed_overrides[role] = speed
 
-    def _limits(self: Any) -> SpeedLimits:
+    def _limits(self: VehicleState) -> SpeedLimits:
         get = self.params.get
         h, up, down = (
             min(get(role), self._speed_overrides.get(role, math.inf))
@@ -38,7 +41,7 @@ class Flight:
         )
         return SpeedLimits(h, up, down, self.config.accel_m_s2)
 
-    def _fly(self: Any, dt: float) -> None:
+    def _fly(self: VehicleState, dt: float) -> None:
         limits = self._limits()
         before, yaw_before = self._vel, self._yaw
         vel, lift = self._command_velocity(limits, dt)
@@ -67,7 +70,7 @@ class Flight:
         elif was_airborne and self._mode.behaviour in self.personality.disarm_on_touchdown:
             self._disarm()
 
-    def _command_velocity(self: Any, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
+    def _command_velocity(self: VehicleState, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
         """Velocity the current mode asks for, and whether it may lift the vehicle off."""
         behaviour, pos = self._mode.behaviour, self._pos
         if behaviour is Behaviour.TAKEOFF:
@@ -125,7 +128,7 @@ class Flight:
         gains = (self.params.get("position_gain_h"), self.params.get("position_gain_v"))
         return sp.velocity_command(pos, limits, dt, gains, wander), lift
 
-    def _manual_velocity(self: Any, limits: SpeedLimits) -> Vec3 | None:
+    def _manual_velocity(self: VehicleState, limits: SpeedLimits) -> Vec3 | None:
         """Velocity from fresh stick input in a stick mode: every stick in PX4 POSCTL and
         ArduPilot LOITER / POSHOLD, the throttle alone in PX4 ALTCTL and ArduPilot ALT_HOLD."""
         p, name = self.personality, self._mode.name
@@ -139,6 +142,6 @@ class Flight:
         speed = 0.0 if altitude_only else self.params.get("manual_speed_h")
         return manual_velocity(msg, self._yaw, speed, limits.up, limits.down)
 
-    def _descend(self: Any, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
+    def _descend(self: VehicleState, above: Vec3, limits: SpeedLimits, dt: float) -> Vec3:
         vn, ve, _ = limits.toward(self._pos, (above[0], above[1], self._pos[2]), dt)
         return vn, ve, self.params.get("land_speed")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -13,6 +13,9 @@ from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
 from mock_vehicles.fence import Limits, breached, describe
 from mock_vehicles.navigation import SPEED_TYPES, requested_speed
 from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
+
+if TYPE_CHECKING:
+    from mock_vehicles.state import VehicleState
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 FENCE = mavlink.MAV_MISSION_TYPE_FENCE
@@ -117,17 +120,17 @@ class Run:
 class MissionProtocol:
     """Mission microservice and AUTO / Mission execution of MockVehicle (a mixin)."""
 
-    def _mission_init(self: Any) -> None:
+    def _mission_init(self: VehicleState) -> None:
         self._lists: dict[int, list[Item]] = {kind: [] for kind in MISSION_TYPES}
         self._upload: Upload | None = None
         self._run = Run(self._first_seq())
         self.fence_breached = False
         self._fence_kinds: frozenset[str] = frozenset()
 
-    def _first_seq(self: Any) -> int:
+    def _first_seq(self: VehicleState) -> int:
         return 1 if self.personality.mission_home_item else 0
 
-    def _stored(self: Any, kind: int) -> list[Item]:
+    def _stored(self: VehicleState, kind: int) -> list[Item]:
         """The list `kind` as it is downloaded (ArduPilot's mission has home as item 0)."""
         items = self._lists[kind]
         if kind == MISSION and self.personality.mission_home_item:
@@ -143,14 +146,14 @@ class MissionProtocol:
             return [home, *items[1:]] if items else [home]
         return items
 
-    def _to(self: Any, msg: Any) -> tuple[int, int]:
+    def _to(self: VehicleState, msg: Any) -> tuple[int, int]:
         return msg.get_srcSystem(), msg.get_srcComponent()
 
-    def _mission_ack(self: Any, msg: Any, result: int, kind: int | None = None) -> None:
+    def _mission_ack(self: VehicleState, msg: Any, result: int, kind: int | None = None) -> None:
         kind = msg.mission_type if kind is None else kind
         self._emit(self.mav.mission_ack_encode(*self._to(msg), result, kind))
 
-    def _on_mission_count(self: Any, msg: Any) -> None:
+    def _on_mission_count(self: VehicleState, msg: Any) -> None:
         if msg.mission_type not in MISSION_TYPES or msg.count > MAX_ITEMS:
             no = mavlink.MAV_MISSION_NO_SPACE if msg.count > MAX_ITEMS else None
             self._mission_ack(msg, no or mavlink.MAV_MISSION_UNSUPPORTED)
@@ -162,12 +165,13 @@ class MissionProtocol:
         self._upload = Upload(self._to(msg), msg.mission_type, msg.count, last_heard=self._now)
         self._request_item(0)
 
-    def _request_item(self: Any, seq: int) -> None:
+    def _request_item(self: VehicleState, seq: int) -> None:
         up = self._upload
+        assert up is not None, "an item is asked for only while an upload runs"
         up.last_sent = self._now
         self._emit(self.mav.mission_request_int_encode(*up.source, seq, up.kind))
 
-    def _mission_transfer_step(self: Any) -> None:
+    def _mission_transfer_step(self: VehicleState) -> None:
         """Ask again for an item that did not come within the autopilot's retry time (PX4
         250 ms, ArduPilot 1 s); give the upload up after its timeout (PX4 5 s: "Operation
         timeout", ArduPilot 8 s: MISSION_ACK OPERATION_CANCELLED) with no item."""
@@ -184,7 +188,7 @@ class MissionProtocol:
             self._counters["mission_retries"] += 1
             self._request_item(len(up.items))
 
-    def _on_mission_item(self: Any, msg: Any) -> None:
+    def _on_mission_item(self: VehicleState, msg: Any) -> None:
         up = self._upload
         if up is None or msg.mission_type != up.kind or self._to(msg) != up.source:
             return
@@ -206,7 +210,7 @@ class MissionProtocol:
         self._store(up.kind, up.items)
         self._mission_ack(msg, mavlink.MAV_MISSION_ACCEPTED)
 
-    def _item_refusal(self: Any, kind: int, item: Item) -> int | None:
+    def _item_refusal(self: VehicleState, kind: int, item: Item) -> int | None:
         """MAV_MISSION_INVALID_PARAMn for the first of params 1-4 that is inf, or NaN where
         the personality allows none (ArduPilot's mission items); None if the item passes."""
         allowed = self.personality.mission_nan_params
@@ -218,18 +222,18 @@ class MissionProtocol:
                 return int(getattr(mavlink, f"MAV_MISSION_INVALID_PARAM{n}"))
         return None
 
-    def _store(self: Any, kind: int, items: list[Item]) -> None:
+    def _store(self: VehicleState, kind: int, items: list[Item]) -> None:
         self._lists[kind] = list(items)
         if kind == MISSION:
             self._run = Run(self._first_seq())
             self._send_mission_current()
 
-    def _on_mission_request_list(self: Any, msg: Any) -> None:
+    def _on_mission_request_list(self: VehicleState, msg: Any) -> None:
         kind = msg.mission_type
         count = len(self._stored(kind)) if kind in MISSION_TYPES else 0
         self._emit(self.mav.mission_count_encode(*self._to(msg), count, kind))
 
-    def _on_mission_request(self: Any, msg: Any) -> None:
+    def _on_mission_request(self: VehicleState, msg: Any) -> None:
         items = self._stored(msg.mission_type) if msg.mission_type in MISSION_TYPES else []
         if not 0 <= msg.seq < len(items):
             self._mission_ack(msg, mavlink.MAV_MISSION_INVALID_SEQUENCE)
@@ -242,7 +246,7 @@ class MissionProtocol:
             )
         )
 
-    def _on_mission_clear_all(self: Any, msg: Any) -> None:
+    def _on_mission_clear_all(self: VehicleState, msg: Any) -> None:
         kinds = (
             MISSION_TYPES
             if msg.mission_type == mavlink.MAV_MISSION_TYPE_ALL
@@ -253,23 +257,23 @@ class MissionProtocol:
         ok = mavlink.MAV_MISSION_ACCEPTED if kinds else mavlink.MAV_MISSION_UNSUPPORTED
         self._mission_ack(msg, ok)
 
-    def _on_mission_set_current(self: Any, msg: Any) -> None:
+    def _on_mission_set_current(self: VehicleState, msg: Any) -> None:
         if self._set_current(msg.seq):
             return
         self._mission_ack(msg, mavlink.MAV_MISSION_INVALID_SEQUENCE, MISSION)
 
-    def _set_current(self: Any, seq: int) -> bool:
+    def _set_current(self: VehicleState, seq: int) -> bool:
         if not self._first_seq() <= seq < len(self._stored(MISSION)):
             return False
         self._run = Run(seq)
         self._send_mission_current()
         return True
 
-    def _send_mission_current(self: Any) -> None:
+    def _send_mission_current(self: VehicleState) -> None:
         total = len(self._stored(MISSION))
         self._emit(self.mav.mission_current_encode(min(self._run.seq, max(total - 1, 0)), total))
 
-    def _cmd_mission_start(self: Any, cmd: Any) -> int:
+    def _cmd_mission_start(self: VehicleState, cmd: Any) -> int:
         first = int(cmd.params[0]) if math.isfinite(cmd.params[0]) else 0
         if first and not self._set_current(first):
             return mavlink.MAV_RESULT_DENIED
@@ -278,7 +282,7 @@ class MissionProtocol:
             return mavlink.MAV_RESULT_ACCEPTED
         return self._refuse("mode_change", mode)
 
-    def _mission_startable(self: Any) -> bool:
+    def _mission_startable(self: VehicleState) -> bool:
         """Whether the mission can start now: ArduPilot refuses AUTO armed on the ground
         unless the next item is a take-off (ModeAuto: "Auto: Missing Takeoff Cmd")."""
         text = self.personality.mission_needs_takeoff
@@ -290,11 +294,11 @@ class MissionProtocol:
         self._statustext(mavlink.MAV_SEVERITY_CRITICAL, text)
         return False
 
-    def _cmd_set_mission_current(self: Any, cmd: Any) -> int:
+    def _cmd_set_mission_current(self: VehicleState, cmd: Any) -> int:
         ok = math.isfinite(cmd.params[0]) and self._set_current(int(cmd.params[0]))
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
 
-    def fence(self: Any) -> tuple[Limits, bool] | None:
+    def fence(self: VehicleState) -> tuple[Limits, bool] | None:
         """The fence in force: its limits and whether its zones count; None if it is off."""
         p, get = self.personality, self.params.get
         if self.params.has_role("fence_enable") and get("fence_enable") < 1:
@@ -312,7 +316,7 @@ class MissionProtocol:
             return None
         return limits, zones
 
-    def _check_fence(self: Any) -> None:
+    def _check_fence(self: VehicleState) -> None:
         """A breach while armed and airborne selects the fence action's mode, once per breach,
         with the autopilot's texts: ArduPilot names each fence newly breached ("Circle fence
         breached") and says when the breach clears; PX4's failsafe says "Failsafe activated"."""
@@ -334,13 +338,13 @@ class MissionProtocol:
         self._fence_kinds = kinds
         self.fence_breached = bool(kinds)
 
-    def has_mission(self: Any) -> bool:
+    def has_mission(self: VehicleState) -> bool:
         """Whether a mission with at least one item to fly is stored."""
         return len(self._stored(MISSION)) > self._first_seq()
 
     # ---- execution ----
 
-    def _mission_velocity(self: Any, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
+    def _mission_velocity(self: VehicleState, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
         """Velocity the current mission item asks for, and whether it may lift off; advances
         through reached items (ITEM_REACHED, MISSION_CURRENT) and ends the mission."""
         items = self._stored(MISSION)
@@ -366,7 +370,7 @@ class MissionProtocol:
         return limits.toward(pos, self._hold, dt), False
 
     def _fly_item(
-        self: Any, item: Item, limits: SpeedLimits, dt: float
+        self: VehicleState, item: Item, limits: SpeedLimits, dt: float
     ) -> tuple[Vec3, bool] | None:
         """Velocity toward a navigation item, or None once it is done."""
         pos, run = self._pos, self._run
@@ -397,7 +401,7 @@ class MissionProtocol:
             return None
         return limits.toward(pos, target, dt), lift
 
-    def _advance(self: Any, run: Run) -> None:
+    def _advance(self: VehicleState, run: Run) -> None:
         items = self._stored(MISSION)
         item = items[run.seq]
         navigation = item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS)

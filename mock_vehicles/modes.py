@@ -5,7 +5,7 @@ A mixin of MockVehicle."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -13,6 +13,9 @@ from mock_vehicles.mission import MISSION
 from mock_vehicles.navigation import Orbit
 from mock_vehicles.personality import Behaviour, Mode
 from mock_vehicles.setpoints import Setpoint
+
+if TYPE_CHECKING:
+    from mock_vehicles.state import VehicleState
 
 
 class ModesAndFailsafes:
@@ -24,7 +27,7 @@ class ModesAndFailsafes:
     _failsafe_action: tuple[float, str] | None  # when, and the mode a failsafe selects then
     _orbit: Orbit | None
 
-    def _request_mode(self: Any, mode: Mode | None) -> bool:
+    def _request_mode(self: VehicleState, mode: Mode | None) -> bool:
         """Switch to `mode` if the autopilot would allow it now (PX4: anything while disarmed)."""
         if mode is None:
             return False
@@ -41,20 +44,20 @@ class ModesAndFailsafes:
         self._choose_mode(mode)
         return True
 
-    def _choose_mode(self: Any, mode: Mode) -> None:
+    def _choose_mode(self: VehicleState, mode: Mode) -> None:
         """A mode change the user asked for (not a failsafe); PX4 remembers the last one that
         can arm, other than take-off, to return to on disarm (its UserModeIntention)."""
         self._set_mode(mode)
         if mode.arming and mode.behaviour is not Behaviour.TAKEOFF:
             self._user_mode = mode
 
-    def _disarm(self: Any) -> None:
+    def _disarm(self: VehicleState) -> None:
         self._armed, self._ground_since = False, None
         self._arming_history.append((self._now, False))
         if self.personality.returns_to_user_mode:
             self._set_mode(self._user_mode)
 
-    def _set_mode(self: Any, mode: Mode) -> None:
+    def _set_mode(self: VehicleState, mode: Mode) -> None:
         if mode != self._mode:
             self._mode_history.append((self._now, mode.name))
             self.faults.entering(mode.name)
@@ -69,7 +72,7 @@ class ModesAndFailsafes:
         if mode.behaviour is Behaviour.SETPOINT and not mode.needs_setpoints:
             self._setpoint = None
 
-    def _check_failsafes(self: Any) -> None:
+    def _check_failsafes(self: VehicleState) -> None:
         p = self.personality
         if self._armed and self._mode.needs_setpoints and p.failsafe_hold_mode is not None:
             last = self._setpoint.time if self._setpoint else -math.inf
@@ -101,14 +104,14 @@ class ModesAndFailsafes:
                 else:
                     self._set_mode(p.mode(action))
 
-    def _failsafe_text(self: Any, hold_s: float = 0.0) -> None:
+    def _failsafe_text(self: VehicleState, hold_s: float = 0.0) -> None:
         """The autopilot's words for a failsafe taking over (PX4: holding `hold_s` first)."""
         p = self.personality
         text = p.failsafe_hold_text if hold_s > 0 else p.failsafe_text
         if text is not None:
             self._statustext(mavlink.MAV_SEVERITY_CRITICAL, text.format(seconds=round(hold_s)))
 
-    def _battery_step(self: Any, dt: float) -> None:
+    def _battery_step(self: VehicleState, dt: float) -> None:
         """Drain the battery; once it turns low, warn and take the low-battery action
         (PX4 COM_LOW_BAT_ACT at BAT_LOW_THR, ArduPilot BATT_FS_LOW_ACT at BATT_LOW_VOLT)."""
         p, b = self.personality, self.battery
@@ -132,7 +135,7 @@ class ModesAndFailsafes:
         if action and self._armed and not self.landed:
             self._set_mode(p.mode(action))
 
-    def _check_ground_disarm(self: Any) -> None:
+    def _check_ground_disarm(self: VehicleState) -> None:
         """Disarm an armed vehicle that sat on the ground for the autopilot's delay: after a
         flight PX4 COM_DISARM_LAND, never flown COM_DISARM_PRFLT, ArduPilot DISARM_DELAY
         (a delay <= 0 disables it, as on the real autopilots)."""

@@ -7,11 +7,12 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles.commands import COMMAND_HANDLERS, REPLY_AFTER_ACK, Command
+from mock_vehicles.dynamics import Vec3
 from mock_vehicles.mission import MissionProtocol
 from mock_vehicles.personality import Behaviour
 from mock_vehicles.setpoints import (
@@ -22,6 +23,9 @@ from mock_vehicles.setpoints import (
 )
 from mock_vehicles.telemetry import DATA_STREAMS
 
+if TYPE_CHECKING:
+    from mock_vehicles.state import VehicleState
+
 COMPONENT_ID = 1
 RETRY_WINDOW_S = 1.5  # wall seconds in which a repeated command can be a retry
 
@@ -31,8 +35,11 @@ class Protocol:
 
     _setpoint: Setpoint | None
     _manual: tuple[float, Any] | None
+    _follow_target: Vec3 | None
+    _gcs_last: float | None
+    first_setpoint_s: float | None
 
-    def _handle(self: Any, msg: mavlink.MAVLink_message, origin: object) -> None:
+    def _handle(self: VehicleState, msg: mavlink.MAVLink_message, origin: object) -> None:
         self._origin = origin
         kind = msg.get_type()
         if kind == "BAD_DATA":
@@ -51,7 +58,7 @@ class Protocol:
         if handler is not None:
             handler(self, msg)
 
-    def _on_heartbeat(self: Any, msg: Any) -> None:
+    def _on_heartbeat(self: VehicleState, msg: Any) -> None:
         # Forwarded to the other peers, as ArduPilot's and PX4's MAVLink routers forward
         # heartbeats between links: a ground station can see another one.
         self._emit_frame(bytes(msg.get_msgbuf()), exclude=self._origin)
@@ -61,7 +68,7 @@ class Protocol:
             self._gcs_last = self._now
             self._gcs_failsafe = False
 
-    def _on_command_long(self: Any, msg: Any) -> None:
+    def _on_command_long(self: VehicleState, msg: Any) -> None:
         params = (
             msg.param1,
             msg.param2,
@@ -73,11 +80,13 @@ class Protocol:
         )
         self._on_command(msg, params, None)
 
-    def _on_command_int(self: Any, msg: Any) -> None:
+    def _on_command_int(self: VehicleState, msg: Any) -> None:
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
         self._on_command(msg, params, msg.frame)
 
-    def _on_command(self: Any, msg: Any, params: tuple[float, ...], frame: int | None) -> None:
+    def _on_command(
+        self: VehicleState, msg: Any, params: tuple[float, ...], frame: int | None
+    ) -> None:
         source = (msg.get_srcSystem(), msg.get_srcComponent())
         self._peer = source
         if msg.command in self.faults.silent_commands:
@@ -111,7 +120,7 @@ class Protocol:
         if result == mavlink.MAV_RESULT_ACCEPTED and cmd.command in REPLY_AFTER_ACK:
             self._emit(REPLY_AFTER_ACK[cmd.command](self, cmd))
 
-    def _on_set_mode(self: Any, msg: Any) -> None:
+    def _on_set_mode(self: VehicleState, msg: Any) -> None:
         mode = self.personality.mode_for_custom(msg.custom_mode)
         custom = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
         if custom and self._request_mode(mode):
@@ -121,16 +130,16 @@ class Protocol:
         if self.personality.acks_set_mode:
             self._ack(msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
 
-    def _on_set_position_target_local_ned(self: Any, msg: Any) -> None:
+    def _on_set_position_target_local_ned(self: VehicleState, msg: Any) -> None:
         self._accept_setpoint(from_local_ned(msg, self._pos, self._yaw, self._now))
 
-    def _on_set_attitude_target(self: Any, msg: Any) -> None:
+    def _on_set_attitude_target(self: VehicleState, msg: Any) -> None:
         self._accept_setpoint(from_attitude_target(msg, self._now))
 
-    def _on_set_position_target_global_int(self: Any, msg: Any) -> None:
+    def _on_set_position_target_global_int(self: VehicleState, msg: Any) -> None:
         self._accept_setpoint(from_global_int(msg, self.home, self._now))
 
-    def _accept_setpoint(self: Any, setpoint: Setpoint | None) -> None:
+    def _accept_setpoint(self: VehicleState, setpoint: Setpoint | None) -> None:
         if setpoint is None:
             self._counters["rejected_setpoints"] += 1
             return
@@ -143,27 +152,27 @@ class Protocol:
         if self.first_setpoint_s is None:
             self.first_setpoint_s = self._now
 
-    def _on_follow_target(self: Any, msg: Any) -> None:
+    def _on_follow_target(self: VehicleState, msg: Any) -> None:
         lat, lon = msg.lat / 1e7, msg.lon / 1e7
         if abs(lat) <= 90 and abs(lon) <= 180 and math.isfinite(msg.alt):
             self._follow_target = self.home.to_local(lat, lon, msg.alt)
 
-    def _on_manual_control(self: Any, msg: Any) -> None:
+    def _on_manual_control(self: VehicleState, msg: Any) -> None:
         if msg.target in (0, self.sysid):
             self._manual = (self._now, msg)
 
-    def _on_param_request_list(self: Any, _msg: Any) -> None:
+    def _on_param_request_list(self: VehicleState, _msg: Any) -> None:
         for index in range(len(self.params)):
             self._emit(self.params.value_message(self.mav, index))
 
-    def _on_param_request_read(self: Any, msg: Any) -> None:
+    def _on_param_request_read(self: VehicleState, msg: Any) -> None:
         index = self.params.lookup(_param_name(msg.param_id), msg.param_index)
         if index is None:
             self._counters["unknown_params"] += 1
         else:
             self._emit(self.params.value_message(self.mav, index))
 
-    def _on_param_set(self: Any, msg: Any) -> None:
+    def _on_param_set(self: VehicleState, msg: Any) -> None:
         name = _param_name(msg.param_id)
         index = self.params.index_of(name)
         if index is None:
@@ -175,7 +184,7 @@ class Protocol:
         self.params.set_native(name, self.params.decode_set(name, msg.param_value, msg.param_type))
         self._emit(self.params.value_message(self.mav, index))
 
-    def _on_request_data_stream(self: Any, msg: Any) -> None:
+    def _on_request_data_stream(self: VehicleState, msg: Any) -> None:
         hz = msg.req_message_rate if msg.start_stop else 0
         for msg_id in DATA_STREAMS.get(msg.req_stream_id, ()):
             self._streams.set_rate(msg_id, hz, self._now)
