@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import pytest
@@ -277,13 +278,20 @@ def test_ardupilot_breach_and_clear_texts(one_vehicle):
     assert vehicle.mode_name == "GUIDED"
 
 
-def answer_requests(gcs, items: list[tuple], kind: int, skip: set[int], until_s: float) -> Any:
+def answer_requests(
+    gcs,
+    items: list[tuple],
+    kind: int,
+    skip: set[int],
+    until_s: float,
+    done: Callable[[], bool] = lambda: False,
+) -> Any:
     """Answer MISSION_REQUEST_INTs with `items`, never resending by ourselves and leaving the
     first request for each seq in `skip` unanswered (as if that item were lost); the
-    MISSION_ACK, or None if none came within `until_s` wall seconds."""
+    MISSION_ACK, or None if none came within `until_s` wall seconds or `done()` holds."""
     skipped: set[int] = set()
     deadline = time.monotonic() + until_s
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not done():
         msg = gcs.conn.recv_match(
             type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=0.05
         )
@@ -337,10 +345,11 @@ def test_an_upload_under_packet_loss_completes(one_vehicle):
             1, 1, first_request.seq, frame, command, 0, 1, *params, x, y, z, 0
         )
     )
-    ack = answer_requests(gcs, items, 0, skip=set(), until_s=30)
-    assert ack is not None and ack.type == mavlink.MAV_MISSION_ACCEPTED
+    # Judged by the vehicle's own state: its one MISSION_ACK may be among the 30 % lost.
+    ack = answer_requests(gcs, items, 0, skip=set(), until_s=30, done=vehicle.has_mission)
+    assert vehicle.has_mission()  # stored once the last item came
+    assert ack is None or ack.type == mavlink.MAV_MISSION_ACCEPTED
     assert vehicle.counters["mission_retries"] > 0 and vehicle.counters["dropped_in"] > 0
-    assert vehicle.has_mission()
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])

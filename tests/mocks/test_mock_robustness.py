@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import select
 import socket
 
 import pytest
@@ -73,7 +74,10 @@ def test_udp_fuzz_leaves_vehicle_responsive(make_fleet, gcs_factory):
     vehicle = fleet.vehicles[0]
     gcs = gcs_factory(fleet.client_urls[0])
     gcs.heartbeat(1)
-    _, addr = gcs.conn.port.recvfrom(512)  # where the vehicle sends from = where it listens
+    # Where the vehicle sends from = where it listens; the socket is non-blocking, and on a
+    # busy machine the vehicle's next datagram may not be there yet.
+    assert select.select([gcs.conn.port], [], [], 10.0)[0], "no datagram from the vehicle"
+    _, addr = gcs.conn.port.recvfrom(512)
     rng = random.Random(1234)
     datagrams = _hostile_datagrams(rng, 1, 5000)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as attacker:
