@@ -67,7 +67,9 @@ def test_fly_a_square_and_land(connect, vehicle_on, backend, autopilot, speedup)
     assert v.telemetry().armed and mock.armed
     v.takeoff(3.0)
     assert wait_until(lambda: abs(mock.position_ned[2] + 3.0) < 0.3, 10.0)
-    assert v.telemetry().mode == v.flavour.setpoint_mode
+    # The mock's own altitude is current; the backend's mode is its last heartbeat's, which
+    # on a busy machine may have left before the mode change.
+    assert wait_until(lambda: v.telemetry().mode == v.flavour.setpoint_mode, 5.0)
     for target in (Ned(4.0, 0.0, -3.0), Ned(4.0, 4.0, -3.0), Ned(0.0, 4.0, -3.0)):
         goto(v, target, 0.3, 10.0)
         n, e, d = mock.position_ned

@@ -198,7 +198,9 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
     # failsafe has taken it to POSCTL, a change the ground station never sees. The blackout
     # starts once that entry's ACK is out (a step later), so no retry of the mode command is
     # in flight to race the mock's wall-clock retry window; it ends on the vehicle's own
-    # failover, so it is as short as it can be on either clock.
+    # failover, which a 1 s COM_OF_LOSS_T (vehicle time) brings at once, instead of the
+    # bundled mocks' jitter-tolerant 25 s, which a fleet behind its speedup stretched past
+    # the ground station's wall-clock grace period. The tolerant value is back for the rest.
     config = mission("simple_example", 3, step_timeout_s=8.0, link_grace_s=5.0)
     fleet = fleet_factory(config)
     high = fleet.vehicles[1]
@@ -209,9 +211,12 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
 
     def once() -> None:  # the first entry only: the next ones keep their link
         if wait_until(entered_and_acked, 30.0, period_s=0.0005):
+            tolerant = high.params.get("offboard_loss_timeout")
+            high.params.set_role("offboard_loss_timeout", 1.0)
             high.faults.blackout_for(math.inf)
             wait_until(lambda: high.mode_name != "OFFBOARD", 30.0, period_s=0.0005)
             high.faults.blackout = None
+            high.params.set_role("offboard_loss_timeout", tolerant)
 
     watcher = threading.Thread(target=once)
     watcher.start()
