@@ -6,6 +6,7 @@ import math
 import struct
 import time
 from collections.abc import Callable
+from typing import Any
 
 import pytest
 from mockgcs import Gcs, near, wait_until
@@ -259,8 +260,15 @@ def test_px4_orbit_flies_the_circle(one_vehicle):
         n, e, _ = vehicle.position_ned
         return n - centre[0], e - centre[1]
 
-    # straight to the nearest point of the circle (10 m south of the centre), then around it
-    wait_until(lambda: near(vehicle.position_ned, (10.0, 0.0, -8.0), 0.06), 20)
+    # straight to the nearest point of the circle (10 m south of the centre), then around it:
+    # judged from the vehicle's reports, on its own clock (within 6 cm of that point for 3 ms
+    # of wall time at speedup 10, a window that polling from a busy machine misses)
+    def on_the_circle() -> Any:
+        m = gcs.recv("LOCAL_POSITION_NED", 1)
+        return m if math.hypot(m.x - centre[0], m.y - centre[1]) <= 10.05 else None
+
+    joined = wait_until(on_the_circle, 20)
+    assert near((joined.x, joined.y, joined.z), (10.0, 0.0, -8.0), 0.25)
     start = vehicle.sim_time
     bearings = []
     while vehicle.sim_time < start + 10.0:  # 20 m of the 63 m circle at 2 m/s
