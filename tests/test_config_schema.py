@@ -84,13 +84,23 @@ KINDS: dict[str, dict[str, str]] = {
                 "telemetry_timeout_s",
                 "landing_timeout_s",
                 "max_transit_m",
+                "horizontal_separation_m",
+                "mode_confirm_s",
             ),
             NUMBER,
         ),
         **dict.fromkeys(("reengage_attempts", "gcs_sysid"), INTEGER),
-        **dict.fromkeys(("abort_action", "log_dir", "signing_key"), STRING),
+        **dict.fromkeys(("abort_action", "log_dir", "signing_key", "high_landing"), STRING),
         **dict.fromkeys(
-            ("pass_through", "allow_other_gcs", "require_signed", "autopilot_fence"), BOOL
+            (
+                "pass_through",
+                "allow_other_gcs",
+                "require_signed",
+                "autopilot_fence",
+                "configure_failsafes",
+                "restore_failsafes",
+            ),
+            BOOL,
         ),
     },
 }

@@ -140,7 +140,9 @@ class MissionClient:
     ) -> None:
         """Replace the vehicle's ``mission_type`` list with ``items``; a transfer that
         stalls (a vehicle that does not ask again for an item whose request was lost) is
-        started over from MISSION_COUNT, up to ``attempts`` times."""
+        started over from MISSION_COUNT, up to ``attempts`` times. A vehicle silent after the
+        last item sent its one MISSION_ACK and lost it (the autopilots do not ACK a repeat
+        once the transfer is over): the caller's read-back (``download``) says what it holds."""
         for attempt in range(attempts):
             try:
                 return self._upload(mission_type, items)
@@ -153,8 +155,14 @@ class MissionClient:
         kinds = ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
         with self.link.receive(self.sysid, kinds) as inbox:
             last = mav.mission_count_encode(self.sysid, self.compid, len(items), mission_type)
+            final_sent = False
             while True:
-                msg = self._await(inbox, last, lambda m: self._for_us(m, mission_type))
+                try:
+                    msg = self._await(inbox, last, lambda m: self._for_us(m, mission_type))
+                except MissionProtocolError:
+                    if final_sent:  # its one ACK lost, the vehicle is done: the read-back tells
+                        return
+                    raise
                 if msg.get_type() == "MISSION_ACK":
                     if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                         raise MissionProtocolError(
@@ -167,6 +175,7 @@ class MissionClient:
                         f"vehicle {self.sysid} asked for item {msg.seq} of {len(items)}"
                     )
                 item = items[msg.seq]
+                final_sent = msg.seq == len(items) - 1
                 last = mav.mission_item_int_encode(
                     self.sysid,
                     self.compid,

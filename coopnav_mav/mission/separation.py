@@ -16,8 +16,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from coopnav_mav.logs.records import Approach
 from coopnav_mav.geometry import Ned
+from coopnav_mav.logs.records import Approach
 
 TOLERANCE_M = 1e-6
 """Rounding slack of the comparisons: a gap of exactly the separation counts as apart."""
