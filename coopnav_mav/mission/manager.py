@@ -771,11 +771,12 @@ class MissionManager:
 
     def _high_landing_spot(self, low_touchdown: Ned, action: str) -> Ned:
         """Where the high vehicle comes down: its launch point (``rtl``, or ``high_landing
-        = "launch"``) if that is ``horizontal_separation_m`` from where the low one lands,
+        = "launch"``) if that is ``horizontal_separation_m`` plus the acceptance radius
+        (what a landing may drift) from where the low one lands,
         else the nearest known free cell that is (``landing.aside_cell``), else its launch
         point all the same (the separation rule then holds it until the low one is down)."""
         launch = self._ground["high"]
-        far = self.separation.horizontal_m
+        far = self.separation.horizontal_m + self.acceptance_m  # apart however each lands
 
         def apart(p: Ned) -> bool:
             return math.hypot(p.north - low_touchdown.north, p.east - low_touchdown.east) >= far
