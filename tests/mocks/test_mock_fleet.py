@@ -15,6 +15,7 @@ from mockgcs import jitter_tolerant, near, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from mock_vehicles import Fleet, free_udp_port_block
+from mock_vehicles.links import LOOPBACK_NOTE
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -212,7 +213,10 @@ def test_cli_stops_cleanly_on_a_signal_even_started_with_sigint_ignored(signum):
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )
     try:
-        assert "pymavlink" in [proc.stdout.readline() for _ in range(2)][1]
+        # The whole banner first: communicate() reads the pipe itself, so a line that came
+        # after the ones read here (on a busy machine, the loopback note) would be in `out`.
+        banner = [proc.stdout.readline() for _ in range(3)]
+        assert "pymavlink" in banner[1] and banner[2].startswith(LOOPBACK_NOTE)
         proc.send_signal(signum)
         out, err = proc.communicate(timeout=10)
         assert proc.returncode == 0, err
