@@ -161,6 +161,7 @@ class LinkedVehicle(Vehicle):
             state.unsigned,
             state.badly_signed,
             state.signing_reason,
+            internal_error=self._link.internal_error(self.sysid),
         )
 
     def set_fence(self, fence: Fence) -> None:
@@ -177,21 +178,23 @@ class LinkedVehicle(Vehicle):
 
     def prepare_to_arm(self, timeout_s: float = 5.0) -> None:
         """Put the vehicle in its flavour's arming mode if it is not there already, and wait
-        (up to ``timeout_s``) until two heartbeats show it: MAVSDK reads the mode from the
-        heartbeat, and arms ArduPilot out of what it last saw (BRAKE after a LAND)."""
+        (up to ``timeout_s``) until two heartbeats in a row show it: MAVSDK reads the mode
+        from the heartbeat, and arms ArduPilot out of what it last saw (BRAKE after a LAND)."""
         mode = self.flavour.arming_mode
         if heartbeat_mode(self._link, self.sysid, self.flavour) == mode:
             return
         state = self._link.state(self.sysid)
-        seen = state.heartbeats
         self.set_mode(mode)
-        self._link.wait_for(
-            lambda: (
-                state.heartbeats >= seen + 2
-                and heartbeat_mode(self._link, self.sysid, self.flavour) == mode
-            ),
-            timeout_s,
-        )
+        shown: list[int] = []  # counts of the heartbeats after the switch that showed it
+
+        def shown_twice() -> bool:
+            if heartbeat_mode(self._link, self.sysid, self.flavour) != mode:
+                shown.clear()
+            elif not shown or state.heartbeats > shown[-1]:
+                shown.append(state.heartbeats)
+            return len(shown) >= 2
+
+        self._link.wait_for(shown_twice, timeout_s)
 
 
 def heartbeat_mode(link: MavlinkLink, sysid: int, flavour: Flavour) -> str:

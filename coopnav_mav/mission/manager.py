@@ -100,6 +100,10 @@ class LinkLost(VehicleError):
     """A vehicle's heartbeat (or believable telemetry) stayed away past the grace period."""
 
 
+class LinkBug(VehicleError):
+    """A bug in a link thread (logged there with its traceback): an abort, not a lost link."""
+
+
 class TooClose(VehicleError):
     """A move would bring the two vehicles closer than the separation rule allows."""
 
@@ -265,9 +269,11 @@ class MissionManager:
                 self.event(name, v, count=total - before[name], total=total, **extra)
 
     def _check_link(self, v: Vehicle) -> None:
-        """Raise if a setpoint to ``v`` was kept back by the fence, or another ground station
-        commands it (unless ``allow_other_gcs``)."""
+        """Raise if a link thread around ``v`` hit a bug, a setpoint to ``v`` was kept back by
+        the fence, or another ground station commands it (unless ``allow_other_gcs``)."""
         r = v.link_report()
+        if r.internal_error is not None:
+            raise LinkBug(f"internal error in the link of the {describe(v)}: {r.internal_error}")
         if r.blocked:
             raise VehicleError(f"a setpoint for the {describe(v)} was not sent: {r.blocked_reason}")
         if r.other_gcs and not self.gs.allow_other_gcs:
@@ -806,6 +812,10 @@ class MissionManager:
                 {"land": v.land, "disarm": v.disarm}[action]()
         except VehicleError as exc:
             self.event("refused", v, action=action, reason=str(exc))
+            return False
+        except Exception as exc:  # a bug must not end the landing: the next try may get through
+            logger.exception("internal error commanding the %s vehicle to %s", v.name, action)
+            self.event("refused", v, action=action, reason=f"internal error: {exc!r}")
             return False
         self.modes[v.name].commanded(v.telemetry().heartbeats)
         self.event(action, v, **({"to": _triple(target)} if target is not None else {}))

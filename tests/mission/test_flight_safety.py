@@ -400,3 +400,26 @@ def test_the_setpoint_audit_flags_what_should_never_have_left(tmp_path_factory):
     bad = audit_run(Path(tmp_path))
     assert len(bad) == 2
     assert "outside the mission fence" in bad[0] and "non-finite" in bad[1]
+
+
+@pytest.mark.timeout(90)
+def test_a_bug_in_a_link_thread_aborts_as_an_internal_error_and_lands_both(fly, monkeypatch):
+    # the high vehicle's tlog tap raises once, mid-mission: a bug, not a lost vehicle
+    from coopnav_mav.logs import TlogWriter
+
+    write = TlogWriter.write_frame
+    broken = threading.Event()
+
+    def write_frame(self, frame, usec=None):
+        if self.path.name == "high.tlog" and broken.is_set():
+            broken.clear()
+            raise RuntimeError("a bug in a tap")
+        return write(self, frame, usec)
+
+    monkeypatch.setattr(TlogWriter, "write_frame", write_frame)
+    # in the link's ticker thread, or in the step cycle's own send: an internal error either way
+    with pytest.raises(RunError, match="internal error") as raised:
+        fly(mission("simple_example", 3), progress=at_step(1, lambda f: broken.set()))
+    summary = raised.value.summary
+    assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
+    assert not any(e["event"] == "heartbeat_lost" for e in summary["events"])
