@@ -141,8 +141,6 @@ class MissionManager:
         must be apart from the other vehicle's (``separation.py``)."""
         self.approach = ClosestApproach()
         self._phase = "takeoff"
-        self._ground: dict[str, Ned] = {}
-        """Where each vehicle stood before take-off, in the mission frame."""
         self._failsafes_before: dict[str, dict[str, float]] = {}
         self.altitudes = Altitudes.of(config)
         self.grid_frame = MissionFrame(
@@ -157,7 +155,8 @@ class MissionManager:
         )
         self.frames: dict[str, VehicleFrame] = {}
         self.launch: dict[str, Ned] = {}
-        """Geo-referenced map: where each vehicle stood at take-off, in the mission frame."""
+        """Where each vehicle stood at take-off, in the mission frame (logged in the frames
+        event on a geo-referenced map, where it is off the start cell)."""
         self.mission = GridMission(config)
         self.events: list[EventRecord] = []
         self.interrupt = threading.Event()
@@ -461,9 +460,9 @@ class MissionManager:
         }
 
     def _align(self) -> None:
-        """Frames of both vehicles from their ground positions and geodetic origins; each
-        vehicle must stand inside the mission fence, which then bounds its setpoints. On a
-        geo-referenced map the fence also spans the launch points (the transit)."""
+        """Frames of both vehicles from their ground positions and geodetic origins; the
+        mission fence spans the map and both launch points (each within ``max_transit_m``
+        of the start cell), and bounds every setpoint."""
         low_t, high_t = self.low.telemetry(), self.high.telemetry()
         takeoff = self._position(self.low)
         self.frames = {
@@ -472,31 +471,29 @@ class MissionManager:
                 takeoff, low_t.origin, high_t.origin, self.altitudes.high
             ),
         }
-        if self.grid_frame.geo is not None:
-            self.launch = {
-                v.name: self.frames[v.name].to_mission(self._position(v)) for v in self.vehicles
-            }
-            for v in self.vehicles:
-                away = math.hypot(self.launch[v.name].north, self.launch[v.name].east)
-                if away > self.gs.max_transit_m:
-                    raise VehicleError(
-                        f"{describe(v)} stands {away:.0f} m from the start cell, farther than "
-                        f"[ground_station] max_transit_m {self.gs.max_transit_m:g} m: check "
-                        "[map] origin and heading_deg"
-                    )
-            g = self.config.grid
-            self.fence = self.grid_frame.fence(
-                g.width,
-                g.height,
-                self.gs.fence_margin_m,
-                self.gs.max_altitude_m,
-                self.launch.values(),
-            )
+        self.launch = {
+            v.name: self.frames[v.name].to_mission(self._position(v)) for v in self.vehicles
+        }
+        for v in self.vehicles:
+            away = math.hypot(self.launch[v.name].north, self.launch[v.name].east)
+            if away > self.gs.max_transit_m:
+                check = (
+                    "check [map] origin and heading_deg"
+                    if self.grid_frame.geo is not None
+                    else "fly it closer first"
+                )
+                raise VehicleError(
+                    f"{describe(v)} stands {away:.0f} m from the start cell, farther than "
+                    f"[ground_station] max_transit_m {self.gs.max_transit_m:g} m: {check}"
+                )
+        g = self.config.grid
+        self.fence = self.grid_frame.fence(
+            g.width, g.height, self.gs.fence_margin_m, self.gs.max_altitude_m, self.launch.values()
+        )
         fences = {}
         for v in self.vehicles:
             frame = self.frames[v.name]
             here = frame.to_mission(self._position(v))
-            self._ground[v.name] = here
             self.legs[v.name] = Leg.at(here)
             if not self.fence.contains(here):
                 raise VehicleError(
@@ -510,7 +507,9 @@ class MissionManager:
             FramesEvent(
                 origins={n: _triple(f.origin_in_mission) for n, f in self.frames.items()},
                 altitudes=self._altitudes(),
-                launch={n: _triple(p) for n, p in self.launch.items()} or None,
+                launch={n: _triple(p) for n, p in self.launch.items()}
+                if self.grid_frame.geo is not None
+                else None,
             )
         )
         self._log_event(FenceEvent(mission=self.fence, local=fences))
@@ -619,11 +618,11 @@ class MissionManager:
         self._align()
         self._mark("preflight")
         for v in self.vehicles:
-            altitude, ground = self.frames[v.name].altitude_m, self._ground[v.name]
+            altitude, ground = self.frames[v.name].altitude_m, self.launch[v.name]
             try:
                 self._claim({v: Ned(ground.north, ground.east, ground.down - altitude)})
             except TooClose:
-                low, high = self._ground["low"], self._ground["high"]
+                low, high = self.launch["low"], self.launch["high"]
                 apart = math.hypot(low.north - high.north, low.east - high.east)
                 raise TooClose(
                     f"the high vehicle stands {apart:.1f} m from the low one, closer than "
@@ -663,7 +662,7 @@ class MissionManager:
 
     def _transit_s(self) -> float:
         """Wall seconds the flight from the farthest launch point to the start cell takes at
-        cruise speed (0 without a geo-reference: the vehicles took off over it)."""
+        cruise speed."""
         farthest = max((math.hypot(p.north, p.east) for p in self.launch.values()), default=0.0)
         return farthest / self.config.world.speed_m_s / self.low.time_scale
 
@@ -764,7 +763,7 @@ class MissionManager:
         here = self.mission_position(self.low) or self.legs["low"].end
         if action == "rtl" and low_alt > 0:
             back = [self.grid_frame.cell_center(c, low_alt) for c in retrace(self.mission.path)]
-            launch = self._ground["low"]  # and on the line it came by from where it stood
+            launch = self.launch["low"]  # and on the line it came by from where it stood
             back.append(Ned(launch.north, launch.east, -low_alt))
             low = Descent(back, launch)
         else:
@@ -781,7 +780,7 @@ class MissionManager:
         (what a landing may drift) from where the low one lands,
         else the nearest known free cell that is (``landing.aside_cell``), else its launch
         point all the same (the separation rule then holds it until the low one is down)."""
-        launch = self._ground["high"]
+        launch = self.launch["high"]
         far = self.separation.horizontal_m + self.acceptance_m  # apart however each lands
 
         def apart(p: Ned) -> bool:
