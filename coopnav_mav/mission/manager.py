@@ -46,6 +46,8 @@ logger = logging.getLogger(__name__)
 
 REPORT_PERIOD_S = 1.0
 """Wall seconds between two ``telemetry_rejected`` / ``stray_acks`` events of one vehicle."""
+ON_GROUND_BELOW_M = 0.5
+"""A vehicle lower than this above the ground is not flown anywhere on its way down."""
 CAPTURE_CELLS = 0.4
 """Default capture distance of a pass-through step, in cells: well inside the next cell
 (whose nearest centre it is), so the vehicle is seen there before it starts braking."""
@@ -758,21 +760,26 @@ class MissionManager:
     def _descents(self, action: str) -> dict[str, Descent]:
         """Each vehicle's way down for ``action``, mission frame: ``land`` where the low one
         is, the high one aside; ``rtl`` both back to where they took off, the low one over
-        its flown cells and the straight transit it came by."""
-        low_alt, high_alt = -self.legs["low"].end.down, -self.legs["high"].end.down
-        here = self.mission_position(self.low) or self.legs["low"].end
-        if action == "rtl" and low_alt > 0:
-            back = [self.grid_frame.cell_center(c, low_alt) for c in retrace(self.mission.path)]
-            launch = self.launch["low"]  # and on the line it came by from where it stood
-            back.append(Ned(launch.north, launch.east, -low_alt))
-            low = Descent(back, launch)
-        else:
-            low = Descent([], Ned(here.north, here.east, 0.0))
-        spot = self._high_landing_spot(low.touchdown, action)
-        high = Descent(
-            [Ned(spot.north, spot.east, -high_alt)] if high_alt > 0 else [], spot, after="low"
+        its flown cells and the straight transit it came by. A vehicle not up in the air
+        (armed on the ground, say) only comes down where it is."""
+        (low, low_at), (high, high_at) = (
+            (self.mission_position(v) or self.legs[v.name].end, self.frames[v.name].altitude_m)
+            for v in (self.low, self.high)
         )
-        return {"low": low, "high": high}
+        if action == "rtl" and -low.down > ON_GROUND_BELOW_M:
+            back = [self.grid_frame.cell_center(c, low_at) for c in retrace(self.mission.path)]
+            launch = self.launch["low"]  # and on the line it came by from where it stood
+            back.append(Ned(launch.north, launch.east, -low_at))
+            low_way = Descent(back, launch)
+        else:
+            low_way = Descent([], Ned(low.north, low.east, 0.0))
+        if -high.down <= ON_GROUND_BELOW_M:
+            return {"low": low_way, "high": Descent([], high, after="low")}
+        spot = self._high_landing_spot(low_way.touchdown, action)
+        return {
+            "low": low_way,
+            "high": Descent([Ned(spot.north, spot.east, -high_at)], spot, after="low"),
+        }
 
     def _high_landing_spot(self, low_touchdown: Ned, action: str) -> Ned:
         """Where the high vehicle comes down: its launch point (``rtl``, or ``high_landing
