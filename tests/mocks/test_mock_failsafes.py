@@ -32,10 +32,14 @@ def test_px4_offboard_loss_holds_then_acts(make_fleet, gcs_factory):
     wait_until(lambda: gcs.stream_setpoint(1, target, 1) or near(vehicle.position_ned, target), 10)
     gcs.stream_setpoint(1, target, 20)
     gcs.setpoint(1, *target)
-    last_setpoint = vehicle.sim_time  # read after the last send: not later than its arrival
+    sent = vehicle.sim_time  # after the last send: not later than its arrival
     assert vehicle.mode_name == "OFFBOARD"
 
-    texts = gcs.texts_until(lambda: _mode_entered(vehicle, "LAND", last_setpoint))
+    texts = gcs.texts_until(lambda: _mode_entered(vehicle, "LAND", sent))
+    # when the vehicle got its last setpoint, on its own clock (a loaded host may deliver
+    # the last send a few steps after it was sent)
+    last_setpoint = vehicle._setpoint.time
+    assert last_setpoint >= sent - 0.5
     # COM_FAIL_ACT_T: PX4's failsafe framework says so as it takes over
     assert texts == [("Failsafe activated: entering Hold for 5 seconds", CRITICAL)]
     hold = _mode_entered(vehicle, "LOITER", last_setpoint)
