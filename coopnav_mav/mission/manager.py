@@ -25,12 +25,13 @@ from coopnav_mav.logs import (
 )
 from coopnav_mav.logs.records import Triple
 from coopnav_mav.mavlink.flavour import Flavour
-from coopnav_mav.mavlink.types import Ned, Telemetry, VehicleError, origin_from
+from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
     Arrival,
     Vehicle,
     arm_when_ready,
     describe,
+    is_down,
     send_targets,
     wait_arrival,
     wait_until,
@@ -741,11 +742,18 @@ class MissionManager:
         for v in self.vehicles:  # each is commanded from where it is now
             if (here := self.mission_position(v)) is not None and v.name in self.legs:
                 self.legs[v.name] = Leg.at(here)
-        aligned = all(v.name in self.legs for v in self.vehicles)
-        plans = self._descents(action) if aligned else {}
-        Landing(self, plans, self.acceptance_m, self.gs.landing_timeout_s / 2).run(
-            self.gs.landing_timeout_s
-        )
+        start = time.monotonic()
+        try:
+            aligned = all(v.name in self.legs for v in self.vehicles)
+            plans = self._descents(action) if aligned else {}
+            Landing(self, plans, self.acceptance_m, self.gs.landing_timeout_s / 2).run(
+                self.gs.landing_timeout_s
+            )
+        except Exception as exc:  # a bug in the landing must not leave a vehicle up
+            logger.exception("internal error in the landing")
+            self.event("landing_failed", reason=f"internal error: {exc!r}")
+            left = self.gs.landing_timeout_s - (time.monotonic() - start)
+            wait_until(self._land_in_place, max(left, 0.0), 0.01)
         self._mark("landing")
         for v in self.vehicles:
             t = v.telemetry()
@@ -756,6 +764,32 @@ class MissionManager:
                 )
                 self.event("not_landed", v, **self.outcome[v.name].to_json())
         self._landed_time = time.monotonic()
+
+    def _land_in_place(self) -> bool:
+        """The landing's last resort: LAND for each vehicle not down whose descent where it
+        is stays apart from the other one (the low one always is: the other is above or
+        beside it); one that is not flies home at its own altitude first, and lands there
+        once that is apart. Whether both are down."""
+        self._log_changes()
+        down = 0
+        for v in self.vehicles:
+            t = v.telemetry()
+            if is_down(t):
+                self.outcome.setdefault(v.name, VehicleOutcome("down"))
+                down += 1
+                continue
+            here = self.mission_position(v)
+            if here is None or not t.heartbeat_ok or t.mode in v.flavour.landing_modes:
+                continue
+            others = [self.mission_position(o) for o in self.vehicles if o is not v]
+            leg = Leg(here, Ned(here.north, here.east, 0.0))
+            if all(o is None or self.separation.apart(leg, Leg.at(o)) for o in others):
+                self.command(v, "land" if t.landed is not LandedState.ON_GROUND else "disarm")
+            elif v.name in self.launch:  # over the other one: home first, at its altitude
+                home = Ned(self.launch[v.name].north, self.launch[v.name].east, here.down)
+                if self.legs.get(v.name) != Leg.at(home) and self.command(v, "goto", home):
+                    self.legs[v.name] = Leg.at(home)
+        return down == len(self.vehicles)
 
     def _descents(self, action: str) -> dict[str, Descent]:
         """Each vehicle's way down for ``action``, mission frame: ``land`` where the low one

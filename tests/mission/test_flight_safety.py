@@ -423,3 +423,21 @@ def test_a_bug_in_a_link_thread_aborts_as_an_internal_error_and_lands_both(fly, 
     summary = raised.value.summary
     assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
     assert not any(e["event"] == "heartbeat_lost" for e in summary["events"])
+
+
+@pytest.mark.timeout(90)
+def test_a_bug_in_the_landing_still_brings_both_down_apart(fly, monkeypatch):
+    # the landing state machine breaks at its first look: the last resort lands each
+    # vehicle where it is, the high one only where that is beside the low one
+    from coopnav_mav.mission.landing import Landing
+
+    def broken(self):
+        raise RuntimeError("a bug in the landing")
+
+    monkeypatch.setattr(Landing, "settle", broken)
+    config = mission("simple_example", 3, landing_timeout_s=10.0)
+    summary, fleet = fly(config, progress=at_step(2, lambda f: None))
+    assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
+    assert ("landing_failed", None) in names(summary)
+    assert summary["landed_apart_m"] >= config.ground_station.horizontal_separation_m
+    assert all_down(fleet)
