@@ -25,7 +25,7 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.mavlink import Autopilot, flavour_of
-from coopnav_mav.mission.manager import step_reach_m
+from coopnav_mav.mission.flight import step_reach_m
 from coopnav_mav.mission.report import load_run
 from coopnav_mav.mission.run import mock_params, run_mission
 from mock_vehicles import free_udp_port_block

@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from coopnav_mav.clock import WALL, Clock
 from coopnav_mav.mavlink.flavour import Flavour
 from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.link import MavlinkLink, mavlink
@@ -245,18 +246,19 @@ def wait_until(
     timeout_s: float,
     period_s: float = 0.005,
     on_poll: Callable[[], object] | None = None,
+    clock: Clock = WALL,
 ) -> bool:
-    """Poll ``condition`` until it holds or ``timeout_s`` passes; whether it held.
-    ``on_poll`` runs before every check and may raise to interrupt."""
-    deadline = time.monotonic() + timeout_s
+    """Poll ``condition`` until it holds or ``timeout_s`` passes on ``clock``; whether it
+    held. ``on_poll`` runs before every check and may raise to interrupt."""
+    deadline = clock.now() + timeout_s
     while True:
         if on_poll is not None:
             on_poll()
         if condition():
             return True
-        if time.monotonic() >= deadline:
+        if clock.now() >= deadline:
             return False
-        time.sleep(period_s)
+        clock.sleep(period_s)
 
 
 def arm_when_ready(
@@ -264,23 +266,27 @@ def arm_when_ready(
     timeout_s: float,
     backoff_s: float = 0.5,
     on_poll: Callable[[], None] | None = None,
+    clock: Clock = WALL,
 ) -> None:
     """Put the vehicle in its arming mode, then arm, retrying TEMPORARILY_REJECTED / FAILED /
     TIMEOUT (a vehicle not ready yet) with exponential back-off until ``timeout_s``; DENIED
     and UNSUPPORTED raise. ``on_poll`` runs while waiting and may raise to interrupt."""
-    deadline = time.monotonic() + timeout_s
+    deadline = clock.now() + timeout_s
     while True:
         vehicle.prepare_to_arm()
         result = vehicle.arm()
         if result is CommandResult.ACCEPTED:
-            if wait_until(lambda: vehicle.telemetry().armed, max(deadline - time.monotonic(), 2)):
+            armed = wait_until(
+                lambda: vehicle.telemetry().armed, max(deadline - clock.now(), 2), clock=clock
+            )
+            if armed:
                 return
             result = CommandResult.FAILED
         if result in (CommandResult.DENIED, CommandResult.UNSUPPORTED):
             check(vehicle, "arm", result)
-        if time.monotonic() + backoff_s > deadline:
+        if clock.now() + backoff_s > deadline:
             check(vehicle, f"arm within the pre-flight timeout of {timeout_s:g} s", result)
-        wait_until(lambda: False, backoff_s, on_poll=on_poll)
+        wait_until(lambda: False, backoff_s, on_poll=on_poll, clock=clock)
         backoff_s = min(backoff_s * 2, 5.0)
 
 
@@ -334,12 +340,13 @@ def wait_arrival(
     on_poll: Callable[[], None] | None = None,
     horizontal: bool = False,
     headings: Mapping[Vehicle, Ned] | None = None,
+    clock: Clock = WALL,
 ) -> dict[str, Arrival]:
     """Wait until every vehicle was seen within ``radius_m`` of its target (horizontally
     only if ``horizontal``), or past it along its ``headings`` entry; when and where each
     was first seen so, by vehicle name. ``on_poll`` runs on every poll and may raise to
     interrupt; a timeout raises ``VehicleError``."""
-    start = time.monotonic()
+    start = clock.now()
     seen: dict[str, Arrival] = {}
     while len(seen) < len(targets):
         if on_poll is not None:
@@ -349,15 +356,13 @@ def wait_arrival(
                 continue
             at = arrived(vehicle, target, radius_m, horizontal, (headings or {}).get(vehicle))
             if at is not None:
-                seen[vehicle.name] = Arrival(
-                    round(time.monotonic() - start, 4), at.position, at.passed
-                )
-        if len(seen) < len(targets) and time.monotonic() - start > timeout_s:
+                seen[vehicle.name] = Arrival(round(clock.now() - start, 4), at.position, at.passed)
+        if len(seen) < len(targets) and clock.now() - start > timeout_s:
             late = [describe(v) for v in targets if v.name not in seen]
             raise VehicleError(
                 f"{' and '.join(late)} did not reach its setpoint within {timeout_s:g} s"
             )
-        time.sleep(0.002)
+        clock.sleep(0.002)
     return seen
 
 

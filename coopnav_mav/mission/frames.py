@@ -59,6 +59,14 @@ class Altitudes:
         )
         return cls(low, max(high, low + gs.separation_m))
 
+    def by_role(self) -> dict[str, float]:
+        """Each role's altitude (as the log writes them)."""
+        return {"low": self.low, "high": self.high}
+
+    def of_role(self, role: str) -> float:
+        """The altitude the vehicle flying ``role`` holds."""
+        return self.by_role()[role]
+
 
 def convex_hull(points: Iterable[tuple[float, float]]) -> list[tuple[float, float]]:
     """The convex hull of (north, east) points, counter-clockwise seen from above (north

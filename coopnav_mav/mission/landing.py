@@ -13,13 +13,13 @@ current leg, so neither a landing nor a return ever crosses the other vehicle.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
+from coopnav_mav.clock import WALL, Clock
 from coopnav_mav.grid import Cell, Coord, GridMap, KnownMap
 from coopnav_mav.logs import VehicleOutcome
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry
@@ -35,9 +35,9 @@ class ModeWatch:
     command was answered, and since when without a break. A stale heartbeat that arrived
     before the ACK, or one forged heartbeat among the real ones, never makes a steady mode."""
 
-    def __init__(self, confirm_s: float, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, confirm_s: float, clock: Clock = WALL) -> None:
         self.confirm_s = confirm_s
-        """Wall seconds a mode must be seen without a break."""
+        """Seconds (of ``clock``) a mode must be seen without a break."""
         self._clock = clock
         self._after = -1
         self._mode: str | None = None
@@ -54,7 +54,7 @@ class ModeWatch:
         if heartbeats <= self._after or heartbeats == self._last:
             return
         if mode != self._mode:
-            self._mode, self._first = mode, (heartbeats, self._clock())
+            self._mode, self._first = mode, (heartbeats, self._clock.now())
         self._last = heartbeats
 
     def steady(self) -> str | None:
@@ -65,7 +65,7 @@ class ModeWatch:
         count, since = self._first
         if self._last - count + 1 < MODE_CONFIRM_HEARTBEATS:
             return None
-        return self._mode if self._clock() - since >= self.confirm_s else None
+        return self._mode if self._clock.now() - since >= self.confirm_s else None
 
 
 def retrace(path: Sequence[Coord]) -> list[Coord]:
@@ -127,15 +127,19 @@ class Descent:
 
 
 class Crew(Protocol):
-    """What the landing needs from the mission manager."""
-
-    separation: Separation
-    legs: dict[str, Leg]
-    modes: dict[str, ModeWatch]
-    outcome: dict[str, VehicleOutcome]
+    """What the landing needs from the mission, everything keyed by role."""
 
     @property
+    def separation(self) -> Separation: ...
+    @property
+    def legs(self) -> dict[str, Leg]: ...
+    @property
+    def modes(self) -> dict[str, ModeWatch]: ...
+    @property
+    def outcome(self) -> dict[str, VehicleOutcome]: ...
+    @property
     def vehicles(self) -> tuple[Vehicle, ...]: ...
+    def role(self, v: Vehicle) -> str: ...
     def event(self, name: str, vehicle: Vehicle | None = None, **detail: Any) -> None: ...
     def observe_vehicles(self) -> None: ...
     def mission_position(self, v: Vehicle) -> Ned | None: ...
@@ -157,7 +161,7 @@ class Landing:
         plans: dict[str, Descent],
         acceptance_m: float,
         patience_s: float,
-        clock: Callable[[], float] = time.monotonic,
+        clock: Clock = WALL,
     ) -> None:
         self.crew = crew
         self.plans = plans
@@ -166,12 +170,12 @@ class Landing:
         """Wall seconds a vehicle waits for the one it lands ``after`` before it lands
         anyway (where the separation rule allows)."""
         self._clock = clock
-        self._start = clock()
+        self._start = clock.now()
 
     def run(self, timeout_s: float) -> None:
         """Poll until both vehicles are down or ``timeout_s`` passed; outcomes to the crew."""
-        self._start = self._clock()
-        wait_until(self.settle, timeout_s, 0.005)
+        self._start = self._clock.now()
+        wait_until(self.settle, timeout_s, 0.005, clock=self._clock)
 
     def settle(self) -> bool:
         """One look at both vehicles, each moved on its way down; whether both are down."""
@@ -179,14 +183,14 @@ class Landing:
         crew.observe_vehicles()
         waiting = False
         for v in crew.vehicles:
-            t = v.telemetry()
-            plan = self.plans.get(v.name)
+            t, role = v.telemetry(), crew.role(v)
+            plan = self.plans.get(role)
             if is_down(t):
-                if plan is not None and plan.landing and v.name not in crew.outcome:
+                if plan is not None and plan.landing and role not in crew.outcome:
                     crew.event("landed", v)
-                crew.outcome.setdefault(v.name, VehicleOutcome("down"))
+                crew.outcome.setdefault(role, VehicleOutcome("down"))
                 if (here := crew.mission_position(v)) is not None:
-                    crew.legs[v.name] = Leg.at(here)  # it stays where it stands
+                    crew.legs[role] = Leg.at(here)  # it stays where it stands
                 continue
             waiting = True
             if t.heartbeat_ok and plan is not None:
@@ -197,25 +201,26 @@ class Landing:
         """Whether ``leg`` of ``v`` is apart from every other vehicle's current leg."""
         crew = self.crew
         return all(
-            crew.separation.apart(leg, crew.legs[o.name])
+            crew.separation.apart(leg, crew.legs[crew.role(o)])
             for o in crew.vehicles
-            if o is not v and o.name in crew.legs
+            if o is not v and crew.role(o) in crew.legs
         )
 
     def _advance(self, v: Vehicle, plan: Descent, t: Telemetry) -> None:
         """One step of ``v``'s way down: the next route point, its touchdown (re-commanded
         on fresh evidence that it stopped landing), or its disarming on the ground."""
         crew = self.crew
+        role = crew.role(v)
         here = crew.mission_position(v)
         if plan.route:
             target = plan.route[0]
             if here is not None and here.distance(target) <= self.acceptance_m:
                 plan.route.pop(0)
-                crew.legs[v.name] = Leg.at(target)
-            elif crew.legs[v.name].end != target:
-                leg = crew.legs[v.name].then(target)
+                crew.legs[role] = Leg.at(target)
+            elif crew.legs[role].end != target:
+                leg = crew.legs[role].then(target)
                 if self._clear(v, leg) and crew.command(v, "goto", target):
-                    crew.legs[v.name] = leg
+                    crew.legs[role] = leg
             return
         if t.heartbeats < plan.commanded_at + 2:
             return  # the last command may not show in its heartbeat yet
@@ -224,26 +229,27 @@ class Landing:
             crew.command(v, "disarm")
             return
         if plan.landing:
-            steady = crew.modes[v.name].steady()
+            steady = crew.modes[role].steady()
             expected = v.flavour.landing_modes if plan.tries % 2 else (v.flavour.setpoint_mode,)
             if steady is None or steady in expected:
                 return  # still landing, or no fresh evidence that it stopped
         elif not self._may_touch_down(v, plan):
             return
-        leg = crew.legs[v.name].then(plan.touchdown)
+        leg = crew.legs[role].then(plan.touchdown)
         if not self._clear(v, leg):
             return
         plan.tries += 1
         plan.commanded_at = t.heartbeats
         descend = plan.tries % 2 == 0
         if crew.command(v, "descend" if descend else "land", plan.touchdown if descend else None):
-            crew.legs[v.name], plan.landing = leg, True
+            crew.legs[role], plan.landing = leg, True
 
     def _may_touch_down(self, v: Vehicle, plan: Descent) -> bool:
         """Whether the vehicle ``v`` lands after is down, unreachable, or waited for long
         enough."""
         if plan.after is None:
             return True
-        other = next(o for o in self.crew.vehicles if o.name == plan.after)
+        other = next(o for o in self.crew.vehicles if self.crew.role(o) == plan.after)
         t = other.telemetry()
-        return is_down(t) or not t.heartbeat_ok or self._clock() - self._start > self.patience_s
+        waited = self._clock.now() - self._start
+        return is_down(t) or not t.heartbeat_ok or waited > self.patience_s

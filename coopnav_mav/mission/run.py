@@ -35,12 +35,8 @@ from coopnav_mav.mavlink import (
 from coopnav_mav.mavlink.guard import Plausibility
 from coopnav_mav.mavlink.mission_protocol import install_geofence, install_params
 from coopnav_mav.mavlink.signing import Signing, SigningKeyError, read_key
-from coopnav_mav.mission.manager import (
-    GeofenceInstaller,
-    MissionAborted,
-    MissionManager,
-    ParamInstaller,
-)
+from coopnav_mav.mission.autopilot_setup import GeofenceInstaller, ParamInstaller
+from coopnav_mav.mission.manager import MissionAborted, MissionManager
 
 ROLES = ("low", "high")
 logger = logging.getLogger(__name__)

@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from fake_team import SimClock
+
 from coopnav_mav.logs import VehicleOutcome
 from coopnav_mav.mavlink.flavour import PX4
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry
@@ -16,14 +18,6 @@ from coopnav_mav.mission.separation import Leg, Separation
 RULE = Separation(vertical_m=3.0, horizontal_m=4.0)
 STEP_M = 0.5
 """How far a fake vehicle moves per tick (and descends in LAND)."""
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
 
 
 @dataclass(eq=False)
@@ -77,7 +71,7 @@ class FakeVehicle:
 class FakeCrew:
     """What the landing asks of the mission manager, over fake vehicles."""
 
-    def __init__(self, clock: Clock, *vehicles: FakeVehicle) -> None:
+    def __init__(self, clock: SimClock, *vehicles: FakeVehicle) -> None:
         self._vehicles = vehicles
         self.separation = RULE
         self.legs = {v.name: Leg.at(v.position) for v in vehicles}
@@ -89,6 +83,9 @@ class FakeCrew:
     @property
     def vehicles(self) -> tuple[FakeVehicle, ...]:
         return self._vehicles
+
+    def role(self, v) -> str:
+        return v.name
 
     def event(self, name, vehicle=None, **detail) -> None:
         self.events.append((name, vehicle.name if vehicle else None))
@@ -147,14 +144,14 @@ def fly(landing, clock, *vehicles, ticks=400) -> int:
     for n in range(ticks):
         if landing.settle():
             return n
-        clock.now += 0.1
+        clock.t += 0.1
         for v in vehicles:
             v.tick()
     raise AssertionError("the landing did not end")
 
 
 def test_the_low_vehicle_lands_first_and_the_high_one_beside_it_never_closer_than_the_rule():
-    clock = Clock()
+    clock = SimClock()
     low, high, crew, landing = stacked(clock)
     fly(landing, clock, low, high)
     assert crew.events.index(("landed", "low")) < crew.events.index(("land", "high"))
@@ -167,7 +164,7 @@ def test_the_low_vehicle_lands_first_and_the_high_one_beside_it_never_closer_tha
 
 
 def test_a_refused_land_becomes_a_descent_on_the_setpoint_where_the_vehicle_is():
-    clock = Clock()
+    clock = SimClock()
     low, high, crew, landing = stacked(clock, low={"refuses": {"land"}})
     fly(landing, clock, low, high)
     mine = [e for e, v in crew.events if v == "low"]
@@ -177,7 +174,7 @@ def test_a_refused_land_becomes_a_descent_on_the_setpoint_where_the_vehicle_is()
 
 
 def test_one_forged_heartbeat_during_the_landing_is_not_a_reason_to_command_again():
-    clock = Clock()
+    clock = SimClock()
     low, high, crew, landing = stacked(clock, low={"forged": [3]})
     fly(landing, clock, low, high)
     assert [e for e, v in crew.events if v == "low"].count("land") == 1
@@ -185,11 +182,11 @@ def test_one_forged_heartbeat_during_the_landing_is_not_a_reason_to_command_agai
 
 
 def test_a_vehicle_that_steadily_left_land_is_commanded_again():
-    clock = Clock()
+    clock = SimClock()
     low, high, crew, landing = stacked(clock)
     for _ in range(3):
         landing.settle()
-        clock.now += 0.1
+        clock.t += 0.1
         low.tick()
         high.tick()
     assert ("land", "low") in crew.events
@@ -200,11 +197,11 @@ def test_a_vehicle_that_steadily_left_land_is_commanded_again():
 
 
 def test_the_high_vehicle_waits_for_the_low_one_but_not_for_one_without_link():
-    clock = Clock()
+    clock = SimClock()
     low, high, crew, landing = stacked(clock, low={"refuses": {"land", "descend"}})
     for _ in range(100):  # 10 s: the low one hovers, the high one waits aside
         landing.settle()
-        clock.now += 0.1
+        clock.t += 0.1
         high.tick()
     assert ("land", "high") not in crew.events
     assert high.position.distance(at(0, 4, 10)) <= 0.3
@@ -215,7 +212,7 @@ def test_the_high_vehicle_waits_for_the_low_one_but_not_for_one_without_link():
 
 
 def test_a_touchdown_that_would_not_be_apart_waits():
-    clock = Clock()
+    clock = SimClock()
     low = FakeVehicle("low", at(0, 0, 2), refuses={"land", "descend"})
     high = FakeVehicle("high", at(0, 0, 10))
     crew = FakeCrew(clock, low, high)
@@ -223,7 +220,7 @@ def test_a_touchdown_that_would_not_be_apart_waits():
     landing = Landing(crew, plans, acceptance_m=0.3, patience_s=1.0, clock=clock)
     for _ in range(100):  # past its patience: still not over a vehicle in the air
         landing.settle()
-        clock.now += 0.1
+        clock.t += 0.1
         high.tick()
     assert not [e for e, v in crew.events if v == "high"]
     assert high.position == at(0, 0, 10)

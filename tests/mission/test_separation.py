@@ -7,6 +7,7 @@ import itertools
 import math
 
 import pytest
+from fake_team import SimClock
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -110,47 +111,39 @@ def test_closest_approach_keeps_the_smallest_look_and_its_phase():
     )
 
 
-class Clock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
 def test_a_mode_counts_only_when_seen_steadily_after_the_ack():
-    clock = Clock()
+    clock = SimClock()
     watch = ModeWatch(confirm_s=1.0, clock=clock)
     watch.commanded(10)  # LAND was ACKed when 10 heartbeats had come
     watch.observe("GUIDED", 9)  # a stale heartbeat from before the ACK
     watch.observe("GUIDED", 10)
     assert watch.steady() is None
     for hb in (11, 12, 13):
-        clock.now += 0.5
+        clock.t += 0.5
         watch.observe("LAND", hb)
     assert watch.steady() == "LAND"
 
 
 def test_one_forged_heartbeat_among_real_ones_never_makes_a_steady_mode():
-    clock = Clock()
+    clock = SimClock()
     watch = ModeWatch(confirm_s=1.0, clock=clock)
     watch.commanded(0)
     modes = ["LAND", "LAND", "OFFBOARD", "LAND", "LAND", "LAND", "LAND"]
     for hb, mode in enumerate(modes, start=1):
-        clock.now += 0.4
+        clock.t += 0.4
         watch.observe(mode, hb)
         assert watch.steady() in (None, "LAND")
     assert watch.steady() == "LAND"
 
 
 def test_a_real_mode_change_is_seen_after_the_confirmation_time():
-    clock = Clock()
+    clock = SimClock()
     watch = ModeWatch(confirm_s=1.0, clock=clock)
     watch.commanded(0)
     for hb in range(1, 4):
         watch.observe("RTL", hb)  # three heartbeats at once: not yet a second
     assert watch.steady() is None
-    clock.now = 1.0
+    clock.t = 1.0
     watch.observe("RTL", 4)
     assert watch.steady() == "RTL"
 
