@@ -29,6 +29,38 @@ REPORT_PERIOD_S = 1.0
 """Seconds between two ``telemetry_rejected`` / ``stray_acks`` events of one vehicle."""
 
 
+WALL_SLACK = 4.0
+"""A flight wait measured on the vehicle's clock ends at the latest after this many times
+its timeout of wall time (a vehicle whose clock stopped while it still talks)."""
+
+
+class FlightTime:
+    """Time as ``vehicle`` flies it: its own clock (``clock_s``) over its speedup, from
+    the moment this was made, never slower than ``1 / WALL_SLACK`` of ``base``. A timeout of
+    flight measured on it is not cut short when a simulator falls behind its speedup on a
+    busy machine; without a vehicle clock yet, it is ``base``."""
+
+    def __init__(self, vehicle: Vehicle, base: Clock) -> None:
+        self.vehicle, self.base = vehicle, base
+        self._wall0, self._own0 = base.now(), vehicle.clock_s()
+        self._last = self._wall0
+
+    def now(self) -> float:
+        """Seconds since an arbitrary start (monotonic)."""
+        wall = self.base.now()
+        if self._own0 is None:
+            return wall
+        flown = (wall - self._wall0) / WALL_SLACK
+        if (own := self.vehicle.clock_s()) is not None:
+            flown = max(flown, (own - self._own0) / self.vehicle.time_scale)
+        self._last = max(self._last, self._wall0 + flown)
+        return self._last
+
+    def sleep(self, seconds: float) -> None:
+        """Sleep on the base clock."""
+        self.base.sleep(seconds)
+
+
 class LinkLost(VehicleError):
     """A vehicle's heartbeat (or believable telemetry) stayed away past the grace period."""
 
@@ -246,7 +278,7 @@ class Supervisor:
             self.watch,
             horizontal=horizontal,
             headings=velocities,
-            clock=self.clock,
+            clock=FlightTime(self.team.anchor, self.clock),
         )
         for v in targets:
             self.place.arrived(v)
@@ -261,8 +293,9 @@ class Supervisor:
             p = v.telemetry().position
             return p is not None and p.down <= down + tolerance_m
 
+        flight_time = FlightTime(v, self.clock)
         if not wait_until(
-            high_enough, self.gs.step_timeout_s, 0.002, on_poll=self.watch, clock=self.clock
+            high_enough, self.gs.step_timeout_s, 0.002, on_poll=self.watch, clock=flight_time
         ):
             raise VehicleError(
                 f"{describe(v)} did not climb to its altitude within {self.gs.step_timeout_s:g} s"

@@ -71,6 +71,8 @@ class FakeVehicle:
     armed: bool = False
     silent: bool = False
     bug: str | None = None
+    clock_rate: float = 1.0
+    """How fast its own clock runs against the test's (a simulator behind its speedup)."""
     broken_reads: int = 0
     """Telemetry reads still to raise (a bug below the manager)."""
     refuses: set[str] = field(default_factory=set)
@@ -129,7 +131,7 @@ class FakeVehicle:
         )
 
     def clock_s(self) -> float | None:
-        return self.clock.t
+        return self.clock.t * self.clock_rate
 
     def link_report(self) -> LinkReport:
         return LinkReport(0, None, 0, None, 0, frozenset(), internal_error=self.bug)

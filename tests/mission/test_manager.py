@@ -14,9 +14,10 @@ from flying import mission
 from coopnav_mav.geometry import Ned
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import EventRecord, FlownStepRecord, MissionLog, Record, SummaryRecord
-from coopnav_mav.mavlink.vehicle import describe
+from coopnav_mav.mavlink.vehicle import describe, wait_until
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
 from coopnav_mav.mission.sensor import TrueMapWindow
+from coopnav_mav.mission.supervision import WALL_SLACK, FlightTime
 from coopnav_mav.sim import GridMission, simulate
 
 RULE_M = 3.0
@@ -229,3 +230,12 @@ def test_either_end_action_brings_both_down_apart_never_by_rtl(tmp_path, action)
     if action == "rtl":  # each landed where it took off
         assert fly.low.position.north == pytest.approx(0.0, abs=0.5)
         assert fly.high.position.east == pytest.approx(6.0, abs=0.5)
+
+
+@pytest.mark.parametrize(("rate", "waited"), [(1.0, 10.0), (0.5, 20.0), (0.0, 10.0 * WALL_SLACK)])
+def test_a_flight_timeout_runs_on_the_vehicles_own_clock_within_a_wall_bound(rate, waited):
+    clock = SimClock()
+    low, _ = fake_team(clock)
+    low.clock_rate = rate  # its simulator runs at this share of its speedup (0: stopped)
+    assert not wait_until(lambda: False, 10.0, 0.01, clock=FlightTime(low, clock))
+    assert clock.t == pytest.approx(waited, abs=0.05)
