@@ -12,10 +12,25 @@ from coopnav_mav.geometry import Fence, Ned
 from coopnav_mav.grid import Coord
 from coopnav_mav.mavlink.types import VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import Vehicle, describe
-from coopnav_mav.mission.frames import Altitudes, MissionFrame, VehicleFrame
+from coopnav_mav.mission.frames import FENCE_FLOOR_M, Altitudes, MissionFrame, VehicleFrame
 from coopnav_mav.mission.geo import GeoGrid
 from coopnav_mav.mission.separation import ClosestApproach, Leg, Separation
 from coopnav_mav.mission.team import Team
+
+
+def where(p: Ned) -> str:
+    """A mission-frame point in words, signed: "9 m west of the start cell", "3 m south,
+    9 m west of the start cell and 2 m below its ground" (metres rounded; under half a
+    metre is nothing)."""
+    parts = [
+        f"{abs(value):.0f} m {plus if value > 0 else minus}"
+        for value, plus, minus in ((p.north, "north", "south"), (p.east, "east", "west"))
+        if abs(value) >= 0.5
+    ]
+    said = f"{', '.join(parts)} of the start cell" if parts else "on the start cell"
+    if abs(p.down) >= 0.5:
+        said += f" and {abs(p.down):.0f} m {'below' if p.down > 0 else 'above'} its ground"
+    return said
 
 
 class TooClose(VehicleError):
@@ -104,16 +119,15 @@ class Placement:
         }
         self.launch = {r: self.frames[r].to_mission(self.position(team[r])) for r in team.roles}
         for role, at in self.launch.items():
-            away = math.hypot(at.north, at.east)
-            if away > gs.max_transit_m:
+            if (away := math.hypot(at.north, at.east)) > gs.max_transit_m:
                 check = (
                     "check [map] origin and heading_deg"
                     if self.grid_frame.geo is not None
                     else "fly it closer first"
                 )
                 raise VehicleError(
-                    f"{describe(team[role])} stands {away:.0f} m from the start cell, farther "
-                    f"than [ground_station] max_transit_m {gs.max_transit_m:g} m: {check}"
+                    f"{describe(team[role])} stands {where(at)} ({away:.0f} m), farther than "
+                    f"[ground_station] max_transit_m {gs.max_transit_m:g} m: {check}"
                 )
         g = self.config.grid
         self.fence = self.grid_frame.fence(
@@ -123,9 +137,9 @@ class Placement:
             self.legs[role] = Leg.at(here)
             if not self.fence.contains(here):
                 raise VehicleError(
-                    f"{describe(team[role])} stands {abs(here.north):.0f} m north / "
-                    f"{abs(here.east):.0f} m east of the start cell, outside the mission "
-                    f"fence ({gs.fence_margin_m:g} m around the map)"
+                    f"{describe(team[role])} stands {where(here)}, outside the mission "
+                    f"fence ({gs.fence_margin_m:g} m around the map and the launch points, "
+                    f"down to {FENCE_FLOOR_M:g} m below the start cell's ground)"
                 )
 
     def local_fences(self) -> dict[str, Fence]:

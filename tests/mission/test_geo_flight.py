@@ -155,7 +155,8 @@ def test_a_map_placed_far_from_the_vehicles_is_refused_before_arming(fly):
     far = GeoReference(offset(*config.geo.origin, 900.0, -300.0), 0.0)  # ~950 m away
     with pytest.raises(
         RunError,
-        match="stands 9[0-9]{2} m from the start cell, farther "
+        match=r"stands [89][0-9]{2} m south, [23][0-9]{2} m east of the start cell \(9[0-9]{2} m\), "
+        "farther "
         r"than \[ground_station\] max_transit_m 500 m",
     ) as caught:
         fly(config.replace(geo=far))

@@ -239,3 +239,22 @@ def test_a_flight_timeout_runs_on_the_vehicles_own_clock_within_a_wall_bound(rat
     low.clock_rate = rate  # its simulator runs at this share of its speedup (0: stopped)
     assert not wait_until(lambda: False, 10.0, 0.01, clock=FlightTime(low, clock))
     assert clock.t == pytest.approx(waited, abs=0.05)
+
+
+def test_a_vehicle_beside_the_map_is_named_by_its_signed_direction(tmp_path):
+    fly = Fly(tmp_path, max_transit_m=500.0)
+    fly.high.position = Ned(-3.0, -609.0, 0.0)  # parked west (and a little south) of it
+    summary, _ = fly.run()
+    assert summary.reason == (
+        f"{describe(fly.high)} stands 3 m south, 609 m west of the start cell (609 m), "
+        "farther than [ground_station] max_transit_m 500 m: fly it closer first"
+    )
+    assert not fly.low.armed and not fly.high.armed
+
+
+def test_two_vehicles_parked_side_by_side_west_of_the_start_cell_fly_the_mission(tmp_path):
+    fly = Fly(tmp_path)
+    fly.high.position = Ned(0.0, -9.0, 0.0)  # 9 m west, as two SITLs side by side
+    summary, _ = fly.run()
+    assert summary.status == "reached"
+    both_down_apart(summary)
