@@ -23,7 +23,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from coopnav_mav.config import MissionConfig, load_config, parse_config
-from coopnav_mav.generate import FAMILIES, SPLITS, family_map
+from coopnav_mav.families import FAMILIES, SPLITS, family_map
 from coopnav_mav.planning import PLANNERS, Problem
 from coopnav_mav.sim import reference, simulate
 

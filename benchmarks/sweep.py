@@ -15,7 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from coopnav_mav.cli.common import save_maps
-from coopnav_mav.generate import generate_maps
+from coopnav_mav.families import generate_maps
 from coopnav_mav.sweep import make_tasks, run_sweep
 
 MIX = (

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from coopnav_mav.cli.common import save_maps
 from coopnav_mav.config import load_config
-from coopnav_mav.generate import generate_maps
+from coopnav_mav.families import generate_maps
 from coopnav_mav.grid import KnownMap
 from coopnav_mav.planning import Problem, ThesisPlanner
 from coopnav_mav.sim import simulate

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from coopnav_mav.config import MAX_MAP_SIDE, ConfigError, parse_config
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import GeneratedMap
+from coopnav_mav.families import GeneratedMap
 from coopnav_mav.grid import Coord
 
 MOVINGAI_FREE = frozenset(".GS")

@@ -13,7 +13,8 @@ import pytest
 from coopnav_mav.cli import main
 from coopnav_mav.cli.common import save_maps
 from coopnav_mav.config import load_config
-from coopnav_mav.generate import FAMILIES, KINDS, _maze_links, family_maps, generate_maps
+from coopnav_mav.families import FAMILIES, family_maps, generate_maps
+from coopnav_mav.generate import KINDS, _maze_links
 from coopnav_mav.grid import Cell
 
 

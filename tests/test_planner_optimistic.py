@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from test_planner_lookahead import knowledge
 
 from coopnav_mav.config import parse_config
-from coopnav_mav.generate import family_map
+from coopnav_mav.families import family_map
 from coopnav_mav.grid import Cell
 from coopnav_mav.planning import Problem, make_planner
 from coopnav_mav.planning.edges import frontier

@@ -12,7 +12,7 @@ from coopnav_mav import sweep
 from coopnav_mav.cli import main
 from coopnav_mav.cli.common import parse_radii, save_maps
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import generate_maps
+from coopnav_mav.families import generate_maps
 
 THESIS = Path(__file__).resolve().parents[1] / "mission_configs" / "thesis"
 COMPLEX = [str(THESIS / f"complex_{i:02d}.toml") for i in (1, 5, 9)]

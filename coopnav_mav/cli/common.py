@@ -19,7 +19,7 @@ from coopnav_mav.config import (
     load_config,
 )
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import GeneratedMap
+from coopnav_mav.families import GeneratedMap
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.outputs import refuse_overwrite, writing
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS

@@ -1,5 +1,5 @@
-"""``coopnav generate KIND --seed N --out DIR``: seeded random maps (``coopnav_mav.generate``)
-written as mission config files."""
+"""``coopnav generate KIND --seed N --out DIR``: seeded random maps (``coopnav_mav.generate``,
+``coopnav_mav.families``) written as mission config files."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import argparse
 
 from coopnav_mav.cli.common import output_path, save_maps
 from coopnav_mav.errors import UserError
-from coopnav_mav.generate import FAMILIES, SPLITS, family_maps, generate_maps
+from coopnav_mav.families import FAMILIES, SPLITS, family_maps, generate_maps
 
 DEFAULT_SIZES = {"simple": 10, "rects": 32, "boxes": 32, "uniform": 32, "maze": 33, "city": 34}
 KIND_HELP = {
