@@ -26,8 +26,9 @@ from typing import Any
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.mavlink import Autopilot, flavour_of
 from coopnav_mav.mission.manager import step_reach_m
+from coopnav_mav.mission.mocks import mock_params
 from coopnav_mav.mission.report import load_run
-from coopnav_mav.mission.run import mock_params, run_mission
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import free_udp_port_block
 
 CONFIGS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"

@@ -20,7 +20,8 @@ import tempfile
 from pathlib import Path
 
 from coopnav_mav.config import load_config
-from coopnav_mav.mission.run import RunError, run_mission
+from coopnav_mav.mission.exits import RunError
+from coopnav_mav.mission.run import run_mission
 
 CONFIGS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 

@@ -19,7 +19,8 @@ from pathlib import Path
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.logs import traffic
-from coopnav_mav.mission.run import mock_params, run_mission
+from coopnav_mav.mission.mocks import mock_params
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import Fleet, free_udp_port_block
 from mock_vehicles.radio import SerialRadio
 

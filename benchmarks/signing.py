@@ -28,8 +28,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.mavlink.signing import Signing, passphrase_key
+from coopnav_mav.mission.mocks import mock_params
 from coopnav_mav.mission.report import load_run
-from coopnav_mav.mission.run import mock_params, run_mission
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import free_udp_port_block
 
 CONFIGS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"

@@ -73,7 +73,8 @@ def test_library_modules_never_import_the_cli() -> None:
     seen = imported_after(
         "import coopnav_mav.sweep, coopnav_mav.generate, coopnav_mav.families, "
         "coopnav_mav.importers, coopnav_mav.plotting, "
-        "coopnav_mav.mission.run, coopnav_mav.mission.report"
+        "coopnav_mav.mission.run, coopnav_mav.mission.connect, coopnav_mav.mission.mocks, "
+        "coopnav_mav.mission.exits, coopnav_mav.mission.report"
     )
     assert not {m for m in seen if m.startswith("coopnav_mav.cli")}
 

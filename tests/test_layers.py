@@ -96,7 +96,13 @@ def test_the_core_imports_no_link_mission_or_records():
 
 
 def test_the_geometry_of_frames_and_fences_imports_no_link():
-    up = ("coopnav_mav.mavlink", "coopnav_mav.mission.manager", "coopnav_mav.mission.run")
+    up = (
+        "coopnav_mav.mavlink",
+        "coopnav_mav.mission.manager",
+        "coopnav_mav.mission.run",
+        "coopnav_mav.mission.connect",
+        "coopnav_mav.mission.mocks",
+    )
     assert reaching([PKG / "geometry.py", *PURE_GROUND], (*MAVLINK_STACKS, *up)) == []
 
 

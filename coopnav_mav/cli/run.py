@@ -83,7 +83,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     0 reached, 1 stopped short, 2 error or abort with both vehicles down, 3 a vehicle may
     still be in the air), and ``--json`` prints the summary in every case."""
     from coopnav_mav.logs import SummaryRecord
-    from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
+    from coopnav_mav.mission.exits import EXIT_REACHED, EXIT_STOPPED, RunError
+    from coopnav_mav.mission.run import run_mission
 
     config = run_config(args)
     check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")

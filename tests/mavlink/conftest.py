@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from coopnav_mav.mavlink import MavlinkLink
-from coopnav_mav.mission.run import mock_params
+from coopnav_mav.mission.mocks import mock_params
 from mock_vehicles import Fleet, free_udp_port_block
 
 

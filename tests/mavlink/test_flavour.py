@@ -10,7 +10,7 @@ from coopnav_mav.config import AUTOPILOTS
 from coopnav_mav.mavlink import ARDUPILOT, PX4, Autopilot, flavour_of
 from coopnav_mav.mavlink.guard import POSITION_IGNORED
 from coopnav_mav.mavlink.link import mavlink
-from coopnav_mav.mission.run import mock_params
+from coopnav_mav.mission.mocks import mock_params
 
 FLAVOURS = [PX4, ARDUPILOT]
 

@@ -12,7 +12,8 @@ from flying import with_urls
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.logs import MissionObserver
-from coopnav_mav.mission.run import mock_params, run_mission
+from coopnav_mav.mission.mocks import mock_params
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import Fleet, free_udp_port_block
 
 

@@ -30,7 +30,8 @@ from coopnav_mav.logs import (
 )
 from coopnav_mav.mavlink.guard import Fence
 from coopnav_mav.mavlink.vehicle import wait_until
-from coopnav_mav.mission.run import EXIT_AIRBORNE, EXIT_ERROR, RunError, run_mission
+from coopnav_mav.mission.exits import EXIT_AIRBORNE, EXIT_ERROR, RunError
+from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import Faults, free_udp_port_block
 

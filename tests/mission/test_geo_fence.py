@@ -22,8 +22,9 @@ from coopnav_mav.mavlink.mission_protocol import (
 from coopnav_mav.mavlink.pymavlink_vehicle import PymavlinkVehicle
 from coopnav_mav.mavlink.types import Ned
 from coopnav_mav.mavlink.vehicle import arm_when_ready, wait_until
+from coopnav_mav.mission.exits import RunError
+from coopnav_mav.mission.mocks import mock_params
 from coopnav_mav.mission.report import load_run
-from coopnav_mav.mission.run import RunError, mock_params
 from mock_vehicles import Fleet, free_udp_port_block
 
 pytestmark = pytest.mark.integration

@@ -15,8 +15,8 @@ from flying import mission
 from coopnav_mav.config import GeoReference
 from coopnav_mav.logs import FramesEvent
 from coopnav_mav.logs.tlog import read_tlog
+from coopnav_mav.mission.exits import RunError
 from coopnav_mav.mission.report import load_run
-from coopnav_mav.mission.run import RunError
 from coopnav_mav.sim import simulate
 
 pytestmark = pytest.mark.integration

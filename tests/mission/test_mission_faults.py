@@ -16,7 +16,8 @@ from udp_proxy import UdpRelay, first_ack_of
 
 from coopnav_mav.cli import main
 from coopnav_mav.logs import SummaryRecord, read_records, read_tlog
-from coopnav_mav.mission.run import RunError, run_mission
+from coopnav_mav.mission.exits import RunError
+from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import Faults, free_udp_port_block
 

@@ -17,7 +17,8 @@ from udp_proxy import Shape, UdpRelay
 from coopnav_mav.logs import read_tlog
 from coopnav_mav.mavlink.flavour import Autopilot, flavour_of
 from coopnav_mav.mavlink.vehicle import wait_until
-from coopnav_mav.mission.run import EXIT_AIRBORNE, RunError, run_mission
+from coopnav_mav.mission.exits import EXIT_AIRBORNE, RunError
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import free_udp_port_block
 
 pytestmark = pytest.mark.integration

@@ -14,7 +14,8 @@ from pymavlink import mavutil
 from coopnav_mav.cli import main
 from coopnav_mav.config import ConfigError, load_config
 from coopnav_mav.mavlink.signing import is_signed
-from coopnav_mav.mission.run import EXIT_ERROR, RunError, run_mission
+from coopnav_mav.mission.exits import EXIT_ERROR, RunError
+from coopnav_mav.mission.run import run_mission
 
 pytestmark = pytest.mark.integration
 

@@ -9,7 +9,8 @@ import pytest
 from flying import mission, with_urls
 
 from coopnav_mav.mavlink.vehicle import wait_until
-from coopnav_mav.mission.run import RunError, run_mission
+from coopnav_mav.mission.exits import RunError
+from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import free_udp_port_block
 
