@@ -1,5 +1,5 @@
-"""The mission protocol (upload, download, clear, set current for mission, fence and rally) and
-the execution of a mission in AUTO (ArduPilot) / Mission (PX4)."""
+"""The mission protocol of a mock vehicle: upload, download, clear and set current for its
+mission, fence and rally lists (flying the mission: ``mission_flight``)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from mock_vehicles.dynamics import Home, SpeedLimits, Vec3
-from mock_vehicles.fence import Limits, breached, describe
-from mock_vehicles.navigation import SPEED_TYPES, requested_speed
+from mock_vehicles.dynamics import Home, Vec3
 from mock_vehicles.setpoints import AMSL_FRAMES, RELATIVE_ALT_FRAMES
 
 if TYPE_CHECKING:
@@ -21,7 +19,6 @@ MISSION = mavlink.MAV_MISSION_TYPE_MISSION
 FENCE = mavlink.MAV_MISSION_TYPE_FENCE
 MISSION_TYPES = (MISSION, FENCE, mavlink.MAV_MISSION_TYPE_RALLY)
 MAX_ITEMS = 500
-TAKEOFF_REACHED_M = 0.05
 NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
 NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
 NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME
@@ -118,7 +115,7 @@ class Run:
 
 
 class MissionProtocol:
-    """Mission microservice and AUTO / Mission execution of MockVehicle (a mixin)."""
+    """The mission microservice of MockVehicle (a mixin): the stored lists and their transfers."""
 
     def _mission_init(self: VehicleState) -> None:
         self._lists: dict[int, list[Item]] = {kind: [] for kind in MISSION_TYPES}
@@ -282,135 +279,10 @@ class MissionProtocol:
             return mavlink.MAV_RESULT_ACCEPTED
         return self._refuse("mode_change", mode)
 
-    def _mission_startable(self: VehicleState) -> bool:
-        """Whether the mission can start now: ArduPilot refuses AUTO armed on the ground
-        unless the next item is a take-off (ModeAuto: "Auto: Missing Takeoff Cmd")."""
-        text = self.personality.mission_needs_takeoff
-        items, seq = self._stored(MISSION), self._run.seq
-        if text is None or not (self._armed and self.landed):
-            return True
-        if seq < len(items) and items[seq].command == NAV_TAKEOFF:
-            return True
-        self._statustext(mavlink.MAV_SEVERITY_CRITICAL, text)
-        return False
-
     def _cmd_set_mission_current(self: VehicleState, cmd: Any) -> int:
         ok = math.isfinite(cmd.params[0]) and self._set_current(int(cmd.params[0]))
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
 
-    def fence(self: VehicleState) -> tuple[Limits, bool] | None:
-        """The fence in force: its limits and whether its zones count; None if it is off."""
-        p, get = self.personality, self.params.get
-        if self.params.has_role("fence_enable") and get("fence_enable") < 1:
-            return None
-        bits = p.fence_type_bits
-        kind = int(get("fence_type")) if bits is not None else 0
-
-        def limit(role: str, bit: str) -> float | None:
-            on = kind & bits[bit] if bits is not None else get(role) > 0
-            return get(role) if on else None
-
-        limits = Limits(limit("fence_alt_max", "alt"), limit("fence_radius", "circle"))
-        zones = bool(self._lists[FENCE]) and (bits is None or bool(kind & bits["zones"]))
-        if limits == Limits() and not zones:
-            return None
-        return limits, zones
-
-    def _check_fence(self: VehicleState) -> None:
-        """A breach while armed and airborne selects the fence action's mode, once per breach,
-        with the autopilot's texts: ArduPilot names each fence newly breached ("Circle fence
-        breached") and says when the breach clears; PX4's failsafe says "Failsafe activated"."""
-        p, fence = self.personality, self.fence()
-        kinds = breached(self._pos, self.home, self._lists[FENCE], *fence) if fence else frozenset()
-        if self._armed and not self.landed:
-            new = kinds - self._fence_kinds
-            if new and p.fence_names is not None:
-                self._statustext(
-                    mavlink.MAV_SEVERITY_NOTICE, f"{describe(new, p.fence_names)} breached"
-                )
-            if kinds and not self.fence_breached:
-                action = p.fence_actions.get(int(self.params.get("fence_action")))
-                if action is not None and self._mode.name != action:
-                    self._failsafe_text()
-                    self._set_mode(p.mode(action))
-            elif not kinds and self.fence_breached and p.fence_cleared_text is not None:
-                self._statustext(mavlink.MAV_SEVERITY_NOTICE, p.fence_cleared_text)
-        self._fence_kinds = kinds
-        self.fence_breached = bool(kinds)
-
     def has_mission(self: VehicleState) -> bool:
         """Whether a mission with at least one item to fly is stored."""
         return len(self._stored(MISSION)) > self._first_seq()
-
-    # ---- execution ----
-
-    def _mission_velocity(self: VehicleState, limits: SpeedLimits, dt: float) -> tuple[Vec3, bool]:
-        """Velocity the current mission item asks for, and whether it may lift off; advances
-        through reached items (ITEM_REACHED, MISSION_CURRENT) and ends the mission."""
-        items = self._stored(MISSION)
-        pos, run = self._pos, self._run
-        while run.seq < len(items):
-            item = items[run.seq]
-            if item.command == DO_CHANGE_SPEED:
-                role = SPEED_TYPES.get(int(item.params[0]), "speed_h")
-                self._change_speed(role, requested_speed(item.params[1]))
-                limits = self._limits()  # from this step on
-            elif item.command == NAV_RTL:
-                self._advance(run)
-                self._set_mode(self.personality.mode("RTL"))
-                return (0.0, 0.0, 0.0), False
-            elif item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS):
-                result = self._fly_item(item, limits, dt)
-                if result is not None:
-                    return result
-            self._advance(run)
-        end = self.personality.mission_end_mode
-        if end is not None and self._mode.name != end:
-            self._set_mode(self.personality.mode(end))
-        return limits.toward(pos, self._hold, dt), False
-
-    def _fly_item(
-        self: VehicleState, item: Item, limits: SpeedLimits, dt: float
-    ) -> tuple[Vec3, bool] | None:
-        """Velocity toward a navigation item, or None once it is done."""
-        pos, run = self._pos, self._run
-        target = item.local(self.home, pos)
-        if item.command == NAV_TAKEOFF:
-            if not self._armed:
-                return (0.0, 0.0, 0.0), False
-            target = (pos[0], pos[1], target[2])
-            done = abs(pos[2] - target[2]) < TAKEOFF_REACHED_M
-            return None if done else (limits.toward(pos, target, dt), True)
-        if item.command == NAV_LAND:
-            if self.landed:
-                return None
-            if math.hypot(target[0] - pos[0], target[1] - pos[1]) > 1e-3:
-                return limits.toward(pos, (target[0], target[1], pos[2]), dt), False
-            return self._descend(target, limits, dt), False
-        lift = self.personality.mission_needs_takeoff is None  # PX4 takes off by itself
-        radius = (
-            item.params[1]
-            if item.command == NAV_WAYPOINT and item.params[1] > 0
-            else (self.params.get("waypoint_radius"))
-        )
-        if run.reached_at is None and math.dist(pos, target) <= radius:
-            run.reached_at = self._now
-            self._emit(self.mav.mission_item_reached_encode(run.seq))
-        hold = item.params[0] if math.isfinite(item.params[0]) else 0.0
-        if run.reached_at is not None and self._now - run.reached_at >= max(hold, 0.0):
-            return None
-        return limits.toward(pos, target, dt), lift
-
-    def _advance(self: VehicleState, run: Run) -> None:
-        items = self._stored(MISSION)
-        item = items[run.seq]
-        navigation = item.command in (NAV_TAKEOFF, NAV_LAND, *POINT_ITEMS)
-        if (
-            item.command in (NAV_TAKEOFF, NAV_LAND)
-            or (item.command in POINT_ITEMS and run.reached_at is None)
-        ) or (not navigation and self.personality.mission_reports_do_items):
-            self._emit(self.mav.mission_item_reached_encode(run.seq))
-        run.seq += 1
-        run.reached_at = None
-        self._hold = self._pos
-        self._send_mission_current()

@@ -16,8 +16,10 @@ from mock_vehicles.battery import Battery
 from mock_vehicles.calibration import CalibrationRun
 from mock_vehicles.dynamics import Home, Vec3, Wander
 from mock_vehicles.faults import DelayLine, Faults, dropped
+from mock_vehicles.fence_watch import FenceWatch
 from mock_vehicles.flight import Flight
 from mock_vehicles.mission import MissionProtocol
+from mock_vehicles.mission_flight import MissionFlight
 from mock_vehicles.modes import ModesAndFailsafes
 from mock_vehicles.navigation import Orbit
 from mock_vehicles.params import ParamRangeError, ParamTable
@@ -73,7 +75,7 @@ class VehicleConfig:
 Sender = Callable[[bytes, object], None]  # a frame, and the peer not to send it to (or None)
 
 
-class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol):
+class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol, MissionFlight, FenceWatch):
     """A PX4- or ArduPilot-like multirotor driven by a Fleet; public properties are snapshots."""
 
     def __init__(self, config: VehicleConfig, faults: Faults | None = None) -> None:
