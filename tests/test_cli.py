@@ -72,7 +72,7 @@ def test_sim_of_a_small_map_imports_only_numpy() -> None:
 def test_library_modules_never_import_the_cli() -> None:
     seen = imported_after(
         "import coopnav_mav.sweep, coopnav_mav.generate, coopnav_mav.families, "
-        "coopnav_mav.importers, coopnav_mav.plotting, "
+        "coopnav_mav.importers, coopnav_mav.plotting.missions, coopnav_mav.plotting.sweeps, "
         "coopnav_mav.mission.run, coopnav_mav.mission.connect, coopnav_mav.mission.mocks, "
         "coopnav_mav.mission.exits, coopnav_mav.mission.report"
     )

@@ -12,18 +12,14 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from PIL import Image
 
-from coopnav_mav import plotting
 from coopnav_mav.cli import main
 from coopnav_mav.config import load_config
 from coopnav_mav.grid import Cell
-from coopnav_mav.plotting import (
-    CELL_COLOURS,
-    UNKNOWN_SHADE,
-    cell_image,
-    draw_mission,
-    step_view,
-    sweep_figure,
-)
+from coopnav_mav.plotting import missions
+from coopnav_mav.plotting.maps import cell_image, draw_mission
+from coopnav_mav.plotting.missions import step_view
+from coopnav_mav.plotting.style import CELL_COLOURS, UNKNOWN_SHADE
+from coopnav_mav.plotting.sweeps import sweep_figure
 from coopnav_mav.sim import simulate
 
 THESIS = Path(__file__).resolve().parents[1] / "mission_configs" / "thesis"
@@ -200,12 +196,12 @@ def test_a_sweep_with_an_odd_number_of_panels_labels_every_column() -> None:
 def test_animation_frames_keep_the_map_in_one_place(tmp_path: Path) -> None:
     config = load_config(THESIS / "fig3_1.toml").replace(radius=3)
     boxes = []
-    for fig in plotting.mission_frames(config):
+    for fig in missions.mission_frames(config):
         fig.draw_without_rendering()
         (ax,) = fig.axes
         boxes.append(tuple(np.round(ax.get_position(original=False).bounds, 6)))
     assert len(boxes) == simulate(config).steps + 1 and len(set(boxes)) == 1
-    assert plotting.animate(config, tmp_path / "a.gif") == len(boxes)
+    assert missions.animate(config, tmp_path / "a.gif") == len(boxes)
     with Image.open(tmp_path / "a.gif") as gif:
         sizes = set()
         for k in range(gif.n_frames):
@@ -269,7 +265,7 @@ def test_cli_with_animate_alone_writes_no_png(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(plotting, "animate", lambda config, out: 0)
+    monkeypatch.setattr(missions, "animate", lambda config, out: 0)
     assert (
         main(["plot", str(THESIS / "complex_01.toml"), "--radius", "5", "--animate", "a.gif"]) == 0
     )

@@ -44,14 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw step pictures (one radius) or flown paths (several radii) of a config."""
-    from coopnav_mav.plotting import (
-        ANIMATION_FORMATS,
-        animate,
-        figure_file,
-        paths_figure,
-        save,
-        step_figure,
-    )
+    from coopnav_mav.plotting.files import ANIMATION_FORMATS, figure_file, save
+    from coopnav_mav.plotting.missions import animate, paths_figure, step_figure
 
     config = mission_config(args)
     radii = parse_radii(args.compare, "--compare") if args.compare else None

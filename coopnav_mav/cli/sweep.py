@@ -115,7 +115,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a sweep from the command line and print a one-line summary."""
     output_file(args.out, "--out")
     if args.plot is not None:
-        from coopnav_mav.plotting import figure_file
+        from coopnav_mav.plotting.files import figure_file
 
         figure_file(args.plot, "--plot")
     tasks = make_tasks(
@@ -140,7 +140,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     reached = sum(r["reached"] == "True" for r in rows)
     print(summary(len(rows), reached, ran, time.perf_counter() - t0, args.out))
     if args.plot is not None:
-        from coopnav_mav.plotting import save, sweep_figure
+        from coopnav_mav.plotting.files import save
+        from coopnav_mav.plotting.sweeps import sweep_figure
 
         save(sweep_figure(rows), args.plot)
         print(f"wrote {args.plot}")

@@ -195,7 +195,7 @@ def plot_report(run_dir: str | Path, out: str | Path) -> None:
     """Draw the true map, the known map, the last step's POIs and the flown path (thesis
     Fig. 6.2) into ``out`` (any format ``coopnav plot`` writes; a missing folder is
     created), titled with the outcome, the grid time and its ratio to the minimum."""
-    from coopnav_mav.plotting import figure_file, save
+    from coopnav_mav.plotting.files import figure_file, save
 
     out = figure_file(out, "--plot")
     run, warning = load_run(run_dir)
@@ -206,7 +206,8 @@ def report_figure(run: RunLog, report: dict[str, Any]) -> Figure:
     """The picture of a run and its report (``build_report``)."""
     from matplotlib.figure import Figure
 
-    from coopnav_mav.plotting import draw_mission, outcome_text
+    from coopnav_mav.plotting.maps import draw_mission
+    from coopnav_mav.plotting.missions import outcome_text
 
     setup, path = run.setup, run.path
     grid = map_of(setup)

@@ -23,7 +23,7 @@ from coopnav_mav.logs import (
 )
 from coopnav_mav.mission.geo import unrotate
 from coopnav_mav.planning import edge_loops
-from coopnav_mav.plotting import CELL_COLOURS, CHOSEN_COLOUR, UNKNOWN_SHADE
+from coopnav_mav.plotting.style import CELL_COLOURS, CHOSEN_COLOUR, UNKNOWN_SHADE
 
 Json = dict[str, Any]
 FRAME_FIELDS = (
