@@ -31,7 +31,7 @@ CORE = [
 ]
 PURE_GROUND = [PKG / "mission" / f for f in ("frames.py", "geo.py", "separation.py")]
 """The ground station's pure geometry: grid <-> NED <-> WGS-84, the altitudes, separation."""
-RECORDS = [PKG / "logs" / "records.py", PKG / "logs" / "jsonl.py"]
+RECORDS = [PKG / "logs" / f for f in ("fields.py", "events.py", "records.py", "jsonl.py")]
 MOCKS = sorted((ROOT / "mock_vehicles").glob("*.py"))
 
 CORE_MAY_USE = {

@@ -1,5 +1,8 @@
-"""Run logs: the mission log (JSON lines of ``records``) and the MAVLink telemetry logs."""
+"""Run logs: the mission log (JSON lines of ``records`` and ``events``) and the MAVLink
+telemetry logs."""
 
+from coopnav_mav.logs.events import AutopilotFenceEvent, EventRecord, FenceEvent, FramesEvent
+from coopnav_mav.logs.fields import RecordError
 from coopnav_mav.logs.jsonl import (
     MissionLog,
     MissionObserver,
@@ -9,16 +12,11 @@ from coopnav_mav.logs.jsonl import (
 )
 from coopnav_mav.logs.records import (
     Approach,
-    AutopilotFenceEvent,
     ConfigRecord,
-    EventRecord,
-    FenceEvent,
     FlownStepRecord,
-    FramesEvent,
     MissionSetup,
     Phases,
     Record,
-    RecordError,
     SummaryRecord,
     VehicleOutcome,
     record_from_json,

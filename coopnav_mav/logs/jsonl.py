@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from coopnav_mav.errors import parse_nested
-from coopnav_mav.logs.records import Record, RecordError, record_from_json
+from coopnav_mav.logs.fields import RecordError
+from coopnav_mav.logs.records import Record, record_from_json
 
 Subscriber = Callable[[Record], None]
 VehicleSampler = Callable[[], dict[str, dict[str, Any]]]

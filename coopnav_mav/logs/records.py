@@ -1,67 +1,23 @@
-"""The records of ``mission.jsonl`` as dataclasses: the one place that knows their fields.
+"""The records of ``mission.jsonl`` as dataclasses (config, steps, summary) and reading one.
 
-Each record is one JSON object: ``type`` and ``t`` (Unix seconds) beside the record's own
-fields (coordinates as lists). ``record_from_json`` reads one back and turns a missing or
-unknown field, or a value of the wrong kind, into a ``RecordError`` that names it, so a
-renamed field fails loudly instead of reading as nothing. A field that is None and
-optional (it has a default) is left out of the JSON.
+With the event records (``events``) and their base (``fields``, which also says how a
+record is written and read), the one place that knows the records' fields.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import time
-import types
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cache
-from typing import (
-    TYPE_CHECKING,
-    Any,
-    ClassVar,
-    TypeVar,
-    Union,
-    cast,
-    get_args,
-    get_origin,
-    get_type_hints,
-)
+from typing import TYPE_CHECKING, Any, ClassVar
 
-from coopnav_mav.geometry import Fence
 from coopnav_mav.grid import Coord
+from coopnav_mav.logs.events import EventRecord
+from coopnav_mav.logs.fields import LogRecord, RecordError, Triple, now, parse_fields
 
 if TYPE_CHECKING:
     from coopnav_mav.sim import StepRecord
-
-Triple = tuple[float, float, float]
-"""A mission-frame or local NED point (north, east, down), metres."""
-
-
-class RecordError(ValueError):
-    """A mission log record that lacks a field of its type, has one it does not know, or
-    holds a value of the wrong kind."""
-
-
-def _now() -> float:
-    return round(time.time(), 6)
-
-
-@dataclass(frozen=True, kw_only=True)
-class LogRecord:
-    """What every record has: its ``type`` (``TYPE``) and ``t``, when it was made."""
-
-    TYPE: ClassVar[str]
-    t: float = field(default_factory=_now)
-
-    def to_json(self, with_type: bool = True) -> dict[str, Any]:
-        """The record as a JSON object (without ``type`` when nested in another record)."""
-        out: dict[str, Any] = {"type": self.TYPE} if with_type else {}
-        for name, optional in _written(type(self)):
-            value = getattr(self, name)
-            if not (value is None and optional):
-                out[name] = _to_json(value)
-        return out
 
 
 @dataclass(frozen=True)
@@ -124,7 +80,7 @@ class ConfigRecord(LogRecord):
                 value = value.get(key) if isinstance(value, dict) else None
             if value is not None:
                 found[name] = value
-        setup = MissionSetup(**_parse_fields(MissionSetup, found, "the logged config"))
+        setup = MissionSetup(**parse_fields(MissionSetup, found, "the logged config"))
         object.__setattr__(self, "setup", setup)
 
 
@@ -196,72 +152,8 @@ class FlownStepRecord(LogRecord):
             setpoint_latency_ms=setpoint_latency_ms,
             setpoints=setpoints,
             arrival_s=arrival_s,
-            t=_now() if t is None else t,
+            t=now() if t is None else t,
         )
-
-
-@dataclass(frozen=True, kw_only=True)
-class EventRecord(LogRecord):
-    """Something that happened: ``event`` names it, ``vehicle`` the vehicle (None: the
-    mission), ``detail`` its other fields. The events a reader relies on have their own
-    class (``FramesEvent``, ``FenceEvent``, ``AutopilotFenceEvent``)."""
-
-    TYPE: ClassVar[str] = "event"
-    EVENT: ClassVar[str | None] = None
-    event: str
-    vehicle: str | None = None
-    detail: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.EVENT is not None and (self.event != self.EVENT or self.detail):
-            raise RecordError(f"a {self.EVENT} event takes its own fields only")
-        if self.EVENT is None and self.event in EVENTS:
-            raise RecordError(f"a {self.event} event is a {EVENTS[self.event].__name__}")
-
-    def to_json(self, with_type: bool = True) -> dict[str, Any]:
-        """The event as a JSON object, its ``detail`` beside the other fields."""
-        out = super().to_json(with_type)
-        detail = out.pop("detail", {})
-        return {**out, **detail}
-
-
-@dataclass(frozen=True, kw_only=True)
-class FramesEvent(EventRecord):
-    """Where each vehicle's local origin lies in the mission frame, the two flight
-    altitudes (m above the start cell) and, on a geo-referenced map, where each vehicle
-    stood at take-off."""
-
-    EVENT: ClassVar[str | None] = "frames"
-    event: str = "frames"
-    origins: dict[str, Triple]
-    altitudes: dict[str, float]
-    launch: dict[str, Triple] | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class FenceEvent(EventRecord):
-    """The mission fence in the mission frame and each vehicle's in its local frame."""
-
-    EVENT: ClassVar[str | None] = "fence"
-    event: str = "fence"
-    mission: Fence
-    local: dict[str, Fence]
-
-
-@dataclass(frozen=True, kw_only=True)
-class AutopilotFenceEvent(EventRecord):
-    """The geofence put on one vehicle's autopilot: (lat, lon) vertices and a ceiling (m
-    above its home)."""
-
-    EVENT: ClassVar[str | None] = "autopilot_fence"
-    event: str = "autopilot_fence"
-    polygon: tuple[tuple[float, float], ...]
-    ceiling_m: float
-
-
-EVENTS: dict[str, type[EventRecord]] = {
-    c.EVENT: c for c in (FramesEvent, FenceEvent, AutopilotFenceEvent) if c.EVENT
-}
 
 
 @dataclass(frozen=True)
@@ -348,11 +240,10 @@ class SummaryRecord(LogRecord):
     @classmethod
     def from_summary(cls, summary: Mapping[str, Any]) -> SummaryRecord:
         """The record of a ``--json`` summary (``to_summary``)."""
-        return _record_of(cls, {k: v for k, v in summary.items() if k != "run_dir"})
+        return cls.from_fields({k: v for k, v in summary.items() if k != "run_dir"})
 
 
 Record = ConfigRecord | FlownStepRecord | EventRecord | SummaryRecord
-R = TypeVar("R", bound=LogRecord)
 RECORDS: dict[str, type[LogRecord]] = {
     c.TYPE: c for c in (ConfigRecord, FlownStepRecord, EventRecord, SummaryRecord)
 }
@@ -366,193 +257,6 @@ def record_from_json(obj: object) -> Record:
     cls = RECORDS.get(kind) if isinstance(kind, str) else None
     if cls is None:
         raise RecordError(f"unknown record type {kind!r}")
-    record = _record_of(cls, {k: v for k, v in obj.items() if k != "type"})
+    record = cls.from_fields({k: v for k, v in obj.items() if k != "type"})
     assert isinstance(record, Record)
     return record
-
-
-def _record_of(cls: type[R], obj: Mapping[str, Any]) -> R:
-    """The record of one JSON object's fields (``type`` already checked or absent); an
-    event of a kind with its own class is of that class, any other keeps its fields other
-    than ``t``, ``event`` and ``vehicle`` as ``detail``."""
-    if not issubclass(cls, EventRecord):
-        return cls(**_parse_fields(cls, obj, _what(cls)))
-    event = obj.get("event")
-    kind = EVENTS.get(event) if isinstance(event, str) else None
-    if kind is not None:
-        return cast(R, kind(**_parse_fields(kind, obj, f"a {event} event")))
-    known = {"t", "event", "vehicle"}
-    fields = _parse_fields(
-        EventRecord, {k: v for k, v in obj.items() if k in known}, "an event record"
-    )
-    return cls(**fields, detail={k: v for k, v in obj.items() if k not in known})
-
-
-# -- conversion -------------------------------------------------------------------------
-Reader = Callable[[Any], Any]
-"""Reads one JSON value as a field's type; raises ``Mismatch`` (or ``RecordError``)."""
-PLAIN = frozenset({int, float, str, bool, type(None)})
-
-
-def _what(cls: type) -> str:
-    kind = getattr(cls, "TYPE", None)
-    return f"a {kind} record" if kind else f"a {cls.__name__}"
-
-
-WRITTEN: dict[type, tuple[tuple[str, bool], ...]] = {}
-"""Each record class's fields as it writes them: (name, whether left out when None)."""
-
-
-def _written(cls: type) -> tuple[tuple[str, bool], ...]:
-    if cls not in WRITTEN:
-        WRITTEN[cls] = tuple((f.name, f.default is None) for f in dataclasses.fields(cls) if f.init)
-    return WRITTEN[cls]
-
-
-def _to_json(value: Any) -> Any:
-    if type(value) in PLAIN:
-        return value
-    if isinstance(value, tuple | list):
-        return [_to_json(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _to_json(v) for k, v in value.items()}
-    if isinstance(value, LogRecord):
-        return value.to_json(with_type=False)
-    if hasattr(value, "to_json"):
-        return value.to_json()
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    return value
-
-
-@cache
-def _fields(cls: type) -> dict[str, tuple[Reader, bool]]:
-    """Each field a dataclass reads: its reader and whether the JSON must hold it."""
-    hints = get_type_hints(cls)
-    return {
-        f.name: (
-            _reader(hints[f.name]),
-            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING,
-        )
-        for f in dataclasses.fields(cls)
-        if f.init
-    }
-
-
-def _parse_fields(cls: type, obj: Mapping[str, Any], what: str) -> dict[str, Any]:
-    """The keyword arguments of dataclass ``cls`` from a JSON object's fields."""
-    fields = _fields(cls)
-    unknown = sorted(set(obj) - set(fields))
-    if unknown:
-        raise RecordError(f"{what} has an unknown field {unknown[0]!r}")
-    out = {}
-    for name, (read, required) in fields.items():
-        if name in obj:
-            try:
-                out[name] = read(obj[name])
-            except Mismatch as exc:
-                verb = "is" if exc.value is obj[name] else "holds"
-                raise RecordError(
-                    f"field {name!r} of {what} {verb} {exc.value!r}, not a "
-                    f"{getattr(exc.kind, '__name__', exc.kind)}"
-                ) from None
-        elif required:
-            raise RecordError(f"{what} has no field {name!r}")
-    return out
-
-
-class Mismatch(Exception):
-    """A JSON value that is not of the kind a field holds (``_parse_fields`` says where)."""
-
-    def __init__(self, value: Any, kind: object) -> None:
-        super().__init__(value, kind)
-        self.value, self.kind = value, kind
-
-
-@cache
-def _reader(hint: Any) -> Reader:
-    """How to read a JSON value as type ``hint`` (lists become tuples, objects
-    dataclasses); each hint's reader is made once."""
-    origin, args = get_origin(hint), get_args(hint)
-    if hint is Any:
-        return lambda value: value
-    if origin in (Union, types.UnionType):
-        nullable = type(None) in args
-        options = [_reader(a) for a in args if a is not type(None)]
-
-        def union(value: Any) -> Any:
-            if value is None and nullable:
-                return None
-            for read in options:
-                try:
-                    return read(value)
-                except (Mismatch, RecordError):
-                    continue
-            raise Mismatch(value, hint)
-
-        return union
-    if origin is tuple:
-        if len(args) == 2 and args[1] is Ellipsis:
-            item = _reader(args[0])
-
-            def sequence(value: Any) -> Any:
-                if not isinstance(value, list):
-                    raise Mismatch(value, hint)
-                return tuple(item(v) for v in value)
-
-            return sequence
-        if len(set(args)) == 1 and args[0] in (int, float):  # a cell, a point: fast
-            n, kinds = len(args), (int,) if args[0] is int else (int, float)
-
-            def numbers(value: Any) -> Any:
-                if not (
-                    isinstance(value, list)
-                    and len(value) == n
-                    and all(type(v) in kinds for v in value)
-                ):
-                    raise Mismatch(value, hint)
-                return tuple(value) if args[0] is int else tuple(map(float, value))
-
-            return numbers
-        items = [_reader(a) for a in args]
-
-        def fixed(value: Any) -> Any:
-            if not isinstance(value, list) or len(value) != len(items):
-                raise Mismatch(value, hint)
-            return tuple(read(v) for read, v in zip(items, value, strict=True))
-
-        return fixed
-    if origin is dict:
-        entry = _reader(args[1])
-
-        def mapping(value: Any) -> Any:
-            if not isinstance(value, dict):
-                raise Mismatch(value, hint)
-            return {k: entry(v) for k, v in value.items()}
-
-        return mapping
-    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-
-        def nested(value: Any) -> Any:
-            if not isinstance(value, dict):
-                raise Mismatch(value, hint)
-            if issubclass(hint, LogRecord):
-                return _record_of(hint, {k: v for k, v in value.items() if k != "type"})
-            return hint(**_parse_fields(hint, value, _what(hint)))
-
-        return nested
-    if hint is float:
-
-        def number(value: Any) -> Any:
-            if type(value) not in (int, float):
-                raise Mismatch(value, hint)
-            return float(value)
-
-        return number
-
-    def plain(value: Any) -> Any:
-        if type(value) is not hint:
-            raise Mismatch(value, hint)
-        return value
-
-    return plain

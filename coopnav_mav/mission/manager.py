@@ -23,7 +23,7 @@ from coopnav_mav.logs import (
     SummaryRecord,
     VehicleOutcome,
 )
-from coopnav_mav.logs.records import Triple
+from coopnav_mav.logs.fields import Triple
 from coopnav_mav.mavlink.flavour import Flavour
 from coopnav_mav.mavlink.types import LandedState, Ned, Telemetry, VehicleError, origin_from
 from coopnav_mav.mavlink.vehicle import (
