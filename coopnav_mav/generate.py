@@ -14,7 +14,8 @@ import random
 import tomllib
 from collections.abc import Callable
 
-from coopnav_mav.config import MAP_SIDE, ConfigError, MissionConfig, parse_config
+from coopnav_mav.config import ConfigError, MissionConfig, parse_config
+from coopnav_mav.config.ranges import MAP_SIDE
 from coopnav_mav.errors import UserError
 from coopnav_mav.grid import Coord
 

@@ -17,7 +17,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from coopnav_mav.config import MAX_MAP_SIDE, ConfigError, parse_config
+from coopnav_mav.config import ConfigError, parse_config
+from coopnav_mav.config.ranges import MAX_MAP_SIDE
 from coopnav_mav.errors import UserError
 from coopnav_mav.families import GeneratedMap
 from coopnav_mav.grid import Coord

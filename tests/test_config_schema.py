@@ -11,10 +11,8 @@ import typing
 import pytest
 from test_config import GOOD, write
 
-import coopnav_mav.config as config_module
+import coopnav_mav.config.checks as checks_module
 from coopnav_mav.config import (
-    MISSION_KEYS,
-    RANGES,
     ConfigError,
     GeoReference,
     GroundStationConfig,
@@ -22,12 +20,12 @@ from coopnav_mav.config import (
     VehicleRoleConfig,
     VehiclesConfig,
     WorldConfig,
-    check_feasible,
     load_config,
     parse_config,
-    validate,
     validated,
 )
+from coopnav_mav.config.checks import RANGES, check_feasible, validate
+from coopnav_mav.config.reading import MISSION_KEYS
 from coopnav_mav.grid import GridMap, Obstacle
 from coopnav_mav.planning import Weights
 
@@ -235,15 +233,15 @@ def test_integer_ranges_are_exactly_the_integer_fields():
 
 @pytest.fixture
 def searches(monkeypatch) -> list[int]:
-    """Every feasibility search config.py runs (the source cell's index each time)."""
+    """Every feasibility search the config checks run (the source cell's index each time)."""
     calls: list[int] = []
-    real = config_module.free_space_distances
+    real = checks_module.free_space_distances
 
     def counting(grid, source):
         calls.append(source)
         return real(grid, source)
 
-    monkeypatch.setattr(config_module, "free_space_distances", counting)
+    monkeypatch.setattr(checks_module, "free_space_distances", counting)
     return calls
 
 

@@ -14,17 +14,16 @@ from test_config import GOOD, write
 
 from coopnav_mav.cli import main
 from coopnav_mav.config import (
-    MAX_MAP_SIDE,
-    RANGES,
     ConfigError,
     GroundStationConfig,
     MissionConfig,
-    Range,
     VehicleRoleConfig,
     WorldConfig,
     check_ceiling,
     load_config,
 )
+from coopnav_mav.config.checks import RANGES
+from coopnav_mav.config.ranges import MAX_MAP_SIDE, Range
 from coopnav_mav.mavlink.urls import UrlError, normalize_url
 from coopnav_mav.mission.frames import Altitudes, high_altitude
 from coopnav_mav.planning import Weights

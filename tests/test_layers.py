@@ -25,7 +25,7 @@ CORE = [
     *sorted((PKG / "grid").glob("*.py")),
     *sorted((PKG / "planning").glob("*.py")),
     PKG / "sim.py",
-    PKG / "config.py",
+    *sorted((PKG / "config").glob("*.py")),
     PKG / "geometry.py",
     PKG / "errors.py",
 ]

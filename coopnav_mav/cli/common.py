@@ -10,14 +10,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from coopnav_mav.config import (
-    RANGES,
-    GroundStationConfig,
-    MissionConfig,
-    Range,
-    check_url,
-    load_config,
-)
+from coopnav_mav.config import GroundStationConfig, MissionConfig, load_config
+from coopnav_mav.config.checks import RANGES, check_url
+from coopnav_mav.config.ranges import Range
 from coopnav_mav.errors import UserError
 from coopnav_mav.families import GeneratedMap
 from coopnav_mav.grid import Coord, GridMap, KnownMap

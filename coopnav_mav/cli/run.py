@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 
 from coopnav_mav.cli.common import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.cli.view import add_view_options, live_view
-from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
+from coopnav_mav.config import MissionConfig, check_ceiling
+from coopnav_mav.config.schema import AUTOPILOTS, BACKENDS
 
 if TYPE_CHECKING:
     from coopnav_mav.logs import FlownStepRecord

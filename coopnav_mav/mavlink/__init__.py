@@ -23,7 +23,7 @@ from coopnav_mav.mavlink.vehicle import Vehicle, arm_when_ready, goto, wait_land
 def make_vehicle(
     backend: str, name: str, link: MavlinkLink, sysid: int, flavour: Flavour, **options: Any
 ) -> Vehicle:
-    """A vehicle of the named backend (one of ``coopnav_mav.config.BACKENDS``) on ``link``
+    """A vehicle of the named backend (one of ``coopnav_mav.config.schema.BACKENDS``) on ``link``
     (MAVSDK is imported only when asked for)."""
     if backend == "mavsdk":
         from coopnav_mav.mavlink.mavsdk_vehicle import MavsdkVehicle

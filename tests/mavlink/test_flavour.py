@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from coopnav_mav.config import AUTOPILOTS
+from coopnav_mav.config.schema import AUTOPILOTS
 from coopnav_mav.mavlink import ARDUPILOT, PX4, Autopilot, flavour_of
 from coopnav_mav.mavlink.guard import POSITION_IGNORED
 from coopnav_mav.mavlink.link import mavlink
