@@ -193,7 +193,7 @@ def test_the_link_logs_a_frame_it_drops(caplog: pytest.LogCaptureFixture) -> Non
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    caplog.set_level(logging.DEBUG, logger="coopnav_mav.mavlink.link")
+    caplog.set_level(logging.DEBUG, logger="coopnav_mav.mavlink")
     link = MavlinkLink(f"udpin:127.0.0.1:{port}", heartbeat=False)
     with link, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vehicle:
         # A HEARTBEAT frame (MAVLink 2) with a wrong checksum.

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from coopnav_mav.mavlink.flavour import Autopilot, flavour_of
-from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
+from coopnav_mav.mavlink.link import MavlinkLink, mavlink
+from coopnav_mav.mavlink.systems import Message
 from coopnav_mav.mavlink.types import VehicleError
 
 

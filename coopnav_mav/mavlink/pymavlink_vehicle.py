@@ -6,7 +6,8 @@ import threading
 import time
 
 from coopnav_mav.mavlink.flavour import Flavour
-from coopnav_mav.mavlink.link import MavlinkLink, Message, mavlink
+from coopnav_mav.mavlink.link import MavlinkLink, mavlink
+from coopnav_mav.mavlink.systems import Message
 from coopnav_mav.mavlink.types import (
     CommandResult,
     Geodetic,

@@ -236,7 +236,7 @@ def test_a_bug_handling_a_frame_is_an_internal_error_and_the_reader_goes_on(conn
         calls.append(frame)
         raise ZeroDivisionError("a listener's bug")
 
-    with caplog.at_level(logging.DEBUG, logger="coopnav_mav.mavlink.link"):
+    with caplog.at_level(logging.DEBUG, logger="coopnav_mav.mavlink"):
         link.add_listener(1, broken)
         assert wait_until(lambda: len(calls) >= 20, 5.0)  # every frame still reaches it
         beats = link.state(1).heartbeats

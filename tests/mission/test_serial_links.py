@@ -10,7 +10,8 @@ import pytest
 from flying import mission, with_urls
 
 from coopnav_mav.logs import traffic
-from coopnav_mav.mavlink.link import SERIAL_SETPOINT_HZ, SERIAL_TELEMETRY_HZ, mavlink
+from coopnav_mav.mavlink.link import mavlink
+from coopnav_mav.mavlink.serial_rates import SERIAL_SETPOINT_HZ, SERIAL_TELEMETRY_HZ
 from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles.radio import SerialRadio
