@@ -25,13 +25,14 @@ CORE = [
     *sorted((PKG / "grid").glob("*.py")),
     *sorted((PKG / "planning").glob("*.py")),
     PKG / "sim.py",
-    PKG / "config.py",
+    *sorted((PKG / "config").glob("*.py")),
     PKG / "geometry.py",
     PKG / "errors.py",
+    PKG / "clock.py",
 ]
 PURE_GROUND = [PKG / "mission" / f for f in ("frames.py", "geo.py", "separation.py")]
 """The ground station's pure geometry: grid <-> NED <-> WGS-84, the altitudes, separation."""
-RECORDS = [PKG / "logs" / "records.py", PKG / "logs" / "jsonl.py"]
+RECORDS = [PKG / "logs" / f for f in ("fields.py", "events.py", "records.py", "jsonl.py")]
 MOCKS = sorted((ROOT / "mock_vehicles").glob("*.py"))
 
 CORE_MAY_USE = {
@@ -96,7 +97,13 @@ def test_the_core_imports_no_link_mission_or_records():
 
 
 def test_the_geometry_of_frames_and_fences_imports_no_link():
-    up = ("coopnav_mav.mavlink", "coopnav_mav.mission.manager", "coopnav_mav.mission.run")
+    up = (
+        "coopnav_mav.mavlink",
+        "coopnav_mav.mission.manager",
+        "coopnav_mav.mission.run",
+        "coopnav_mav.mission.connect",
+        "coopnav_mav.mission.mocks",
+    )
     assert reaching([PKG / "geometry.py", *PURE_GROUND], (*MAVLINK_STACKS, *up)) == []
 
 

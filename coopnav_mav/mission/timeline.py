@@ -9,7 +9,7 @@ from typing import Any
 from coopnav_mav.clock import WALL, Clock
 from coopnav_mav.geometry import Ned
 from coopnav_mav.logs import EventRecord, MissionLog, Phases, SummaryRecord, VehicleOutcome
-from coopnav_mav.logs.records import Triple
+from coopnav_mav.logs.fields import Triple
 from coopnav_mav.mavlink.vehicle import Vehicle
 from coopnav_mav.sim import GridMission
 
