@@ -228,6 +228,7 @@ class MissionClient:
             mav.param_set_encode(self.sysid, self.compid, name.encode(), wire, param_type),
             name,
             bytewise,
+            wanted=value,
         )
 
     def get_param(self, name: str, bytewise: bool) -> float:
@@ -239,13 +240,33 @@ class MissionClient:
             bytewise,
         )
 
-    def _param_value(self, request: Message, name: str, bytewise: bool) -> float:
-        """Send ``request`` until the PARAM_VALUE of ``name`` comes; its value."""
+    def _param_value(
+        self, request: Message, name: str, bytewise: bool, wanted: float | None = None
+    ) -> float:
+        """Send ``request`` until the PARAM_VALUE of ``name`` comes; its value. With
+        ``wanted`` (a write), only an echo of that value ends the wait early: a PARAM_VALUE
+        with another one may answer an earlier, resent read, so the last value seen is
+        returned only once every try is spent."""
+        seen: list[float] = []
+
+        def value(m: Message) -> float:
+            if bytewise and m.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
+                return float(struct.unpack("<i", struct.pack("<f", m.param_value))[0])
+            return float(m.param_value)
+
+        def echo(m: Message) -> bool:
+            if _param_name(m) != name:
+                return False
+            seen.append(value(m))
+            return wanted is None or _same(seen[-1], wanted)
+
         with self.link.receive(self.sysid, ("PARAM_VALUE",)) as inbox:
-            msg = self._await(inbox, request, lambda m: _param_name(m) == name)
-        if bytewise and msg.param_type != mavlink.MAV_PARAM_TYPE_REAL32:
-            return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
-        return float(msg.param_value)
+            try:
+                return value(self._await(inbox, request, echo))
+            except MissionProtocolError:
+                if not seen:
+                    raise
+                return seen[-1]
 
     def write_params(
         self, params: Sequence[tuple[str, float, int]], bytewise: bool
@@ -256,11 +277,16 @@ class MissionClient:
         for name, value, ptype in params:
             before[name] = self.get_param(name, bytewise)
             echoed = self.set_param(name, value, ptype, bytewise)
-            if abs(echoed - value) > 1e-3 * max(1.0, abs(value)):
+            if not _same(echoed, value):
                 raise MissionProtocolError(
                     f"vehicle {self.sysid} kept {name} at {echoed:g}, not {value:g}"
                 )
         return before
+
+
+def _same(echoed: float, value: float) -> bool:
+    """Whether a parameter's echo is the value written (to the float32 it travels as)."""
+    return abs(echoed - value) <= 1e-3 * max(1.0, abs(value))
 
 
 def _param_name(msg: Message) -> str:
