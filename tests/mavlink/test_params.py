@@ -20,12 +20,15 @@ def test_a_write_after_a_resent_read_waits_for_its_own_echo():
     # each way 0.4 s of wall time: every read is answered only after it was sent again, so
     # the second answer (the old value) comes while the write waits for its echo
     latency_s = 0.4 * SPEEDUP
-    with Fleet(
-        count=1,
-        speedup=SPEEDUP,
-        base_port=free_udp_port_block(1),
-        faults=Faults(latency_s=latency_s),
-    ) as fleet, MavlinkLink(fleet.client_urls[0], time_scale=SPEEDUP) as link:
+    with (
+        Fleet(
+            count=1,
+            speedup=SPEEDUP,
+            base_port=free_udp_port_block(1),
+            faults=Faults(latency_s=latency_s),
+        ) as fleet,
+        MavlinkLink(fleet.client_urls[0], time_scale=SPEEDUP) as link,
+    ):
         assert link.wait_vehicles(1, 20.0) == [1]
         client = MissionClient(link, 1, timeout_s=client_timeout_s)
         wanted = [("NAV_DLL_ACT", 3.0, 6), ("COM_DL_LOSS_T", 14.0, 2)]  # INT32 params

@@ -25,6 +25,8 @@ pytestmark = pytest.mark.integration
 
 LAND, RTL = 21, 20  # MAV_CMD_NAV_LAND, MAV_CMD_NAV_RETURN_TO_LAUNCH
 AUTOPILOTS = ["px4", "ardupilot"]
+FAILSAFE_LANDING_S = 600.0
+"""Vehicle seconds an autopilot's own failsafe may take to bring its vehicle home and down."""
 
 
 def commands_to(run_dir: str, role: str, sysid: int = 255) -> list[int]:
@@ -54,8 +56,14 @@ def fly_relayed(fleet_factory, tmp_path, config, autopilot, shapes=(None, None),
             )
         except RunError as exc:
             outcome = exc
-        # the vehicles' own failsafes may still be bringing them down
-        wait_until(lambda: all(v.landed and not v.armed for v in fleet.vehicles), 20.0, 0.01)
+        # the vehicles' own failsafes may still be bringing them down: give them the
+        # vehicle time a return and a landing take, however slowly a busy machine runs them
+        until = fleet.sim_time + FAILSAFE_LANDING_S
+        wait_until(
+            lambda: all(v.landed and not v.armed for v in fleet.vehicles) or fleet.sim_time > until,
+            90.0,
+            0.01,
+        )
     return outcome, fleet, watch
 
 

@@ -57,7 +57,9 @@ def drop_out_of_offboard_at(step: int):
         if record.step == step:
             low = fleet.vehicles[0]
             low.faults.loss_in = 1.0
-            assert wait_until(lambda: low.mode_name != "OFFBOARD", 10.0)
+            until = fleet.sim_time + 30.0  # vehicle seconds: the failsafe acts after ~1 s
+            wait_until(lambda: low.mode_name != "OFFBOARD" or fleet.sim_time > until, 60.0)
+            assert low.mode_name != "OFFBOARD"
             low.faults.loss_in = 0.0
 
     return hook
