@@ -56,11 +56,22 @@ def drop_out_of_offboard_at(step: int):
     def hook(fleet, record):
         if record.step == step:
             low = fleet.vehicles[0]
+            # in vehicle time: the failsafe acts once its timeout (as the mission set it) passed
+            until = fleet.sim_time + 2 * low.params.get("offboard_loss_timeout") + 10.0
             low.faults.loss_in = 1.0
-            until = fleet.sim_time + 30.0  # vehicle seconds: the failsafe acts after ~1 s
-            wait_until(lambda: low.mode_name != "OFFBOARD" or fleet.sim_time > until, 60.0)
-            assert low.mode_name != "OFFBOARD"
-            low.faults.loss_in = 0.0
+            left = []
+            try:
+                wait_until(
+                    lambda: (
+                        left.append(low.mode_name != "OFFBOARD")
+                        or left[-1]
+                        or fleet.sim_time > until
+                    ),
+                    60.0,
+                )
+            finally:
+                low.faults.loss_in = 0.0
+            assert left and left[-1]  # it left OFFBOARD before the link came back
 
     return hook
 
