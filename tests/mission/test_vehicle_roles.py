@@ -59,19 +59,12 @@ def drop_out_of_offboard_at(step: int):
             # in vehicle time: the failsafe acts once its timeout (as the mission set it) passed
             until = fleet.sim_time + 2 * low.params.get("offboard_loss_timeout") + 10.0
             low.faults.loss_in = 1.0
-            left = []
-            try:
-                wait_until(
-                    lambda: (
-                        left.append(low.mode_name != "OFFBOARD")
-                        or left[-1]
-                        or fleet.sim_time > until
-                    ),
-                    60.0,
-                )
+            try:  # while its incoming link is cut nothing can switch it back
+                wait_until(lambda: low.mode_name != "OFFBOARD" or fleet.sim_time > until, 60.0)
+                left = low.mode_name != "OFFBOARD"
             finally:
                 low.faults.loss_in = 0.0
-            assert left and left[-1]  # it left OFFBOARD before the link came back
+            assert left  # it left OFFBOARD before the link came back
 
     return hook
 
