@@ -90,6 +90,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
                 "max_altitude_m",
                 "jump_margin_m",
                 "max_transit_m",
+                "handover_altitude_m",
             ),
             METRES,
         ),

@@ -109,6 +109,9 @@ class GroundStationConfig:
     own link-loss failsafe is set before take-off (low: land in place; high: return at its
     own altitude), and put back afterwards with ``restore_failsafes``. A mode a vehicle
     reports counts only once it was seen ``mode_confirm_s`` (vehicle seconds) steadily.
+    A vehicle comes down in its setpoint mode (at the autopilot's descent speed) to
+    ``handover_altitude_m`` over its landing point, and only then hands over to LAND (slow
+    near the ground); the ground there is taken as level with the start cell's.
 
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
@@ -147,6 +150,7 @@ class GroundStationConfig:
     configure_failsafes: bool = True
     restore_failsafes: bool = False
     mode_confirm_s: float = 1.0
+    handover_altitude_m: float = 2.0
 
 
 @dataclass(frozen=True)

@@ -165,9 +165,11 @@ def land_in_place(crew: LandingCrew) -> bool:
 def descents(flight: Flight, action: str) -> dict[str, Descent]:
     """Each role's way down for ``action``, mission frame: ``land`` where the low one is,
     the high one aside; ``rtl`` both back to where they took off, the low one over its
-    flown cells and the straight transit it came by. A vehicle not up in the air (armed on
-    the ground, say) only comes down where it is."""
+    flown cells and the straight transit it came by. Each comes down on the setpoint to
+    ``handover_altitude_m`` over its touchdown before LAND. A vehicle not up in the air
+    (armed on the ground, say) only comes down where it is."""
     place, team = flight.place, flight.team
+    handover = flight.config.ground_station.handover_altitude_m
     (low, low_at), (high, high_at) = (
         (place.mission_position(team[r]) or place.legs[r].end, place.frames[r].altitude_m)
         for r in ("low", "high")
@@ -176,16 +178,27 @@ def descents(flight: Flight, action: str) -> dict[str, Descent]:
         back = [place.grid_frame.cell_center(c, low_at) for c in retrace(flight.mission.path)]
         launch = place.launch["low"]  # and on the line it came by from where it stood
         back.append(Ned(launch.north, launch.east, -low_at))
-        low_way = Descent(back, launch)
+        low_way = Descent(down_to(back, launch, low_at, handover), launch)
     else:
-        low_way = Descent([], Ned(low.north, low.east, 0.0))
+        touchdown = Ned(low.north, low.east, 0.0)
+        low_way = Descent(down_to([], touchdown, -low.down, handover), touchdown)
     if -high.down <= ON_GROUND_BELOW_M:
         return {"low": low_way, "high": Descent([], high, after="low")}
     spot = high_landing_spot(flight, low_way.touchdown, action)
+    aside = [Ned(spot.north, spot.east, -high_at)]
     return {
         "low": low_way,
-        "high": Descent([Ned(spot.north, spot.east, -high_at)], spot, after="low"),
+        "high": Descent(down_to(aside, spot, high_at, handover), spot, after="low"),
     }
+
+
+def down_to(route: list[Ned], touchdown: Ned, altitude_m: float, handover_m: float) -> list[Ned]:
+    """``route`` flown at ``altitude_m``, then (from higher up) the point ``handover_m``
+    over ``touchdown``: the descent at the autopilot's setpoint speed, LAND only near the
+    ground, where it is slow."""
+    if altitude_m <= handover_m:
+        return route
+    return [*route, Ned(touchdown.north, touchdown.east, touchdown.down - handover_m)]
 
 
 def high_landing_spot(flight: Flight, low_touchdown: Ned, action: str) -> Ned:

@@ -12,7 +12,6 @@ from coopnav_mav.mavlink.types import VehicleError
 from coopnav_mav.mavlink.vehicle import Vehicle, arm_when_ready, describe, wait_until
 from coopnav_mav.mission.flight import Flight
 from coopnav_mav.mission.placement import TooClose
-from coopnav_mav.mission.separation import Leg
 from coopnav_mav.mission.timeline import triple
 
 
@@ -57,18 +56,20 @@ def place_vehicles(flight: Flight) -> None:
 
 
 def take_off(flight: Flight) -> None:
-    """Arm and take off the high vehicle, then, once it is safely above the low one's
-    altitude (plus the separation), the low one; both fly over the start cell."""
+    """Arm and take off the high vehicle, then at once the low one: each climbs straight up
+    from where it stands, ``horizontal_separation_m`` or more from the other (else refused
+    here, before anything is armed), so the climbs overlap; once both are at their
+    altitudes they fly over the start cell."""
     preflight(flight)
     place_vehicles(flight)
     team, place, sup = flight.team, flight.place, flight.supervisor
     gs = flight.config.ground_station
     flight.timeline.mark("preflight")
+    ground: dict[str, Ned] = {}
     for role in team.roles:
-        v = team[role]
-        altitude, ground = place.frames[role].altitude_m, place.launch[role]
+        v, up = team[role], place.launch[role]
         try:
-            place.claim({v: Ned(ground.north, ground.east, ground.down - altitude)})
+            place.claim({v: Ned(up.north, up.east, up.down - place.frames[role].altitude_m)})
         except TooClose:
             low, high = place.launch["low"], place.launch["high"]
             apart = math.hypot(low.north - high.north, low.east - high.east)
@@ -77,21 +78,20 @@ def take_off(flight: Flight) -> None:
                 f"[ground_station] horizontal_separation_m {gs.horizontal_separation_m:g} m: "
                 "it would climb out over it; park them farther apart"
             ) from None
+    for role in team.roles:
+        v, altitude = team[role], place.frames[role].altitude_m
         on_poll = sup.watch if sup.airborne else sup.poll
         arm_when_ready(v, gs.preflight_timeout_s, on_poll=on_poll, clock=flight.clock)
         sup.airborne = True
         flight.timeline.took_off()
         sup.look()  # the arming, unless a poll caught it already
-        here = place.position(v)  # on the ground, before the climb starts
+        ground[role] = place.position(v)  # before the climb starts
         v.takeoff(altitude)
         sup.engaged(v)
         sup.event("takeoff", v, altitude_m=altitude)
-        # the high vehicle must be seen above the low one's band before that one lifts
-        clear = altitude if role == "low" else min(altitude, place.altitudes.low + gs.separation_m)
-        sup.climb(v, here.down - clear, 0.0 if clear < altitude else flight.acceptance_m)
-        if role == "high":
-            lifted = Ned(ground.north, ground.east, ground.down - clear)
-            place.legs[role] = Leg(lifted, place.legs[role].end)
+    for role in team.roles:  # each leg of the climb ends at its altitude: be there first
+        altitude = place.frames[role].altitude_m
+        sup.climb(team[role], ground[role].down - altitude, flight.acceptance_m)
     start = dict.fromkeys(team.roles, flight.config.start)
     sup.fly(place.over(start), flight.acceptance_m, extra_s=transit_s(flight))
     flight.timeline.mark("takeoff")
