@@ -71,6 +71,8 @@ class FakeVehicle:
     armed: bool = False
     silent: bool = False
     bug: str | None = None
+    land_m_s: float = SPEED_M_S
+    """How fast it comes down in LAND."""
     clock_rate: float = 1.0
     """How fast its own clock runs against the test's (a simulator behind its speedup)."""
     broken_reads: int = 0
@@ -100,7 +102,7 @@ class FakeVehicle:
         if not self.armed:
             return
         if self.mode == "LAND":
-            self.position = Ned(p.north, p.east, min(0.0, p.down + reach))
+            self.position = Ned(p.north, p.east, min(0.0, p.down + self.land_m_s * dt))
             if self.on_ground:
                 self.armed = False
         elif self.mode == self.flavour.setpoint_mode and self.target is not None:

@@ -258,3 +258,19 @@ def test_two_vehicles_parked_side_by_side_west_of_the_start_cell_fly_the_mission
     summary, _ = fly.run()
     assert summary.status == "reached"
     both_down_apart(summary)
+
+
+def test_the_high_vehicle_comes_down_on_the_setpoint_while_the_low_one_lands(tmp_path):
+    fly = Fly(tmp_path)
+    fly.low.land_m_s = 0.5  # LAND is slow near the ground, as on the autopilots
+    handover = fly.config.ground_station.handover_altitude_m
+    summary, events = fly.run()
+    kinds = [(e.event, e.vehicle) for e in events]
+    [*_, aside, low_over_spot] = named(events, "goto", "high")
+    assert aside.detail["to"][2] == pytest.approx(-summary.altitudes["high"])
+    assert low_over_spot.detail["to"][:2] == aside.detail["to"][:2]
+    assert low_over_spot.detail["to"][2] == pytest.approx(-handover)  # then LAND
+    # its descent overlaps the low one's landing; its touchdown waits for it
+    assert events.index(low_over_spot) < kinds.index(("landed", "low"))
+    assert kinds.index(("disarmed", "low")) < kinds.index(("land", "high"))
+    both_down_apart(summary)
