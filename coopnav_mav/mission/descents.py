@@ -185,11 +185,8 @@ def descents(flight: Flight, action: str) -> dict[str, Descent]:
     if -high.down <= ON_GROUND_BELOW_M:
         return {"low": low_way, "high": Descent([], high, after="low")}
     spot = high_landing_spot(flight, low_way.touchdown, action)
-    aside = [Ned(spot.north, spot.east, -high_at)]
-    return {
-        "low": low_way,
-        "high": Descent(down_to(aside, spot, high_at, handover), spot, after="low"),
-    }
+    route = down_to([Ned(spot.north, spot.east, -high_at)], spot, high_at, handover)
+    return {"low": low_way, "high": Descent(route, spot, after="low", lowering=len(route) - 1)}
 
 
 def down_to(route: list[Ned], touchdown: Ned, altitude_m: float, handover_m: float) -> list[Ned]:

@@ -113,12 +113,16 @@ def aside_cell(
 
 @dataclass
 class Descent:
-    """One vehicle's way down: the points it flies through at its altitude (mission frame),
-    then the point it lands on; ``after`` names a vehicle that must be down first."""
+    """One vehicle's way down: the points it flies through (mission frame), then the point
+    it lands on; ``after`` names the role that must be down first. The last ``lowering``
+    route points take it below its flight altitude: they wait until the vehicle it lands
+    after has flown its own route (and is coming down where it lands), so a vehicle low
+    over its landing point never stands in the other's way back."""
 
     route: list[Ned]
     touchdown: Ned
     after: str | None = None
+    lowering: int = 0
     landing: bool = False
     """Whether the touchdown was commanded."""
     tries: int = 0
@@ -218,6 +222,8 @@ class Landing:
                 plan.route.pop(0)
                 crew.legs[role] = Leg.at(target)
             elif crew.legs[role].end != target:
+                if len(plan.route) <= plan.lowering and not self._waited_for(plan, landed=False):
+                    return
                 leg = crew.legs[role].then(target)
                 if self._clear(v, leg) and crew.command(v, "goto", target):
                     crew.legs[role] = leg
@@ -233,7 +239,7 @@ class Landing:
             expected = v.flavour.landing_modes if plan.tries % 2 else (v.flavour.setpoint_mode,)
             if steady is None or steady in expected:
                 return  # still landing, or no fresh evidence that it stopped
-        elif not self._may_touch_down(v, plan):
+        elif not self._waited_for(plan, landed=True):
             return
         leg = crew.legs[role].then(plan.touchdown)
         if not self._clear(v, leg):
@@ -244,12 +250,13 @@ class Landing:
         if crew.command(v, "descend" if descend else "land", plan.touchdown if descend else None):
             crew.legs[role], plan.landing = leg, True
 
-    def _may_touch_down(self, v: Vehicle, plan: Descent) -> bool:
-        """Whether the vehicle ``v`` lands after is down, unreachable, or waited for long
-        enough."""
+    def _waited_for(self, plan: Descent, landed: bool) -> bool:
+        """Whether the vehicle ``plan`` lands after is down (with ``landed``; else: has no
+        route left to fly), unreachable, or was waited for long enough."""
         if plan.after is None:
             return True
         other = next(o for o in self.crew.vehicles if self.crew.role(o) == plan.after)
-        t = other.telemetry()
+        t, theirs = other.telemetry(), self.plans.get(plan.after)
+        flown = is_down(t) if landed else theirs is None or not theirs.route or is_down(t)
         waited = self._clock.now() - self._start
-        return is_down(t) or not t.heartbeat_ok or waited > self.patience_s
+        return flown or not t.heartbeat_ok or waited > self.patience_s
