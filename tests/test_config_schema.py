@@ -84,6 +84,7 @@ KINDS: dict[str, dict[str, str]] = {
                 "max_transit_m",
                 "horizontal_separation_m",
                 "mode_confirm_s",
+                "handover_altitude_m",
             ),
             NUMBER,
         ),

@@ -1,6 +1,6 @@
 """Pass-through steps: setpoints carry the cruise velocity along the planned trajectory, a
-step ends once each vehicle is well into its next cell, the low vehicle lifts off once the
-high one is clear above it, and the summary times each phase. The decisions stay those of
+step ends once each vehicle is well into its next cell, the low vehicle lifts off while the
+high one climbs, and the summary times each phase. The decisions stay those of
 ``coopnav sim``."""
 
 from __future__ import annotations
@@ -90,10 +90,10 @@ def test_the_summary_times_each_phase_in_vehicle_time(fly, pass_through):
 
 
 @pytest.mark.timeout(90)
-def test_the_low_vehicle_lifts_off_before_the_high_one_reaches_its_altitude(fly):
+def test_the_low_vehicle_lifts_off_while_the_high_one_climbs(fly):
     config = mission("simple_example", 5)  # the high vehicle climbs to 10 m
-    # at speedup 10 the climb from clear to 10 m lasts a few tenths of a wall second: room
-    # for the ground station's reaction on a loaded host (at 50 it had a few hundredths)
+    # at speedup 10 the climb to 10 m lasts a few tenths of a wall second: room for the
+    # ground station's reaction on a loaded host
     summary, _ = fly(config, speedup=10.0)
     run = Path(summary["run_dir"])
     armed_low = next(
@@ -101,5 +101,5 @@ def test_the_low_vehicle_lifts_off_before_the_high_one_reaches_its_altitude(fly)
     )
     high = [m for m in read_tlog(run / "high.tlog") if m.get_type() == "LOCAL_POSITION_NED"]
     at_arming = min(high, key=lambda m: abs(m._timestamp - armed_low))
-    clear = summary["altitudes"]["low"] + config.ground_station.separation_m
-    assert clear - 1.0 <= -at_arming.z < summary["altitudes"]["high"] - 1.0
+    assert -at_arming.z < summary["altitudes"]["high"] - 1.0  # the climbs overlap
+    assert summary["closest_approach_m"] >= config.ground_station.separation_m
