@@ -29,6 +29,8 @@ import numpy as np
 
 from coopnav_mav.errors import UserError, parse_nested
 from coopnav_mav.grid import Cell, Coord, GridMap, MapError, Obstacle
+from coopnav_mav.perception import settings as perception
+from coopnav_mav.perception.settings import MapChange, SensorConfig
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Weights
 from coopnav_mav.planning.graph import free_space_distances
 
@@ -253,6 +255,9 @@ class MissionConfig:
     end_action: str = "land"
     """What both vehicles do once the mission ends: ``land`` where they are (over the
     target) or ``rtl`` (each autopilot's return to launch)."""
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    changes: tuple[MapChange, ...] = ()
+    """``[map] changes``: obstacles that appear or vanish as the mission goes."""
 
     @property
     def step_cap(self) -> int:
@@ -318,9 +323,9 @@ MISSION_KEYS = (
 """The ``MissionConfig`` fields the ``[mission]`` table sets (the rest come from other
 tables, the file's name and path)."""
 GEO_KEYS = frozenset(f.name for f in dataclasses.fields(GeoReference))
-MAP_KEYS = frozenset({"width", "height", "obstacles", "rows"}) | GEO_KEYS
+MAP_KEYS = frozenset({"width", "height", "obstacles", "rows", "changes"}) | GEO_KEYS
 TOP_LEVEL_KEYS = frozenset(
-    {"map", "mission", "weights", "vehicles", "world", "ground_station", "description"}
+    {"map", "mission", "weights", "vehicles", "world", "ground_station", "description", "sensor"}
 )
 
 SECONDS = Range(0, 86400, low_open=True)
@@ -406,6 +411,13 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
     },
 }
 """The physical range of every numeric field of each config table, by table type."""
+RANGES |= {
+    table: {
+        k: Range(lo, hi, integer=i, low_open=lo_o, high_open=hi_o)
+        for k, (lo, hi, i, lo_o, hi_o) in rules.items()
+    }
+    for table, rules in perception.SENSOR_RANGES.items()
+}
 
 
 def load_config(path: str | Path) -> MissionConfig:
@@ -452,6 +464,8 @@ def parse_config(
             GroundStationConfig, _table(data, "ground_station", False), "[ground_station]"
         ),
         geo=_geo(m),
+        sensor=_section(SensorConfig, _table(data, "sensor", False), "[sensor]"),
+        changes=tuple(_listed(MapChange, m.get("changes", []), "[map] changes")),
         **mission,
     )
     return validated(config)
@@ -523,6 +537,10 @@ def validate(c: MissionConfig) -> None:
         raise ConfigError(
             "[vehicles.low] max_lead_cells is the high vehicle's leash; set it in [vehicles.high]"
         )
+    try:
+        perception.check_perception(c)
+    except perception.SettingsError as exc:
+        raise ConfigError(str(exc)) from None
     if high.max_lead_cells is not None and high.max_lead_cells > c.radius - 1:
         raise ConfigError(
             f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
@@ -545,14 +563,19 @@ def check_feasible(c: MissionConfig) -> None:
 
 def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
     """Each config table with the name it has in a TOML file."""
-    return [
-        ("[mission]", c),
-        ("[weights]", c.weights),
-        ("[vehicles.low]", c.vehicles.low),
-        ("[vehicles.high]", c.vehicles.high),
-        ("[world]", c.world),
-        ("[ground_station]", c.ground_station),
-    ] + ([("[map]", c.geo)] if c.geo is not None else [])
+    return (
+        [
+            ("[mission]", c),
+            ("[weights]", c.weights),
+            ("[vehicles.low]", c.vehicles.low),
+            ("[vehicles.high]", c.vehicles.high),
+            ("[world]", c.world),
+            ("[ground_station]", c.ground_station),
+        ]
+        + ([("[map]", c.geo)] if c.geo is not None else [])
+        + [("[sensor]", c.sensor)]
+        + [(f"[map] changes[{i + 1}]", ch) for i, ch in enumerate(c.changes)]
+    )
 
 
 def _check_ranges(where: str, section: Any) -> None:
@@ -658,6 +681,13 @@ def _obstacle(o: Any, i: int) -> Obstacle:
     if not isinstance(o, dict):
         raise ConfigError(f"{where} must be a table {{ corner = [x, y], length, height }}")
     return _section(Obstacle, o, where)
+
+
+def _listed(cls: type[_T], items: Any, where: str) -> list[_T]:
+    """A list of tables, each the dataclass ``cls`` (``[map] changes``)."""
+    if not isinstance(items, list) or not all(isinstance(o, dict) for o in items):
+        raise ConfigError(f"{where} must be a list of tables")
+    return [_section(cls, o, f"{where}[{i + 1}]") for i, o in enumerate(items)]
 
 
 def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from typing import Any
 
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Coord, GridMap, KnownMap
+from coopnav_mav.perception.report import PerceptionReport
 from coopnav_mav.planning import Problem, make_planner, path_cost, path_time
 from coopnav_mav.planning.graph import free_space_distances, true_map_graph
 from coopnav_mav.planning.scout import ScoutPlanner
@@ -91,6 +92,8 @@ class SimResult:
     """The high vehicle's cells, one per cycle (the low vehicle's path unless it scouts)."""
     planning_s: float = field(default=0.0, compare=False)
     """Wall time the planner took over the run (varies run to run, so not compared)."""
+    perception: PerceptionReport | None = None
+    """A camera mission's collisions, map accuracy and frames (None: the window)."""
 
     @property
     def optimal_time(self) -> float:
@@ -118,6 +121,7 @@ class SimResult:
             "revisits": self.revisits,
             "back_and_forth": self.back_and_forth,
             "high_path": [list(c) for c in self.high_path],
+            **(self.perception.to_json() if self.perception else {}),
         }
 
 
@@ -254,9 +258,19 @@ class GridMission:
 def simulate(config: MissionConfig) -> SimResult:
     """Run a whole mission on the grid, each vehicle reaching the cell it was sent to
     (the high vehicle over the low one unless the planner scouts)."""
-    mission = GridMission(config)
+    mission = mission_for(config)
     mission.observe(config.start)
     while (rec := mission.plan()) is not None and rec.next_cell is not None:
         mission.advance(rec.next_cell, rec.high_next_cell)
         mission.observe(mission.high)
     return mission.result()
+
+
+def mission_for(config: MissionConfig) -> GridMission:
+    """The mission stepper for the config's ``[sensor]``: the true-map window, or the
+    camera pipeline (imported only then: it loads OpenCV)."""
+    if config.sensor.kind == "camera":
+        from coopnav_mav.perception.mission import CameraMission
+
+        return CameraMission(config)
+    return GridMission(config)

@@ -92,6 +92,13 @@ class GridMap:
                     raise MapError(f"row {i + 1} has {ch!r}; use '.' for free and '#' for obstacle")
         return cls(_with_boundary_ring(types))
 
+    @classmethod
+    def from_mask(cls, obstacle: np.ndarray) -> GridMap:
+        """Build a map from a boolean obstacle mask (``[y - 1, x - 1]``); the boundary ring
+        is added as for rectangles."""
+        types = np.where(obstacle, np.int8(Cell.OBSTACLE), np.int8(Cell.FREE)).astype(np.int8)
+        return cls(_with_boundary_ring(types))
+
     def in_bounds(self, cell: Coord) -> bool:
         """Whether (x, y) lies on the map."""
         return 1 <= cell[0] <= self.width and 1 <= cell[1] <= self.height
