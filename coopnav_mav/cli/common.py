@@ -4,6 +4,7 @@ JSON and ASCII output, maps written to a folder."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -22,6 +23,7 @@ from coopnav_mav.errors import UserError
 from coopnav_mav.generate import GeneratedMap
 from coopnav_mav.grid import Coord, GridMap, KnownMap
 from coopnav_mav.outputs import refuse_overwrite, writing
+from coopnav_mav.perception.settings import NOISE_LEVELS, SENSOR_KINDS
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 
 MISSION_FLAGS = ("radius", "free_space_threshold", "graph", "planner")
@@ -35,6 +37,12 @@ def add_mission_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--free-space-threshold", type=int, help="Algorithm 2's threshold")
     p.add_argument("--graph", choices=GRAPH_MODES, help="plan on the known map or the true map")
     p.add_argument("--planner", choices=sorted(PLANNERS), help="planner (default: thesis)")
+
+
+def add_sensor_options(p: argparse.ArgumentParser) -> None:
+    """The flags that override a config's ``[sensor] kind`` and ``noise``."""
+    p.add_argument("--sensor", choices=SENSOR_KINDS, help="the true-map window or the camera")
+    p.add_argument("--sensor-noise", choices=NOISE_LEVELS, help="the synthetic camera's noise")
 
 
 def _range_of(section: type, key: str) -> Range:
@@ -131,24 +139,44 @@ def check_flags(args: argparse.Namespace) -> None:
     check_outputs(args)
 
 
-def with_flags(config: MissionConfig, source: object, **changes: object) -> MissionConfig:
+def with_flags(
+    config: MissionConfig, source: object, shown: dict[str, str] | None = None, **changes: object
+) -> MissionConfig:
     """``config`` with the flags' values ``changes`` (by dest; None: not given) applied; a
-    value the config rejects is named as the flag, with the file it does not fit."""
+    value the config rejects is named as the flag (or as ``shown`` says), with the file it
+    does not fit."""
     given = {dest: value for dest, value in changes.items() if value is not None}
     try:
         return config.replace(**given)
     except UserError as exc:
-        flags = " ".join(f"{flag_name(dest)} {value}" for dest, value in given.items())
+        flags = " ".join(
+            (shown or {}).get(dest, f"{flag_name(dest)} {value}") for dest, value in given.items()
+        )
         raise UserError(f"{flags} does not fit {source}: {exc}") from None
 
 
 def mission_config(args: argparse.Namespace) -> MissionConfig:
-    """The config named on the command line with its flags applied."""
-    return with_flags(
-        load_config(args.config),
-        args.config,
-        **{dest: getattr(args, dest) for dest in MISSION_FLAGS},
-    )
+    """The config named on the command line with its flags applied (``--sensor`` and
+    ``--sensor-noise`` set ``[sensor] kind`` and ``noise``)."""
+    config = load_config(args.config)
+    changes: dict[str, object] = {dest: getattr(args, dest) for dest in MISSION_FLAGS}
+    sensor = {
+        key: value
+        for key, value in (
+            ("kind", getattr(args, "sensor", None)),
+            ("noise", getattr(args, "sensor_noise", None)),
+        )
+        if value is not None
+    }
+    shown = {}
+    if sensor:
+        changes["sensor"] = dataclasses.replace(config.sensor, **sensor)
+        shown["sensor"] = " ".join(
+            f"{flag} {sensor[key]}"
+            for key, flag in (("kind", "--sensor"), ("noise", "--sensor-noise"))
+            if key in sensor
+        )
+    return with_flags(config, args.config, shown, **changes)
 
 
 def print_json(data: object) -> None:

@@ -6,7 +6,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from coopnav_mav.cli.common import add_mission_options, mission_config, output_path, parse_radii
+from coopnav_mav.cli.common import (
+    add_mission_options,
+    add_sensor_options,
+    mission_config,
+    output_path,
+    parse_radii,
+)
 from coopnav_mav.errors import UserError
 from coopnav_mav.outputs import output_file
 
@@ -17,6 +23,7 @@ MAX_PANELS = 16
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav plot``."""
     add_mission_options(p)
+    add_sensor_options(p)
     p.add_argument(
         "--compare",
         metavar="R,R,...",

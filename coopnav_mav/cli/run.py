@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 from coopnav_mav.cli.common import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.cli.view import add_view_options, live_view
 from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
+from coopnav_mav.errors import UserError
 
 if TYPE_CHECKING:
     from coopnav_mav.logs import FlownStepRecord
@@ -86,6 +87,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
 
     config = run_config(args)
+    if config.sensor.kind != "window":
+        raise UserError(
+            f'{args.config}: [sensor] kind = "{config.sensor.kind}" runs in coopnav sim, '
+            "sweep and plot; coopnav run flies with the window until the camera is on the "
+            "vehicles"
+        )
     check_ceiling(config, "--radius" if args.radius is not None else "[mission] radius")
     speedup = args.speedup if config.vehicles.low.url is not None else None
     try:
