@@ -19,7 +19,8 @@ import numpy as np
 
 from coopnav_mav.grid import GridMap
 from coopnav_mav.perception.camera import Pose, footprint, ground_to_image, raster_to_ground
-from coopnav_mav.perception.settings import SensorConfig
+from coopnav_mav.perception.classify import check_frame, classify
+from coopnav_mav.perception.settings import Classifier, SensorConfig
 
 EVIDENCE_PX = 8
 """Raster pixels per cell side on which frames are averaged into cells."""
@@ -92,6 +93,17 @@ def seen_by(ev: Evidence, s: SensorConfig, shape: tuple[int, int]) -> np.ndarray
     if ev.probability.size:
         mask[ev.y0 : ev.y1, ev.x0 : ev.x1] = ev.coverage >= s.min_coverage
     return mask
+
+
+def fuse_frame(
+    log_odds: np.ndarray, image: np.ndarray, pose: Pose, s: SensorConfig, classifier: Classifier
+) -> tuple[np.ndarray, np.ndarray]:
+    """One frame's whole processing: check, classify, project, fuse; the new log-odds and
+    the cells the frame saw."""
+    check_frame(image, s)
+    height, width = log_odds.shape
+    ev = evidence(classify(classifier, image, s), s, pose, width, height)
+    return fuse(log_odds, ev, s), seen_by(ev, s, log_odds.shape)
 
 
 def probability(log_odds: np.ndarray) -> np.ndarray:

@@ -21,8 +21,8 @@ import numpy as np
 from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Cell, Coord, GridMap
 from coopnav_mav.perception.camera import Pose, altitude_cells, footprint
-from coopnav_mav.perception.classify import check_frame, classify, synthetic_classifier
-from coopnav_mav.perception.fusion import belief, evidence, fuse, logit, probability, seen_by
+from coopnav_mav.perception.classify import synthetic_classifier
+from coopnav_mav.perception.fusion import belief, fuse_frame, logit, probability
 from coopnav_mav.perception.render import NOISE, degrade, render, world_texture
 from coopnav_mav.perception.report import PerceptionReport
 from coopnav_mav.perception.settings import load_classifier
@@ -60,18 +60,15 @@ class CameraMission(GridMission):
         true_pose, told_pose = self._poses(cell, rng)
         image = degrade(render(self._texture, self.sensor, true_pose), self.noise, rng)
         self.footprints.append(footprint(self.sensor, told_pose))
-        t0 = time.perf_counter()
-        new = self.process(image, told_pose)
-        self.processing_s += time.perf_counter() - t0
-        return new
+        return self.process(image, told_pose)
 
     def process(self, image: np.ndarray, pose: Pose) -> int:
-        """Fuse one frame taken at ``pose`` (as the vehicle reports it) into the belief."""
-        s, g = self.sensor, self.config.grid
-        check_frame(image, s)
-        ev = evidence(classify(self.classifier, image, s), s, pose, g.width, g.height)
-        self.log_odds = fuse(self.log_odds, ev, s)
-        self.seen |= seen_by(ev, s, self.seen.shape)
+        """Fuse one frame taken at ``pose`` (as the vehicle reports it) into the belief; the
+        number of newly known cells."""
+        t0 = time.perf_counter()
+        self.log_odds, seen = fuse_frame(self.log_odds, image, pose, self.sensor, self.classifier)
+        self.seen |= seen
+        self.processing_s += time.perf_counter() - t0
         self.blocked[...] = False
         before = self.known.mask.copy()
         self._refresh()
