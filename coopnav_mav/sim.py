@@ -258,12 +258,17 @@ class GridMission:
 def simulate(config: MissionConfig) -> SimResult:
     """Run a whole mission on the grid, each vehicle reaching the cell it was sent to
     (the high vehicle over the low one unless the planner scouts)."""
-    mission = mission_for(config)
-    mission.observe(config.start)
+    return run_grid(mission_for(config)).result()
+
+
+def run_grid(mission: GridMission) -> GridMission:
+    """Step ``mission`` to its end, each vehicle reaching the cell it was sent to; the
+    mission itself, for its final state."""
+    mission.observe(mission.config.start)
     while (rec := mission.plan()) is not None and rec.next_cell is not None:
         mission.advance(rec.next_cell, rec.high_next_cell)
         mission.observe(mission.high)
-    return mission.result()
+    return mission
 
 
 def mission_for(config: MissionConfig) -> GridMission:

@@ -82,6 +82,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if out is not None:
         if radii:
             fig = paths_figure([config.replace(radius=r) for r in radii])
+        elif config.sensor.kind == "camera":
+            from coopnav_mav.perception.plot import perception_figure
+
+            fig = perception_figure(config)
         else:
             fig = step_figure(config, args.step or 0)
         save(fig, out)
