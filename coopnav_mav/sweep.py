@@ -9,6 +9,7 @@ sweep resumes: tasks whose key is already in the CSV are not rerun.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import itertools
 import logging
@@ -25,6 +26,7 @@ from tqdm import tqdm
 
 from coopnav_mav.config import MissionConfig, load_config
 from coopnav_mav.errors import UserError
+from coopnav_mav.perception.settings import NOISE_LEVELS, SENSOR_KINDS
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 from coopnav_mav.planning.graph import load_compiled_search
 from coopnav_mav.sim import simulate
@@ -47,6 +49,10 @@ COLUMNS = (
     "back_and_forth",
 )
 TIMING = ("wall_ms", "ms_per_step", "plan_ms_per_step")
+SENSOR_KEY = ("sensor", "sensor_noise")
+PERCEPTION = ("collisions", "map_accuracy")
+"""A sweep with a camera run gets these key and result columns (the window's rows: 0
+collisions, accuracy 1: it reads the true map); a sweep without one keeps its columns."""
 logger = logging.getLogger(__name__)
 COMPILED_BATCH = 80
 """From this many runs on, scipy's faster search repays its import (``SMALL_GRAPH``)."""
@@ -58,11 +64,14 @@ class Task:
 
     label: str
     config: MissionConfig
+    perception: bool = False
+    """Whether the sweep has the sensor columns (it has a camera run)."""
 
     @property
     def key(self) -> tuple[str, ...]:
         """The run's identity in the CSV (as strings, the way the CSV stores them)."""
         c = self.config
+        sensor = (c.sensor.kind, c.sensor.noise) if self.perception else ()
         return (
             self.label,
             c.planner,
@@ -70,6 +79,7 @@ class Task:
             str(c.free_space_threshold),
             str(c.step_cap),
             str(c.radius),
+            *sensor,
         )
 
 
@@ -79,9 +89,14 @@ def run_task(task: Task, timing: bool = False) -> dict[str, Any]:
     r = simulate(task.config)
     wall = time.perf_counter() - t0
     c = task.config
-    row: dict[str, Any] = dict(zip(KEY, task.key, strict=True))
+    row: dict[str, Any] = dict(zip(KEY + SENSOR_KEY, task.key, strict=False))
     row.update((k, v) for k, v in r.to_json().items() if k in COLUMNS)
     row.update(width=c.grid.width, height=c.grid.height, ratio=r.ratio)
+    if task.perception:
+        p = r.perception
+        row.update(
+            collisions=len(p.collisions) if p else 0, map_accuracy=p.map_accuracy if p else 1.0
+        )
     if timing:
         row.update(
             wall_ms=round(wall * 1000, 3),
@@ -113,14 +128,19 @@ def make_tasks(
     graphs: Sequence[str | None],
     thresholds: Sequence[int | None],
     max_steps: int | None = None,
+    sensors: Sequence[str | None] = (None,),
+    noises: Sequence[str | None] = (None,),
 ) -> list[Task]:
     """Every combination, in task order; ``None`` keeps the config's own setting."""
     tasks = []
     for path in paths:
         base = load_config(path)
-        for planner, graph, threshold, radius in itertools.product(
-            planners, graphs, thresholds, radii
+        for planner, graph, threshold, kind, noise, radius in itertools.product(
+            planners, graphs, thresholds, sensors, noises, radii
         ):
+            sensor: dict[str, Any] = {
+                k: v for k, v in (("kind", kind), ("noise", noise)) if v is not None
+            }
             try:
                 config = base.replace(
                     planner=planner,
@@ -128,24 +148,30 @@ def make_tasks(
                     free_space_threshold=threshold,
                     radius=radius,
                     max_steps=max_steps,
+                    sensor=dataclasses.replace(base.sensor, **sensor) if sensor else None,
                 )
             except UserError as exc:
                 raise UserError(f"{path}: {exc}") from None
             tasks.append(Task(path.as_posix(), config))
+    if any(t.config.sensor.kind != "window" for t in tasks):
+        tasks = [dataclasses.replace(t, perception=True) for t in tasks]
     return tasks
 
 
 INT_COLUMNS = frozenset(
     {"free_space_threshold", "max_steps", "radius", "width", "height", "steps"}
-    | {"revisits", "back_and_forth"}
+    | {"revisits", "back_and_forth", "collisions"}
 )
 FLOAT_COLUMNS = frozenset(
-    {"time", "cost", "optimal_time", "optimal_cost", "shortest_time", "ratio", *TIMING}
+    {"time", "cost", "optimal_time", "optimal_cost", "shortest_time", "ratio", "map_accuracy"}
+    | set(TIMING)
 )
 CHOICES: dict[str, Collection[str]] = {
     "planner": PLANNERS,
     "graph": GRAPH_MODES,
     "reached": ("True", "False"),
+    "sensor": SENSOR_KINDS,
+    "sensor_noise": NOISE_LEVELS,
 }
 
 
@@ -217,17 +243,24 @@ def _cut_tail(path: Path) -> None:
 
 def row_key(row: Mapping[str, str]) -> tuple[str, ...]:
     """The key columns of a CSV row (a ``Task.key``)."""
-    return tuple(row[k] for k in KEY)
+    return tuple(row[k] for k in KEY + (SENSOR_KEY if "sensor" in row else ()))
 
 
-def columns_of(timing: bool = False) -> tuple[str, ...]:
-    """The CSV columns of a sweep, with or without the timing columns."""
-    return COLUMNS + TIMING if timing else COLUMNS
+def columns_of(timing: bool = False, perception: bool = False) -> tuple[str, ...]:
+    """The CSV columns of a sweep, with or without the timing and the sensor columns."""
+    sensor = (*SENSOR_KEY, *PERCEPTION) if perception else ()
+    return COLUMNS + sensor + (TIMING if timing else ())
+
+
+def _perceiving(tasks: Sequence[Task]) -> bool:
+    """Whether a sweep of ``tasks`` has the sensor columns."""
+    return any(t.perception for t in tasks)
 
 
 def pending(tasks: Sequence[Task], out: Path, timing: bool = False) -> list[Task]:
     """The tasks whose rows ``out`` does not hold yet (the ones ``run_sweep`` will run)."""
-    done = {row_key(r) for r in read_rows(out, columns_of(timing), quiet=True)}
+    columns = columns_of(timing, _perceiving(tasks))
+    done = {row_key(r) for r in read_rows(out, columns, quiet=True)}
     return [t for t in tasks if t.key not in done]
 
 
@@ -244,7 +277,7 @@ def run_sweep(
     of ``tasks``."""
     if scheduler is not None:
         check_scheduler(scheduler)
-    columns = columns_of(timing)
+    columns = columns_of(timing, _perceiving(tasks))
     existing = read_rows(out, columns)
     _cut_tail(out)
     done = {row_key(r): r for r in existing}

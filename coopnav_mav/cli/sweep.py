@@ -14,6 +14,7 @@ from typing import Any
 from coopnav_mav.cli.common import FLAG_RANGES, check_flag, output_path, parse_radii
 from coopnav_mav.errors import UserError
 from coopnav_mav.outputs import output_file, writing
+from coopnav_mav.perception.settings import NOISE_LEVELS, SENSOR_KINDS
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS
 from coopnav_mav.sweep import expand_configs, make_tasks, pending, run_sweep
 
@@ -38,6 +39,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--planner", metavar="NAME[,NAME...]", help="planner(s) (default: each config's)"
+    )
+    p.add_argument(
+        "--sensor",
+        metavar="KIND[,KIND]",
+        help=f"sensor(s): {', '.join(SENSOR_KINDS)} (default: each config's); a camera run "
+        "adds the sensor, sensor_noise, collisions and map_accuracy columns",
+    )
+    p.add_argument(
+        "--sensor-noise",
+        metavar="LEVEL[,LEVEL...]",
+        help=f"the camera's noise level(s): {', '.join(NOISE_LEVELS)} (default: each config's)",
     )
     p.add_argument(
         "--max-steps",
@@ -125,6 +137,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _choices(args.graph, str, GRAPH_MODES, "--graph"),
         _choices(args.free_space_threshold, int, None, "--free-space-threshold"),
         args.max_steps,
+        _choices(args.sensor, str, SENSOR_KINDS, "--sensor"),
+        _choices(args.sensor_noise, str, NOISE_LEVELS, "--sensor-noise"),
     )
     t0 = time.perf_counter()
     with writing(args.out, "--out"):
