@@ -66,6 +66,7 @@ def test_a_move_into_a_true_obstacle_is_reported_as_a_collision():
 
 def test_an_obstacle_that_appears_across_the_route_is_seen_and_gone_around():
     config = load_config(WALL)
+    config = config.replace(sensor=dataclasses.replace(config.sensor, width_px=320, height_px=240))
     change = config.changes[0]
     wall = {(change.corner[0], change.corner[1] + i) for i in range(change.height)}
     result = simulate(config)
