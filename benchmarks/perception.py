@@ -56,12 +56,14 @@ def camera(config: MissionConfig, noise: str) -> MissionConfig:
     return config.replace(sensor=dataclasses.replace(config.sensor, kind="camera", noise=noise))
 
 
-def missions(configs: list[MissionConfig]) -> None:
+def missions(configs: list[MissionConfig], planner: str) -> None:
     """Print the table of reach, collisions, time ratio and accuracy per noise level."""
-    rows: dict[str, list[tuple[bool, int, float, float, int]]] = {n: [] for n in NOISES}
+    rows: dict[str, list[tuple[bool, int, float, float, int, float, float]]] = {
+        n: [] for n in NOISES
+    }
     for config in configs:
         for r in RADII:
-            base = config.replace(radius=r)
+            base = config.replace(radius=r, planner=planner)
             window = simulate(base)
             for noise in NOISES:
                 res = simulate(camera(base, noise))
@@ -74,23 +76,28 @@ def missions(configs: list[MissionConfig]) -> None:
                         res.ratio / window.ratio,
                         p.map_accuracy,
                         p.holds,
+                        res.time,
+                        window.time,
                     )
                 )
                 for step, cell in p.collisions:
                     print(f"  collision: {config.name} r={r} noise {noise} move {step} at {cell}")
     print(
-        f"{len(configs)} maps x r = {', '.join(map(str, RADII))}, 640 x 480 camera, planner thesis"
+        f"{len(configs)} maps x r = {', '.join(map(str, RADII))}, 640 x 480 camera, "
+        f"planner {planner}; time/window: the camera run's time/optimal over the window's"
     )
     print(
-        "noise  runs  reached  collisions  time/window mean  worst  goal   "
+        "noise  runs  reached  collisions  time/window mean  median  worst  total  goal   "
         "accuracy mean  worst  looks"
     )
     for noise, rs in rows.items():
         ratio = [x[2] for x in rs]
         acc = [x[3] for x in rs]
+        total = sum(x[5] for x in rs) / sum(x[6] for x in rs)
         print(
             f"{noise:5}  {len(rs):4}  {sum(x[0] for x in rs):7}  {sum(x[1] for x in rs):10}  "
-            f"{statistics.mean(ratio):16.3f}  {max(ratio):5.2f}  {GOALS[noise]:4.2f}   "
+            f"{statistics.mean(ratio):16.3f}  {statistics.median(ratio):6.3f}  "
+            f"{max(ratio):5.2f}  {total:5.3f}  {GOALS[noise]:4.2f}   "
             f"{statistics.mean(acc):13.3f}  {min(acc):5.3f}  "
             f"{statistics.mean(x[4] for x in rs):5.2f}"
         )
@@ -126,10 +133,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", type=int, default=10, help="held-out boxes maps (default 10)")
     ap.add_argument("--repeats", type=int, default=3, help="timings per frame (default 3)")
+    ap.add_argument("--planner", default="thesis", help="the planner (default thesis)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     configs = maps(args.maps)
-    missions(configs)
+    missions(configs, args.planner)
     frame_times(configs[0], args.repeats)
     print(f"wall time {time.perf_counter() - t0:.0f} s")
 
