@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from coopnav_mav.config import MissionConfig, load_config, parse_config
-from coopnav_mav.generate import FAMILIES, family_map
+from coopnav_mav.families import FAMILIES, family_map
 from coopnav_mav.perception.camera import Pose, altitude_cells
 from coopnav_mav.perception.classify import synthetic_classifier
 from coopnav_mav.perception.fusion import fuse_frame

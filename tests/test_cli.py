@@ -71,9 +71,10 @@ def test_sim_of_a_small_map_imports_only_numpy() -> None:
 
 def test_library_modules_never_import_the_cli() -> None:
     seen = imported_after(
-        "import coopnav_mav.sweep, coopnav_mav.generate, "
-        "coopnav_mav.importers, coopnav_mav.plotting, "
-        "coopnav_mav.mission.run, coopnav_mav.mission.report"
+        "import coopnav_mav.sweep, coopnav_mav.generate, coopnav_mav.families, "
+        "coopnav_mav.importers, coopnav_mav.plotting.missions, coopnav_mav.plotting.sweeps, "
+        "coopnav_mav.mission.run, coopnav_mav.mission.connect, coopnav_mav.mission.mocks, "
+        "coopnav_mav.mission.exits, coopnav_mav.mission.report"
     )
     assert not {m for m in seen if m.startswith("coopnav_mav.cli")}
 
@@ -192,7 +193,7 @@ def test_the_link_logs_a_frame_it_drops(caplog: pytest.LogCaptureFixture) -> Non
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    caplog.set_level(logging.DEBUG, logger="coopnav_mav.mavlink.link")
+    caplog.set_level(logging.DEBUG, logger="coopnav_mav.mavlink")
     link = MavlinkLink(f"udpin:127.0.0.1:{port}", heartbeat=False)
     with link, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as vehicle:
         # A HEARTBEAT frame (MAVLink 2) with a wrong checksum.

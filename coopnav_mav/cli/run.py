@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 
 from coopnav_mav.cli.common import add_mission_options, mission_config, positive_float, print_json
 from coopnav_mav.cli.view import add_view_options, live_view
-from coopnav_mav.config import AUTOPILOTS, BACKENDS, MissionConfig, check_ceiling
+from coopnav_mav.config import MissionConfig, check_ceiling
+from coopnav_mav.config.schema import AUTOPILOTS, BACKENDS
 from coopnav_mav.errors import UserError
 
 if TYPE_CHECKING:
@@ -84,7 +85,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     0 reached, 1 stopped short, 2 error or abort with both vehicles down, 3 a vehicle may
     still be in the air), and ``--json`` prints the summary in every case."""
     from coopnav_mav.logs import SummaryRecord
-    from coopnav_mav.mission.run import EXIT_REACHED, EXIT_STOPPED, RunError, run_mission
+    from coopnav_mav.mission.exits import EXIT_REACHED, EXIT_STOPPED, RunError
+    from coopnav_mav.mission.run import run_mission
 
     config = run_config(args)
     if config.sensor.kind != "window":

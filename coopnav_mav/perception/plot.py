@@ -18,7 +18,7 @@ from coopnav_mav.config import MissionConfig
 from coopnav_mav.grid import Cell
 from coopnav_mav.perception.fusion import probability
 from coopnav_mav.perception.mission import CameraMission
-from coopnav_mav.plotting import outcome_text
+from coopnav_mav.plotting.missions import outcome_text
 from coopnav_mav.sim import run_grid
 
 

@@ -17,13 +17,16 @@ from udp_proxy import Shape, UdpRelay
 from coopnav_mav.logs import read_tlog
 from coopnav_mav.mavlink.flavour import Autopilot, flavour_of
 from coopnav_mav.mavlink.vehicle import wait_until
-from coopnav_mav.mission.run import EXIT_AIRBORNE, RunError, run_mission
+from coopnav_mav.mission.exits import EXIT_AIRBORNE, RunError
+from coopnav_mav.mission.run import run_mission
 from mock_vehicles import free_udp_port_block
 
 pytestmark = pytest.mark.integration
 
 LAND, RTL = 21, 20  # MAV_CMD_NAV_LAND, MAV_CMD_NAV_RETURN_TO_LAUNCH
 AUTOPILOTS = ["px4", "ardupilot"]
+FAILSAFE_LANDING_S = 600.0
+"""Vehicle seconds an autopilot's own failsafe may take to bring its vehicle home and down."""
 
 
 def commands_to(run_dir: str, role: str, sysid: int = 255) -> list[int]:
@@ -53,8 +56,14 @@ def fly_relayed(fleet_factory, tmp_path, config, autopilot, shapes=(None, None),
             )
         except RunError as exc:
             outcome = exc
-        # the vehicles' own failsafes may still be bringing them down
-        wait_until(lambda: all(v.landed and not v.armed for v in fleet.vehicles), 20.0, 0.01)
+        # the vehicles' own failsafes may still be bringing them down: give them the
+        # vehicle time a return and a landing take, however slowly a busy machine runs them
+        until = fleet.sim_time + FAILSAFE_LANDING_S
+        wait_until(
+            lambda: all(v.landed and not v.armed for v in fleet.vehicles) or fleet.sim_time > until,
+            90.0,
+            0.01,
+        )
     return outcome, fleet, watch
 
 

@@ -9,7 +9,8 @@ import pytest
 from flying import mission, with_urls
 
 from coopnav_mav.mavlink.vehicle import wait_until
-from coopnav_mav.mission.run import RunError, run_mission
+from coopnav_mav.mission.exits import RunError
+from coopnav_mav.mission.run import run_mission
 from coopnav_mav.sim import simulate
 from mock_vehicles import free_udp_port_block
 
@@ -56,7 +57,9 @@ def drop_out_of_offboard_at(step: int):
         if record.step == step:
             low = fleet.vehicles[0]
             low.faults.loss_in = 1.0
-            assert wait_until(lambda: low.mode_name != "OFFBOARD", 10.0)
+            until = fleet.sim_time + 30.0  # vehicle seconds: the failsafe acts after ~1 s
+            wait_until(lambda: low.mode_name != "OFFBOARD" or fleet.sim_time > until, 60.0)
+            assert low.mode_name != "OFFBOARD"
             low.faults.loss_in = 0.0
 
     return hook

@@ -6,7 +6,7 @@ import dataclasses
 import re
 from pathlib import Path
 
-from coopnav_mav.config import RANGES
+from coopnav_mav.config.checks import RANGES
 from coopnav_mav.perception.settings import SensorConfig
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "perception.md"

@@ -10,11 +10,11 @@ import pytest
 from perception_helpers import SMALL, camera_config
 
 from coopnav_mav.cli import main
-from coopnav_mav.config import ConfigError, SensorConfig
+from coopnav_mav.config import ConfigError
 from coopnav_mav.errors import UserError
 from coopnav_mav.perception.camera import Pose
 from coopnav_mav.perception.mission import CameraMission
-from coopnav_mav.perception.settings import MapChange
+from coopnav_mav.perception.settings import MapChange, SensorConfig
 from coopnav_mav.sim import simulate
 
 TOML = """[map]
