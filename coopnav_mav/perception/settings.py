@@ -1,6 +1,6 @@
 """The ``[sensor]`` table and ``[map] changes``: their fields, ranges and the rules between them.
 
-The dataclasses are the schema (``config.py`` reads them as it reads every table, by
+The dataclasses are the schema (``coopnav_mav.config`` reads them as every table, by
 their fields' types and defaults); ``SENSOR_RANGES`` gives each number its range, and
 :func:`check_perception` the rules between fields. Nothing here imports numpy or OpenCV:
 a config with the default window sensor loads as fast as before.
