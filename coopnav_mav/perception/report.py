@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-Coord = tuple[int, int]
+from coopnav_mav.grid import Coord
 
 
 @dataclass(frozen=True)

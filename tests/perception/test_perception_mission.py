@@ -37,6 +37,18 @@ def test_every_planner_works_on_the_fused_map(planner):
     assert result.perception is not None and result.perception.collisions == ()
 
 
+@pytest.mark.parametrize(("pitch", "roll", "yaw"), [(20, 0, 0), (0, -15, 30)])
+def test_a_tilted_or_turned_mount_still_reaches_without_collision(pitch, roll, yaw):
+    config = camera_config(
+        {"noise": "low", "mount_pitch_deg": pitch, "mount_roll_deg": roll, "mount_yaw_deg": yaw}
+    )
+    result = simulate(config)
+    assert result.reached and result.perception is not None
+    assert result.perception.collisions == ()
+    level = simulate(camera_config({"noise": "low"})).perception
+    assert level is not None and result.perception.footprints != level.footprints
+
+
 def test_the_low_vehicle_only_enters_cells_the_camera_has_seen_free():
     config = camera_config({"noise": "high"}, planner="optimistic")
     mission = CameraMission(config)
