@@ -61,6 +61,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
             f"--compare {args.compare} names {len(radii)} radii; one picture "
             f"draws at most {MAX_PANELS}"
         )
+    if config.sensor.kind == "camera" and (args.step is not None or args.animate is not None):
+        flag = "--step" if args.step is not None else "--animate"
+        raise UserError(
+            f"{flag} draws the window's known map step by step; a camera mission's picture "
+            "is its fused confidence and footprints (--out) or its flown paths (--compare)"
+        )
     out = args.out
     if out is None and args.animate is None:
         out = _default_out(

@@ -66,3 +66,10 @@ def test_plot_of_a_camera_mission_draws_confidence_and_footprints(tmp_path: Path
     assert left.images and "fused confidence" in left.get_title()
     assert len(right.patches) > len(left.patches)  # the footprints
     assert "camera footprints" in right.get_title()
+
+
+def test_plot_refuses_the_windows_step_pictures_for_a_camera_mission(tmp_path: Path, capsys):
+    out = tmp_path / "x.gif"
+    assert main(["plot", str(SIMPLE), "--sensor", "camera", "--animate", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("coopnav: error: --animate draws the window's")
+    assert not out.exists()
