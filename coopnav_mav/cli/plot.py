@@ -6,7 +6,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from coopnav_mav.cli.common import add_mission_options, mission_config, output_path, parse_radii
+from coopnav_mav.cli.common import (
+    add_mission_options,
+    add_sensor_options,
+    mission_config,
+    output_path,
+    parse_radii,
+)
 from coopnav_mav.errors import UserError
 from coopnav_mav.outputs import output_file
 
@@ -17,6 +23,7 @@ MAX_PANELS = 16
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of ``coopnav plot``."""
     add_mission_options(p)
+    add_sensor_options(p)
     p.add_argument(
         "--compare",
         metavar="R,R,...",
@@ -54,6 +61,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
             f"--compare {args.compare} names {len(radii)} radii; one picture "
             f"draws at most {MAX_PANELS}"
         )
+    if config.sensor.kind == "camera" and (args.step is not None or args.animate is not None):
+        flag = "--step" if args.step is not None else "--animate"
+        raise UserError(
+            f"{flag} draws the window's known map step by step; a camera mission's picture "
+            "is its fused confidence and footprints (--out) or its flown paths (--compare)"
+        )
     out = args.out
     if out is None and args.animate is None:
         out = _default_out(
@@ -69,6 +82,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if out is not None:
         if radii:
             fig = paths_figure([config.replace(radius=r) for r in radii])
+        elif config.sensor.kind == "camera":
+            from coopnav_mav.perception.plot import perception_figure
+
+            fig = perception_figure(config)
         else:
             fig = step_figure(config, args.step or 0)
         save(fig, out)

@@ -27,6 +27,7 @@ from coopnav_mav.config.schema import (
 )
 from coopnav_mav.errors import parse_nested
 from coopnav_mav.grid import GridMap, MapError, Obstacle
+from coopnav_mav.perception.settings import MapChange, SensorConfig
 from coopnav_mav.planning import Weights
 
 MISSION_KEYS = (
@@ -42,9 +43,9 @@ MISSION_KEYS = (
 """The ``MissionConfig`` fields the ``[mission]`` table sets (the rest come from other
 tables, the file's name and path)."""
 GEO_KEYS = frozenset(f.name for f in dataclasses.fields(GeoReference))
-MAP_KEYS = frozenset({"width", "height", "obstacles", "rows"}) | GEO_KEYS
+MAP_KEYS = frozenset({"width", "height", "obstacles", "rows", "changes"}) | GEO_KEYS
 TOP_LEVEL_KEYS = frozenset(
-    {"map", "mission", "weights", "vehicles", "world", "ground_station", "description"}
+    {"map", "mission", "weights", "vehicles", "world", "ground_station", "description", "sensor"}
 )
 
 
@@ -92,6 +93,8 @@ def parse_config(
             GroundStationConfig, _table(data, "ground_station", False), "[ground_station]"
         ),
         geo=_geo(m),
+        sensor=_section(SensorConfig, _table(data, "sensor", False), "[sensor]"),
+        changes=tuple(_listed(MapChange, m.get("changes", []), "[map] changes")),
         **mission,
     )
     return validated(config)
@@ -144,6 +147,13 @@ def _obstacle(o: Any, i: int) -> Obstacle:
     if not isinstance(o, dict):
         raise ConfigError(f"{where} must be a table {{ corner = [x, y], length, height }}")
     return _section(Obstacle, o, where)
+
+
+def _listed(cls: type[_T], items: Any, where: str) -> list[_T]:
+    """A list of tables, each the dataclass ``cls`` (``[map] changes``)."""
+    if not isinstance(items, list) or not all(isinstance(o, dict) for o in items):
+        raise ConfigError(f"{where} must be a list of tables")
+    return [_section(cls, o, f"{where}[{i + 1}]") for i, o in enumerate(items)]
 
 
 def _table(d: dict[str, Any], key: str, required: bool = True) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from coopnav_mav.grid import Coord, GridMap
+from coopnav_mav.perception.settings import MapChange, SensorConfig
 from coopnav_mav.planning import Weights
 
 AUTOPILOTS = ("px4", "ardupilot")
@@ -178,6 +179,9 @@ class MissionConfig:
     end_action: str = "land"
     """What both vehicles do once the mission ends: ``land`` where they are (over the
     target) or ``rtl`` (each autopilot's return to launch)."""
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    changes: tuple[MapChange, ...] = ()
+    """``[map] changes``: obstacles that appear or vanish as the mission goes."""
 
     @property
     def step_cap(self) -> int:
