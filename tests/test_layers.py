@@ -29,6 +29,7 @@ CORE = [
     PKG / "geometry.py",
     PKG / "errors.py",
     PKG / "clock.py",
+    *sorted((PKG / "perception").glob("*.py")),
 ]
 PURE_GROUND = [PKG / "mission" / f for f in ("frames.py", "geo.py", "separation.py")]
 """The ground station's pure geometry: grid <-> NED <-> WGS-84, the altitudes, separation."""
@@ -97,14 +98,9 @@ def test_the_core_imports_no_link_mission_or_records():
 
 
 def test_the_geometry_of_frames_and_fences_imports_no_link():
-    up = (
-        "coopnav_mav.mavlink",
-        "coopnav_mav.mission.manager",
-        "coopnav_mav.mission.run",
-        "coopnav_mav.mission.connect",
-        "coopnav_mav.mission.mocks",
-    )
-    assert reaching([PKG / "geometry.py", *PURE_GROUND], (*MAVLINK_STACKS, *up)) == []
+    up = ("coopnav_mav.mavlink", "coopnav_mav.mission")
+    itself = [f"coopnav_mav.mission.{p.stem}" for p in PURE_GROUND]
+    assert reaching([PKG / "geometry.py", *PURE_GROUND], (*MAVLINK_STACKS, *up), itself) == []
 
 
 def test_the_records_import_no_link_and_the_tlog_reader_loads_pymavlink_only_to_read():
