@@ -274,3 +274,30 @@ def test_the_high_vehicle_comes_down_on_the_setpoint_while_the_low_one_lands(tmp
     assert events.index(low_over_spot) < kinds.index(("landed", "low"))
     assert kinds.index(("disarmed", "low")) < kinds.index(("land", "high"))
     both_down_apart(summary)
+
+
+class FullDisk(MissionLog):
+    """A mission log whose disk fills up once the landing has begun."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(path)
+        self.full = False
+
+    def write(self, record: Record) -> Record:
+        if self.full:
+            raise OSError(28, "No space left on device")
+        if isinstance(record, EventRecord) and record.event == "land":
+            self.full = True
+        return super().write(record)
+
+
+def test_a_log_that_cannot_be_written_in_the_landing_keeps_no_vehicle_up(tmp_path):
+    fly = Fly(tmp_path)
+    fly.log = FullDisk(tmp_path / "full.jsonl")
+    with pytest.raises(OSError, match="No space left"):  # the summary cannot be written
+        fly.run()
+    for v in (fly.low, fly.high):
+        assert v.on_ground and not v.armed
+    assert abs(fly.low.position.east - fly.high.position.east) >= 4.0 or (
+        abs(fly.low.position.north - fly.high.position.north) >= 4.0
+    )
