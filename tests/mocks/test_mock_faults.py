@@ -251,7 +251,8 @@ def test_blackout_on_mode_entry(make_fleet, gcs_factory):
     wait_until(lambda: vehicle.mode_name == "GUIDED", 5)
     entered = vehicle.mode_history[-1][0]
     assert vehicle.faults.blackout == pytest.approx((entered, entered + 3.0))
-    first = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: m.time_boot_ms >= entered * 1000)
+    # one stamped at the very step of the mode change may have gone out before it
+    first = gcs.recv("LOCAL_POSITION_NED", 1, where=lambda m: m.time_boot_ms > entered * 1000)
     assert first.time_boot_ms >= (entered + 3.0) * 1000 - 1  # the ACK was lost with the rest
     assert gcs.conn.recv_match(type="COMMAND_ACK", blocking=False) is None
 
