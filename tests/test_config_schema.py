@@ -84,10 +84,19 @@ KINDS: dict[str, dict[str, str]] = {
                 "max_transit_m",
                 "horizontal_separation_m",
                 "mode_confirm_s",
+                "preflight_min_battery",
             ),
             NUMBER,
         ),
-        **dict.fromkeys(("reengage_attempts", "gcs_sysid"), INTEGER),
+        **dict.fromkeys(
+            (
+                "reengage_attempts",
+                "gcs_sysid",
+                "preflight_min_fix_type",
+                "preflight_min_satellites",
+            ),
+            INTEGER,
+        ),
         **dict.fromkeys(("abort_action", "log_dir", "signing_key", "high_landing"), STRING),
         **dict.fromkeys(
             (

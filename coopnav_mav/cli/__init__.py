@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("sweep", "run configs x radii x options, in parallel, to CSV"),
     "plot": ("plot", "draw the thesis's step pictures of a mission"),
     "run": ("run", "fly a mission with two vehicles (bundled mocks by default)"),
+    "check": ("check", "preflight checks of both vehicles, as a table (bundled mocks by default)"),
     "report": ("report", "summarise a flown mission from its run directory"),
     "view": ("view", "replay a run in the browser (follows a run still flying)"),
     "signing": ("signing", "MAVLink 2 signing keys (docs/signing.md)"),

@@ -11,13 +11,15 @@ from coopnav_mav.cli.common import add_mission_options, mission_config, positive
 from coopnav_mav.cli.view import add_view_options, live_view
 from coopnav_mav.config import MissionConfig, check_ceiling
 from coopnav_mav.config.schema import AUTOPILOTS, BACKENDS
+from coopnav_mav.mission.preflight import CHECKS
 
 if TYPE_CHECKING:
     from coopnav_mav.logs import FlownStepRecord
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The flags of ``coopnav run``."""
+def add_vehicle_options(p: argparse.ArgumentParser) -> None:
+    """The flags that pick and reach the vehicles, and the checks to skip (``coopnav run``
+    and ``coopnav check``)."""
     add_mission_options(p)
     p.add_argument("--low", metavar="URL", help="low vehicle's connection URL")
     p.add_argument("--high", metavar="URL", help="high vehicle's connection URL")
@@ -28,7 +30,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=positive_float,
         help="simulation speedup (bundled mocks, or the SITL's own speedup)",
     )
-    p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
     p.add_argument(
         "--gcs-sysid", type=int, metavar="ID", help="our MAVLink system id (default 255)"
     )
@@ -40,6 +41,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--signing-key", metavar="FILE", help="sign MAVLink with this key file (docs/signing.md)"
     )
+    p.add_argument(
+        "--skip-check",
+        action="append",
+        default=[],
+        choices=CHECKS,
+        metavar="NAME",
+        help=f"override one preflight check (logged; repeatable): {', '.join(CHECKS)}",
+    )
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``coopnav run``."""
+    add_vehicle_options(p)
+    p.add_argument("--log-dir", metavar="DIR", help="parent of the run directory (runs/)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     add_view_options(p, "serve a live view of the mission in the browser")
     p.set_defaults(func=cmd_run)
@@ -98,6 +113,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 speedup=speedup,
                 progress=None if args.json else _progress,
                 observers=observers,
+                skip_checks=args.skip_check,
             )
     except RunError as exc:
         if args.json and exc.summary is not None:

@@ -101,6 +101,9 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "max_speed_m_s": SPEED,
         "reengage_attempts": Range(0, 100, integer=True),
         "gcs_sysid": SYSID,
+        "preflight_min_fix_type": Range(0, 8, integer=True),
+        "preflight_min_satellites": Range(0, 254, integer=True),
+        "preflight_min_battery": Range(0, 1),
     },
 }
 """The physical range of every numeric field of each config table, by table type."""

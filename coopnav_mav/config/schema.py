@@ -110,6 +110,10 @@ class GroundStationConfig:
     own altitude), and put back afterwards with ``restore_failsafes``. A mode a vehicle
     reports counts only once it was seen ``mode_confirm_s`` (vehicle seconds) steadily.
 
+    Preflight (docs/preflight.md): before anything arms each vehicle needs a GPS fix of
+    type ``preflight_min_fix_type`` (3: 3D) with ``preflight_min_satellites`` and a battery
+    holding ``preflight_min_battery`` (a fraction) of its charge.
+
     Motion: with ``pass_through`` a step ends once both vehicles are within
     ``capture_distance_m`` (default 0.4 cell) of their next cell's centre, horizontally, and
     setpoints carry the cruise velocity along the planned trajectory, so the vehicles fly
@@ -147,6 +151,9 @@ class GroundStationConfig:
     configure_failsafes: bool = True
     restore_failsafes: bool = False
     mode_confirm_s: float = 1.0
+    preflight_min_fix_type: int = 3
+    preflight_min_satellites: int = 6
+    preflight_min_battery: float = 0.5
 
 
 @dataclass(frozen=True)

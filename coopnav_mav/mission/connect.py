@@ -22,7 +22,9 @@ from coopnav_mav.mavlink import (
 from coopnav_mav.mavlink.guard import Plausibility
 from coopnav_mav.mavlink.mission_protocol import install_geofence, install_params
 from coopnav_mav.mavlink.signing import Signing, SigningKeyError, read_key
+from coopnav_mav.mavlink.snapshot import read_vehicle
 from coopnav_mav.mission.autopilot_setup import GeofenceInstaller, ParamInstaller
+from coopnav_mav.mission.checkup import Probe
 from coopnav_mav.mission.exits import RunError
 
 ROLES = ("low", "high")
@@ -49,16 +51,18 @@ def signing_key(config: MissionConfig) -> bytes | None:
 def connect(
     endpoints: dict[str, Endpoint],
     config: MissionConfig,
-    run_dir: Path,
+    run_dir: Path | None,
     stack: contextlib.ExitStack,
     geofences: dict[str, GeofenceInstaller] | None = None,
     params: dict[str, ParamInstaller] | None = None,
+    probes: dict[str, Probe] | None = None,
 ) -> dict[str, Vehicle]:
-    """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle, and build
-    each vehicle with its backend. A vehicle takes its ``sysid`` if configured; vehicles
-    sharing a URL otherwise take its remaining system ids in order (low first). Into
-    ``geofences`` and ``params`` go, per vehicle, what installs a geofence on it and what
-    writes its parameters, over its pymavlink link (the MAVSDK backend's vehicles too)."""
+    """Open one link per URL, wait for the heartbeats, open a .tlog per vehicle (in
+    ``run_dir``; None: none), and build each vehicle with its backend. A vehicle takes its
+    ``sysid`` if configured; vehicles sharing a URL otherwise take its remaining system ids
+    in order (low first). Into ``geofences``, ``params`` and ``probes`` go, per vehicle,
+    what installs a geofence on it, what writes its parameters and what reads it for the
+    preflight checks, over its pymavlink link (the MAVSDK backend's vehicles too)."""
     gs = config.ground_station
     key = signing_key(config)
     links: dict[str, MavlinkLink] = {}
@@ -113,9 +117,10 @@ def connect(
             raise RunError(
                 f"the {role} vehicle at {e.url} (sysid {sysid}) is neither PX4 nor ArduPilot"
             )
-        tlog = TlogWriter(run_dir / f"{role}.tlog")
-        stack.callback(tlog.close)
-        link.add_tap(sysid, tlog)
+        if run_dir is not None:
+            tlog = TlogWriter(run_dir / f"{role}.tlog")
+            stack.callback(tlog.close)
+            link.add_tap(sysid, tlog)
         try:
             vehicle = make_vehicle(
                 e.backend,
@@ -135,6 +140,13 @@ def connect(
             geofences[role] = functools.partial(install_geofence, link, sysid, autopilot)
         if params is not None:
             params[role] = functools.partial(install_params, link, sysid, autopilot)
+        if probes is not None:
+            probes[role] = Probe(
+                functools.partial(read_vehicle, link, sysid, autopilot),
+                autopilot,
+                e.time_scale,
+                f"the {role} vehicle (sysid {sysid} at {e.url})",
+            )
     return vehicles
 
 

@@ -7,7 +7,7 @@ import dataclasses
 import datetime as dt
 import logging
 import signal
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +21,12 @@ from coopnav_mav.logs import (
     SummaryRecord,
 )
 from coopnav_mav.mission.autopilot_setup import GeofenceInstaller, ParamInstaller
+from coopnav_mav.mission.checkup import Probe, check_vehicle, preflight
 from coopnav_mav.mission.connect import ROLES, Endpoint, check_liveness_timeouts, connect
 from coopnav_mav.mission.exits import EXIT_AIRBORNE, EXIT_ERROR, RunError
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
 from coopnav_mav.mission.mocks import bundled_mocks
+from coopnav_mav.mission.preflight import CheckResult
 
 logger = logging.getLogger(__name__)
 
@@ -86,6 +88,64 @@ def _where(summary: SummaryRecord) -> tuple[str, int]:
     return "both vehicles are on the ground and disarmed", EXIT_ERROR
 
 
+def _check_urls(config: MissionConfig) -> None:
+    """Raise RunError unless both vehicles have a URL or neither does."""
+    if (config.vehicles.low.url is None) != (config.vehicles.high.url is None):
+        raise RunError(
+            "give a URL for both vehicles or for neither (neither starts the bundled mock vehicles)"
+        )
+
+
+def reach(
+    config: MissionConfig, speedup: float | None, stack: contextlib.ExitStack
+) -> tuple[MissionConfig, dict[str, Endpoint]]:
+    """Where each vehicle is reached: the bundled mocks (started on ``stack``) without URLs,
+    at ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend:
+    the config returned says so), else the URLs, whose vehicles run ``speedup`` times
+    faster than real time (a SITL's speedup)."""
+    low, high = config.vehicles.low, config.vehicles.high
+    _check_urls(config)
+    if low.url is None or high.url is None:  # neither (checked above): the mocks
+        asked = config.ground_station.speedup
+        if "mavsdk" in (low.backend, high.backend) and asked > MAVSDK_MAX_SPEEDUP:
+            logger.warning(
+                "the bundled mocks fly at speedup %g, not %g: the MAVSDK "
+                "backend streams its setpoints at 20 Hz of wall time, too "
+                "slowly for faster mocks",
+                MAVSDK_MAX_SPEEDUP,
+                asked,
+            )
+            config = config.replace(
+                ground_station=dataclasses.replace(
+                    config.ground_station, speedup=MAVSDK_MAX_SPEEDUP
+                )
+            )
+        scale = config.ground_station.speedup
+        check_liveness_timeouts(config, scale)
+        urls = stack.enter_context(bundled_mocks(config))
+    else:
+        scale = speedup or 1.0
+        check_liveness_timeouts(config, scale)
+        urls = [low.url, high.url]
+    endpoints = {
+        role: Endpoint(url, v.backend, scale)
+        for role, url, v in zip(ROLES, urls, (low, high), strict=True)
+    }
+    return config, endpoints
+
+
+def check_mission(
+    config: MissionConfig, *, speedup: float | None = None, skip: Collection[str] = ()
+) -> dict[str, tuple[str, list[CheckResult]]]:
+    """``coopnav check``: reach the vehicles as ``run_mission`` does and run the preflight
+    checks; per role, who the vehicle is and its results. Nothing is armed or written."""
+    with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
+        config, endpoints = reach(config, speedup, stack)
+        probes: dict[str, Probe] = {}
+        connect(endpoints, config, None, stack, probes=probes)
+        return {role: (p.who, check_vehicle(config, role, p, skip)) for role, p in probes.items()}
+
+
 def run_mission(
     config: MissionConfig,
     *,
@@ -93,6 +153,7 @@ def run_mission(
     speedup: float | None = None,
     progress: Callable[[FlownStepRecord], None] | None = None,
     observers: Sequence[MissionObserver] = (),
+    skip_checks: Collection[str] = (),
 ) -> dict[str, Any]:
     """Fly ``config``; the summary with ``run_dir``. Without URLs the bundled mocks fly at
     ``[ground_station] speedup`` (at most ``MAVSDK_MAX_SPEEDUP`` with the MAVSDK backend);
@@ -100,54 +161,26 @@ def run_mission(
     with the logged summary when the mission fails (after bringing both vehicles down, or
     with ``EXIT_AIRBORNE`` when one may still be in the air); Ctrl-C at any stage is such
     an abort. ``observers`` (a live view) get every log record and the manager's vehicle
-    sampler."""
-    low, high = config.vehicles.low, config.vehicles.high
-    if (low.url is None) != (high.url is None):
-        raise RunError(
-            "give a URL for both vehicles or for neither (neither starts the bundled mock vehicles)"
-        )
+    sampler. The preflight checks (``mission/checkup.py``, but ``skip_checks``) run after
+    connecting and before anything arms; a failed one is a ``RunError``, its results logged."""
+    _check_urls(config)
     run_dir = run_dir_for(config, log_dir)
     log = MissionLog(run_dir / "mission.jsonl")
     for observer in observers:
         log.subscribe(observer.on_record)
     try:
         with contextlib.ExitStack() as stack, signals_handled(_raise_interrupt):
-            if low.url is None or high.url is None:  # neither (checked above): the mocks
-                asked = config.ground_station.speedup
-                if "mavsdk" in (low.backend, high.backend) and asked > MAVSDK_MAX_SPEEDUP:
-                    logger.warning(
-                        "the bundled mocks fly at speedup %g, not %g: the MAVSDK "
-                        "backend streams its setpoints at 20 Hz of wall time, too "
-                        "slowly for faster mocks",
-                        MAVSDK_MAX_SPEEDUP,
-                        asked,
-                    )
-                    config = config.replace(
-                        ground_station=dataclasses.replace(
-                            config.ground_station, speedup=MAVSDK_MAX_SPEEDUP
-                        )
-                    )
-                scale = config.ground_station.speedup
-            else:
-                scale = speedup or 1.0
-            check_liveness_timeouts(config, scale)
-            if low.url is None or high.url is None:
-                urls = stack.enter_context(bundled_mocks(config))
-            else:
-                urls = [low.url, high.url]
-            endpoints = {
-                role: Endpoint(url, v.backend, scale)
-                for role, url, v in zip(ROLES, urls, (low, high), strict=True)
-            }
+            config, endpoints = reach(config, speedup, stack)
             log.write(
                 ConfigRecord(
                     config=config.to_dict(),
                     urls={r: e.url for r, e in endpoints.items()},
-                    time_scale=scale,
+                    time_scale=endpoints["low"].time_scale,
                 )
             )
             geofences: dict[str, GeofenceInstaller] = {}
             params: dict[str, ParamInstaller] = {}
+            probes: dict[str, Probe] = {}
             vehicles = connect(
                 endpoints,
                 config,
@@ -155,7 +188,9 @@ def run_mission(
                 stack,
                 geofences if config.ground_station.autopilot_fence else None,
                 params,
+                probes,
             )
+            preflight(config, probes, log, skip_checks)
             manager = MissionManager(
                 config,
                 vehicles["low"],
