@@ -123,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="no position estimate for the first S simulated s (a booting EKF)",
     )
     p.add_argument("--nan-position", action="store_true", help="LOCAL_POSITION_NED all NaN")
+    p.add_argument("--no-gps-fix", action="store_true", help="GPS_RAW_INT: no fix, 0 satellites")
+    p.add_argument(
+        "--battery-remaining",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="charge the battery starts with, 0 to 1 (a weak battery: 0.2)",
+    )
     p.add_argument(
         "--position-offset",
         type=_offset,
@@ -171,6 +179,8 @@ def _fleet(args: argparse.Namespace) -> Fleet:
             silent_commands=set(args.silent),
             stray_acks=args.stray_acks,
             blackout_on_mode=args.blackout_on_mode,
+            no_gps_fix=args.no_gps_fix,
+            battery_remaining=args.battery_remaining,
         )
         for sysid in range(1, args.count + 1)
     ]

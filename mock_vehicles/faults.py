@@ -27,9 +27,11 @@ class Faults:
     `position_delay_s` the vehicle boots without a position estimate: no position messages,
     GPS and pre-arm health bits unhealthy, arming refused. The telemetry faults change what is
     reported, never where the vehicle is: `nan_position`, `position_offset` (north, east, down
-    metres), `garbage_global`. `silent_commands` are neither executed nor ACKed; `stray_acks`
-    sends unsolicited ACCEPTED ACKs; `blackout_on_mode = (mode name, seconds)` starts a
-    blackout whenever the vehicle enters that mode.
+    metres), `garbage_global`; `no_gps_fix`: GPS_RAW_INT says no fix and no satellites (the
+    estimator flies on, as with an injected GPS failure). `battery_remaining`: the charge the
+    battery boots with (a weak battery: 0.2). `silent_commands` are neither executed nor
+    ACKed; `stray_acks` sends unsolicited ACCEPTED ACKs; `blackout_on_mode = (mode name,
+    seconds)` starts a blackout whenever the vehicle enters that mode.
     """
 
     loss_in: float = 0.0
@@ -45,6 +47,8 @@ class Faults:
     silent_commands: set[int] = field(default_factory=set)
     stray_acks: bool = False
     blackout_on_mode: tuple[str, float] | None = None
+    no_gps_fix: bool = False
+    battery_remaining: float = 1.0
     _clock: Callable[[], float] | None = field(default=None, init=False, repr=False, compare=False)
     _stray_next: float = field(default=0.0, init=False, repr=False, compare=False)
     _stray_count: int = field(default=0, init=False, repr=False, compare=False)
@@ -58,6 +62,8 @@ class Faults:
             raise ValueError("Faults.latency_s must not be negative.")
         if not self.position_delay_s >= 0:
             raise ValueError("Faults.position_delay_s must be a non-negative number of seconds.")
+        if not 0.0 <= self.battery_remaining <= 1.0:
+            raise ValueError("Faults.battery_remaining must be a fraction in [0, 1].")
         offset = tuple(self.position_offset)
         if len(offset) != 3 or not all(math.isfinite(c) for c in offset):
             raise ValueError("Faults.position_offset must be three finite metres (N, E, D).")

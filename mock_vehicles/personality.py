@@ -122,6 +122,9 @@ class Personality:
     imu: ImuStyle  # how HIGHRES_IMU is filled
     calibration: CalibrationRules  # how PREFLIGHT_CALIBRATION is answered
     zero_global_before_fix: bool = False
+    ekf_status_report: bool = False
+    """EKF_STATUS_REPORT is sent when asked for (ArduPilot); PX4 answers such a request
+    FAILED (seen on SITL): its estimator shows in SYS_STATUS."""
     """GLOBAL_POSITION_INT goes out with lat = lon = 0 before a position fix (ArduPilot
     SITL does so for its first seconds), instead of not at all (PX4)."""
 
@@ -376,6 +379,7 @@ ARDUPILOT = Personality(
     imu=ImuStyle(pascal_per_unit=100.0, fields_updated=0x1FFF, diff_from_ground=True),
     calibration=ARDUPILOT_CALIBRATION,
     zero_global_before_fix=True,
+    ekf_status_report=True,
 )
 
 PERSONALITIES: dict[str, Personality] = {p.name: p for p in (PX4, ARDUPILOT)}

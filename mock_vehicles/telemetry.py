@@ -39,6 +39,17 @@ GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 # Reported present and enabled but unhealthy while there is no position estimate: MAVSDK reads
 # GPS as global and local position ok and PREARM_CHECK as armable; coopnav reads GPS.
 NO_POSITION_UNHEALTHY = mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK
+EKF_HEALTHY = (
+    mavlink.EKF_ATTITUDE
+    | mavlink.EKF_VELOCITY_HORIZ
+    | mavlink.EKF_VELOCITY_VERT
+    | mavlink.EKF_POS_HORIZ_REL
+    | mavlink.EKF_POS_HORIZ_ABS
+    | mavlink.EKF_POS_VERT_ABS
+    | mavlink.EKF_PRED_POS_HORIZ_REL
+    | mavlink.EKF_PRED_POS_HORIZ_ABS
+)
+EKF_BOOTING = mavlink.EKF_ATTITUDE | mavlink.EKF_CONST_POS_MODE
 # What an autopilot without a position estimate does not send.
 STATUSTEXT_CHARS = 50
 SCHEDULE_EPS_S = 1e-9
@@ -150,7 +161,7 @@ def _gps_raw_int(v: MockVehicle) -> mavlink.MAVLink_message:
     lat, lon, alt = v.home.to_global(v.faults.reported(v.position_ned))
     vn, ve, _ = v.velocity_ned
     cog = int(math.degrees(math.atan2(ve, vn)) * 100) % 36000
-    blocked = v.gps_blocked  # no fix, no satellites (the estimator flies on)
+    blocked = v.gps_blocked or v.faults.no_gps_fix  # no fix, no satellites (estimator flies on)
     return v.mav.gps_raw_int_encode(
         int(v.sim_time * 1e6),
         mavlink.GPS_FIX_TYPE_NO_FIX if blocked else mavlink.GPS_FIX_TYPE_3D_FIX,
@@ -250,6 +261,13 @@ def _home_position(v: MockVehicle) -> mavlink.MAVLink_message:
     )
 
 
+def _ekf_status_report(v: MockVehicle) -> mavlink.MAVLink_message:
+    """ArduPilot's EKF: attitude only, in constant position mode, before the position fix;
+    then attitude, velocities and positions (relative and absolute) all good."""
+    flags = EKF_HEALTHY if v.position_known else EKF_BOOTING
+    return v.mav.ekf_status_report_encode(flags, 0.1, 0.1, 0.1, 0.1, 0.0, 0.0)
+
+
 def _extended_sys_state(v: MockVehicle) -> mavlink.MAVLink_message:
     return v.mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, v.landed_state)
 
@@ -286,6 +304,7 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: _global_position_int,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
+    mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: _ekf_status_report,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
     mavlink.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,

@@ -142,7 +142,7 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol, MissionF
         self.gps_blocked = False
         """Whether an injected failure (MAV_CMD_INJECT_FAILURE) turned the GPS off."""
         self._mission_init()
-        self.battery = Battery(self.personality.battery_cells)
+        self.battery = Battery(self.personality.battery_cells, self.faults.battery_remaining)
         """The battery (charge, voltage, current); drains while armed."""
         self._battery_low = False
         self._statustext_id = 0
@@ -305,6 +305,8 @@ class MockVehicle(Protocol, ModesAndFailsafes, Flight, MissionProtocol, MissionF
             self.personality.zero_global_before_fix
         ):
             return False  # sent, as (0, 0), before the fix
+        if msg_id == mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            return not self.personality.ekf_status_report
         return msg_id in POSITION_MESSAGES and not self.position_known
 
     def _emit(self, msg: mavlink.MAVLink_message) -> None:

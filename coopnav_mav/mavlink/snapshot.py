@@ -3,6 +3,7 @@ asked for once with MAV_CMD_REQUEST_MESSAGE when it has not come) and its parame
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -51,7 +52,7 @@ def read_vehicle(
         link.command_long(
             sysid, mavlink.MAV_CMD_REQUEST_MESSAGE, [msg_id], timeout_s=0.3, retries=2
         )
-        link.wait_for(lambda n=name: n in state.messages, 0.3)
+        link.wait_for(functools.partial(state.messages.__contains__, name), 0.3)
     client = MissionClient(link, sysid, timeout_s=0.3, retries=3)
     params: dict[str, float | None] = {}
     for name in param_names:
