@@ -30,8 +30,11 @@ CORE = [
     PKG / "errors.py",
     PKG / "clock.py",
 ]
-PURE_GROUND = [PKG / "mission" / f for f in ("frames.py", "geo.py", "separation.py")]
-"""The ground station's pure geometry: grid <-> NED <-> WGS-84, the altitudes, separation."""
+PURE_GROUND = [
+    PKG / "mission" / f for f in ("frames.py", "geo.py", "separation.py", "preflight.py")
+]
+"""The ground station's pure parts: grid <-> NED <-> WGS-84, the altitudes, separation, the
+preflight checks."""
 RECORDS = [PKG / "logs" / f for f in ("fields.py", "events.py", "records.py", "jsonl.py")]
 MOCKS = sorted((ROOT / "mock_vehicles").glob("*.py"))
 

@@ -11,7 +11,7 @@ from typing import Any
 from coopnav_mav.mavlink.flavour import Autopilot, flavour_of
 from coopnav_mav.mavlink.link import MavlinkLink, mavlink
 from coopnav_mav.mavlink.mission_protocol import MissionClient
-from coopnav_mav.mavlink.types import VehicleError
+from coopnav_mav.mavlink.types import CommandResult, VehicleError
 
 MESSAGES = (
     "AUTOPILOT_VERSION",
@@ -49,10 +49,11 @@ def read_vehicle(
         if name in NOT_ON[autopilot] or (name in state.messages and name not in REFRESHED):
             continue
         msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
-        link.command_long(
+        answer = link.command_long(
             sysid, mavlink.MAV_CMD_REQUEST_MESSAGE, [msg_id], timeout_s=0.3, retries=2
         )
-        link.wait_for(functools.partial(state.messages.__contains__, name), 0.3)
+        if answer is CommandResult.ACCEPTED:
+            link.wait_for(functools.partial(state.messages.__contains__, name), 0.3)
     client = MissionClient(link, sysid, timeout_s=0.3, retries=3)
     params: dict[str, float | None] = {}
     for name in param_names:
