@@ -6,6 +6,7 @@ docs/preflight.md says what each check reads and why."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -221,7 +222,8 @@ def check_geofence(s: Snapshot, limits: Limits) -> CheckResult:
     if enabled is None or int(enabled) == 0:
         value = f"FENCE_ENABLE {_fmt(enabled)}"
         return _result("geofence", f"has its fence off ({value})", value)
-    return _failsafe(s, "geofence", "FENCE_ACTION", None, FENCE_ACTION_OK["ardupilot"])
+    r = _failsafe(s, "geofence", "FENCE_ACTION", None, FENCE_ACTION_OK["ardupilot"])
+    return dataclasses.replace(r, value=f"FENCE_ENABLE {_fmt(enabled)}, {r.value}")
 
 
 def check_battery_failsafe(s: Snapshot, limits: Limits) -> CheckResult:
@@ -241,11 +243,12 @@ def check_battery_failsafe(s: Snapshot, limits: Limits) -> CheckResult:
 
 
 def check_signing(s: Snapshot, limits: Limits) -> CheckResult:
-    """MAVLink 2 signing: off warns (anyone on the link may command the vehicle)."""
+    """MAVLink 2 signing: off, or a vehicle that does not sign (``require_signed = false``),
+    warns: anyone on the link may command the vehicle, or pose as it."""
     if s.signing == "signed":
         return _result("signing", "", "signed")
-    if s.signing == "unsigned":
-        return _result("signing", "does not sign its messages with our key", "unsigned")
+    if s.signing == "unsigned":  # flown only with [ground_station] require_signed = false
+        return _result("signing", "does not sign its messages", "unsigned", True)
     return _result("signing", "has MAVLink signing off (no signing key)", "off", True)
 
 

@@ -58,7 +58,8 @@ def fly(
 ) -> Callable[..., tuple[dict[str, Any], Fleet]]:
     """Fly ``config`` against a fresh fleet (``fleet_options`` go to ``Fleet``); the run's
     summary and the fleet. ``progress(fleet, step_record)`` runs after every step;
-    ``observers`` get every log record as it is written."""
+    ``observers`` get every log record as it is written; ``skip_checks`` are the preflight
+    checks overridden."""
 
     def run(
         config: MissionConfig,
@@ -67,6 +68,7 @@ def fly(
         speedup: float = 50.0,
         progress: Progress | None = None,
         observers: Sequence[MissionObserver] = (),
+        skip_checks: Sequence[str] = (),
         **fleet_options: Any,
     ) -> tuple[dict[str, Any], Fleet]:
         fleet = fleet_factory(config, autopilot, speedup, **fleet_options)
@@ -77,6 +79,7 @@ def fly(
             speedup=speedup,
             progress=hook,
             observers=observers,
+            skip_checks=skip_checks,
         )
         return summary, fleet
 

@@ -175,7 +175,8 @@ def test_a_link_lost_past_the_grace_period_is_landed_once_it_returns(fly):
     config = mission("complex_01", 5, link_grace_s=0.5, configure_failsafes=False)
     cut = Blackout(until="abort")  # past the grace period: back to be landed
     with pytest.raises(RunError, match="lost the high vehicle") as raised:
-        fly(config, progress=cut.progress, observers=[cut.end])
+        # PX4's data-link loss failsafe is off as shipped: its preflight check is overridden
+        fly(config, progress=cut.progress, observers=[cut.end], skip_checks=["link_loss"])
     summary = raised.value.summary
     assert raised.value.exit_status == EXIT_ERROR
     assert summary["vehicles"] == {"high": {"state": "down"}, "low": {"state": "down"}}
@@ -240,6 +241,7 @@ def test_a_failsafe_hidden_by_a_blackout_at_mode_entry_is_caught_at_once(fleet_f
             with_urls(config, fleet.client_urls, "pymavlink"),
             log_dir=tmp_path,
             speedup=fleet.speedup,
+            skip_checks=["link_loss"],  # PX4's data-link loss failsafe is off as shipped
         )
     finally:
         watcher.join()

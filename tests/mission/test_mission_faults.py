@@ -155,7 +155,12 @@ def test_blackout_shorter_than_the_grace_period_pauses_and_completes(fly, autopi
     config = mission("complex_01", 5, link_grace_s=4.0, configure_failsafes=False)
     cut = Blackout(until="heartbeat_lost", vehicle="high")
     summary, fleet = fly(
-        config, autopilot, progress=cut.progress, observers=[cut.end], params=params
+        config,
+        autopilot,
+        progress=cut.progress,
+        observers=[cut.end],
+        params=params,
+        skip_checks=["link_loss"],  # the autopilots' link-loss failsafes are off here
     )
     assert cut.end.fired.is_set()
     assert summary["path"] == simulate(config).to_json()["path"]

@@ -191,10 +191,10 @@ def test_a_battery_failsafe_that_only_warns_is_a_warning():
     )
 
 
-def test_signing_off_warns_and_an_unsigned_vehicle_fails():
+def test_signing_off_or_a_vehicle_that_does_not_sign_warns():
     assert check_signing(dataclasses.replace(PX4, signing="off"), LIMITS).status is Status.WARN
     assert check_signing(dataclasses.replace(PX4, signing="unsigned"), LIMITS).status is (
-        Status.FAIL
+        Status.WARN
     )
 
 
