@@ -62,14 +62,13 @@ def limits_of(config: MissionConfig) -> Limits:
 
 
 def check_vehicle(
-    config: MissionConfig, role: str, probe: Probe, skip: Collection[str] = ()
+    config: MissionConfig, role: str, probe: Probe, skip: Collection[str], deadline: float
 ) -> list[CheckResult]:
     """The checks of one vehicle, read again (about once a second of its time) while all
-    that fails may settle by itself (GPS fix, estimator, home), up to ``[ground_station]
-    preflight_timeout_s``."""
+    that fails may settle by itself (GPS fix, estimator, home), up to ``deadline``
+    (monotonic s)."""
     autopilot = str(probe.autopilot)
     names, planned = PARAMS[autopilot], planned_params(config, role, probe)
-    deadline = time.monotonic() + config.ground_station.preflight_timeout_s
     while True:
         r = probe.read(names)
         snap = Snapshot(autopilot, r.heartbeat_age_s, r.messages, r.params, planned, r.signing)
@@ -78,6 +77,15 @@ def check_vehicle(
         if not worth_waiting(results) or left <= 0:
             return results
         time.sleep(min(left, 1.0 / probe.time_scale))
+
+
+def check_all(
+    config: MissionConfig, probes: Mapping[str, Probe], skip: Collection[str] = ()
+) -> dict[str, list[CheckResult]]:
+    """Every vehicle's checks, the settling ones waited for up to ``[ground_station]
+    preflight_timeout_s`` from now, for all vehicles together."""
+    deadline = time.monotonic() + config.ground_station.preflight_timeout_s
+    return {role: check_vehicle(config, role, p, skip, deadline) for role, p in probes.items()}
 
 
 def preflight_event(role: str, results: Collection[CheckResult]) -> EventRecord:
@@ -107,10 +115,9 @@ def preflight(
     """Check every vehicle before anything arms, log a ``preflight`` event per vehicle,
     and raise ``RunError`` with one sentence per failed check."""
     sentences = []
-    for role, probe in probes.items():
-        results = check_vehicle(config, role, probe, skip)
+    for role, results in check_all(config, probes, skip).items():
         log.write(preflight_event(role, results))
-        sentences += refusal(probe.who, results)
+        sentences += refusal(probes[role].who, results)
     if sentences:
         raise RunError(
             "preflight checks failed: " + " ".join(sentences) + " (--skip-check NAME overrides one)"

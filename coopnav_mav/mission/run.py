@@ -21,7 +21,7 @@ from coopnav_mav.logs import (
     SummaryRecord,
 )
 from coopnav_mav.mission.autopilot_setup import GeofenceInstaller, ParamInstaller
-from coopnav_mav.mission.checkup import Probe, check_vehicle, preflight
+from coopnav_mav.mission.checkup import Probe, check_all, preflight
 from coopnav_mav.mission.connect import ROLES, Endpoint, check_liveness_timeouts, connect
 from coopnav_mav.mission.exits import EXIT_AIRBORNE, EXIT_ERROR, RunError
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
@@ -143,7 +143,8 @@ def check_mission(
         config, endpoints = reach(config, speedup, stack)
         probes: dict[str, Probe] = {}
         connect(endpoints, config, None, stack, probes=probes)
-        return {role: (p.who, check_vehicle(config, role, p, skip)) for role, p in probes.items()}
+        results = check_all(config, probes, skip)
+        return {role: (probes[role].who, rs) for role, rs in results.items()}
 
 
 def run_mission(
