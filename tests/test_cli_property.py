@@ -276,6 +276,23 @@ COMMANDS: dict[str, Argv] = {
             },
         ),
     ],
+    "check": lambda d, ws: [
+        "check",
+        config(d, ws),
+        "--low",
+        d(URLS),
+        "--high",
+        d(URLS),
+        *flags(
+            d,
+            {
+                "--speedup": BAD,
+                "--radius": BAD,
+                "--skip-check": st.sampled_from(["gps", "battery", "compass"]),
+                "--signing-key": st.sampled_from([str(ws.key), str(ws.good), "nope"]),
+            },
+        ),
+    ],
     "signing": lambda d, ws: [
         "signing",
         "setup",
