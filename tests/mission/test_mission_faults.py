@@ -126,7 +126,19 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
     fleet = fleet_factory(config, faults=Faults(position_delay_s=10_000.0))
     low, high = fleet.client_urls
     path = config_file(tmp_path, "simple_example", preflight_timeout_s=0.5)
+    # the preflight checks see it first (estimator health, no home), waited for as long
     status = main(run_argv(path, [low, high], tmp_path / "runs"))
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2
+    assert len(err) == 1 and err[0].startswith(
+        f"coopnav: error: preflight checks failed: the low vehicle (sysid 1 at {low}) reports "
+        "estimator sensors unhealthy (SYS_STATUS 0x20) (check estimator)."
+    )
+    assert f"the high vehicle (sysid 2 at {high}) has no home position" in err[0]
+    assert last_summary(tmp_path / "runs")["status"] == "failed"
+    # past them, the pre-flight wait for a position estimate says it
+    skips = ["--skip-check", "estimator", "--skip-check", "home"]
+    status = main(run_argv(path, [low, high], tmp_path / "again", *skips))
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
     assert len(err) == 1 and err[0].startswith(
@@ -137,7 +149,7 @@ def test_no_position_within_the_preflight_timeout_is_one_clear_error(
         "on the ground and disarmed (logs in"
     ) in err[0]
     assert not any(v.armed for v in fleet.vehicles)
-    assert last_summary(tmp_path / "runs")["status"] == "aborted"
+    assert last_summary(tmp_path / "again")["status"] == "aborted"
 
 
 # The blackout ends as soon as the ground station reports the loss (after its default 2 s
