@@ -85,6 +85,7 @@ KINDS: dict[str, dict[str, str]] = {
                 "horizontal_separation_m",
                 "mode_confirm_s",
                 "preflight_min_battery",
+                "handover_altitude_m",
             ),
             NUMBER,
         ),

@@ -34,6 +34,7 @@ from coopnav_mav.config.schema import (
     WorldConfig,
 )
 from coopnav_mav.grid import Cell
+from coopnav_mav.perception import settings as perception
 from coopnav_mav.planning import GRAPH_MODES, PLANNERS, Weights
 from coopnav_mav.planning.graph import free_space_distances
 
@@ -90,6 +91,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
                 "max_altitude_m",
                 "jump_margin_m",
                 "max_transit_m",
+                "handover_altitude_m",
             ),
             METRES,
         ),
@@ -107,6 +109,13 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
     },
 }
 """The physical range of every numeric field of each config table, by table type."""
+RANGES |= {
+    table: {
+        k: Range(lo, hi, integer=i, low_open=lo_o, high_open=hi_o)
+        for k, (lo, hi, i, lo_o, hi_o) in rules.items()
+    }
+    for table, rules in perception.SENSOR_RANGES.items()
+}
 
 
 def validated(config: MissionConfig) -> MissionConfig:
@@ -162,6 +171,10 @@ def validate(c: MissionConfig) -> None:
         raise ConfigError(
             "[vehicles.low] max_lead_cells is the high vehicle's leash; set it in [vehicles.high]"
         )
+    try:
+        perception.check_perception(c)
+    except perception.SettingsError as exc:
+        raise ConfigError(str(exc)) from None
     if high.max_lead_cells is not None and high.max_lead_cells > c.radius - 1:
         raise ConfigError(
             f"[vehicles.high] max_lead_cells {high.max_lead_cells} must be at "
@@ -184,14 +197,19 @@ def check_feasible(c: MissionConfig) -> None:
 
 def _sections(c: MissionConfig) -> list[tuple[str, Any]]:
     """Each config table with the name it has in a TOML file."""
-    return [
-        ("[mission]", c),
-        ("[weights]", c.weights),
-        ("[vehicles.low]", c.vehicles.low),
-        ("[vehicles.high]", c.vehicles.high),
-        ("[world]", c.world),
-        ("[ground_station]", c.ground_station),
-    ] + ([("[map]", c.geo)] if c.geo is not None else [])
+    return (
+        [
+            ("[mission]", c),
+            ("[weights]", c.weights),
+            ("[vehicles.low]", c.vehicles.low),
+            ("[vehicles.high]", c.vehicles.high),
+            ("[world]", c.world),
+            ("[ground_station]", c.ground_station),
+        ]
+        + ([("[map]", c.geo)] if c.geo is not None else [])
+        + [("[sensor]", c.sensor)]
+        + [(f"[map] changes[{i + 1}]", ch) for i, ch in enumerate(c.changes)]
+    )
 
 
 def _check_ranges(where: str, section: Any) -> None:

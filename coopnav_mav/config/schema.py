@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from coopnav_mav.grid import Coord, GridMap
+from coopnav_mav.perception.settings import MapChange, SensorConfig
 from coopnav_mav.planning import Weights
 
 AUTOPILOTS = ("px4", "ardupilot")
@@ -109,6 +110,9 @@ class GroundStationConfig:
     own link-loss failsafe is set before take-off (low: land in place; high: return at its
     own altitude), and put back afterwards with ``restore_failsafes``. A mode a vehicle
     reports counts only once it was seen ``mode_confirm_s`` (vehicle seconds) steadily.
+    A vehicle comes down in its setpoint mode (at the autopilot's descent speed) to
+    ``handover_altitude_m`` over its landing point, and only then hands over to LAND (slow
+    near the ground); the ground there is taken as level with the start cell's.
 
     Preflight (docs/preflight.md): before anything arms each vehicle needs a GPS fix of
     type ``preflight_min_fix_type`` (3: 3D) with ``preflight_min_satellites`` and a battery
@@ -154,6 +158,7 @@ class GroundStationConfig:
     preflight_min_fix_type: int = 3
     preflight_min_satellites: int = 6
     preflight_min_battery: float = 0.5
+    handover_altitude_m: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -181,6 +186,9 @@ class MissionConfig:
     end_action: str = "land"
     """What both vehicles do once the mission ends: ``land`` where they are (over the
     target) or ``rtl`` (each autopilot's return to launch)."""
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    changes: tuple[MapChange, ...] = ()
+    """``[map] changes``: obstacles that appear or vanish as the mission goes."""
 
     @property
     def step_cap(self) -> int:
