@@ -65,8 +65,6 @@ class CheckResult:
     reason: str = ""
 
 
-Check = Callable[[Snapshot, Limits], CheckResult]
-
 GCS_FAILSAFE_OK = {
     "px4": {1, 2, 3},  # NAV_DLL_ACT: 1 Hold, 2 Return, 3 Land (0 off, 5 terminate, 6 disarm)
     "ardupilot": {1, 3, 4, 5, 6, 7},  # FS_GCS_ENABLE: RTL, SmartRTL, Land, ... (0 off, 2 old)
@@ -79,13 +77,11 @@ FENCE_ACTION_OK = {
 MAX_FAILSAFE_TIMEOUT_S = 300.0
 """Longest link-loss timeout either autopilot takes (PX4 COM_DL_LOSS_T 300 s)."""
 EKF_NEEDED = 0x01 | 0x02 | 0x04 | 0x10 | 0x20
-"""EKF_STATUS_REPORT / ESTIMATOR_STATUS flags: attitude, horizontal and vertical velocity,
-absolute horizontal and vertical position."""
+"""Estimator flags needed: attitude, both velocities, absolute horizontal and vertical position."""
 EKF_BAD = 0x80 | 0x400 | 0x8000
 """Constant position mode (no position aiding), uninitialised, GPS glitch."""
 SYS_STATUS_ESTIMATOR = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x200000
-"""SYS_STATUS sensors the estimator rests on: gyro, accelerometer, magnetometer, barometer,
-GPS, AHRS."""
+"""SYS_STATUS sensors the estimator rests on: gyro, accel, mag, baro, GPS, AHRS."""
 SYS_STATUS_BATTERY = 0x2000000
 HEALTH = "onboard_control_sensors_health"
 FIX_NAMES = {0: "no GPS", 1: "no fix", 2: "2D fix", 3: "3D fix", 4: "DGPS", 5: "RTK float"}
@@ -98,8 +94,8 @@ def _result(name: str, problem: str, value: str, warn: bool = False) -> CheckRes
     return CheckResult(name, Status.WARN if warn else Status.FAIL, value, problem)
 
 
-def _fmt(x: float | None) -> str:
-    return "no answer" if x is None else f"{x:g}"
+def _fmt(x: float | None, unit: str = "") -> str:
+    return "no answer" if x is None else f"{x:g}{unit}"
 
 
 def check_heartbeat(s: Snapshot, limits: Limits) -> CheckResult:
@@ -189,14 +185,16 @@ def _failsafe(
     what = name.replace("_", "-")
     a = s.param(action)
     t = s.param(timeout) if timeout else None
-    value = f"{action} {_fmt(a)}" + (f", {timeout} {_fmt(t)} s" if timeout else "")
+    value = f"{action} {_fmt(a)}" + (f", {timeout} {_fmt(t, ' s')}" if timeout else "")
     if any(n in s.planned for n in (action, timeout)):
         value += " (set before arming)"
-    if a is None or int(a) not in ok:
+    if unread := [n for n, x in ((action, a), (timeout, t)) if n and x is None]:
+        return _result(name, f"did not answer {' or '.join(unread)}", value)
+    if int(a or 0) not in ok:  # read: not None
         safe = ", ".join(map(str, sorted(ok)))
         return _result(name, f"has its {what} failsafe at {action} {_fmt(a)} (safe: {safe})", value)
-    if timeout and (t is None or not 0 < t <= MAX_FAILSAFE_TIMEOUT_S):
-        why = f"has its {what} failsafe timeout {timeout} {_fmt(t)} s, not in (0, 300] s"
+    if t is not None and not 0 < t <= MAX_FAILSAFE_TIMEOUT_S:
+        why = f"has its {what} failsafe timeout {timeout} {t:g} s, not in (0, 300] s"
         return _result(name, why, value)
     return _result(name, "", value)
 
@@ -234,10 +232,8 @@ def check_battery_failsafe(s: Snapshot, limits: Limits) -> CheckResult:
     value = f"{name} {_fmt(a)}"
     if a is None:
         return _result("battery_failsafe", f"did not answer {name}", value)
-    if int(a) == 5 and s.autopilot == "ardupilot":
-        return _result(
-            "battery_failsafe", f"has {name} 5, which stops the motors in the air", value
-        )
+    if int(a) == 5 and s.autopilot == "ardupilot":  # terminate
+        return _result("battery_failsafe", f"has {name} 5, which stops the motors", value)
     why = f"has a low-battery failsafe that only warns ({value})" if not a else ""
     return _result("battery_failsafe", why, value, True)
 
@@ -252,7 +248,7 @@ def check_signing(s: Snapshot, limits: Limits) -> CheckResult:
     return _result("signing", "has MAVLink signing off (no signing key)", "off", True)
 
 
-CHECKS: dict[str, Check] = {
+CHECKS: dict[str, Callable[[Snapshot, Limits], CheckResult]] = {
     "heartbeat": check_heartbeat,
     "autopilot_version": check_version,
     "gps": check_gps,
@@ -268,7 +264,6 @@ CHECKS: dict[str, Check] = {
 """Every check by the name ``--skip-check`` takes, in table order."""
 SETTLING = frozenset({"gps", "estimator", "home"})
 """Checks a booting autopilot passes by itself given time (a fix, a converged EKF)."""
-PX4_ONLY = frozenset({"offboard_loss"})
 PARAMS = {
     "px4": (
         *("NAV_DLL_ACT", "COM_DL_LOSS_T", "COM_OBL_RC_ACT", "COM_OF_LOSS_T"),
@@ -287,8 +282,8 @@ def run_checks(s: Snapshot, limits: Limits, skip: Collection[str] = ()) -> list[
     keeps what it read, with status SKIPPED."""
     out = []
     for name, check in CHECKS.items():
-        if name in PX4_ONLY and s.autopilot != "px4":
-            continue
+        if name == "offboard_loss" and s.autopilot != "px4":
+            continue  # ArduPilot's GUIDED has no setpoint-loss failsafe for position targets
         r = check(s, limits)
         out.append(CheckResult(name, Status.SKIPPED, r.value, r.reason) if name in skip else r)
     return out

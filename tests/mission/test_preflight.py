@@ -171,8 +171,14 @@ def test_the_battery_must_be_present_and_charged_above_the_threshold():
 )
 def test_a_disabled_or_unsafe_failsafe_fails(snapshot, params, check):
     r = check(with_params(snapshot, **params), LIMITS)
-    assert r.status is Status.FAIL and r.reason.startswith("has ")
+    assert r.status is Status.FAIL and r.reason.startswith(("has ", "did not answer "))
     assert not worth_waiting([r])  # a parameter does not change by itself
+
+
+def test_a_parameter_that_does_not_answer_is_named():
+    r = check_link_loss(with_params(ARDUPILOT, FS_GCS_ENABLE=None, FS_GCS_TIMEOUT=None), LIMITS)
+    assert r.reason == "did not answer FS_GCS_ENABLE or FS_GCS_TIMEOUT"
+    assert r.value == "FS_GCS_ENABLE no answer, FS_GCS_TIMEOUT no answer"
 
 
 def test_a_failsafe_the_ground_station_will_set_counts_as_set():
