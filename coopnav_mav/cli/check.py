@@ -31,22 +31,14 @@ def table(who: str, rows: list[tuple[str, str, str, str]]) -> str:
 def cmd_check(args: argparse.Namespace) -> int:
     """Print each vehicle's preflight table; 0 when nothing failed, 2 otherwise (the failed
     items then follow on stderr, one sentence each, as ``coopnav run`` says them)."""
-    from coopnav_mav.mission.checkup import refusal
+    from coopnav_mav.mission.checkup import as_json, refusal
     from coopnav_mav.mission.run import check_mission
 
     config = run_config(args)
     speedup = args.speedup if config.vehicles.low.url is not None else None
     results = check_mission(config, speedup=speedup, skip=args.skip_check)
     if args.json:
-        print_json(
-            {
-                role: [
-                    {"name": r.name, "status": str(r.status), "value": r.value, "reason": r.reason}
-                    for r in rs
-                ]
-                for role, (_, rs) in results.items()
-            }
-        )
+        print_json({role: [as_json(r) for r in rs] for role, (_, rs) in results.items()})
     else:
         for who, rs in results.values():
             print(table(who, [(r.name, str(r.status), r.value, r.reason) for r in rs]))

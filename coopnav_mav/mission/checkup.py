@@ -88,6 +88,11 @@ def check_all(
     return {role: check_vehicle(config, role, p, skip, deadline) for role, p in probes.items()}
 
 
+def as_json(r: CheckResult) -> dict[str, str]:
+    """One result as JSON fields (the ``preflight`` event's, ``coopnav check --json``'s)."""
+    return asdict(r) | {"status": str(r.status)}
+
+
 def preflight_event(role: str, results: Collection[CheckResult]) -> EventRecord:
     """The ``preflight`` event of one vehicle: every check's result, and the skipped ones."""
     return EventRecord(
@@ -95,7 +100,7 @@ def preflight_event(role: str, results: Collection[CheckResult]) -> EventRecord:
         vehicle=role,
         detail={
             "passed": not failed(results),
-            "checks": [asdict(r) | {"status": str(r.status)} for r in results],
+            "checks": [as_json(r) for r in results],
             "skipped": [r.name for r in results if r.status is Status.SKIPPED],
         },
     )

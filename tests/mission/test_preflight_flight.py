@@ -60,6 +60,9 @@ def test_check_passes_against_the_mocks_with_a_table_per_vehicle(fleet_factory, 
         "pass"
     }
     assert "(set before arming)" in out  # the failsafes the ground station installs
+    assert main(check_argv(SIMPLE, fleet.client_urls, "--json")) == 0
+    as_json = json.loads(capsys.readouterr().out)
+    assert {(role, r["name"]): r["status"] for role, rs in as_json.items() for r in rs} == table
     assert not any(v.armed for v in fleet.vehicles)
 
 
