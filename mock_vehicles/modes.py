@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from mock_vehicles.battery import ARMED_CURRENT_A
 from mock_vehicles.mission import MISSION
 from mock_vehicles.navigation import Orbit
 from mock_vehicles.personality import Behaviour, Mode
@@ -120,8 +121,10 @@ class ModesAndFailsafes:
             drain = 1 / self.params.get("battery_drain_s")
             floor = self.params.get("battery_floor_pct") / 100
         else:
-            drain = b.current_a(True) / 3.6 / self.params.get("battery_capacity_mah")
+            drain = ARMED_CURRENT_A / 3.6 / self.params.get("battery_capacity_mah")
             floor = 0.0
+        top = self.params.get("speed_h")
+        b.load = min(1.0, math.hypot(*self._vel[:2]) / top) if top > 0 else 0.0
         b.step(dt, self._armed, drain, floor)
         if self.params.has_role("battery_low_fraction"):
             low = b.remaining <= self.params.get("battery_low_fraction")

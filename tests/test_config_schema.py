@@ -86,6 +86,7 @@ KINDS: dict[str, dict[str, str]] = {
                 "mode_confirm_s",
                 "preflight_min_battery",
                 "handover_altitude_m",
+                "energy_reserve",
             ),
             NUMBER,
         ),

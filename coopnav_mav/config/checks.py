@@ -106,6 +106,7 @@ RANGES: dict[type, dict[str, Range | tuple[Range, ...]]] = {
         "preflight_min_fix_type": Range(0, 8, integer=True),
         "preflight_min_satellites": Range(0, 254, integer=True),
         "preflight_min_battery": Range(0, 1),
+        "energy_reserve": Range(0, 1, high_open=True),
     },
 }
 """The physical range of every numeric field of each config table, by table type."""

@@ -113,6 +113,9 @@ class GroundStationConfig:
     A vehicle comes down in its setpoint mode (at the autopilot's descent speed) to
     ``handover_altitude_m`` over its landing point, and only then hands over to LAND (slow
     near the ground); the ground there is taken as level with the start cell's.
+    Before every step the mission ends (both vehicles land) once a battery, at the rate it
+    used so far, cannot take the rest of the mission and keep ``energy_reserve`` of its
+    charge (0: never).
 
     Preflight (docs/preflight.md): before anything arms each vehicle needs a GPS fix of
     type ``preflight_min_fix_type`` (3: 3D) with ``preflight_min_satellites`` and a battery
@@ -159,6 +162,7 @@ class GroundStationConfig:
     preflight_min_satellites: int = 6
     preflight_min_battery: float = 0.5
     handover_altitude_m: float = 2.0
+    energy_reserve: float = 0.25
 
 
 @dataclass(frozen=True)

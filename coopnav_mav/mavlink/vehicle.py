@@ -58,6 +58,9 @@ class Vehicle(Protocol):
     def link_report(self) -> LinkReport:
         """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""
 
+    def battery(self) -> float | None:
+        """The charge left, 0 to 1, as the vehicle last reported it (None: not reported)."""
+
     def set_fence(self, fence: Fence) -> None:
         """Let setpoints leave only inside ``fence`` (this vehicle's local frame)."""
 
@@ -148,6 +151,15 @@ class LinkedVehicle(Vehicle):
         (None before one came)."""
         local = self._link.state(self.sysid).messages.get("LOCAL_POSITION_NED")
         return None if local is None else local.time_boot_ms / 1000.0
+
+    def battery(self) -> float | None:
+        """BATTERY_STATUS's ``battery_remaining`` (else SYS_STATUS's) over 100; None while
+        neither came or the vehicle says -1 (unknown)."""
+        messages = self._link.state(self.sysid).messages
+        for kind in ("BATTERY_STATUS", "SYS_STATUS"):
+            if (msg := messages.get(kind)) is not None and msg.battery_remaining >= 0:
+                return float(msg.battery_remaining) / 100.0
+        return None
 
     def link_report(self) -> LinkReport:
         """Dropped samples, blocked setpoints, stray ACKs and other GCSs around the vehicle."""

@@ -11,6 +11,7 @@ from coopnav_mav.geometry import Ned
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import FlownStepRecord
 from coopnav_mav.mavlink.vehicle import Vehicle
+from coopnav_mav.mission.energy import EnergyWatch
 from coopnav_mav.mission.flight import Flight
 from coopnav_mav.mission.sensor import WindowSensor
 from coopnav_mav.mission.timeline import triple
@@ -31,6 +32,7 @@ class StepCycle:
         self.progress = progress
         self.high_cell: Coord | None = None
         """The cell the high vehicle was captured over in the last step."""
+        self.energy = EnergyWatch(flight)
 
     def step(self) -> bool:
         """One cycle; False once the planner stops. The cells each vehicle is said to have
@@ -46,6 +48,7 @@ class StepCycle:
         if rec is None or rec.next_cell is None:
             return False
         f.timeline.mark("steps_start", again=False)
+        self.energy.check(rec.cell)
         cells = {"low": rec.next_cell, "high": rec.high_next_cell or rec.next_cell}
         targets = f.place.over(cells)
         passing = f.config.ground_station.pass_through

@@ -71,6 +71,9 @@ class FakeVehicle:
     armed: bool = False
     silent: bool = False
     bug: str | None = None
+    charge: float = 1.0
+    drain_per_s: float = 0.0
+    """How much of its charge it uses a second while armed."""
     land_m_s: float = SPEED_M_S
     """How fast it comes down in LAND."""
     clock_rate: float = 1.0
@@ -101,6 +104,7 @@ class FakeVehicle:
         p, reach = self.position, SPEED_M_S * dt
         if not self.armed:
             return
+        self.charge = max(0.0, self.charge - self.drain_per_s * dt)
         if self.mode == "LAND":
             self.position = Ned(p.north, p.east, min(0.0, p.down + self.land_m_s * dt))
             if self.on_ground:
@@ -134,6 +138,9 @@ class FakeVehicle:
 
     def clock_s(self) -> float | None:
         return self.clock.t * self.clock_rate
+
+    def battery(self) -> float | None:
+        return int(self.charge * 100) / 100  # whole percents, as the autopilots report
 
     def link_report(self) -> LinkReport:
         return LinkReport(0, None, 0, None, 0, frozenset(), internal_error=self.bug)

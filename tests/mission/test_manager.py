@@ -15,6 +15,7 @@ from coopnav_mav.geometry import Ned
 from coopnav_mav.grid import Coord
 from coopnav_mav.logs import EventRecord, FlownStepRecord, MissionLog, Record, SummaryRecord
 from coopnav_mav.mavlink.vehicle import describe, wait_until
+from coopnav_mav.mission.energy import Charge, shortfall
 from coopnav_mav.mission.manager import MissionAborted, MissionManager
 from coopnav_mav.mission.sensor import TrueMapWindow
 from coopnav_mav.mission.supervision import WALL_SLACK, FlightTime
@@ -301,3 +302,41 @@ def test_a_log_that_cannot_be_written_in_the_landing_keeps_no_vehicle_up(tmp_pat
     assert abs(fly.low.position.east - fly.high.position.east) >= 4.0 or (
         abs(fly.low.position.north - fly.high.position.north) >= 4.0
     )
+
+
+def test_a_battery_that_cannot_finish_lands_both_while_it_keeps_its_reserve(tmp_path):
+    fly = Fly(tmp_path)
+    reserve = fly.config.ground_station.energy_reserve
+    fly.low.drain_per_s = 0.2  # 20 % a second: the charge cannot last the mission
+    summary, events = fly.run()
+    assert summary.status == "aborted"
+    assert summary.reason is not None
+    assert summary.reason.startswith("the low vehicle's battery has ")
+    assert summary.reason.endswith(f"below the {reserve:.0%} reserve: landing both")
+    [low] = named(events, "energy_low", "low")
+    both_down_apart(summary)
+    assert fly.low.charge >= reserve - 0.1  # the landing it kept the reserve for took little
+    assert low.detail["charge"] > reserve
+    assert summary.steps is not None and 0 < summary.steps < len(simulate(fly.config).path) - 1
+
+
+def test_a_battery_that_lasts_is_followed_and_logged_without_ending_the_mission(tmp_path):
+    fly = Fly(tmp_path)
+    fly.low.drain_per_s = fly.high.drain_per_s = 0.002
+    summary, events = fly.run()
+    assert summary.status == "reached"
+    charges = [e.detail["charge"] for e in named(events, "battery", "low")]
+    assert charges and charges == sorted(charges, reverse=True)  # logged as it drains
+    assert named(events, "energy_low") == []
+
+
+def test_the_energy_rule_judges_only_measured_use_and_always_the_reserve():
+    start = Charge(1.0, 0.0)
+    used = Charge(0.9, 10.0)  # 1 % a second
+    assert shortfall(start, used, 50.0, 0.25) is None  # 0.4 left after 50 s
+    assert shortfall(start, used, 100.0, 0.25) == (
+        "has 90% left and uses 60.0% a minute: the 100 s the rest of the mission takes at "
+        "least would leave 0%, below the 25% reserve"
+    )
+    assert shortfall(start, Charge(0.99, 10.0), 1000.0, 0.25) is None  # 1 %: too little to judge
+    assert shortfall(start, Charge(0.2, 10.0), 0.0, 0.25) == "is at 20%, its reserve of 25%"
