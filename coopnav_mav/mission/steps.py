@@ -1,6 +1,7 @@
 """The step cycle, top to bottom: the high vehicle's camera reveals its window, the planner
-picks the next cell, both vehicles fly one step under watch, the grid mission advances to
-the cells they were seen over, and the step is logged."""
+picks the next cell, the batteries are asked whether they last, both vehicles fly one step
+under watch, the grid mission advances to the cells they were seen over, and the step is
+logged."""
 
 from __future__ import annotations
 
