@@ -73,10 +73,15 @@ def main() -> None:
     parser.add_argument("--speedup", type=float, default=10.0)
     parser.add_argument("--config", default="complex_01")
     parser.add_argument("--radius", type=int, default=5)
+    parser.add_argument("--accel", type=float, default=2.5, help="mock acceleration, m/s^2")
+    parser.add_argument("--noise", type=float, default=0.3, help="mock hover wander, m")
     args = parser.parse_args()
-    base = load_config(CONFIGS / f"{args.config}.toml").replace(radius=args.radius)
-    print(f"{args.config}, r = {args.radius}, bundled mocks at speedup {args.speedup:g}, "
-          f"{args.runs} runs each; vehicle seconds, median (limit, ratio)")  # fmt: skip
+    base = load_config(CONFIGS / f"{args.config}.toml")
+    world = dataclasses.replace(base.world, accel_m_s2=args.accel, position_noise_m=args.noise)
+    base = base.replace(radius=args.radius, world=world)
+    print(f"{args.config}, r = {args.radius}, bundled mocks at speedup {args.speedup:g} (accel "
+          f"{args.accel:g} m/s^2, wander {args.noise:g} m), {args.runs} runs each; vehicle "
+          "seconds, median (limit, ratio)")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         for autopilot in ("px4", "ardupilot"):
             config = base.replace(vehicles=dataclasses.replace(base.vehicles, autopilot=autopilot))
