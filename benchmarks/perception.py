@@ -2,15 +2,16 @@
 
     nice -n 19 python benchmarks/perception.py            (about 3 minutes on 2 cores)
     python benchmarks/perception.py --maps 5              (a quicker look)
+    nice -n 19 python benchmarks/perception.py --footprint frame   (the whole image)
 
 The ten complex thesis maps and the first ``--maps`` held-out maps of the ``boxes``
 family, at r = 5 and 8, with the window and with the 640 x 480 camera at noise none / low
-/ high (the thesis planner, graph known). Per noise level: reach rate, collisions, time /
-optimal over the window's time / optimal (mean and worst), final map accuracy (mean and
-worst), looks again. Then the per-frame processing time (check, classify, project, fuse;
-rendering excluded) over frames of complex_01 rendered at every noise level. Goals: 0
-collisions; time / optimal within 1.05 x the window's at low noise, 1.2 x at high; median
-processing under 10 ms.
+/ high (the thesis planner, graph known; ``[sensor] footprint`` from ``--footprint``).
+Per noise level: reach rate, collisions, time / optimal over the window's time / optimal
+(mean and worst), final map accuracy (mean and worst), looks again. Then the per-frame
+processing time (check, classify, project, fuse; rendering excluded) over frames of
+complex_01 rendered at every noise level. Goals: 0 collisions; time / optimal within
+1.05 x the window's at low noise, 1.2 x at high; median processing under 10 ms.
 """
 
 from __future__ import annotations
@@ -51,12 +52,13 @@ def maps(count: int) -> list[MissionConfig]:
     return thesis + boxes
 
 
-def camera(config: MissionConfig, noise: str) -> MissionConfig:
-    """``config`` seen by the default 640 x 480 camera at ``noise``."""
-    return config.replace(sensor=dataclasses.replace(config.sensor, kind="camera", noise=noise))
+def camera(config: MissionConfig, noise: str, roi: str = "window") -> MissionConfig:
+    """``config`` seen by the default 640 x 480 camera at ``noise`` with footprint ``roi``."""
+    sensor = dataclasses.replace(config.sensor, kind="camera", noise=noise, footprint=roi)
+    return config.replace(sensor=sensor)
 
 
-def missions(configs: list[MissionConfig], planner: str) -> None:
+def missions(configs: list[MissionConfig], planner: str, roi: str) -> None:
     """Print the table of reach, collisions, time ratio and accuracy per noise level."""
     rows: dict[str, list[tuple[bool, int, float, float, int, float, float]]] = {
         n: [] for n in NOISES
@@ -66,7 +68,7 @@ def missions(configs: list[MissionConfig], planner: str) -> None:
             base = config.replace(radius=r, planner=planner)
             window = simulate(base)
             for noise in NOISES:
-                res = simulate(camera(base, noise))
+                res = simulate(camera(base, noise, roi))
                 p = res.perception
                 assert p is not None
                 rows[noise].append(
@@ -84,7 +86,8 @@ def missions(configs: list[MissionConfig], planner: str) -> None:
                     print(f"  collision: {config.name} r={r} noise {noise} move {step} at {cell}")
     print(
         f"{len(configs)} maps x r = {', '.join(map(str, RADII))}, 640 x 480 camera, "
-        f"planner {planner}; time/window: the camera run's time/optimal over the window's"
+        f"footprint {roi}, planner {planner}; "
+        "time/window: the camera run's time/optimal over the window's"
     )
     print(
         "noise  runs  reached  collisions  time/window mean  median  worst  total  goal   "
@@ -103,9 +106,9 @@ def missions(configs: list[MissionConfig], planner: str) -> None:
         )
 
 
-def frame_times(config: MissionConfig, repeats: int) -> None:
+def frame_times(config: MissionConfig, repeats: int, roi: str) -> None:
     """Median and p95 per-frame processing of 640 x 480 frames, rendering excluded."""
-    s = camera(config, "none").sensor
+    s = camera(config, "none", roi).sensor
     texture = world_texture(config.grid.types == 2, s.seed)
     log_odds = np.zeros((config.grid.height, config.grid.width))
     times = []
@@ -118,7 +121,7 @@ def frame_times(config: MissionConfig, repeats: int) -> None:
                 image = degrade(render(texture, s, pose), NOISE[noise], rng)
                 for _ in range(repeats):
                     t0 = time.perf_counter()
-                    log_odds, _seen = fuse_frame(log_odds, image, pose, s, synthetic_classifier)
+                    log_odds, _seen = fuse_frame(log_odds, image, pose, s, synthetic_classifier, r)
                     times.append(time.perf_counter() - t0)
     ms = sorted(1e3 * t for t in times)
     print(
@@ -134,11 +137,17 @@ def main() -> None:
     ap.add_argument("--maps", type=int, default=10, help="held-out boxes maps (default 10)")
     ap.add_argument("--repeats", type=int, default=3, help="timings per frame (default 3)")
     ap.add_argument("--planner", default="thesis", help="the planner (default thesis)")
+    ap.add_argument(
+        "--footprint",
+        choices=("window", "frame"),
+        default="window",
+        help="[sensor] footprint of the camera runs (default window)",
+    )
     args = ap.parse_args()
     t0 = time.perf_counter()
     configs = maps(args.maps)
-    missions(configs, args.planner)
-    frame_times(configs[0], args.repeats)
+    missions(configs, args.planner, args.footprint)
+    frame_times(configs[0], args.repeats, args.footprint)
     print(f"wall time {time.perf_counter() - t0:.0f} s")
 
 

@@ -7,6 +7,9 @@ view, its coverage ``c``. The inverse sensor model turns ``p`` into
 ``q = (1 - h) + (2h - 1) p`` (``h = hit_probability``), and the cell's log-odds moves by
 ``c * logit(q)``, clamped to ``+-logit(max_confidence)`` so that a cell can change its
 mind in a few frames. A cell counts only in frames that cover ``min_coverage`` of it.
+The region of interest (``[sensor] footprint``) masks the evidence: ``"frame"`` keeps the
+whole image, ``"window"`` only the raster pixels whose ground point lies in the thesis's
+window, half-width ``r + 1/2`` cells around the camera's nadir cell (``region``).
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from coopnav_mav.perception.settings import Classifier, SensorConfig
 
 EVIDENCE_PX = 8
 """Raster pixels per cell side on which frames are averaged into cells."""
+Cells = tuple[int, int, int, int]
+"""A block of map cells ``[y0:y1, x0:x1]`` (0-based rows and columns) as (y0, y1, x0, x1)."""
 
 
 @dataclass(frozen=True)
@@ -44,13 +49,30 @@ def logit(p: float) -> float:
     return math.log(p / (1 - p))
 
 
-def evidence(prob: np.ndarray, s: SensorConfig, pose: Pose, width: int, height: int) -> Evidence:
-    """Project a probability image taken at ``pose`` onto the cells of a width x height map."""
+def region(s: SensorConfig, pose: Pose, radius: int, shape: tuple[int, int]) -> Cells:
+    """The cells ``[y0:y1, x0:x1]`` (0-based) a frame may give evidence of on a map of
+    ``shape`` (rows, columns): all of them (footprint ``"frame"``), or the window of
+    half-width ``radius`` around the cell below the camera (``"window"``)."""
+    height, width = shape
+    if s.footprint == "frame":
+        return 0, height, 0, width
+    col, row = math.floor(pose.x), math.floor(pose.y)
+    return (
+        max(row - radius, 0),
+        min(row + radius + 1, height),
+        max(col - radius, 0),
+        min(col + radius + 1, width),
+    )
+
+
+def evidence(prob: np.ndarray, s: SensorConfig, pose: Pose, roi: Cells) -> Evidence:
+    """Project a probability image taken at ``pose`` onto the cells of ``roi`` that its
+    footprint can touch; raster pixels outside ``roi`` are not in the evidence."""
     corners = footprint(s, pose)
     lo = np.floor(corners.min(axis=0)).astype(int)
     hi = np.ceil(corners.max(axis=0)).astype(int)
-    x0, y0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
-    x1, y1 = min(int(hi[0]), width), min(int(hi[1]), height)
+    x0, y0 = max(int(lo[0]), roi[2]), max(int(lo[1]), roi[0])
+    x1, y1 = min(int(hi[0]), roi[3]), min(int(hi[1]), roi[1])
     if x1 <= x0 or y1 <= y0:
         empty = np.zeros((0, 0), dtype=np.float32)
         return Evidence(0, 0, 0, 0, empty, empty)
@@ -96,13 +118,19 @@ def seen_by(ev: Evidence, s: SensorConfig, shape: tuple[int, int]) -> np.ndarray
 
 
 def fuse_frame(
-    log_odds: np.ndarray, image: np.ndarray, pose: Pose, s: SensorConfig, classifier: Classifier
+    log_odds: np.ndarray,
+    image: np.ndarray,
+    pose: Pose,
+    s: SensorConfig,
+    classifier: Classifier,
+    radius: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One frame's whole processing: check, classify, project, fuse; the new log-odds and
+    """One frame's whole processing: check, classify, project onto the region of interest
+    (the window of half-width ``radius`` or the whole frame), fuse; the new log-odds and
     the cells the frame saw."""
     check_frame(image, s)
-    height, width = log_odds.shape
-    ev = evidence(classify(classifier, image, s), s, pose, width, height)
+    roi = region(s, pose, radius, log_odds.shape)
+    ev = evidence(classify(classifier, image, s), s, pose, roi)
     return fuse(log_odds, ev, s), seen_by(ev, s, log_odds.shape)
 
 

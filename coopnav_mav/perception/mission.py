@@ -66,7 +66,9 @@ class CameraMission(GridMission):
         """Fuse one frame taken at ``pose`` (as the vehicle reports it) into the belief; the
         number of newly known cells."""
         t0 = time.perf_counter()
-        self.log_odds, seen = fuse_frame(self.log_odds, image, pose, self.sensor, self.classifier)
+        self.log_odds, seen = fuse_frame(
+            self.log_odds, image, pose, self.sensor, self.classifier, self.config.radius
+        )
         self.seen |= seen
         self.processing_s += time.perf_counter() - t0
         self.blocked[...] = False

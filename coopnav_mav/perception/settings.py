@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 SENSOR_KINDS = ("window", "camera")
 NOISE_LEVELS = ("none", "low", "high")
+FOOTPRINTS = ("window", "frame")
 CHANGE_KINDS = ("obstacle", "free")
 MIN_DEPRESSION_DEG = 10.0
 """Every corner of the image must look at least this far below the horizon (level flight),
@@ -37,8 +38,10 @@ class SensorConfig:
     """How the known map is made (``[sensor]``): the true-map window, or a camera.
 
     The camera: pinhole, ``hfov_deg`` across ``width_px`` x ``height_px`` square pixels,
-    mounted at ``mount_*_deg`` from straight down; ``noise`` names the synthetic world's
-    noise level, ``seed`` its random draws; ``classifier`` is ``"package.module:function"``
+    mounted at ``mount_*_deg`` from straight down; ``footprint`` is the region of interest
+    (``"window"``: the pixels on the thesis's window around the cell below the camera;
+    ``"frame"``: the whole image); ``noise`` names the synthetic world's noise level,
+    ``seed`` its random draws; ``classifier`` is ``"package.module:function"``
     (image in, probability image out; empty: the synthetic world's own). Fusion: a frame
     that sees a cell whole moves its log-odds by ``logit(hit_probability)``, clamped at
     ``logit(max_confidence)``; a cell is known free below ``free_below``, a known obstacle
@@ -54,6 +57,7 @@ class SensorConfig:
     mount_roll_deg: float = 0.0
     mount_pitch_deg: float = 0.0
     mount_yaw_deg: float = 0.0
+    footprint: str = "window"
     noise: str = "none"
     seed: int = 0
     classifier: str = ""
@@ -134,6 +138,7 @@ def check_perception(c: MissionConfig) -> None:
     for value, choices, name in (
         (s.kind, SENSOR_KINDS, "kind"),
         (s.noise, NOISE_LEVELS, "noise"),
+        (s.footprint, FOOTPRINTS, "footprint"),
     ):
         if value not in choices:
             raise SettingsError(

@@ -53,7 +53,7 @@ def test_cells_at_the_footprints_edge_are_partly_seen_and_projection_registers_c
     truth = grid.types == 2
     pose = Pose(4.2, 3.1, 4.0, roll=3, pitch=2, yaw=10)
     frame = render(world_texture(truth, 0), CAMERA, pose)
-    ev = evidence(synthetic_classifier(frame), CAMERA, pose, grid.width, grid.height)
+    ev = evidence(synthetic_classifier(frame), CAMERA, pose, (0, grid.height, 0, grid.width))
     cover = ev.coverage
     assert ((cover > 0.05) & (cover < 0.95)).any()  # partly seen edge cells
     whole = cover > 0.99

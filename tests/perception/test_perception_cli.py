@@ -51,7 +51,7 @@ def test_a_sweep_with_a_camera_run_has_the_sensor_columns_and_one_without_keeps_
         ("window", "high", "0"),
         ("camera", "high", "0"),
     ]
-    assert rows[0]["map_accuracy"] == "1.0" and float(rows[1]["map_accuracy"]) > 0.9
+    assert rows[0]["map_accuracy"] == "1.0" and float(rows[1]["map_accuracy"]) > 0.85
     before = seen.read_bytes()
     assert main([*args, "--sensor-noise", "high", "--out", str(seen)]) == 0  # resumed: nothing runs
     assert "nothing ran" in capsys.readouterr().out and seen.read_bytes() == before

@@ -14,7 +14,7 @@ from coopnav_mav.grid import Cell
 from coopnav_mav.perception.fusion import probability
 from coopnav_mav.perception.mission import CameraMission
 from coopnav_mav.planning import PLANNERS
-from coopnav_mav.sim import simulate
+from coopnav_mav.sim import GridMission, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 WALL = ROOT / "mission_configs" / "perception" / "appearing_wall.toml"
@@ -47,6 +47,23 @@ def test_a_tilted_or_turned_mount_still_reaches_without_collision(pitch, roll, y
     assert result.perception.collisions == ()
     level = simulate(camera_config({"noise": "low"})).perception
     assert level is not None and result.perception.footprints != level.footprints
+
+
+@pytest.mark.parametrize("cell", [(1, 1), (6, 6), (8, 5)])
+def test_the_window_footprint_knows_the_windows_cells_and_the_frame_more(cell):
+    config = camera_config()
+    window = GridMission(config.replace(sensor=dataclasses.replace(config.sensor, kind="window")))
+    window.observe(cell)
+    known = {}
+    for roi in ("window", "frame"):
+        mission = CameraMission(
+            config.replace(sensor=dataclasses.replace(config.sensor, footprint=roi))
+        )
+        mission.observe(cell)
+        known[roi] = mission.known.mask
+    assert (known["window"] == window.known.mask).all()
+    more = known["frame"] & ~known["window"]
+    assert (known["frame"] >= known["window"]).all() and more.any()
 
 
 def test_the_low_vehicle_only_enters_cells_the_camera_has_seen_free():

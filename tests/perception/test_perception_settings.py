@@ -44,6 +44,10 @@ height_px = 48
         ({"kind": "lidar"}, "[sensor] kind must be one of window, camera, not 'lidar'"),
         ({"noise": "loud"}, "[sensor] noise must be one of none, low, high, not 'loud'"),
         (
+            {"footprint": "disc"},
+            "[sensor] footprint must be one of window, frame, not 'disc'",
+        ),
+        (
             {"free_below": 0.7, "obstacle_above": 0.6},
             "[sensor] free_below 0.7 and obstacle_above 0.6 must lie either side of 0.5",
         ),
@@ -100,6 +104,16 @@ def test_a_bad_change_names_its_entry(tmp_path: Path, capsys, change, message):
     err = capsys.readouterr().err
     assert err.startswith(f"coopnav: error: {path}: {message}"), err
     assert err.count("\n") == 1
+
+
+def test_a_bad_footprint_is_one_sentence_and_exit_2(tmp_path: Path, capsys):
+    path = tmp_path / "m.toml"
+    path.write_text(TOML.format(changes="", sensor='footprint = "disc"'))
+    assert main(["sim", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"coopnav: error: {path}: [sensor] footprint must be one of window, frame, not 'disc'\n"
+    )
 
 
 def test_changes_and_the_true_map_graph_need_the_camera():
