@@ -276,3 +276,16 @@ def test_the_failsafes_are_read_back_set_per_role_and_restored_when_asked(
             v.params.get("gcs_action")
             == set_[role]["before"]["NAV_DLL_ACT" if autopilot == "px4" else "FS_GCS_ENABLE"]
         )
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("autopilot", AUTOPILOTS)
+def test_two_vehicles_parked_side_by_side_9_m_apart_with_the_high_one_west_fly_the_mission(
+    fly, autopilot
+):
+    config = mission("simple_example", 3)
+    summary, fleet = fly(config, autopilot, spacing_m=-9.0)  # the high vehicle 9 m west
+    assert summary["reached"] and summary["landed_apart_m"] >= 4.0
+    assert summary["closest_approach_m"] >= config.ground_station.separation_m
+    low, high = fleet.vehicles
+    assert high.home.lon < low.home.lon
