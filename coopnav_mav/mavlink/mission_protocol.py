@@ -294,6 +294,10 @@ def _param_name(msg: Message) -> str:
     return (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\x00")
 
 
+FENCE_UPLOADS = 2
+"""How often a fence is uploaded before one that does not read back is an error."""
+
+
 def install_geofence(
     link: MavlinkLink,
     sysid: int,
@@ -303,18 +307,22 @@ def install_geofence(
 ) -> None:
     """Upload the inclusion ``polygon`` ((lat, lon) vertices) as the vehicle's fence, enable
     it with ``ceiling_m`` (metres above home), and read both back; raise
-    ``MissionProtocolError`` unless the vehicle holds exactly that."""
+    ``MissionProtocolError`` unless the vehicle holds exactly that. A fence that does not
+    read back is uploaded once more first (a transfer restarted by a resent MISSION_COUNT
+    on a slow link can end with the ground station's side done and the vehicle's not)."""
     client = MissionClient(link, sysid)
     items = fence_polygon(polygon)
-    client.upload(MissionType.FENCE, items)
-    back = client.download(MissionType.FENCE)
-    if [(i.command, i.x, i.y, i.params[0]) for i in back] != [
-        (i.command, i.x, i.y, i.params[0]) for i in items
-    ]:
-        raise MissionProtocolError(
-            f"vehicle {sysid} holds another fence than the one "
-            f"uploaded ({len(back)} items read back, {len(items)} sent)"
-        )
+    wanted = [(i.command, i.x, i.y, i.params[0]) for i in items]
+    for attempt in range(FENCE_UPLOADS):
+        client.upload(MissionType.FENCE, items)
+        back = client.download(MissionType.FENCE)
+        if [(i.command, i.x, i.y, i.params[0]) for i in back] == wanted:
+            break
+        if attempt == FENCE_UPLOADS - 1:
+            raise MissionProtocolError(
+                f"vehicle {sysid} holds another fence than the one "
+                f"uploaded ({len(back)} items read back, {len(items)} sent)"
+            )
     flavour = flavour_of(autopilot)
     client.write_params(flavour.fence_params(ceiling_m), flavour.bytewise_params)
 
