@@ -12,10 +12,11 @@ from strategies import missions
 from coopnav_mav.config import load_config, parse_config
 from coopnav_mav.generate import generate
 from coopnav_mav.grid import Cell, GridMap
+from coopnav_mav.planning import make_planner
 from coopnav_mav.planning.dstar_lite import UNIT, DStarLite, DStarLitePlanner
 from coopnav_mav.planning.graph import step_length
 from coopnav_mav.planning.support import octile, passable_weights, weighted_graph
-from coopnav_mav.sim import GridMission, simulate
+from coopnav_mav.sim import GridMission, problem_of, simulate
 
 THESIS = Path(__file__).resolve().parent.parent / "mission_configs" / "thesis"
 
@@ -132,3 +133,13 @@ def test_true_map_mode_flies_the_full_knowledge_optimum():
         )
         result = simulate(config)
         assert result.cost == pytest.approx(result.reference.optimal_cost, rel=1e-12)
+
+
+def test_asked_at_the_target_it_makes_no_move_and_says_why():
+    config = load_config(THESIS / "simple_example.toml").replace(planner="dstar-lite")
+    mission = GridMission(config)
+    mission.observe(config.target)
+    decision = make_planner("dstar-lite", problem_of(config, config.target)).plan(
+        mission.known, config.target
+    )
+    assert (decision.next_cell, decision.reason) == (None, "already at the target")

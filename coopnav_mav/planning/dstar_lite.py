@@ -295,4 +295,6 @@ class DStarLitePlanner:
                 None, reason="target unreachable: no path even with every unknown cell free"
             )
         coords = tuple(world.coord(c) for c in self.search.path())
+        if len(coords) < 2:
+            return Decision(None, reason="already at the target")
         return Decision(coords[1], (), self.problem.target, cost, coords)
