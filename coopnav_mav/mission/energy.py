@@ -84,10 +84,7 @@ class EnergyWatch:
                 continue
             now = Charge(left, clock)
             start = self.start.setdefault(role, now)
-            if (
-                self._logged.get(role, math.inf) - left >= BATTERY_EVENT_STEP
-                or role not in self._logged
-            ):
+            if self._logged.get(role, math.inf) - left >= BATTERY_EVENT_STEP:  # first, or fell
                 self._logged[role] = left
                 f.supervisor.event("battery", v, charge=round(left, 3))
             if reserve > 0 and (why := shortfall(start, now, self.rest_s(cell), reserve)):
