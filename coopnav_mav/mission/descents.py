@@ -20,6 +20,9 @@ logger = logging.getLogger(__name__)
 
 ON_GROUND_BELOW_M = 0.5
 """A vehicle lower than this above the ground is not flown anywhere on its way down."""
+DRIFT_S = 1.0
+"""How far on (in seconds at cruise speed) the low vehicle may touch down from where it was
+seen as the landing began: its telemetry a little behind, then its braking."""
 
 
 class LandingCrew:
@@ -184,7 +187,7 @@ def descents(flight: Flight, action: str) -> dict[str, Descent]:
         low_way = Descent(down_to([], touchdown, -low.down, handover), touchdown)
     if -high.down <= ON_GROUND_BELOW_M:
         return {"low": low_way, "high": Descent([], high, after="low")}
-    spot = high_landing_spot(flight, low_way.touchdown, action)
+    spot = high_landing_spot(flight, low_way.touchdown, action, from_flight=not low_way.route)
     route = down_to([Ned(spot.north, spot.east, -high_at)], spot, high_at, handover)
     return {"low": low_way, "high": Descent(route, spot, after="low", lowering=len(route) - 1)}
 
@@ -198,15 +201,17 @@ def down_to(route: list[Ned], touchdown: Ned, altitude_m: float, handover_m: flo
     return [*route, Ned(touchdown.north, touchdown.east, touchdown.down - handover_m)]
 
 
-def high_landing_spot(flight: Flight, low_touchdown: Ned, action: str) -> Ned:
+def high_landing_spot(flight: Flight, low_touchdown: Ned, action: str, from_flight: bool) -> Ned:
     """Where the high vehicle comes down: its launch point (``rtl``, or ``high_landing =
     "launch"``) if that is ``horizontal_separation_m`` plus the acceptance radius (what a
-    landing may drift) from where the low one lands, else the nearest known free cell that
-    is (``landing.aside_cell``), else its launch point all the same (the separation rule
-    then holds it until the low one is down)."""
+    landing may drift) from where the low one lands (plus ``DRIFT_S`` at cruise speed when
+    it lands ``from_flight``, not from a stop), else the nearest known free cell that is
+    (``landing.aside_cell``), else its launch point all the same (the separation rule then
+    holds it until the low one is down)."""
     place = flight.place
     launch = place.launch["high"]
-    far = place.separation.horizontal_m + flight.acceptance_m  # apart however each lands
+    drift = flight.config.world.speed_m_s * DRIFT_S if from_flight else 0.0
+    far = place.separation.horizontal_m + flight.acceptance_m + drift  # apart however each lands
 
     def apart(p: Ned) -> bool:
         return math.hypot(p.north - low_touchdown.north, p.east - low_touchdown.east) >= far

@@ -85,6 +85,9 @@ class FakeVehicle:
     heartbeats: int = 0
     commands: list[str] = field(default_factory=list)
     fence: Fence | None = None
+    coast_s: float = 0.0
+    """How long it keeps its speed after LAND (a braking distance of speed x coast_s)."""
+    velocity: Ned = field(default_factory=lambda: Ned(0.0, 0.0, 0.0))
     _beat_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -115,6 +118,8 @@ class FakeVehicle:
             self.position = Ned(
                 *(a + f * (b - a) for a, b in zip(p.to_list(), self.target.to_list(), strict=True))
             )
+        moved = self.position
+        self.velocity = Ned((moved.north - p.north) / dt, (moved.east - p.east) / dt, 0.0)
 
     # -- the Vehicle protocol --------------------------------------------------------------
     def telemetry(self) -> Telemetry:
@@ -185,6 +190,10 @@ class FakeVehicle:
     def land(self) -> None:
         self._obey("land")
         self.mode = "LAND"
+        p, v = self.position, self.velocity
+        self.position = Ned(
+            p.north + v.north * self.coast_s, p.east + v.east * self.coast_s, p.down
+        )
 
     def return_to_launch(self) -> None:
         raise AssertionError("the ground station never sends RTL")

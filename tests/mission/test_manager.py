@@ -4,6 +4,7 @@ fallbacks, each in milliseconds of wall time, with no sockets and the same way e
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -299,9 +300,8 @@ def test_a_log_that_cannot_be_written_in_the_landing_keeps_no_vehicle_up(tmp_pat
         fly.run()
     for v in (fly.low, fly.high):
         assert v.on_ground and not v.armed
-    assert abs(fly.low.position.east - fly.high.position.east) >= 4.0 or (
-        abs(fly.low.position.north - fly.high.position.north) >= 4.0
-    )
+    low, high = fly.low.position, fly.high.position
+    assert math.hypot(low.north - high.north, low.east - high.east) >= 4.0
 
 
 def test_a_battery_that_cannot_finish_lands_both_while_it_keeps_its_reserve(tmp_path):
@@ -340,3 +340,12 @@ def test_the_energy_rule_judges_only_measured_use_and_always_the_reserve():
     )
     assert shortfall(start, Charge(0.99, 10.0), 1000.0, 0.25) is None  # 1 %: too little to judge
     assert shortfall(start, Charge(0.2, 10.0), 0.0, 0.25) == "is at 20%, its reserve of 25%"
+
+
+def test_a_low_vehicle_landing_from_speed_touches_down_farther_on_and_still_apart(tmp_path):
+    fly = Fly(tmp_path)
+    fly.low.drain_per_s = 0.2  # the mission ends mid-flight, the low vehicle at speed
+    fly.low.coast_s = 0.04  # LAND from its speed touches down 1.6 m further on
+    summary, _ = fly.run()
+    assert summary.status == "aborted"
+    both_down_apart(summary)
