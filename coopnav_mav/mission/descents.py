@@ -206,24 +206,29 @@ def high_landing_spot(flight: Flight, low_touchdown: Ned, action: str, from_flig
     "launch"``) if that is ``horizontal_separation_m`` plus the acceptance radius (what a
     landing may drift) from where the low one lands (plus ``DRIFT_S`` at cruise speed when
     it lands ``from_flight``, not from a stop), else the nearest known free cell that is
-    (``landing.aside_cell``), else its launch point all the same (the separation rule then
-    holds it until the low one is down)."""
+    (``landing.aside_cell``; without the drift margin if no known cell is that far), else
+    its launch point all the same (the separation rule then holds it until the low one is
+    down)."""
     place = flight.place
     launch = place.launch["high"]
     drift = flight.config.world.speed_m_s * DRIFT_S if from_flight else 0.0
-    far = place.separation.horizontal_m + flight.acceptance_m + drift  # apart however each lands
+    near = place.separation.horizontal_m + flight.acceptance_m  # apart however each lands
+    far = near + drift
 
     def apart(p: Ned) -> bool:
         return math.hypot(p.north - low_touchdown.north, p.east - low_touchdown.east) >= far
 
     if (action == "rtl" or flight.config.ground_station.high_landing == "launch") and apart(launch):
         return launch
-    cell = aside_cell(
-        flight.config.grid,
-        flight.mission.known,
-        lambda c: place.grid_frame.cell_center(c, 0.0),
-        low_touchdown,
-        place.legs["high"].end,
-        far,
-    )
-    return place.grid_frame.cell_center(cell, 0.0) if cell is not None else launch
+    for distance in dict.fromkeys((far, near)):
+        cell = aside_cell(
+            flight.config.grid,
+            flight.mission.known,
+            lambda c: place.grid_frame.cell_center(c, 0.0),
+            low_touchdown,
+            place.legs["high"].end,
+            distance,
+        )
+        if cell is not None:
+            return place.grid_frame.cell_center(cell, 0.0)
+    return launch
