@@ -1,5 +1,8 @@
-"""The mission protocol of a mock vehicle: upload, download, clear and set current for its
-mission, fence and rally lists (flying the mission: ``mission_flight``)."""
+"""A mock vehicle's mission protocol: upload, download, clear, set current of its lists.
+
+The lists are the mission, the fence and the rally points; flying the mission is
+``mission_flight``.
+"""
 
 from __future__ import annotations
 

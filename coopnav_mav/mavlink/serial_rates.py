@@ -1,5 +1,7 @@
-"""What a serial link (a telemetry radio) carries: the setpoint and telemetry rates that
-let two vehicles share a 57600-baud radio (docs/ground_station.md, serial links)."""
+"""Serial links' setpoint and telemetry rates: two vehicles share one 57600-baud radio.
+
+See docs/ground_station.md, serial links.
+"""
 
 from __future__ import annotations
 

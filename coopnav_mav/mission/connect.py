@@ -1,5 +1,4 @@
-"""Reach the vehicles of a run: open their links, match heartbeats to roles, build each
-vehicle with its backend."""
+"""Reach a run's vehicles: open their links, match heartbeats to roles, build each vehicle."""
 
 from __future__ import annotations
 
