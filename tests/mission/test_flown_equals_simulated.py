@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 from flying import mission
 from pymavlink import mavutil
 
 from coopnav_mav.cli import main
+from coopnav_mav.config import MissionConfig
 from coopnav_mav.logs import read_tlog
 from coopnav_mav.mavlink.flavour import PX4
 from coopnav_mav.mission.report import build_report, load_run
 from coopnav_mav.sim import simulate
+from mock_vehicles import Fleet
 
 pytestmark = pytest.mark.integration
 
@@ -22,19 +25,18 @@ pytestmark = pytest.mark.integration
 # time and so flies the mocks at a lower speedup (docs/ground_station.md).
 MATRIX = [
     ("complex_01", 5, "px4", "pymavlink", 50.0),
-    ("simple_example", 3, "px4", "pymavlink", 50.0),
     ("complex_01", 8, "ardupilot", "pymavlink", 50.0),
     ("fig3_1", 3, "ardupilot", "pymavlink", 50.0),
-    ("simple_example", 3, "px4", "mavsdk", 5.0),
     ("simple_ref_01", 4, "ardupilot", "mavsdk", 5.0),
 ]
+SHARED = [("pymavlink", 50.0), ("mavsdk", 5.0)]
+"""The rest of the matrix: simple_example at r = 3 on PX4 with each backend, flights that
+other tests of this module read too, so each is flown once (``fly_once``) for all of them."""
 
 
-@pytest.mark.timeout(120)
-@pytest.mark.parametrize(("name", "radius", "autopilot", "backend", "speedup"), MATRIX)
-def test_flown_path_equals_simulated_path(fly, name, radius, autopilot, backend, speedup):
-    config = mission(name, radius)
-    summary, fleet = fly(config, autopilot, backend, speedup)
+def assert_flown_as_simulated(config: MissionConfig, summary: dict[str, Any], fleet: Fleet) -> None:
+    """The flown path and time are the simulated ones, both vehicles are down, and the
+    report rebuilt from the logs matches the summary."""
     expected = simulate(config).to_json()
     assert summary["path"] == expected["path"]
     assert summary["time"] == expected["time"]
@@ -46,8 +48,22 @@ def test_flown_path_equals_simulated_path(fly, name, radius, autopilot, backend,
 
 
 @pytest.mark.timeout(120)
-def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly):
-    summary, _ = fly(mission("simple_example", 3))
+@pytest.mark.parametrize(("name", "radius", "autopilot", "backend", "speedup"), MATRIX)
+def test_flown_path_equals_simulated_path(fly, name, radius, autopilot, backend, speedup):
+    config = mission(name, radius)
+    assert_flown_as_simulated(config, *fly(config, autopilot, backend, speedup))
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize(("backend", "speedup"), SHARED)
+def test_flown_path_equals_simulated_path_of_simple_example_on_px4(fly_once, backend, speedup):
+    config = mission("simple_example", 3)
+    assert_flown_as_simulated(config, *fly_once(config, "px4", backend, speedup))
+
+
+@pytest.mark.timeout(120)
+def test_tlogs_hold_the_setpoints_sent_and_the_positions_received(fly_once):
+    summary, _ = fly_once(mission("simple_example", 3))
     run = Path(summary["run_dir"])
     log, warning = load_run(run)
     assert warning is None
@@ -132,8 +148,10 @@ def test_run_flies_the_planner_named_on_the_command_line(tmp_path, capsys, plann
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disarm(fly, autopilot):
-    summary, fleet = fly(mission("simple_example", 3), autopilot)
+def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disarm(
+    fly_once, autopilot
+):
+    summary, fleet = fly_once(mission("simple_example", 3), autopilot)
     for role in ("low", "high"):
         mine = [e for e in summary["events"] if e.get("vehicle") == role]
         kinds = [e["event"] for e in mine]
@@ -153,9 +171,9 @@ def test_every_mode_and_arming_change_is_logged_from_preflight_to_the_last_disar
 
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("backend", ["pymavlink", "mavsdk"])
-def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly, backend):
+def test_px4_setpoints_stream_for_the_lead_in_before_offboard(fly_once, backend):
     speedup = 5.0
-    summary, fleet = fly(mission("simple_example", 3), "px4", backend, speedup)
+    summary, fleet = fly_once(mission("simple_example", 3), "px4", backend, speedup)
     offboard = PX4.set_mode_params("OFFBOARD")
     for role in ("low", "high"):  # the ground station's own send times, from its tlog
         frames = read_tlog(Path(summary["run_dir"]) / f"{role}.tlog")
