@@ -81,7 +81,9 @@ PX4_PARAMS = (
     ParamSpec("GF_MAX_VER_DIST", 0.0, "fence_alt_max", high=10000.0),
     ParamSpec("COM_LOW_BAT_ACT", 0, "battery_action", is_int=True, high=3),
     ParamSpec("BAT_LOW_THR", 0.15, "battery_low_fraction", low=0.12, high=0.5),
-    ParamSpec("SIM_BAT_DRAIN", 60.0, "battery_drain_s", low=1.0),  # PX4 SITL's battery
+    # PX4 SITL's battery model, but lasting 20 min as a real pack (SITL: 60 s, then it holds
+    # at SIM_BAT_MIN_PCT, a rate no pack has and the ground station's energy check refuses)
+    ParamSpec("SIM_BAT_DRAIN", 1200.0, "battery_drain_s", low=1.0),
     ParamSpec("SIM_BAT_MIN_PCT", 50.0, "battery_floor_pct", high=100.0),
     # stored only
     _i("MAV_COMP_ID", 1),

@@ -16,24 +16,16 @@ JITTER_TOLERANCE_S = 0.5
 GROUND_WAIT_S = 2.0
 """Wall seconds an armed mock waits on the ground for its take-off before it disarms."""
 
-REAL_BATTERY = {"px4": {"SIM_BAT_DRAIN": 1200.0}, "ardupilot": {}}
-"""PX4 SITL's simulated battery (which the mock imitates) empties in ``SIM_BAT_DRAIN`` 60 s
-down to ``SIM_BAT_MIN_PCT`` and stays there: a rate no pack has, which the energy check
-would take for one that cannot last. The bundled mocks fly one of 20 min, as ArduPilot's
-3300 mAh pack already is."""
-
 
 def mock_params(autopilot: str, speedup: float) -> dict[str, float]:
     """Failsafe timeouts for mocks at ``speedup``: at least ``JITTER_TOLERANCE_S`` of wall
     time, so a busy host does not trip PX4's offboard loss (1 s of vehicle time is 20 ms of
     wall time at speedup 50) or ArduPilot's GCS failsafe; and the disarm-on-the-ground
     delays (10 s of vehicle time by default) stretched to ``GROUND_WAIT_S`` of wall time
-    (the parameters: :meth:`Flavour.failsafe_params`); and a battery that lasts as a real
-    one (``REAL_BATTERY``)."""
-    timeouts = flavour_of(Autopilot(autopilot)).failsafe_params(
+    (the parameters: :meth:`Flavour.failsafe_params`)."""
+    return flavour_of(Autopilot(autopilot)).failsafe_params(
         JITTER_TOLERANCE_S * speedup, GROUND_WAIT_S * speedup
     )
-    return {**timeouts, **REAL_BATTERY[autopilot]}
 
 
 MOCK_PARAM_FIELDS = {"speed_h": "[world] speed_m_s"}

@@ -95,14 +95,14 @@ def test_fence_parameters_enable_last_with_each_autopilots_types():
 @pytest.mark.parametrize(
     ("autopilot", "speedup", "params"),
     [
-        ("px4", 1.0, {"COM_OF_LOSS_T": 1.0, "COM_DISARM_PRFLT": 10.0, "SIM_BAT_DRAIN": 1200.0}),
-        ("px4", 50.0, {"COM_OF_LOSS_T": 25.0, "COM_DISARM_PRFLT": 100.0, "SIM_BAT_DRAIN": 1200.0}),
+        ("px4", 1.0, {"COM_OF_LOSS_T": 1.0, "COM_DISARM_PRFLT": 10.0}),
+        ("px4", 50.0, {"COM_OF_LOSS_T": 25.0, "COM_DISARM_PRFLT": 100.0}),
         ("ardupilot", 1.0, {"FS_GCS_TIMEOUT": 5.0, "DISARM_DELAY": 10.0}),
         ("ardupilot", 50.0, {"FS_GCS_TIMEOUT": 25.0, "DISARM_DELAY": 100.0}),
         ("ardupilot", 100.0, {"FS_GCS_TIMEOUT": 50.0, "DISARM_DELAY": 127.0}),  # an INT8
     ],
 )
-def test_mock_failsafes_stretch_with_the_speedup_but_never_below_the_defaults_and_a_real_battery(
+def test_mock_failsafes_stretch_with_the_speedup_but_never_below_the_defaults(
     autopilot, speedup, params
 ):
     assert mock_params(autopilot, speedup) == params
